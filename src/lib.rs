@@ -1,0 +1,20 @@
+//! spaceframe: shape a mega space frame by form finding, smooth it, turn it into a
+//! two-layer tetrahedral frame, check it and share it, natively and in the browser.
+//!
+//! The pipeline reads top to bottom, one module per stage (see ARCHITECTURE.md):
+//! `topology -> shape -> relax -> smooth -> frame -> export`. Each stage is a plain
+//! function from one stage's data to the next; only solvers keep state, and they are stepped
+//! from outside (the Web Worker steps them between messages).
+#![warn(missing_docs)]
+
+pub mod buffers;
+pub mod cli;
+pub mod colormap;
+pub mod demo;
+pub mod mesh;
+pub mod render;
+pub mod topology;
+pub mod view;
+
+#[cfg(target_arch = "wasm32")]
+pub mod wasm;

@@ -1,0 +1,88 @@
+// The studio's frame renderer: shaded cladding triangles and bars as screen-space-wide
+// lines (instanced quads: WebGL2 and WebGPU only rasterise 1-pixel lines).
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    // x, y: viewport size in physical pixels; z: bar width in pixels; w: unused.
+    viewport: vec4<f32>,
+    // xyz: unit vector towards the light.
+    light_dir: vec4<f32>,
+    // rgb + alpha of the cladding.
+    cladding: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> g: Globals;
+
+struct MeshOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+};
+
+@vertex
+fn vs_mesh(@location(0) pos: vec3<f32>, @location(1) normal: vec3<f32>) -> MeshOut {
+    var out: MeshOut;
+    out.clip = g.view_proj * vec4<f32>(pos, 1.0);
+    out.normal = normal;
+    return out;
+}
+
+@fragment
+fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+    // Two-sided Lambert with an ambient term: the roof is seen from above and below.
+    let n = normalize(in.normal);
+    let diffuse = abs(dot(n, g.light_dir.xyz));
+    let rgb = g.cladding.rgb * (0.35 + 0.65 * diffuse);
+    return vec4<f32>(rgb, g.cladding.a);
+}
+
+struct BarOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec4<f32>,
+};
+
+@vertex
+fn vs_bar(
+    @builtin(vertex_index) vi: u32,
+    @location(0) a: vec3<f32>,
+    @location(1) b: vec3<f32>,
+    @location(2) color: vec4<f32>,
+) -> BarOut {
+    var out: BarOut;
+    out.color = color;
+    var ca = g.view_proj * vec4<f32>(a, 1.0);
+    var cb = g.view_proj * vec4<f32>(b, 1.0);
+    // Clip the segment against the near plane (z >= 0 in wgpu clip space) so that bars
+    // passing behind the eye do not flip across the screen.
+    if (ca.z < 0.0 && cb.z < 0.0) {
+        out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);
+        return out;
+    }
+    if (ca.z < 0.0) {
+        ca = mix(ca, cb, ca.z / (ca.z - cb.z));
+    } else if (cb.z < 0.0) {
+        cb = mix(cb, ca, cb.z / (cb.z - ca.z));
+    }
+    let half_vp = 0.5 * g.viewport.xy;
+    let sa = ca.xy / ca.w * half_vp;
+    let sb = cb.xy / cb.w * half_vp;
+    let d = sb - sa;
+    let len = length(d);
+    var dir = vec2<f32>(1.0, 0.0);
+    if (len > 1e-6) {
+        dir = d / len;
+    }
+    let nrm = vec2<f32>(-dir.y, dir.x);
+    // Two triangles: corners (t, s) = (0,-1) (1,-1) (1,1) (0,-1) (1,1) (0,1).
+    let t = select(0.0, 1.0, vi == 1u || vi == 2u || vi == 4u);
+    let s = select(-1.0, 1.0, vi == 2u || vi == 4u || vi == 5u);
+    var c = select(ca, cb, t > 0.5);
+    let px = (nrm * s + dir * (2.0 * t - 1.0)) * (0.5 * g.viewport.z);
+    c = vec4<f32>(c.xy + px / half_vp * c.w, c.z, c.w);
+    out.clip = c;
+    return out;
+}
+
+@fragment
+fn fs_bar(in: BarOut) -> @location(0) vec4<f32> {
+    return in.color;
+}

@@ -1,0 +1,413 @@
+//! The wgpu renderer (browser only): `new / resize / set_model / render`, after the wgpu
+//! examples' framework. WebGPU when the browser offers a working adapter, WebGL2 otherwise.
+
+use wgpu::util::DeviceExt;
+
+use super::prep::{self, BAR_STRIDE, CLADDING_STRIDE};
+use crate::view::OrbitCamera;
+
+/// Which graphics API to ask for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// WebGPU if the browser has a working adapter, else WebGL2.
+    Auto,
+    /// WebGPU only (fails if unavailable).
+    WebGpu,
+    /// WebGL2 only.
+    WebGl,
+}
+
+/// The uniform block of `frame.wgsl` (`Globals`).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    viewport: [f32; 4],
+    light_dir: [f32; 4],
+    cladding: [f32; 4],
+}
+
+struct Gpu {
+    buffer: wgpu::Buffer,
+    count: u32,
+}
+
+/// Everything the page draws.
+pub struct Renderer {
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    depth: wgpu::TextureView,
+    globals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    mesh_pipeline: wgpu::RenderPipeline,
+    bar_pipeline: wgpu::RenderPipeline,
+    cladding: Option<(Gpu, Gpu)>,
+    bars: Option<Gpu>,
+    bounds: Option<(glam::Vec3, glam::Vec3)>,
+    /// The camera, moved by the page's pointer handlers.
+    pub camera: OrbitCamera,
+    /// Bar width in physical pixels.
+    pub bar_width: f32,
+    /// Whether bars are drawn.
+    pub show_bars: bool,
+    /// Whether the cladding is drawn.
+    pub show_cladding: bool,
+    /// Cladding opacity, 0..1.
+    pub cladding_alpha: f32,
+    backend: &'static str,
+    adapter: String,
+}
+
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+
+impl Renderer {
+    /// Creates the device and pipelines on a canvas of `width x height` physical pixels.
+    pub async fn new(
+        canvas: web_sys::HtmlCanvasElement,
+        choice: BackendChoice,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, String> {
+        let backends = match choice {
+            BackendChoice::Auto => wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL,
+            BackendChoice::WebGpu => wgpu::Backends::BROWSER_WEBGPU,
+            BackendChoice::WebGl => wgpu::Backends::GL,
+        };
+        let desc = wgpu::InstanceDescriptor { backends, ..wgpu::InstanceDescriptor::new_without_display_handle() };
+        let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
+        let surface = instance
+            .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+            .map_err(|e| format!("cannot create a drawing surface on the canvas: {e}"))?;
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: Some(&surface),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| format!("no graphics adapter for {choice:?}: {e}"))?;
+        let info = adapter.get_info();
+        let backend = match info.backend {
+            wgpu::Backend::BrowserWebGpu => "WebGPU",
+            wgpu::Backend::Gl => "WebGL2",
+            _ => "other",
+        };
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("spaceframe"),
+                required_limits: wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| format!("the {backend} adapter refused a device: {e}"))?;
+
+        let caps = surface.get_capabilities(&adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| !f.is_srgb())
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| format!("the {backend} surface offers no texture format"))?;
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            color_space: Default::default(),
+            width: width.max(1),
+            height: height.max(1),
+            present_mode: wgpu::PresentMode::Fifo,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+        };
+        surface.configure(&device, &config);
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("frame.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("frame.wgsl").into()),
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("frame"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+
+        let blend = Some(wgpu::ColorTargetState {
+            format,
+            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        });
+        let mesh_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("cladding"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_mesh"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: CLADDING_STRIDE as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &mesh_attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                // Push the panels back so the bars along their edges stay visible.
+                bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_mesh"),
+                compilation_options: Default::default(),
+                targets: &[blend.clone()],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let bar_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Unorm8x4];
+        let bar_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("bars"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_bar"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: BAR_STRIDE as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &bar_attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_bar"),
+                compilation_options: Default::default(),
+                targets: &[blend],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let depth = Self::depth_view(&device, &config);
+        Ok(Self {
+            surface,
+            device,
+            queue,
+            config,
+            depth,
+            globals,
+            bind_group,
+            mesh_pipeline,
+            bar_pipeline,
+            cladding: None,
+            bars: None,
+            bounds: None,
+            camera: OrbitCamera::default(),
+            bar_width: 2.0,
+            show_bars: true,
+            show_cladding: true,
+            cladding_alpha: 0.85,
+            backend,
+            adapter: info.name,
+        })
+    }
+
+    fn depth_view(device: &wgpu::Device, config: &wgpu::SurfaceConfiguration) -> wgpu::TextureView {
+        device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("depth"),
+                size: wgpu::Extent3d { width: config.width, height: config.height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&Default::default())
+    }
+
+    /// "WebGPU" or "WebGL2".
+    pub fn backend(&self) -> &'static str {
+        self.backend
+    }
+
+    /// The adapter's name as the browser reports it.
+    pub fn adapter_name(&self) -> &str {
+        &self.adapter
+    }
+
+    /// Follows a canvas resize (physical pixels).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        let (width, height) = (width.clamp(1, 8192), height.clamp(1, 8192));
+        if (width, height) != (self.config.width, self.config.height) {
+            self.config.width = width;
+            self.config.height = height;
+            self.surface.configure(&self.device, &self.config);
+            self.depth = Self::depth_view(&self.device, &self.config);
+        }
+    }
+
+    /// The viewport height in physical pixels.
+    pub fn height(&self) -> f32 {
+        self.config.height as f32
+    }
+
+    /// Replaces the model: `positions` 3n floats, `bars` 2m indices, `triangles` 3k indices,
+    /// `bar_colors` one RGBA8 (0xRRGGBBAA) per bar (missing ones are dark grey).
+    pub fn set_model(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> Result<(), String> {
+        if positions.len() % 3 != 0 {
+            return Err(format!("positions has {} floats, not a multiple of 3", positions.len()));
+        }
+        if bars.len() % 2 != 0 || triangles.len() % 3 != 0 {
+            return Err("bars must hold pairs and triangles triples of node indices".into());
+        }
+        if let Some(i) = positions.iter().position(|x| !x.is_finite()) {
+            return Err(format!("node {} has a non-finite coordinate", i / 3));
+        }
+        let n = positions.len() / 3;
+        prep::check_indices("bars", bars, n)?;
+        prep::check_indices("triangles", triangles, n)?;
+        self.bounds = prep::bounds(positions);
+        self.bars = (!bars.is_empty()).then(|| Gpu {
+            buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("bars"),
+                contents: &prep::bar_instances(positions, bars, bar_colors),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            count: (bars.len() / 2) as u32,
+        });
+        self.cladding = (!triangles.is_empty()).then(|| {
+            let vertices = prep::cladding_vertices(positions, triangles);
+            (
+                Gpu {
+                    buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("cladding vertices"),
+                        contents: bytemuck::cast_slice(&vertices),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    count: n as u32,
+                },
+                Gpu {
+                    buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("cladding indices"),
+                        contents: bytemuck::cast_slice(triangles),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    count: triangles.len() as u32,
+                },
+            )
+        });
+        Ok(())
+    }
+
+    /// Frames the whole model.
+    pub fn fit(&mut self) {
+        if let Some((lo, hi)) = self.bounds {
+            self.camera.fit(lo, hi);
+        }
+    }
+
+    /// Draws one frame.
+    pub fn render(&mut self) -> Result<(), String> {
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                return Ok(());
+            }
+            wgpu::CurrentSurfaceTexture::Validation => return Err("the surface texture failed validation".into()),
+        };
+        let aspect = self.config.width as f32 / self.config.height as f32;
+        let light = glam::Vec3::new(0.3, -0.5, 0.8).normalize();
+        let globals = Globals {
+            view_proj: self.camera.view_proj(aspect).to_cols_array_2d(),
+            viewport: [self.config.width as f32, self.config.height as f32, self.bar_width, 0.0],
+            light_dir: [light.x, light.y, light.z, 0.0],
+            cladding: [0.72, 0.80, 0.88, self.cladding_alpha],
+        };
+        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let view = frame.texture.create_view(&Default::default());
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.96, g: 0.97, b: 0.98, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            // Opaque bars first, then the translucent cladding over them.
+            if let (true, Some(bars)) = (self.show_bars, &self.bars) {
+                pass.set_pipeline(&self.bar_pipeline);
+                pass.set_vertex_buffer(0, bars.buffer.slice(..));
+                pass.draw(0..6, 0..bars.count);
+            }
+            if let (true, Some((vb, ib))) = (self.show_cladding, &self.cladding) {
+                pass.set_pipeline(&self.mesh_pipeline);
+                pass.set_vertex_buffer(0, vb.buffer.slice(..));
+                pass.set_index_buffer(ib.buffer.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..ib.count, 0, 0..1);
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+        self.queue.present(frame);
+        Ok(())
+    }
+}

@@ -1,0 +1,76 @@
+//! CPU-side preparation of GPU buffers: plain functions, tested natively.
+
+/// Bytes per cladding vertex: position (3 x f32) then normal (3 x f32).
+pub const CLADDING_STRIDE: usize = 24;
+/// Bytes per bar instance: end a (3 x f32), end b (3 x f32), colour (RGBA8).
+pub const BAR_STRIDE: usize = 28;
+
+/// Interleaves positions with area-weighted vertex normals for the shaded cladding.
+///
+/// `positions` is `3n` floats, `triangles` is `3m` indices (already checked in range).
+pub fn cladding_vertices(positions: &[f32], triangles: &[u32]) -> Vec<f32> {
+    let n = positions.len() / 3;
+    let p = |i: u32| glam::Vec3::from_slice(&positions[3 * i as usize..3 * i as usize + 3]);
+    let mut normals = vec![glam::Vec3::ZERO; n];
+    for t in triangles.chunks_exact(3) {
+        // The cross product's length is twice the area: area weighting for free.
+        let w = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
+        for &i in t {
+            normals[i as usize] += w;
+        }
+    }
+    let mut out = Vec::with_capacity(6 * n);
+    for (i, nrm) in normals.iter().enumerate() {
+        out.extend_from_slice(&positions[3 * i..3 * i + 3]);
+        out.extend_from_slice(&nrm.normalize_or(glam::Vec3::Z).to_array());
+    }
+    out
+}
+
+/// Packs one instance per bar: both end positions and an RGBA8 colour.
+pub fn bar_instances(positions: &[f32], bars: &[u32], colors: &[u32]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bars.len() / 2 * BAR_STRIDE);
+    for (k, bar) in bars.chunks_exact(2).enumerate() {
+        for &i in bar {
+            for c in &positions[3 * i as usize..3 * i as usize + 3] {
+                out.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        let rgba = colors.get(k).copied().unwrap_or(0x30_30_30_ff);
+        out.extend_from_slice(&rgba.to_be_bytes());
+    }
+    out
+}
+
+/// Checks that every index of `indices` is below `vertex_count`, naming the first bad one.
+pub fn check_indices(what: &'static str, indices: &[u32], vertex_count: usize) -> Result<(), String> {
+    match indices.iter().position(|&i| i as usize >= vertex_count) {
+        Some(k) => Err(format!("{what}[{k}] = {} but there are only {vertex_count} nodes", indices[k])),
+        None => Ok(()),
+    }
+}
+
+/// The axis-aligned bounds of `3n` floats, `None` if empty.
+pub fn bounds(positions: &[f32]) -> Option<(glam::Vec3, glam::Vec3)> {
+    let mut it = positions.chunks_exact(3).map(glam::Vec3::from_slice);
+    let first = it.next()?;
+    Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_triangle_normals_point_up_and_bars_pack() {
+        let pos = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        let v = cladding_vertices(&pos, &[0, 1, 2]);
+        assert_eq!(v.len(), 18);
+        assert_eq!(&v[3..6], &[0.0, 0.0, 1.0]);
+        let b = bar_instances(&pos, &[0, 1, 1, 2], &[0xff0000ff]);
+        assert_eq!(b.len(), 2 * BAR_STRIDE);
+        assert_eq!(&b[24..28], &[0xff, 0, 0, 0xff]);
+        assert!(check_indices("bars", &[0, 3], 3).unwrap_err().contains("bars[1] = 3"));
+        assert_eq!(bounds(&pos), Some((glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0))));
+    }
+}

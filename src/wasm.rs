@@ -1,0 +1,145 @@
+//! API Boundary: the JavaScript-facing layer (browser only). Thin by design: it converts
+//! between typed arrays and the library's types and turns every error into a `JsError`;
+//! it holds no geometry logic. Nothing here may panic: inputs are checked by the library
+//! functions it calls, and a panic hook reports any bug as readable text.
+
+use wasm_bindgen::prelude::*;
+
+use crate::buffers::FlatModel;
+use crate::render::gpu::{BackendChoice, Renderer};
+
+/// Installs the panic hook so that a bug shows as a message, not a bare `unreachable`.
+#[wasm_bindgen(start)]
+pub fn start() {
+    console_error_panic_hook::set_once();
+}
+
+/// The crate version, to tell the page which solver it talks to.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}
+
+/// A model's flat buffers. Each `take_*` moves its array out once (into a fresh JS typed
+/// array, which the worker then transfers to the page without a copy).
+#[wasm_bindgen]
+pub struct ModelBuffers(FlatModel);
+
+#[wasm_bindgen]
+impl ModelBuffers {
+    /// Node positions, 3 floats per node.
+    pub fn take_positions(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.0.positions)
+    }
+    /// Bars as node index pairs.
+    pub fn take_bars(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.0.bars)
+    }
+    /// Cladding triangles as node index triples.
+    pub fn take_triangles(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.0.triangles)
+    }
+    /// Bar lengths (m).
+    pub fn take_bar_lengths(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.0.bar_lengths)
+    }
+    /// The geometry checksum as 16 hex digits.
+    pub fn checksum(&self) -> String {
+        format!("{:016x}", self.0.checksum)
+    }
+}
+
+/// Builds the vertical slice's test surface (a dome of `rings` rings of triangles).
+#[wasm_bindgen]
+pub fn build_test_surface(rings: u32, rise: f64) -> Result<ModelBuffers, JsError> {
+    let surface = crate::demo::test_surface(rings, rise).map_err(|e| JsError::new(&e.to_string()))?;
+    Ok(ModelBuffers(FlatModel::from_surface(&surface)))
+}
+
+/// The page's renderer handle.
+#[wasm_bindgen]
+pub struct Viewer(Renderer);
+
+/// Creates a viewer on `canvas` (`backend`: "auto", "webgpu" or "webgl"), sized
+/// `width x height` physical pixels.
+#[wasm_bindgen]
+pub async fn create_viewer(
+    canvas: web_sys::HtmlCanvasElement,
+    backend: String,
+    width: u32,
+    height: u32,
+) -> Result<Viewer, JsError> {
+    let choice = match backend.as_str() {
+        "auto" => BackendChoice::Auto,
+        "webgpu" => BackendChoice::WebGpu,
+        "webgl" => BackendChoice::WebGl,
+        other => return Err(JsError::new(&format!("backend must be auto, webgpu or webgl, not {other:?}"))),
+    };
+    Renderer::new(canvas, choice, width, height).await.map(Viewer).map_err(|e| JsError::new(&e))
+}
+
+#[wasm_bindgen]
+impl Viewer {
+    /// "WebGPU" or "WebGL2".
+    pub fn backend(&self) -> String {
+        self.0.backend().to_string()
+    }
+    /// The adapter name.
+    pub fn adapter(&self) -> String {
+        self.0.adapter_name().to_string()
+    }
+    /// Follows a canvas resize (physical pixels).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.0.resize(width, height)
+    }
+    /// Replaces the model; bars are coloured by `bar_values` (viridis over their range).
+    /// Returns the legend range `[min, max]`.
+    pub fn set_model(
+        &mut self,
+        positions: &[f32],
+        bars: &[u32],
+        triangles: &[u32],
+        bar_values: &[f32],
+    ) -> Result<Vec<f32>, JsError> {
+        let (colors, (lo, hi)) = crate::colormap::colour_values(bar_values, None);
+        self.0.set_model(positions, bars, triangles, &colors).map_err(|e| JsError::new(&e))?;
+        Ok(vec![lo, hi])
+    }
+    /// Orbits by pixels dragged.
+    pub fn orbit(&mut self, dx: f32, dy: f32) {
+        let h = self.0.height();
+        self.0.camera.orbit(dx, dy, h)
+    }
+    /// Pans by pixels dragged.
+    pub fn pan(&mut self, dx: f32, dy: f32) {
+        let h = self.0.height();
+        self.0.camera.pan(dx, dy, h)
+    }
+    /// Zooms by a factor (> 1 closer).
+    pub fn zoom(&mut self, factor: f32) {
+        self.0.camera.zoom(factor)
+    }
+    /// Frames the whole model.
+    pub fn fit(&mut self) {
+        self.0.fit()
+    }
+    /// A standard view: "top", "front", "side" or "iso"; false if the name is unknown.
+    pub fn standard_view(&mut self, name: &str) -> bool {
+        self.0.camera.standard_view(name)
+    }
+    /// Bar width in physical pixels.
+    pub fn set_bar_width(&mut self, px: f32) {
+        if px.is_finite() {
+            self.0.bar_width = px.clamp(0.5, 32.0);
+        }
+    }
+    /// Shows or hides the layers.
+    pub fn set_layers(&mut self, bars: bool, cladding: bool) {
+        self.0.show_bars = bars;
+        self.0.show_cladding = cladding;
+    }
+    /// Draws one frame.
+    pub fn render(&mut self) -> Result<(), JsError> {
+        self.0.render().map_err(|e| JsError::new(&e))
+    }
+}

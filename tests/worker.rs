@@ -1,0 +1,20 @@
+//! Library tests inside a dedicated Web Worker, where the studio's solver runs.
+#![cfg(target_arch = "wasm32")]
+
+use wasm_bindgen_test::*;
+
+wasm_bindgen_test_configure!(run_in_dedicated_worker);
+
+#[wasm_bindgen_test]
+fn worker_builds_the_same_geometry_as_native() {
+    let s = spaceframe::demo::test_surface(10, 8.0).unwrap();
+    let flat = spaceframe::buffers::FlatModel::from_surface(&s);
+    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/test_surface_10_8.checksum").trim());
+}
+
+#[wasm_bindgen_test]
+fn worker_builds_a_large_patch() {
+    let s = spaceframe::topology::hex_patch(100, 1.0).unwrap();
+    s.mesh.validate().unwrap();
+    assert_eq!(s.mesh.edge_count(), 3 * 100 * 301);
+}
