@@ -5,6 +5,22 @@ use std::io::Write;
 /// What went wrong on the command line.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    File {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// An input file is malformed.
+    #[error("{path}: {message}")]
+    Input {
+        /// The file.
+        path: String,
+        /// What is wrong (with line or element).
+        message: String,
+    },
     /// Unknown command or bad arguments.
     #[error("{0}\n\n{USAGE}")]
     Usage(String),
@@ -15,6 +31,10 @@ pub enum CliError {
 
 const USAGE: &str = "usage: spaceframe <command> [args]\n\
 commands:\n  \
+  mesh-metrics MESH.obj [--tolerance M] [--weld M]\n                  \
+  quality metrics of a triangle mesh as JSON (bins at M metres, default 0.005)\n  \
+  topology --outline OUTLINE.json --levels K [--coarse-edge H] [--voronoi] --out PLAN.obj\n                  \
+  plan mesh by PTQ (or Voronoi seeds around the outline's columns); prints its metrics\n  \
   demo [RINGS [RISE]]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
@@ -41,9 +61,107 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             });
             writeln!(out, "{summary:#}")?;
         }
+        Some("mesh-metrics") => {
+            let mut a = Args::new(&args[1..]);
+            let tol = a.number("--tolerance")?.unwrap_or(crate::metrics::DEFAULT_BIN_TOLERANCE);
+            let weld = a.number("--weld")?;
+            let path = a.positional("MESH.obj")?;
+            a.finish()?;
+            let text = read(&path)?;
+            let mut s = crate::obj::read_obj(&text).map_err(|e| input(&path, e))?;
+            if let Some(w) = weld {
+                let tris = s.mesh.triangles();
+                let welded = crate::mesh::weld::weld(&s.positions, &tris, w);
+                s = crate::topology::Surface::new(welded.positions, &welded.triangles).map_err(|e| input(&path, e))?;
+            }
+            let m = crate::metrics::metrics(&s.mesh, &s.positions, tol);
+            writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
+        }
+        Some("topology") => {
+            let mut a = Args::new(&args[1..]);
+            let outline_path = a.value("--outline")?.ok_or_else(|| CliError::Usage("--outline OUTLINE.json is required".into()))?;
+            let out_path = a.value("--out")?.ok_or_else(|| CliError::Usage("--out PLAN.obj is required".into()))?;
+            let mut settings = crate::topology::ptq::PlanSettings::default();
+            if let Some(k) = a.number("--levels")? {
+                if k < 0.0 || k.fract() != 0.0 {
+                    return Err(CliError::Usage(format!("--levels must be a whole number, not {k}")));
+                }
+                settings.levels = k as u32;
+            }
+            if let Some(h) = a.number("--coarse-edge")? {
+                settings.coarse_edge = h;
+            }
+            let voronoi = a.flag("--voronoi");
+            a.finish()?;
+            let text = read(&outline_path)?;
+            let outline: crate::topology::outline::Outline =
+                serde_json::from_str(&text).map_err(|e| input(&outline_path, e))?;
+            let plan = if voronoi {
+                crate::topology::voronoi::voronoi(&outline, &outline.columns, &settings)
+            } else {
+                crate::topology::ptq::ptq(&outline, &settings)
+            }
+            .map_err(|e| input(&outline_path, e))?;
+            let s = plan.surface();
+            std::fs::write(&out_path, crate::obj::write_obj(s)).map_err(|source| CliError::File { path: out_path.clone(), source })?;
+            let m = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+            writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
+        }
         Some("help") | Some("--help") | Some("-h") => writeln!(out, "{USAGE}")?,
         Some(other) => return Err(CliError::Usage(format!("unknown command {other:?}"))),
         None => return Err(CliError::Usage("no command given".into())),
     }
     Ok(())
+}
+
+fn read(path: &str) -> Result<String, CliError> {
+    std::fs::read_to_string(path).map_err(|source| CliError::File { path: path.to_string(), source })
+}
+
+fn input(path: &str, e: impl std::fmt::Display) -> CliError {
+    CliError::Input { path: path.to_string(), message: e.to_string() }
+}
+
+/// A tiny argument scanner: options anywhere, one positional, unknown options refused.
+struct Args<'a> {
+    rest: Vec<&'a str>,
+}
+
+impl<'a> Args<'a> {
+    fn new(args: &'a [String]) -> Self {
+        Self { rest: args.iter().map(String::as_str).collect() }
+    }
+    fn flag(&mut self, name: &str) -> bool {
+        let before = self.rest.len();
+        self.rest.retain(|a| *a != name);
+        self.rest.len() != before
+    }
+    fn value(&mut self, name: &str) -> Result<Option<String>, CliError> {
+        match self.rest.iter().position(|a| *a == name) {
+            None => Ok(None),
+            Some(i) if i + 1 < self.rest.len() => {
+                let v = self.rest.remove(i + 1).to_string();
+                self.rest.remove(i);
+                Ok(Some(v))
+            }
+            Some(_) => Err(CliError::Usage(format!("{name} needs a value"))),
+        }
+    }
+    fn number(&mut self, name: &str) -> Result<Option<f64>, CliError> {
+        self.value(name)?
+            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| CliError::Usage(format!("{name} must be a number, not {v:?}"))))
+            .transpose()
+    }
+    fn positional(&mut self, what: &str) -> Result<String, CliError> {
+        match self.rest.iter().position(|a| !a.starts_with("--")) {
+            Some(i) => Ok(self.rest.remove(i).to_string()),
+            None => Err(CliError::Usage(format!("{what} is required"))),
+        }
+    }
+    fn finish(self) -> Result<(), CliError> {
+        match self.rest.first() {
+            None => Ok(()),
+            Some(a) => Err(CliError::Usage(format!("unexpected argument {a:?}"))),
+        }
+    }
 }

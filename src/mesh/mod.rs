@@ -10,6 +10,7 @@
 //! `h -> twin(h).next`, with no special case at the boundary.
 
 mod ids;
+pub mod weld;
 
 pub use ids::{BarId, EdgeId, FaceId, HalfedgeId, StableId, VertexId};
 

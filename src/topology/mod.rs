@@ -1,6 +1,10 @@
 //! Plan topology M_2D (paper, "2D Topology"): meshes in the plane z = 0 that later stages
 //! lift, relax and smooth.
 
+pub mod outline;
+pub mod ptq;
+pub mod voronoi;
+
 use glam::DVec3;
 
 use crate::mesh::{Mesh, MeshError};

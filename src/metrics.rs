@@ -1,0 +1,201 @@
+//! The quality numbers engineers check on a frame (paper, "Structural Considerations"):
+//! valence and odd-valence nodes, angles near 60 degrees, strut-length bins, triangle shape.
+
+use std::collections::BTreeMap;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::mesh::{Mesh, StableId};
+
+/// Summary statistics of a set of numbers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Arithmetic mean.
+    pub mean: f64,
+}
+
+/// Every metric of a triangle mesh, serialisable to JSON for the CLI and the studio.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Number of nodes.
+    pub vertices: usize,
+    /// Number of bars (edges).
+    pub bars: usize,
+    /// Number of triangles.
+    pub faces: usize,
+    /// Number of boundary nodes.
+    pub boundary_vertices: usize,
+    /// Valence -> number of interior nodes with that valence.
+    pub valence_histogram: BTreeMap<usize, usize>,
+    /// Valence -> number of boundary nodes with that valence.
+    pub boundary_valence_histogram: BTreeMap<usize, usize>,
+    /// Interior nodes with an odd valence.
+    pub odd_valence_count: usize,
+    /// Their stable ids (at most the first 1000).
+    pub odd_valence_ids: Vec<StableId>,
+    /// Triangle corner angles, degrees.
+    pub angle_deg: Stats,
+    /// Mean of |angle - 60| over all corners, degrees.
+    pub angle_mean_abs_dev_from_60: f64,
+    /// Bar lengths, m.
+    pub edge_length: Stats,
+    /// Coefficient of variation of bar lengths (standard deviation / mean).
+    pub edge_length_cv: f64,
+    /// The binning tolerance used, m.
+    pub length_bin_tolerance: f64,
+    /// Number of distinct strut lengths after binning at the tolerance.
+    pub length_bins: usize,
+    /// Triangle radius ratio 2 r_in / R_circ (1 for equilateral): minimum.
+    pub radius_ratio_min: f64,
+    /// Triangle radius ratio: mean.
+    pub radius_ratio_mean: f64,
+}
+
+/// The default strut-length binning tolerance: 5 mm.
+pub const DEFAULT_BIN_TOLERANCE: f64 = 0.005;
+
+/// Counts the bins of sorted `lengths` when each bin spans at most `tol` from its shortest
+/// member (greedy from the shortest, which gives the fewest bins of width `tol`).
+///
+/// ```
+/// assert_eq!(spaceframe::metrics::count_bins(&mut vec![1.0, 1.004, 1.006, 2.0], 0.005), 3);
+/// ```
+pub fn count_bins(lengths: &mut [f64], tol: f64) -> usize {
+    lengths.sort_unstable_by(f64::total_cmp);
+    let mut bins = 0;
+    let mut start = f64::NEG_INFINITY;
+    for &l in lengths.iter() {
+        if l > start + tol {
+            bins += 1;
+            start = l;
+        }
+    }
+    bins
+}
+
+/// Computes the metrics of a mesh with its positions; `bin_tol` is the strut-length
+/// binning tolerance in metres.
+pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
+    let mut valence_histogram = BTreeMap::new();
+    let mut boundary_valence_histogram = BTreeMap::new();
+    let mut odd_valence_count = 0;
+    let mut odd_valence_ids = Vec::new();
+    let mut boundary_vertices = 0;
+    for v in mesh.vertices() {
+        let k = mesh.valence(v);
+        if mesh.is_boundary_vertex(v) {
+            boundary_vertices += 1;
+            *boundary_valence_histogram.entry(k).or_insert(0) += 1;
+        } else {
+            *valence_histogram.entry(k).or_insert(0) += 1;
+            if k % 2 == 1 {
+                odd_valence_count += 1;
+                if odd_valence_ids.len() < 1000 {
+                    odd_valence_ids.push(mesh.vertex_uid(v));
+                }
+            }
+        }
+    }
+
+    let mut lengths: Vec<f64> = mesh
+        .edges()
+        .map(|e| {
+            let [a, b] = mesh.edge_vertices(e);
+            positions[a.index()].distance(positions[b.index()])
+        })
+        .collect();
+    let n = lengths.len().max(1) as f64;
+    let mean = lengths.iter().sum::<f64>() / n;
+    let var = lengths.iter().map(|l| (l - mean) * (l - mean)).sum::<f64>() / n;
+    let edge_length = Stats {
+        min: lengths.iter().copied().fold(f64::INFINITY, f64::min),
+        max: lengths.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        mean,
+    };
+    let edge_length_cv = if mean > 0.0 { var.sqrt() / mean } else { 0.0 };
+    let length_bins = count_bins(&mut lengths, bin_tol);
+
+    let (mut amin, mut amax, mut asum, mut adev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0);
+    let (mut rmin, mut rsum) = (f64::INFINITY, 0.0);
+    for f in mesh.faces() {
+        let [a, b, c] = mesh.face_vertices(f).map(|v| positions[v.index()]);
+        for (p, q, r) in [(a, b, c), (b, c, a), (c, a, b)] {
+            let ang = (q - p).angle_between(r - p).to_degrees();
+            amin = amin.min(ang);
+            amax = amax.max(ang);
+            asum += ang;
+            adev += (ang - 60.0).abs();
+        }
+        let rr = radius_ratio(a, b, c);
+        rmin = rmin.min(rr);
+        rsum += rr;
+    }
+    let nf = mesh.face_count().max(1) as f64;
+    Metrics {
+        vertices: mesh.vertex_count(),
+        bars: mesh.edge_count(),
+        faces: mesh.face_count(),
+        boundary_vertices,
+        valence_histogram,
+        boundary_valence_histogram,
+        odd_valence_count,
+        odd_valence_ids,
+        angle_deg: Stats { min: amin, max: amax, mean: asum / (3.0 * nf) },
+        angle_mean_abs_dev_from_60: adev / (3.0 * nf),
+        edge_length,
+        edge_length_cv,
+        length_bin_tolerance: bin_tol,
+        length_bins,
+        radius_ratio_min: rmin,
+        radius_ratio_mean: rsum / nf,
+    }
+}
+
+/// 2 r_in / R_circ of a triangle: 1 when equilateral, 0 when degenerate.
+///
+/// r_in = 2A / (a + b + c) and R = a b c / (4A), so the ratio is 16 A^2 / ((a + b + c) a b c).
+pub fn radius_ratio(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (la, lb, lc) = (b.distance(c), c.distance(a), a.distance(b));
+    let area = 0.5 * (b - a).cross(c - a).length();
+    let denom = (la + lb + lc) * la * lb * lc;
+    if denom > 0.0 {
+        16.0 * area * area / denom
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topology::hex_patch;
+
+    #[test]
+    fn a_regular_equilateral_patch_is_exact() {
+        let s = hex_patch(6, 2.5).unwrap();
+        let m = metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE);
+        assert!((m.angle_deg.min - 60.0).abs() < 1e-9 && (m.angle_deg.max - 60.0).abs() < 1e-9);
+        assert!(m.angle_mean_abs_dev_from_60 < 1e-9);
+        assert!(m.edge_length_cv < 1e-12);
+        assert_eq!(m.length_bins, 1);
+        assert!((m.radius_ratio_min - 1.0).abs() < 1e-12);
+        assert_eq!(m.odd_valence_count, 0);
+        assert_eq!(m.valence_histogram, BTreeMap::from([(6, 91)]));
+        // Boundary: 6 corners of valence 3, the rest of valence 4.
+        assert_eq!(m.boundary_valence_histogram, BTreeMap::from([(3, 6), (4, 30)]));
+        let json = serde_json::to_value(&m).unwrap();
+        assert_eq!(json["bars"], 3 * 6 * 19);
+    }
+
+    #[test]
+    fn radius_ratio_of_a_right_isosceles_triangle() {
+        let r = radius_ratio(DVec3::ZERO, DVec3::X, DVec3::Y);
+        // r_in = (2 - sqrt 2) / 2, R = sqrt 2 / 2: 2 r / R = 2 (sqrt 2 - 1).
+        assert!((r - 2.0 * (2f64.sqrt() - 1.0)).abs() < 1e-12);
+    }
+}

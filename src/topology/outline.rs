@@ -1,0 +1,306 @@
+//! Plan outlines: a closed polyline whose segments may be circular arcs, given by bulges
+//! (DXF convention: bulge = tan(theta / 4), theta the arc's included angle, positive to the
+//! left of the chord direction, 0 for a straight segment).
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// A closed plan outline, counter-clockwise (clockwise input is reversed on validation).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outline {
+    /// Corner points (m), not repeating the first at the end.
+    pub points: Vec<[f64; 2]>,
+    /// One bulge per segment (segment i runs from point i to point i + 1, wrapping);
+    /// missing or empty means all straight.
+    #[serde(default)]
+    pub bulges: Vec<f64>,
+    /// Column (funnel) centres in plan (m); the Voronoi topology centres its cells on them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub columns: Vec<[f64; 2]>,
+}
+
+/// What is wrong with an outline; names the point or segment.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OutlineError {
+    /// Fewer than three points.
+    #[error("an outline needs at least 3 points, got {0}")]
+    TooFewPoints(usize),
+    /// A coordinate is NaN or infinite.
+    #[error("outline point {0} has a non-finite coordinate")]
+    NonFinite(usize),
+    /// A bulge is not finite or makes an arc of 360 degrees or more.
+    #[error("outline bulge {0} must be finite with |bulge| < 1 (an arc under 180 degrees each side), got {1}")]
+    BadBulge(usize, f64),
+    /// The bulge list has the wrong length.
+    #[error("outline has {points} points but {bulges} bulges (give one per segment or none)")]
+    BulgeCount {
+        /// Number of points.
+        points: usize,
+        /// Number of bulges.
+        bulges: usize,
+    },
+    /// Two consecutive points coincide.
+    #[error("outline segment {0} has zero length")]
+    ZeroLength(usize),
+    /// Two segments cross.
+    #[error("outline segments {0} and {1} intersect (the outline must be a simple closed curve)")]
+    SelfIntersection(usize, usize),
+    /// Zero enclosed area.
+    #[error("the outline encloses no area")]
+    ZeroArea,
+}
+
+/// A validated outline with derived per-segment data, ready for sampling.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Boundary {
+    points: Vec<DVec2>,
+    bulges: Vec<f64>,
+}
+
+impl Outline {
+    /// A rectangle `[0, w] x [0, h]`.
+    pub fn rectangle(w: f64, h: f64) -> Self {
+        Self { points: vec![[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]], bulges: vec![], columns: vec![] }
+    }
+
+    /// A disc of radius `r` centred at the origin, as four quarter arcs.
+    pub fn disc(r: f64) -> Self {
+        let b = (std::f64::consts::FRAC_PI_2 / 4.0).tan();
+        Self { points: vec![[r, 0.0], [0.0, r], [-r, 0.0], [0.0, -r]], bulges: vec![b; 4], columns: vec![] }
+    }
+
+    /// Checks the outline and orients it counter-clockwise.
+    pub fn validate(&self) -> Result<Boundary, OutlineError> {
+        let n = self.points.len();
+        if n < 3 {
+            return Err(OutlineError::TooFewPoints(n));
+        }
+        if let Some(i) = self.points.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
+            return Err(OutlineError::NonFinite(i));
+        }
+        let bulges = match self.bulges.len() {
+            0 => vec![0.0; n],
+            m if m == n => self.bulges.clone(),
+            m => return Err(OutlineError::BulgeCount { points: n, bulges: m }),
+        };
+        if let Some(i) = bulges.iter().position(|b| !(b.is_finite() && b.abs() < 1.0)) {
+            return Err(OutlineError::BadBulge(i, bulges[i]));
+        }
+        let points: Vec<DVec2> = self.points.iter().map(|&p| DVec2::from(p)).collect();
+        for i in 0..n {
+            if points[i].distance(points[(i + 1) % n]) < 1e-9 {
+                return Err(OutlineError::ZeroLength(i));
+            }
+        }
+        let mut b = Boundary { points, bulges };
+        // Self-intersection on a fine sampling (arcs included).
+        let per = 16;
+        let poly: Vec<(DVec2, usize)> =
+            (0..n).flat_map(|s| (0..per).map(move |k| (s, k as f64 / per as f64))).map(|(s, t)| (b.point(s, t), s)).collect();
+        let m = poly.len();
+        for i in 0..m {
+            let (a0, a1) = (poly[i].0, poly[(i + 1) % m].0);
+            for j in i + 2..m {
+                if (j + 1) % m == i {
+                    continue;
+                }
+                let (b0, b1) = (poly[j].0, poly[(j + 1) % m].0);
+                if segments_cross(a0, a1, b0, b1) {
+                    return Err(OutlineError::SelfIntersection(poly[i].1, poly[j].1));
+                }
+            }
+        }
+        let area = b.signed_area();
+        if area.abs() < 1e-9 {
+            return Err(OutlineError::ZeroArea);
+        }
+        if area < 0.0 {
+            // Reverse: segment i (p_i -> p_i+1, bulge b_i) becomes p_i+1 -> p_i with -b_i.
+            b.points.reverse();
+            let mut nb: Vec<f64> = b.bulges.iter().map(|x| -x).collect();
+            nb.reverse();
+            nb.rotate_left(1);
+            b.bulges = nb;
+        }
+        Ok(b)
+    }
+}
+
+fn cross(a: DVec2, b: DVec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Proper or touching intersection of two closed segments.
+fn segments_cross(a0: DVec2, a1: DVec2, b0: DVec2, b1: DVec2) -> bool {
+    let d1 = cross(a1 - a0, b0 - a0);
+    let d2 = cross(a1 - a0, b1 - a0);
+    let d3 = cross(b1 - b0, a0 - b0);
+    let d4 = cross(b1 - b0, a1 - b0);
+    (d1 * d2 < 0.0 && d3 * d4 < 0.0)
+        || (d1 == 0.0 && on_segment(a0, a1, b0))
+        || (d2 == 0.0 && on_segment(a0, a1, b1))
+        || (d3 == 0.0 && on_segment(b0, b1, a0))
+        || (d4 == 0.0 && on_segment(b0, b1, a1))
+}
+
+fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {
+    p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
+}
+
+impl Boundary {
+    /// Number of segments.
+    pub fn segment_count(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
+    /// uniform in angle).
+    pub fn point(&self, s: usize, t: f64) -> DVec2 {
+        let n = self.points.len();
+        let (a, b) = (self.points[s % n], self.points[(s + 1) % n]);
+        let bulge = self.bulges[s % n];
+        if bulge == 0.0 {
+            return a.lerp(b, t);
+        }
+        // Arc through a and b with included angle theta = 4 atan(bulge).
+        let theta = 4.0 * bulge.atan();
+        let chord = b - a;
+        let half = 0.5 * chord.length();
+        let radius = half / (0.5 * theta).sin();
+        let mid = 0.5 * (a + b);
+        let left = DVec2::new(-chord.y, chord.x).normalize();
+        // The centre lies on the chord's perpendicular bisector, left of the chord for a
+        // counter-clockwise arc (theta > 0), so the arc itself bulges to the right.
+        let centre = mid + left * (half / (0.5 * theta).tan());
+        let start = (a - centre).to_angle();
+        let ang = start + theta * t;
+        centre + radius.abs() * DVec2::from_angle(ang)
+    }
+
+    /// The point at the global parameter `g` in 0..n (segment `floor(g)`, local `fract(g)`).
+    pub fn point_at(&self, g: f64) -> DVec2 {
+        let n = self.points.len() as f64;
+        let g = g.rem_euclid(n);
+        let s = g.floor();
+        self.point(s as usize, g - s)
+    }
+
+    /// The length of segment `s` (arc length on arcs).
+    pub fn segment_length(&self, s: usize) -> f64 {
+        let n = self.points.len();
+        let chord = self.points[s].distance(self.points[(s + 1) % n]);
+        let bulge = self.bulges[s];
+        if bulge == 0.0 {
+            return chord;
+        }
+        let theta = 4.0 * bulge.atan();
+        (0.5 * chord / (0.5 * theta).sin() * theta).abs()
+    }
+
+    /// Signed area (positive when counter-clockwise), arcs included exactly.
+    pub fn signed_area(&self) -> f64 {
+        let n = self.points.len();
+        let mut area = 0.0;
+        for s in 0..n {
+            let (a, b) = (self.points[s], self.points[(s + 1) % n]);
+            area += 0.5 * cross(a, b);
+            let bulge = self.bulges[s];
+            if bulge != 0.0 {
+                // Circular segment between chord and arc: r^2 (theta - sin theta) / 2, signed.
+                let theta = 4.0 * bulge.atan();
+                let r = 0.5 * a.distance(b) / (0.5 * theta).sin();
+                area += 0.5 * r * r * (theta - theta.sin());
+            }
+        }
+        area
+    }
+
+    /// Samples the boundary with spacing at most `h`: returns points and their global
+    /// parameters, every corner included, counter-clockwise.
+    pub fn sample(&self, h: f64) -> Vec<(DVec2, f64)> {
+        let mut out = Vec::new();
+        for s in 0..self.points.len() {
+            let k = (self.segment_length(s) / h).ceil().max(1.0) as usize;
+            for j in 0..k {
+                let t = j as f64 / k as f64;
+                out.push((self.point(s, t), s as f64 + t));
+            }
+        }
+        out
+    }
+
+    /// The closest point on the boundary to `p`, as (distance, global parameter).
+    pub fn closest(&self, p: DVec2) -> (f64, f64) {
+        let mut best = (f64::INFINITY, 0.0);
+        for s in 0..self.points.len() {
+            let n = self.points.len();
+            let (a, b) = (self.points[s], self.points[(s + 1) % n]);
+            let bulge = self.bulges[s];
+            let t = if bulge == 0.0 {
+                ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0)
+            } else {
+                // Golden-section-free: sample then refine by ternary search on the arc parameter.
+                let (mut lo, mut hi) = (0.0, 1.0);
+                let f = |t: f64| self.point(s, t).distance_squared(p);
+                let mut bt = 0.0;
+                let mut bd = f64::INFINITY;
+                for k in 0..=32 {
+                    let t = k as f64 / 32.0;
+                    if f(t) < bd {
+                        bd = f(t);
+                        bt = t;
+                    }
+                }
+                lo = (bt - 1.0 / 32.0).max(lo);
+                hi = (bt + 1.0 / 32.0).min(hi);
+                for _ in 0..60 {
+                    let (m1, m2) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+                    if f(m1) < f(m2) {
+                        hi = m2;
+                    } else {
+                        lo = m1;
+                    }
+                }
+                0.5 * (lo + hi)
+            };
+            let d = self.point(s, t).distance(p);
+            if d < best.0 {
+                best = (d, s as f64 + t);
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disc_area_and_points_lie_on_the_circle() {
+        let b = Outline::disc(10.0).validate().unwrap();
+        assert!((b.signed_area() - std::f64::consts::PI * 100.0).abs() < 1e-9);
+        for k in 0..40 {
+            let p = b.point_at(k as f64 * 0.1);
+            assert!((p.length() - 10.0).abs() < 1e-9, "{p}");
+        }
+        assert!((b.segment_length(0) - 5.0 * std::f64::consts::PI).abs() < 1e-9);
+        let (d, _) = b.closest(DVec2::new(3.0, 4.0));
+        assert!((d - 5.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn clockwise_is_reversed_and_bad_outlines_are_named() {
+        let cw = Outline { points: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]], bulges: vec![], columns: vec![] };
+        assert!(cw.validate().unwrap().signed_area() > 0.0);
+        let bowtie = Outline { points: vec![[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]], bulges: vec![], columns: vec![] };
+        assert!(matches!(bowtie.validate(), Err(OutlineError::SelfIntersection(_, _))));
+        let nan = Outline { points: vec![[0.0, 0.0], [f64::NAN, 1.0], [1.0, 0.0]], bulges: vec![], columns: vec![] };
+        assert_eq!(nan.validate(), Err(OutlineError::NonFinite(1)));
+        assert_eq!(Outline { points: vec![[0.0, 0.0], [1.0, 0.0]], bulges: vec![], columns: vec![] }.validate(), Err(OutlineError::TooFewPoints(2)));
+        let mut r = Outline::rectangle(2.0, 1.0);
+        r.bulges = vec![0.0, 0.0];
+        assert!(matches!(r.validate(), Err(OutlineError::BulgeCount { .. })));
+    }
+}

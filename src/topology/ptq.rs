@@ -1,0 +1,273 @@
+//! Primal triangle quadrisection (PTQ): a coarse constrained Delaunay triangulation of the
+//! plan outline (spade), then `k` levels of splitting every triangle into four at its edge
+//! midpoints (paper, "2D Topology"). New boundary vertices go on the true outline (on the
+//! arc, not the chord). Interior vertices created by PTQ have valence 6, so odd-valence
+//! vertices exist only where the coarse mesh has them.
+//!
+//! Counts per level: V' = V + E, E' = 2E + 3F, F' = 4F, hence after k levels
+//! F_k = 4^k F, E_k = 2^k E + 3F 2^(k-1) (2^k - 1), V_k = V + (2^k - 1) E + F (4^k - 3 2^k + 2) / 2.
+
+use glam::{DVec2, DVec3};
+use serde::{Deserialize, Serialize};
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use super::outline::{Boundary, Outline, OutlineError};
+use super::Surface;
+use crate::mesh::{FaceId, Mesh, MeshError, StableId, VertexId};
+
+/// Settings of the plan topology.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanSettings {
+    /// Target edge length of the coarse mesh (m).
+    pub coarse_edge: f64,
+    /// Number of PTQ levels k.
+    pub levels: u32,
+    /// Minimum angle the coarse refinement aims for (degrees, at most 30).
+    pub min_angle_deg: f64,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        Self { coarse_edge: 10.0, levels: 2, min_angle_deg: 20.0 }
+    }
+}
+
+/// Why a plan topology cannot be built; names the field or element.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TopologyError {
+    /// The outline is invalid.
+    #[error("outline: {0}")]
+    Outline(#[from] OutlineError),
+    /// The triangulation is not a valid mesh (a bug if it happens).
+    #[error("mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// A setting is out of range.
+    #[error("{field} = {value} is out of range: {why}")]
+    Setting {
+        /// The setting's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The allowed range.
+        why: &'static str,
+    },
+    /// A column centre lies outside the outline.
+    #[error("column {0} at ({1}, {2}) lies outside the outline or within one seed spacing of it")]
+    ColumnOutside(usize, f64, f64),
+    /// spade refused an input point.
+    #[error("triangulation failed: {0}")]
+    Triangulation(String),
+}
+
+/// How one PTQ level relates to the level below: fine vertex `i < coarse_vertices` is coarse
+/// vertex `i`; fine vertex `coarse_vertices + e` is the midpoint of coarse edge `e`, whose
+/// ends are `edge_parents[e]`; fine face `f` lies in coarse face `face_parents[f]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelRecord {
+    /// Vertex count of the coarser level.
+    pub coarse_vertices: usize,
+    /// Coarse edge end vertices, indexed by coarse edge.
+    pub edge_parents: Vec<[VertexId; 2]>,
+    /// Coarse face of each fine face.
+    pub face_parents: Vec<FaceId>,
+}
+
+impl LevelRecord {
+    /// Carries per-vertex values from the coarse level to this one (linear interpolation
+    /// along coarse edges): the prolongation used to solve coarse-to-fine.
+    pub fn prolong<T>(&self, coarse: &[T]) -> Vec<T>
+    where
+        T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f64, Output = T>,
+    {
+        let mut out = Vec::with_capacity(self.coarse_vertices + self.edge_parents.len());
+        out.extend_from_slice(&coarse[..self.coarse_vertices]);
+        out.extend(self.edge_parents.iter().map(|&[a, b]| (coarse[a.index()] + coarse[b.index()]) * 0.5));
+        out
+    }
+}
+
+/// A plan mesh with its boundary parametrisation and subdivision hierarchy.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// Every level, coarsest first; the last is the result.
+    pub levels: Vec<Surface>,
+    /// Records between consecutive levels (`records[i]` maps level i to level i + 1).
+    pub records: Vec<LevelRecord>,
+    /// For each vertex of the finest level: its global outline parameter if on the boundary.
+    pub boundary_param: Vec<Option<f64>>,
+    /// The validated outline.
+    pub boundary: Boundary,
+}
+
+impl Plan {
+    /// The finest level.
+    pub fn surface(&self) -> &Surface {
+        self.levels.last().expect("a plan has at least one level")
+    }
+}
+
+/// Builds the plan topology by PTQ.
+pub fn ptq(outline: &Outline, settings: &PlanSettings) -> Result<Plan, TopologyError> {
+    check_settings(settings)?;
+    let boundary = outline.validate()?;
+    // A regular coarse mesh: a hexagonal lattice of seeds inside (valence 6 away from the
+    // outline), the sampled outline as constraints, then refinement where the two meet.
+    let h = settings.coarse_edge;
+    let seeds = super::voronoi::Region::new(&boundary).hex_lattice(h, 0.6 * h, |_| true);
+    let (coarse, params) = coarse_mesh(&boundary, h, &seeds, Some(settings.min_angle_deg))?;
+    subdivide_levels(coarse, params, boundary, settings.levels)
+}
+
+pub(crate) fn check_settings(s: &PlanSettings) -> Result<(), TopologyError> {
+    if !(s.coarse_edge.is_finite() && s.coarse_edge > 0.0) {
+        return Err(TopologyError::Setting { field: "coarse_edge", value: s.coarse_edge, why: "a positive length" });
+    }
+    if s.levels > 8 {
+        return Err(TopologyError::Setting { field: "levels", value: s.levels as f64, why: "0 to 8" });
+    }
+    if !(s.min_angle_deg >= 0.0 && s.min_angle_deg <= 30.0) {
+        return Err(TopologyError::Setting { field: "min_angle_deg", value: s.min_angle_deg, why: "0 to 30 degrees" });
+    }
+    Ok(())
+}
+
+pub(crate) fn subdivide_levels(
+    coarse: Surface,
+    mut params: Vec<Option<f64>>,
+    boundary: Boundary,
+    levels: u32,
+) -> Result<Plan, TopologyError> {
+    let mut plan_levels = vec![coarse];
+    let mut records = Vec::new();
+    for _ in 0..levels {
+        let (fine, fine_params, record) = subdivide(plan_levels.last().unwrap(), &params, &boundary)?;
+        plan_levels.push(fine);
+        records.push(record);
+        params = fine_params;
+    }
+    Ok(Plan { levels: plan_levels, records, boundary_param: params, boundary })
+}
+
+/// A constrained Delaunay triangulation of the outline sampled at spacing `h`, plus
+/// `seeds` inside, optionally refined to `min_angle` degrees and triangles of about
+/// edge `h`. Returns the surface and each vertex's outline parameter.
+pub(crate) fn coarse_mesh(
+    boundary: &Boundary,
+    h: f64,
+    seeds: &[DVec2],
+    min_angle: Option<f64>,
+) -> Result<(Surface, Vec<Option<f64>>), TopologyError> {
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    let samples = boundary.sample(h);
+    let mut handles = Vec::with_capacity(samples.len());
+    for (p, _) in &samples {
+        handles.push(cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?);
+    }
+    for i in 0..handles.len() {
+        let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
+        if a != b {
+            cdt.add_constraint(a, b);
+        }
+    }
+    for p in seeds {
+        cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?;
+    }
+    let mut outer = std::collections::HashSet::new();
+    let params = spade::RefinementParameters::<f64>::new()
+        .exclude_outer_faces(true)
+        .keep_constraint_edges()
+        .with_angle_limit(spade::AngleLimit::from_deg(min_angle.unwrap_or(0.0)));
+    let params = if min_angle.is_some() {
+        params.with_max_allowed_area(0.5 * 3f64.sqrt() / 4.0 * h * h * 2.0).with_max_additional_vertices(5_000_000)
+    } else {
+        params.with_max_additional_vertices(0)
+    };
+    let result = cdt.refine(params);
+    outer.extend(result.excluded_faces.iter().map(|f| f.index()));
+
+    // Keep inner faces; number vertices in spade's (deterministic) order.
+    let mut new_index = vec![u32::MAX; cdt.num_vertices()];
+    let mut faces = Vec::new();
+    for f in cdt.inner_faces() {
+        if outer.contains(&f.fix().index()) {
+            continue;
+        }
+        faces.push(f.vertices().map(|v| v.fix().index()));
+    }
+    faces.sort_unstable();
+    let mut used: Vec<usize> = faces.iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    let mut positions = Vec::with_capacity(used.len());
+    for (k, &v) in used.iter().enumerate() {
+        new_index[v] = k as u32;
+        let p = cdt.vertex(spade::handles::FixedVertexHandle::from_index(v)).position();
+        positions.push(DVec3::new(p.x, p.y, 0.0));
+    }
+    let mut param_of = vec![None; used.len()];
+    for (handle, (_, g)) in handles.iter().zip(&samples) {
+        let k = new_index[handle.index()];
+        if k != u32::MAX {
+            param_of[k as usize] = Some(*g);
+        }
+    }
+    let tris: Vec<[u32; 3]> = faces.iter().map(|t| t.map(|v| new_index[v])).collect();
+    Ok((Surface::new(positions, &tris)?, param_of))
+}
+
+/// One PTQ level. Old vertices keep their indices and stable ids; the midpoint of edge `e`
+/// becomes vertex `V + e` with a new stable id; boundary midpoints are placed on the outline.
+pub fn subdivide(
+    s: &Surface,
+    params: &[Option<f64>],
+    boundary: &Boundary,
+) -> Result<(Surface, Vec<Option<f64>>, LevelRecord), TopologyError> {
+    let m = &s.mesh;
+    let nv = m.vertex_count();
+    let n_seg = boundary.segment_count() as f64;
+    let mut positions = s.positions.clone();
+    positions.reserve(m.edge_count());
+    let mut fine_params = params.to_vec();
+    let mut edge_parents = Vec::with_capacity(m.edge_count());
+    for e in m.edges() {
+        let [a, b] = m.edge_vertices(e);
+        edge_parents.push([a, b]);
+        let (pa, pb) = (s.positions[a.index()], s.positions[b.index()]);
+        let mut p = 0.5 * (pa + pb);
+        let mut param = None;
+        if m.is_boundary_edge(e) {
+            if let (Some(ga), Some(gb)) = (params[a.index()], params[b.index()]) {
+                let d = (gb - ga).rem_euclid(n_seg);
+                let mid = if d <= 0.5 * n_seg { ga + 0.5 * d } else { gb + 0.5 * (ga - gb).rem_euclid(n_seg) };
+                let mid = mid.rem_euclid(n_seg);
+                let q = boundary.point_at(mid);
+                p = DVec3::new(q.x, q.y, p.z);
+                param = Some(mid);
+            }
+        }
+        positions.push(p);
+        fine_params.push(param);
+    }
+    let mid = |h: crate::mesh::HalfedgeId| (nv + h.edge().index()) as u32;
+    let mut tris = Vec::with_capacity(4 * m.face_count());
+    let mut face_parents = Vec::with_capacity(4 * m.face_count());
+    for f in m.faces() {
+        let [h0, h1, h2] = m.face_halfedges(f);
+        let [a, b, c] = [m.tail(h0).0, m.tail(h1).0, m.tail(h2).0];
+        let (mab, mbc, mca) = (mid(h0), mid(h1), mid(h2));
+        tris.extend([[a, mab, mca], [mab, b, mbc], [mca, mbc, c], [mab, mbc, mca]]);
+        face_parents.extend([f; 4]);
+    }
+    let next_v = m.vertex_uids().iter().map(|u| u.0).max().map_or(0, |x| x + 1);
+    let mut v_uid = m.vertex_uids().to_vec();
+    v_uid.extend((0..m.edge_count() as u64).map(|e| StableId(next_v + e)));
+    let next_f = m.face_uids().iter().map(|u| u.0).max().map_or(0, |x| x + 1);
+    let f_uid = (0..tris.len() as u64).map(|k| StableId(next_f + k)).collect();
+    let mesh = Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid)?;
+    Ok((
+        Surface { mesh, positions },
+        fine_params,
+        LevelRecord { coarse_vertices: nv, edge_parents, face_parents },
+    ))
+}

@@ -1,0 +1,117 @@
+//! Plan topology: PTQ closed forms, valences, Euler characteristic, boundary on the true
+//! outline, stable ids, and the Voronoi alternative.
+
+use spaceframe::mesh::VertexId;
+use spaceframe::metrics::{metrics, DEFAULT_BIN_TOLERANCE};
+use spaceframe::topology::outline::Outline;
+use spaceframe::topology::ptq::{ptq, PlanSettings, TopologyError};
+use spaceframe::topology::voronoi::voronoi;
+
+fn closed_forms(v: i64, e: i64, f: i64, k: u32) -> (i64, i64, i64) {
+    let (p2, p4) = (1i64 << k, 1i64 << (2 * k));
+    let fk = p4 * f;
+    let ek = p2 * e + 3 * f * (p2 / 2) * (p2 - 1) + if k == 0 { 0 } else { 0 };
+    let vk = v + (p2 - 1) * e + f * (p4 - 3 * p2 + 2) / 2;
+    (vk, ek, fk)
+}
+
+fn check_levels(outline: &Outline, coarse_edge: f64) {
+    let plan = ptq(outline, &PlanSettings { coarse_edge, levels: 3, ..Default::default() }).unwrap();
+    let c = &plan.levels[0].mesh;
+    let (v0, e0, f0) = (c.vertex_count() as i64, c.edge_count() as i64, c.face_count() as i64);
+    let coarse_odd: Vec<_> = c.vertices().filter(|&v| !c.is_boundary_vertex(v) && c.valence(v) % 2 == 1).map(|v| c.vertex_uid(v)).collect();
+    for (k, level) in plan.levels.iter().enumerate() {
+        let m = &level.mesh;
+        m.validate().unwrap();
+        let got = (m.vertex_count() as i64, m.edge_count() as i64, m.face_count() as i64);
+        let want = if k == 0 { (v0, e0, f0) } else { closed_forms(v0, e0, f0, k as u32) };
+        assert_eq!(got, want, "level {k}");
+        assert_eq!(m.euler_characteristic(), 1, "a disc-like plan keeps chi = 1 at level {k}");
+    }
+    // Every vertex PTQ created in the interior has valence 6, and odd valence exists only
+    // where the coarse mesh had it.
+    let fine = plan.surface();
+    let m = &fine.mesh;
+    for v in m.vertices().skip(c.vertex_count()) {
+        if !m.is_boundary_vertex(v) {
+            assert_eq!(m.valence(v), 6, "new interior vertex {v}");
+        }
+    }
+    let mut fine_odd = metrics(m, &fine.positions, DEFAULT_BIN_TOLERANCE).odd_valence_ids;
+    fine_odd.sort();
+    let mut coarse_odd = coarse_odd;
+    coarse_odd.sort();
+    assert_eq!(fine_odd, coarse_odd);
+    // Boundary vertices lie on the true outline (arcs, not chords).
+    for (i, g) in plan.boundary_param.iter().enumerate() {
+        if let Some(g) = g {
+            let p = fine.positions[i].truncate();
+            assert!(plan.boundary.point_at(*g).distance(p) < 1e-9);
+            assert!(plan.boundary.closest(p).0 < 1e-6, "vertex {i} is {} off the outline", plan.boundary.closest(p).0);
+        }
+    }
+    assert_eq!(plan.boundary_param.iter().filter(|p| p.is_some()).count(), m.boundary_loops()[0].len());
+}
+
+#[test]
+fn ptq_counts_follow_the_closed_forms_on_a_square() {
+    check_levels(&Outline::rectangle(60.0, 60.0), 12.0);
+}
+
+#[test]
+fn ptq_counts_follow_the_closed_forms_on_a_disc() {
+    check_levels(&Outline::disc(40.0), 10.0);
+}
+
+#[test]
+fn stable_ids_survive_two_levels_and_prolongation_reproduces_midpoints() {
+    let plan = ptq(&Outline::rectangle(40.0, 30.0), &PlanSettings { coarse_edge: 10.0, levels: 2, ..Default::default() }).unwrap();
+    let (c, f) = (&plan.levels[0], &plan.levels[2]);
+    for v in c.mesh.vertices() {
+        assert_eq!(f.mesh.vertex_uid(v), c.mesh.vertex_uid(v));
+        assert_eq!(f.positions[v.index()], c.positions[v.index()]);
+    }
+    let mut uids: Vec<_> = f.mesh.vertex_uids().to_vec();
+    uids.sort();
+    uids.dedup();
+    assert_eq!(uids.len(), f.mesh.vertex_count(), "stable ids are unique");
+    // Interior fine positions are the prolongation of the coarse ones.
+    let prolonged = plan.records[0].prolong(&c.positions);
+    for (i, p) in prolonged.iter().enumerate() {
+        if plan.levels[1].mesh.is_boundary_vertex(VertexId::new(i)) {
+            continue;
+        }
+        assert!((plan.levels[1].positions[i] - *p).length() < 1e-12);
+    }
+}
+
+#[test]
+fn voronoi_topology_rings_columns_and_is_valid() {
+    let outline = Outline::rectangle(120.0, 80.0);
+    let cols = [[40.0, 40.0], [80.0, 40.0]];
+    let plan = voronoi(&outline, &cols, &PlanSettings { coarse_edge: 5.0, levels: 1, ..Default::default() }).unwrap();
+    for level in &plan.levels {
+        level.mesh.validate().unwrap();
+        assert_eq!(level.mesh.euler_characteristic(), 1);
+    }
+    // The column centre is a vertex with its first ring of 6 seeds around it.
+    let c = &plan.levels[0];
+    let centre = c.positions.iter().position(|p| (p.truncate() - glam::DVec2::new(40.0, 40.0)).length() < 1e-9).unwrap();
+    assert_eq!(c.mesh.valence(VertexId::new(centre)), 6);
+    for n in c.mesh.neighbors(VertexId::new(centre)) {
+        assert!((c.positions[n.index()].truncate().distance(glam::DVec2::new(40.0, 40.0)) - 5.0).abs() < 1e-9);
+    }
+    let err = voronoi(&outline, &[[500.0, 0.0]], &PlanSettings::default()).unwrap_err();
+    assert!(matches!(err, TopologyError::ColumnOutside(0, _, _)), "{err}");
+}
+
+#[test]
+fn bad_settings_and_outlines_are_named() {
+    let e = ptq(&Outline::rectangle(1.0, 1.0), &PlanSettings { coarse_edge: -1.0, ..Default::default() }).unwrap_err();
+    assert!(e.to_string().contains("coarse_edge"), "{e}");
+    let e = ptq(&Outline::rectangle(1.0, 1.0), &PlanSettings { levels: 20, ..Default::default() }).unwrap_err();
+    assert!(e.to_string().contains("levels"), "{e}");
+    let bow = Outline { points: vec![[0.0, 0.0], [10.0, 10.0], [10.0, 0.0], [0.0, 10.0]], bulges: vec![], columns: vec![] };
+    let e = ptq(&bow, &PlanSettings::default()).unwrap_err();
+    assert!(e.to_string().contains("intersect"), "{e}");
+}
