@@ -35,6 +35,7 @@ commands:\n  \
   quality metrics of a triangle mesh as JSON (bins at M metres, default 0.005)\n  \
   topology --outline OUTLINE.json --levels K [--coarse-edge H] [--voronoi] --out PLAN.obj\n                  \
   plan mesh by PTQ (or Voronoi seeds around the outline's columns); prints its metrics\n  \
+  bench topology  benchmark JSON (see scripts/bench.sh)\n  \
   demo [RINGS [RISE]]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
@@ -107,6 +108,10 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let m = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
             writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
         }
+        Some("bench") => match args.get(1).map(String::as_str) {
+            Some("topology") => writeln!(out, "{}", crate::bench::topology(5))?,
+            other => return Err(CliError::Usage(format!("bench needs a workload (topology), not {other:?}"))),
+        },
         Some("help") | Some("--help") | Some("-h") => writeln!(out, "{USAGE}")?,
         Some(other) => return Err(CliError::Usage(format!("unknown command {other:?}"))),
         None => return Err(CliError::Usage("no command given".into())),

@@ -7,6 +7,7 @@
 //! from outside (the Web Worker steps them between messages).
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod buffers;
 pub mod cli;
 pub mod colormap;
@@ -14,6 +15,7 @@ pub mod demo;
 pub mod metrics;
 pub mod mesh;
 pub mod obj;
+pub mod relax;
 pub mod render;
 pub mod topology;
 pub mod view;

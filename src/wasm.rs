@@ -56,6 +56,36 @@ pub fn build_test_surface(rings: u32, rise: f64) -> Result<ModelBuffers, JsError
     Ok(ModelBuffers(FlatModel::from_surface(&surface)))
 }
 
+/// Builds a plan mesh from an outline (JSON, as for `spaceframe topology`) by PTQ with
+/// `levels` levels at coarse edge `coarse_edge` (m), or by Voronoi seeds around the
+/// outline's columns when `voronoi` is true.
+#[wasm_bindgen]
+pub fn build_plan(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bool) -> Result<ModelBuffers, JsError> {
+    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, voronoi).map_err(|e| JsError::new(&e))?;
+    Ok(ModelBuffers(FlatModel::from_surface(&surface)))
+}
+
+/// Builds a plan and returns its metrics as JSON.
+#[wasm_bindgen]
+pub fn plan_metrics_json(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bool) -> Result<String, JsError> {
+    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, voronoi).map_err(|e| JsError::new(&e))?;
+    let m = crate::metrics::metrics(&surface.mesh, &surface.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+    serde_json::to_string(&m).map_err(|e| JsError::new(&e.to_string()))
+}
+
+/// Benchmark: builds a PTQ plan and computes its metrics; returns
+/// `[build ms, metrics ms, bars, vertices]` (Date.now resolution, so use large plans).
+#[wasm_bindgen]
+pub fn bench_plan(outline_json: &str, levels: u32, coarse_edge: f64) -> Result<Vec<f64>, JsError> {
+    let now = || js_sys::Date::now();
+    let t0 = now();
+    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, false).map_err(|e| JsError::new(&e))?;
+    let t1 = now();
+    let m = crate::metrics::metrics(&surface.mesh, &surface.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+    let t2 = now();
+    Ok(vec![t1 - t0, t2 - t1, m.bars as f64, m.vertices as f64])
+}
+
 /// The page's renderer handle.
 #[wasm_bindgen]
 pub struct Viewer(Renderer);

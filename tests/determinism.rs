@@ -7,3 +7,12 @@ fn test_surface_checksum_is_the_golden_one() {
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
     assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/test_surface_10_8.checksum").trim());
 }
+
+/// The pier outline of `examples/outline-pier.json` at 2 PTQ levels (spade CDT, lattice
+/// seeds, refinement, arcs): its checksum is also asserted in the wasm worker test.
+#[test]
+fn pier_plan_checksum_is_the_golden_one() {
+    let s = spaceframe::topology::plan_from_json(include_str!("../examples/outline-pier.json"), 2, 12.0, false).unwrap();
+    let flat = spaceframe::buffers::FlatModel::from_surface(&s);
+    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/plan_pier_k2.checksum").trim());
+}

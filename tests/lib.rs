@@ -1,5 +1,7 @@
 //! Native integration tests, compiled as one binary (one module per concern).
 #![cfg(not(target_arch = "wasm32"))]
 
+mod cli;
 mod determinism;
+mod relax;
 mod topology;

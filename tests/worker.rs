@@ -18,3 +18,11 @@ fn worker_builds_a_large_patch() {
     s.mesh.validate().unwrap();
     assert_eq!(s.mesh.edge_count(), 3 * 100 * 301);
 }
+
+#[wasm_bindgen_test]
+fn worker_builds_the_pier_plan_bit_identical_to_native() {
+    let s = spaceframe::topology::plan_from_json(include_str!("../examples/outline-pier.json"), 2, 12.0, false).unwrap();
+    s.mesh.validate().unwrap();
+    let flat = spaceframe::buffers::FlatModel::from_surface(&s);
+    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/plan_pier_k2.checksum").trim());
+}

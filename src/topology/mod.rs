@@ -26,6 +26,20 @@ impl Surface {
     }
 }
 
+/// Parses an outline (JSON) and builds its plan mesh by PTQ, or by Voronoi seeds around its
+/// columns; the entry point shared by the CLI, the worker and the benchmark.
+pub fn plan_from_json(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bool) -> Result<Surface, String> {
+    let outline: outline::Outline = serde_json::from_str(outline_json).map_err(|e| format!("outline: {e}"))?;
+    let settings = ptq::PlanSettings { coarse_edge, levels, ..Default::default() };
+    let plan = if voronoi {
+        voronoi::voronoi(&outline, &outline.columns, &settings)
+    } else {
+        ptq::ptq(&outline, &settings)
+    }
+    .map_err(|e| e.to_string())?;
+    Ok(plan.levels.into_iter().next_back().expect("a plan has at least one level"))
+}
+
 /// A regular hexagonal patch of equilateral triangles with side `edge`, `rings` rings of
 /// triangles around the centre vertex: 3r(r+1)+1 vertices, 6r^2 faces, 3r(3r+1) edges.
 ///

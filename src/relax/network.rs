@@ -1,0 +1,391 @@
+//! The bar-network model and its validation.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// A support: fixes a node in some axes (x, y, z).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Support {
+    /// The node.
+    pub node: u32,
+    /// Which axes are fixed.
+    pub axes: [bool; 3],
+}
+
+/// A soft anchor: a spring of stiffness `stiffness` (N/m) from the node to `target`
+/// (Kangaroo's Anchor goal with a finite strength).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Anchor {
+    /// The node.
+    pub node: u32,
+    /// Target point (m); defaults to the node's start position in files.
+    pub target: [f64; 3],
+    /// Spring stiffness (N/m).
+    pub stiffness: f64,
+}
+
+/// A sliding constraint: the node moves freely on the geometry (closest-point projection
+/// after every step; the velocity keeps only its tangential part).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Constraint {
+    /// The plane through `point` with normal `normal`.
+    Plane {
+        /// A point on the plane.
+        point: [f64; 3],
+        /// Its normal (any length but zero).
+        normal: [f64; 3],
+    },
+    /// An open polyline.
+    Polyline {
+        /// Its points, at least two.
+        points: Vec<[f64; 3]>,
+    },
+    /// A triangle mesh (triangle soup).
+    Mesh {
+        /// Vertex positions.
+        vertices: Vec<[f64; 3]>,
+        /// Triangles as vertex index triples.
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+impl Constraint {
+    /// The closest point of the geometry to `p`.
+    pub fn project(&self, p: DVec3) -> DVec3 {
+        match self {
+            Constraint::Plane { point, normal } => {
+                let n = DVec3::from(*normal).normalize();
+                p - n * (p - DVec3::from(*point)).dot(n)
+            }
+            Constraint::Polyline { points } => points
+                .windows(2)
+                .map(|w| closest_on_segment(p, DVec3::from(w[0]), DVec3::from(w[1])))
+                .min_by(|a, b| a.distance_squared(p).total_cmp(&b.distance_squared(p)))
+                .unwrap_or(p),
+            Constraint::Mesh { vertices, triangles } => triangles
+                .iter()
+                .map(|t| closest_on_triangle(p, t.map(|i| DVec3::from(vertices[i as usize]))))
+                .min_by(|a, b| a.distance_squared(p).total_cmp(&b.distance_squared(p)))
+                .unwrap_or(p),
+        }
+    }
+}
+
+/// Closest point on segment ab.
+pub fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-300)).clamp(0.0, 1.0);
+    a + ab * t
+}
+
+/// Closest point on a triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+pub fn closest_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// Loads per unit area over triangles, recomputed as the form changes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct AreaLoads {
+    /// Triangles carrying the loads (node index triples, counter-clockwise seen from the
+    /// side pressure pushes towards).
+    pub faces: Vec<[u32; 3]>,
+    /// A constant force per area (N/m^2) as a vector, e.g. [0, 0, -1000] for gravity; each
+    /// node receives it over its tributary area (a third of its faces' areas).
+    #[serde(default)]
+    pub gravity: [f64; 3],
+    /// Pressure normal to the surface (N/m^2, positive along the faces' normals): the
+    /// paper's side pressure P_s when applied on the interface faces.
+    #[serde(default)]
+    pub pressure: f64,
+    /// Pressure patches: extra normal pressure (N/m^2) on sets of faces.
+    #[serde(default)]
+    pub patches: Vec<PressurePatch>,
+}
+
+/// Extra normal pressure on a set of faces (the paper's pressure patches).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct PressurePatch {
+    /// Indices into [`AreaLoads::faces`].
+    pub faces: Vec<u32>,
+    /// Pressure (N/m^2).
+    pub pressure: f64,
+}
+
+/// A bar network ready to relax; every per-bar array has one entry per bar.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Network {
+    /// Start positions (m).
+    pub nodes: Vec<DVec3>,
+    /// Bars as node index pairs.
+    pub bars: Vec<[u32; 2]>,
+    /// Rest length L0 per bar (m).
+    pub rest_length: Vec<f64>,
+    /// Axial stiffness k per bar (N/m).
+    pub stiffness: Vec<f64>,
+    /// Force density q per bar (N/m).
+    pub force_density: Vec<f64>,
+    /// Prestress p per bar (N).
+    pub prestress: Vec<f64>,
+    /// Supports.
+    pub supports: Vec<Support>,
+    /// Soft anchors.
+    pub anchors: Vec<Anchor>,
+    /// Sliding constraints: (node, geometry index into `constraint_geometry`).
+    pub sliding: Vec<(u32, u32)>,
+    /// The geometries nodes slide on.
+    pub constraint_geometry: Vec<Constraint>,
+    /// Nodal forces (N), one per node or none.
+    pub loads: Vec<DVec3>,
+    /// Area loads (gravity, pressure, patches).
+    pub area_loads: Option<AreaLoads>,
+}
+
+/// What is wrong with a network; names the field and element.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NetworkError {
+    /// The network has no nodes.
+    #[error("the network has no nodes")]
+    Empty,
+    /// An index is out of range.
+    #[error("{field}[{element}] refers to node {index}, but there are only {count} nodes")]
+    IndexOutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// Element index within the field.
+        element: usize,
+        /// The bad node index.
+        index: u32,
+        /// Node count.
+        count: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{field}[{element}] is not finite")]
+    NonFinite {
+        /// Field name.
+        field: &'static str,
+        /// Element index.
+        element: usize,
+    },
+    /// A bar joins a node to itself.
+    #[error("bars[{bar}] joins node {node} to itself")]
+    SelfBar {
+        /// The bar.
+        bar: usize,
+        /// The node.
+        node: u32,
+    },
+    /// A stiffness-like value is negative.
+    #[error("{field}[{element}] = {value} is negative")]
+    Negative {
+        /// Field name.
+        field: &'static str,
+        /// Element index.
+        element: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A per-element array has the wrong length.
+    #[error("{field} has {got} entries, expected {expected}")]
+    Length {
+        /// Field name.
+        field: &'static str,
+        /// Entries given.
+        got: usize,
+        /// Entries expected.
+        expected: usize,
+    },
+    /// Nothing holds part of the network in place.
+    #[error("node {0} is in a part of the network with no support or anchor (a mechanism)")]
+    Mechanism(u32),
+    /// A constraint geometry is degenerate.
+    #[error("constraint_geometry[{0}] is degenerate: {1}")]
+    BadConstraint(usize, &'static str),
+}
+
+impl Network {
+    /// A network of bars with all properties zero; set what you need.
+    pub fn new(nodes: Vec<DVec3>, bars: Vec<[u32; 2]>) -> Self {
+        let m = bars.len();
+        Self {
+            nodes,
+            bars,
+            rest_length: vec![0.0; m],
+            stiffness: vec![0.0; m],
+            force_density: vec![0.0; m],
+            prestress: vec![0.0; m],
+            ..Default::default()
+        }
+    }
+
+    /// Fixes `node` in all three axes.
+    pub fn fix(&mut self, node: u32) {
+        self.supports.push(Support { node, axes: [true; 3] });
+    }
+
+    /// Checks everything a solve relies on, before any work.
+    pub fn validate(&self) -> Result<(), NetworkError> {
+        let n = self.nodes.len();
+        if n == 0 {
+            return Err(NetworkError::Empty);
+        }
+        if let Some(i) = self.nodes.iter().position(|p| !p.is_finite()) {
+            return Err(NetworkError::NonFinite { field: "nodes", element: i });
+        }
+        let idx = |field: &'static str, element: usize, index: u32| {
+            if index as usize >= n {
+                Err(NetworkError::IndexOutOfRange { field, element, index, count: n })
+            } else {
+                Ok(())
+            }
+        };
+        for (b, &[i, j]) in self.bars.iter().enumerate() {
+            idx("bars", b, i)?;
+            idx("bars", b, j)?;
+            if i == j {
+                return Err(NetworkError::SelfBar { bar: b, node: i });
+            }
+        }
+        let m = self.bars.len();
+        for (field, v, may_be_negative) in [
+            ("rest_length", &self.rest_length, false),
+            ("stiffness", &self.stiffness, false),
+            ("force_density", &self.force_density, false),
+            ("prestress", &self.prestress, true),
+        ] {
+            if v.len() != m {
+                return Err(NetworkError::Length { field, got: v.len(), expected: m });
+            }
+            if let Some(e) = v.iter().position(|x| !x.is_finite()) {
+                return Err(NetworkError::NonFinite { field, element: e });
+            }
+            if !may_be_negative {
+                if let Some(e) = v.iter().position(|&x| x < 0.0) {
+                    return Err(NetworkError::Negative { field, element: e, value: v[e] });
+                }
+            }
+        }
+        for (s, sup) in self.supports.iter().enumerate() {
+            idx("supports", s, sup.node)?;
+        }
+        for (a, anc) in self.anchors.iter().enumerate() {
+            idx("anchors", a, anc.node)?;
+            if !(anc.stiffness.is_finite() && DVec3::from(anc.target).is_finite()) {
+                return Err(NetworkError::NonFinite { field: "anchors", element: a });
+            }
+            if anc.stiffness < 0.0 {
+                return Err(NetworkError::Negative { field: "anchors.stiffness", element: a, value: anc.stiffness });
+            }
+        }
+        for (g, geom) in self.constraint_geometry.iter().enumerate() {
+            let ok = match geom {
+                Constraint::Plane { normal, point } => DVec3::from(*normal).length() > 0.0 && DVec3::from(*point).is_finite(),
+                Constraint::Polyline { points } => points.len() >= 2,
+                Constraint::Mesh { vertices, triangles } => {
+                    !triangles.is_empty() && triangles.iter().flatten().all(|&i| (i as usize) < vertices.len())
+                }
+            };
+            if !ok {
+                return Err(NetworkError::BadConstraint(g, "zero normal, fewer than two points, or bad triangles"));
+            }
+        }
+        for (s, &(node, g)) in self.sliding.iter().enumerate() {
+            idx("sliding", s, node)?;
+            if g as usize >= self.constraint_geometry.len() {
+                return Err(NetworkError::Length { field: "constraint_geometry", got: self.constraint_geometry.len(), expected: g as usize + 1 });
+            }
+        }
+        if !self.loads.is_empty() && self.loads.len() != n {
+            return Err(NetworkError::Length { field: "loads", got: self.loads.len(), expected: n });
+        }
+        if let Some(e) = self.loads.iter().position(|l| !l.is_finite()) {
+            return Err(NetworkError::NonFinite { field: "loads", element: e });
+        }
+        if let Some(al) = &self.area_loads {
+            for (f, t) in al.faces.iter().enumerate() {
+                for &i in t {
+                    idx("area_loads.faces", f, i)?;
+                }
+            }
+            if !(DVec3::from(al.gravity).is_finite() && al.pressure.is_finite()) {
+                return Err(NetworkError::NonFinite { field: "area_loads", element: 0 });
+            }
+            for (p, patch) in al.patches.iter().enumerate() {
+                if let Some(&f) = patch.faces.iter().find(|&&f| f as usize >= al.faces.len()) {
+                    return Err(NetworkError::IndexOutOfRange { field: "area_loads.patches", element: p, index: f, count: al.faces.len() });
+                }
+            }
+        }
+        self.check_supported()
+    }
+
+    /// Every connected part must contain a support axis or an anchor, or it would drift.
+    fn check_supported(&self) -> Result<(), NetworkError> {
+        let n = self.nodes.len();
+        let mut held = vec![false; n];
+        for s in &self.supports {
+            held[s.node as usize] |= s.axes.iter().any(|&a| a);
+        }
+        for a in &self.anchors {
+            held[a.node as usize] |= a.stiffness > 0.0;
+        }
+        for &(node, _) in &self.sliding {
+            held[node as usize] = true;
+        }
+        // Union-find over bars.
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(p: &mut [u32], mut i: u32) -> u32 {
+            while p[i as usize] != i {
+                p[i as usize] = p[p[i as usize] as usize];
+                i = p[i as usize];
+            }
+            i
+        }
+        for &[a, b] in &self.bars {
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb {
+                parent[ra as usize] = rb;
+            }
+        }
+        let mut root_held = vec![false; n];
+        for i in 0..n as u32 {
+            let r = find(&mut parent, i);
+            root_held[r as usize] |= held[i as usize];
+        }
+        for i in 0..n as u32 {
+            let r = find(&mut parent, i);
+            if !root_held[r as usize] {
+                return Err(NetworkError::Mechanism(i));
+            }
+        }
+        Ok(())
+    }
+}

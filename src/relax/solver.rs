@@ -1,0 +1,386 @@
+//! Dynamic relaxation with kinetic damping (Barnes 1999), stepped from outside.
+//!
+//! Leapfrog with unit time step: v(t + 1/2) = d v(t - 1/2) + R(t) / m, x(t + 1) = x(t) +
+//! v(t + 1/2), d = 1 for kinetic damping, d < 1 for viscous damping. Fictitious masses
+//! m_i = (lambda / 2) S_i, S_i the sum over the node's bars of k + q + |T| / L plus its anchor
+//! stiffness: by Gershgorin's theorem the largest eigenvalue of M^-1 K is at most 4 / lambda
+//! (<= 4 when lambda >= 1), the leapfrog stability limit for dt = 1.
+//!
+//! Kinetic damping: when the kinetic energy drops, its peak has just passed; positions go
+//! back to the peak estimate x* = x(t + 1) - 3/2 v(t + 1/2) + R(t) / (2 m) (Barnes 1999,
+//! eq. 12), velocities are reset, and the next step restarts with v(1/2) = R / (2 m).
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::network::{Constraint, Network, NetworkError};
+
+/// Solver settings; defaults suit form finding in metres and newtons.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, Serialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Stop after this many iterations.
+    pub max_iterations: usize,
+    /// Converged when the largest nodal residual is below this (N).
+    pub tolerance: f64,
+    /// Or when the residual norm over the applied-load norm is below this.
+    pub relative_tolerance: f64,
+    /// Kinetic damping (Barnes); false uses viscous damping only.
+    pub kinetic_damping: bool,
+    /// Velocity kept per step: 1 for none (kinetic damping), e.g. 0.98 for viscous.
+    pub viscous_damping: f64,
+    /// lambda in m_i = lambda S_i / 2 (at least 1 for stability).
+    pub mass_factor: f64,
+    /// Recompute area loads every this many iterations (1 = every iteration).
+    pub area_load_every: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 10_000,
+            tolerance: 1e-6,
+            relative_tolerance: 1e-9,
+            kinetic_damping: true,
+            viscous_damping: 1.0,
+            mass_factor: 1.2,
+            area_load_every: 1,
+        }
+    }
+}
+
+/// Why the solver stopped (or that it has not).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Status {
+    /// Still iterating.
+    Running,
+    /// Residual below tolerance.
+    Converged,
+    /// Iteration cap reached.
+    MaxIterations,
+}
+
+/// What the solver reports after each call to [`Relaxation::step`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Progress {
+    /// Iterations done so far.
+    pub iteration: usize,
+    /// Largest nodal residual (N).
+    pub residual: f64,
+    /// Residual norm / applied-load norm.
+    pub relative_residual: f64,
+    /// Kinetic energy after the last step.
+    pub kinetic_energy: f64,
+    /// Kinetic-energy peaks (resets) so far.
+    pub resets: usize,
+    /// Status.
+    pub status: Status,
+}
+
+/// Why relaxation failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RelaxError {
+    /// The network is invalid.
+    #[error("network: {0}")]
+    Network(#[from] NetworkError),
+    /// A setting is out of range.
+    #[error("settings.{0} is out of range: {1}")]
+    Setting(&'static str, &'static str),
+    /// The iteration produced NaN or infinity.
+    #[error("diverged at iteration {iteration}: node {node} has a non-finite residual or position")]
+    Diverged {
+        /// The iteration.
+        iteration: usize,
+        /// The first bad node.
+        node: u32,
+    },
+}
+
+/// A relaxation in progress: owns positions, velocities and scratch buffers; stepped by
+/// the caller (CLI loop or Web Worker) so progress can be shown and the solve cancelled.
+pub struct Relaxation {
+    settings: Settings,
+    x: Vec<DVec3>,
+    v: Vec<DVec3>,
+    r: Vec<DVec3>,
+    inv_mass: Vec<f64>,
+    free: Vec<DVec3>,
+    bar_a: Vec<u32>,
+    bar_b: Vec<u32>,
+    k: Vec<f64>,
+    l0: Vec<f64>,
+    q: Vec<f64>,
+    p: Vec<f64>,
+    tension: Vec<f64>,
+    nodal: Vec<DVec3>,
+    area: Vec<DVec3>,
+    network_area: Option<super::network::AreaLoads>,
+    anchors: Vec<(u32, DVec3, f64)>,
+    sliding: Vec<(u32, u32)>,
+    geometry: Vec<Constraint>,
+    load_norm: f64,
+    iteration: usize,
+    ke_prev: f64,
+    restart: bool,
+    resets: usize,
+    last: Progress,
+}
+
+impl Relaxation {
+    /// Validates the network and prepares the solver at the network's start positions.
+    pub fn new(net: &Network, settings: &Settings) -> Result<Self, RelaxError> {
+        net.validate()?;
+        if !(settings.mass_factor >= 1.0 && settings.mass_factor.is_finite()) {
+            return Err(RelaxError::Setting("mass_factor", "at least 1 (stability)"));
+        }
+        if !(settings.viscous_damping > 0.0 && settings.viscous_damping <= 1.0) {
+            return Err(RelaxError::Setting("viscous_damping", "in (0, 1]"));
+        }
+        if !(settings.tolerance >= 0.0 && settings.relative_tolerance >= 0.0) {
+            return Err(RelaxError::Setting("tolerance", "non-negative"));
+        }
+        let n = net.nodes.len();
+        let mut free = vec![DVec3::ONE; n];
+        for s in &net.supports {
+            let f = &mut free[s.node as usize];
+            for (axis, &fixed) in s.axes.iter().enumerate() {
+                if fixed {
+                    f[axis] = 0.0;
+                }
+            }
+        }
+        let nodal = if net.loads.is_empty() { vec![DVec3::ZERO; n] } else { net.loads.clone() };
+        let mut r = Self {
+            settings: settings.clone(),
+            x: net.nodes.clone(),
+            v: vec![DVec3::ZERO; n],
+            r: vec![DVec3::ZERO; n],
+            inv_mass: vec![0.0; n],
+            free,
+            bar_a: net.bars.iter().map(|b| b[0]).collect(),
+            bar_b: net.bars.iter().map(|b| b[1]).collect(),
+            k: net.stiffness.clone(),
+            l0: net.rest_length.clone(),
+            q: net.force_density.clone(),
+            p: net.prestress.clone(),
+            tension: vec![0.0; net.bars.len()],
+            nodal,
+            area: vec![DVec3::ZERO; if net.area_loads.is_some() { n } else { 0 }],
+            network_area: net.area_loads.clone(),
+            anchors: net.anchors.iter().map(|a| (a.node, DVec3::from(a.target), a.stiffness)).collect(),
+            sliding: net.sliding.clone(),
+            geometry: net.constraint_geometry.clone(),
+            load_norm: 0.0,
+            iteration: 0,
+            ke_prev: 0.0,
+            restart: true,
+            resets: 0,
+            last: Progress { iteration: 0, residual: f64::INFINITY, relative_residual: f64::INFINITY, kinetic_energy: 0.0, resets: 0, status: Status::Running },
+        };
+        for &(node, g) in &r.sliding {
+            r.x[node as usize] = r.geometry[g as usize].project(r.x[node as usize]);
+        }
+        r.update_area_loads();
+        r.forces();
+        r.update_masses();
+        Ok(r)
+    }
+
+    /// Starts from other positions (a previous solution: warm start for what-if edits).
+    pub fn set_positions(&mut self, x: &[DVec3]) -> Result<(), RelaxError> {
+        if x.len() != self.x.len() {
+            return Err(NetworkError::Length { field: "positions", got: x.len(), expected: self.x.len() }.into());
+        }
+        if let Some(i) = x.iter().position(|p| !p.is_finite()) {
+            return Err(NetworkError::NonFinite { field: "positions", element: i }.into());
+        }
+        self.x.copy_from_slice(x);
+        self.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        self.restart = true;
+        self.ke_prev = 0.0;
+        self.last.status = Status::Running;
+        self.update_area_loads();
+        self.forces();
+        self.update_masses();
+        Ok(())
+    }
+
+    /// Current positions.
+    pub fn positions(&self) -> &[DVec3] {
+        &self.x
+    }
+
+    /// Bar tensions (N) at the current positions.
+    pub fn bar_forces(&self) -> &[f64] {
+        &self.tension
+    }
+
+    /// Whether the last step met the tolerance.
+    pub fn is_converged(&self) -> bool {
+        self.last.status == Status::Converged
+    }
+
+    /// The last progress record.
+    pub fn progress(&self) -> Progress {
+        self.last
+    }
+
+    /// Area loads over tributary areas (a third of each face to each corner).
+    fn update_area_loads(&mut self) {
+        let Some(al) = &self.network_area else { return };
+        let g = DVec3::from(al.gravity);
+        self.area.iter_mut().for_each(|a| *a = DVec3::ZERO);
+        let mut extra = vec![0.0; al.faces.len()];
+        for patch in &al.patches {
+            for &f in &patch.faces {
+                extra[f as usize] += patch.pressure;
+            }
+        }
+        for (f, t) in al.faces.iter().enumerate() {
+            let [a, b, c] = t.map(|i| self.x[i as usize]);
+            let cross = (b - a).cross(c - a); // |cross| = 2 area, along the normal
+            let area = 0.5 * cross.length();
+            let force = (g * area + cross * (0.5 * (al.pressure + extra[f]))) / 3.0;
+            for &i in t {
+                self.area[i as usize] += force;
+            }
+        }
+    }
+
+    /// Residuals at the current positions (into `self.r`); returns (max norm, sum of squares).
+    fn forces(&mut self) -> (f64, f64) {
+        let has_area = self.network_area.is_some();
+        let mut load2 = 0.0;
+        for i in 0..self.x.len() {
+            let f = if has_area { self.nodal[i] + self.area[i] } else { self.nodal[i] };
+            load2 += (f * self.free[i]).length_squared();
+            self.r[i] = f;
+        }
+        self.load_norm = load2.sqrt();
+        let (x, r) = (&self.x, &mut self.r);
+        for (e, (&a, &b)) in self.bar_a.iter().zip(&self.bar_b).enumerate() {
+            let d = x[b as usize] - x[a as usize];
+            let len = d.length();
+            let t = self.k[e] * (len - self.l0[e]) + self.q[e] * len + self.p[e];
+            self.tension[e] = t;
+            let f = d * (t / len);
+            r[a as usize] += f;
+            r[b as usize] -= f;
+        }
+        for &(i, target, kappa) in &self.anchors {
+            r[i as usize] += (target - x[i as usize]) * kappa;
+        }
+        let mut max2: f64 = 0.0;
+        let mut sum2 = 0.0;
+        for (ri, fi) in r.iter_mut().zip(&self.free) {
+            *ri *= *fi;
+            let l2 = ri.length_squared();
+            max2 = max2.max(l2);
+            sum2 += l2;
+        }
+        (max2.sqrt(), sum2)
+    }
+
+    /// m_i = lambda S_i / 2 from the current tensions.
+    fn update_masses(&mut self) {
+        let s = &mut self.inv_mass;
+        s.iter_mut().for_each(|m| *m = 0.0);
+        for (e, (&a, &b)) in self.bar_a.iter().zip(&self.bar_b).enumerate() {
+            let len = self.x[b as usize].distance(self.x[a as usize]).max(1e-12);
+            let stiff = self.k[e] + self.q[e] + self.tension[e].abs() / len;
+            s[a as usize] += stiff;
+            s[b as usize] += stiff;
+        }
+        for &(i, _, kappa) in &self.anchors {
+            s[i as usize] += kappa;
+        }
+        let lambda = self.settings.mass_factor;
+        for m in s.iter_mut() {
+            // A node with no stiffness at all (held only by a plane, say) gets unit mass.
+            let mass = 0.5 * lambda * *m;
+            *m = if mass > 0.0 { 1.0 / mass } else { 1.0 };
+        }
+    }
+
+    fn first_bad(&self) -> u32 {
+        (0..self.x.len()).find(|&i| !(self.x[i].is_finite() && self.r[i].is_finite())).unwrap_or(0) as u32
+    }
+
+    /// Runs up to `n` iterations (fewer if it converges) and reports progress.
+    pub fn step(&mut self, n: usize) -> Result<Progress, RelaxError> {
+        let kinetic = self.settings.kinetic_damping;
+        let damp = self.settings.viscous_damping;
+        for _ in 0..n {
+            if self.iteration >= self.settings.max_iterations {
+                self.last.status = Status::MaxIterations;
+                break;
+            }
+            if self.network_area.is_some() && self.iteration % self.settings.area_load_every.max(1) == 0 {
+                self.update_area_loads();
+            }
+            let (max_r, sum2) = self.forces();
+            if !sum2.is_finite() {
+                return Err(RelaxError::Diverged { iteration: self.iteration, node: self.first_bad() });
+            }
+            let rel = if self.load_norm > 0.0 { sum2.sqrt() / self.load_norm } else { f64::INFINITY };
+            self.last = Progress {
+                iteration: self.iteration,
+                residual: max_r,
+                relative_residual: rel,
+                kinetic_energy: self.ke_prev,
+                resets: self.resets,
+                status: Status::Running,
+            };
+            if max_r <= self.settings.tolerance || rel <= self.settings.relative_tolerance {
+                self.last.status = Status::Converged;
+                return Ok(self.last);
+            }
+            // Leapfrog.
+            let mut ke = 0.0;
+            let first = self.restart;
+            for i in 0..self.x.len() {
+                let a = self.r[i] * self.inv_mass[i];
+                let v = if first { a * 0.5 } else { self.v[i] * damp + a };
+                self.v[i] = v;
+                self.x[i] += v;
+                ke += v.length_squared() / self.inv_mass[i];
+            }
+            ke *= 0.5;
+            self.restart = false;
+            self.iteration += 1;
+            if kinetic && ke < self.ke_prev {
+                // Peak passed: back to the peak estimate, reset velocities.
+                for i in 0..self.x.len() {
+                    self.x[i] += -1.5 * self.v[i] + self.r[i] * (0.5 * self.inv_mass[i]);
+                    self.v[i] = DVec3::ZERO;
+                }
+                self.ke_prev = 0.0;
+                self.restart = true;
+                self.resets += 1;
+                // Tensions changed since the start: refresh the masses for stability.
+                self.update_masses();
+            } else {
+                self.ke_prev = ke;
+            }
+            if !self.sliding.is_empty() {
+                for &(node, g) in &self.sliding {
+                    let i = node as usize;
+                    let projected = self.geometry[g as usize].project(self.x[i]);
+                    // Keep only the velocity along the geometry.
+                    let normal = self.x[i] - projected;
+                    if normal.length_squared() > 0.0 {
+                        let nn = normal.normalize();
+                        let vn = self.v[i].dot(nn);
+                        self.v[i] -= nn * vn;
+                    }
+                    self.x[i] = projected;
+                }
+            }
+        }
+        if self.iteration >= self.settings.max_iterations && self.last.status == Status::Running {
+            self.last.status = Status::MaxIterations;
+        }
+        self.last.resets = self.resets;
+        Ok(self.last)
+    }
+}

@@ -1,0 +1,58 @@
+//! The command line as a user runs it (in-process through `cli::run`).
+
+use spaceframe::cli::run;
+
+fn run_ok(args: &[&str]) -> String {
+    let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    let mut out = Vec::new();
+    run(&args, &mut out).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    String::from_utf8(out).unwrap()
+}
+
+fn run_err(args: &[&str]) -> String {
+    let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    run(&args, &mut Vec::new()).unwrap_err().to_string()
+}
+
+#[test]
+fn topology_then_mesh_metrics_round_trip() {
+    let dir = std::env::temp_dir().join(format!("sf-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let outline = dir.join("outline.json");
+    std::fs::write(&outline, r#"{"points": [[0,0],[60,0],[60,40],[0,40]], "bulges": [0, 0.3, 0, 0]}"#).unwrap();
+    let plan = dir.join("plan.obj");
+    let printed = run_ok(&["topology", "--outline", outline.to_str().unwrap(), "--levels", "2", "--coarse-edge", "8", "--out", plan.to_str().unwrap()]);
+    let from_topology: serde_json::Value = serde_json::from_str(&printed).unwrap();
+    let from_file: serde_json::Value = serde_json::from_str(&run_ok(&["mesh-metrics", plan.to_str().unwrap()])).unwrap();
+    assert_eq!(from_topology, from_file, "metrics of the written OBJ equal those printed");
+    assert!(from_file["bars"].as_u64().unwrap() > 1000);
+
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"points": [[0,0],[1,1],[1,0],[0,1]]}"#).unwrap();
+    let e = run_err(&["topology", "--outline", bad.to_str().unwrap(), "--out", plan.to_str().unwrap()]);
+    assert!(e.contains("bad.json") && e.contains("intersect"), "{e}");
+    std::fs::write(&bad, r#"{"points": [[0,0],[1,0],[0,1]], "colour": 3}"#).unwrap();
+    let e = run_err(&["topology", "--outline", bad.to_str().unwrap(), "--out", plan.to_str().unwrap()]);
+    assert!(e.contains("unknown field `colour`"), "{e}");
+    let empty = dir.join("empty.obj");
+    std::fs::write(&empty, "").unwrap();
+    assert!(run_err(&["mesh-metrics", empty.to_str().unwrap()]).contains("no faces"));
+    assert!(run_err(&["mesh-metrics", "/nonexistent.obj"]).contains("/nonexistent.obj"));
+    assert!(run_err(&["frobnicate"]).contains("unknown command"));
+    assert!(run_err(&["mesh-metrics", "x.obj", "--tolerance", "abc"]).contains("--tolerance must be a number"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn welding_repairs_a_face_soup() {
+    // Two triangles with their own copies of the shared edge's vertices.
+    let dir = std::env::temp_dir().join(format!("sf-weld-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let soup = dir.join("soup.obj");
+    std::fs::write(&soup, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 0 0.0000001\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 4 5 6\n").unwrap();
+    let m: serde_json::Value = serde_json::from_str(&run_ok(&["mesh-metrics", soup.to_str().unwrap(), "--weld", "1e-6"])).unwrap();
+    assert_eq!((m["vertices"].as_u64(), m["bars"].as_u64()), (Some(4), Some(5)));
+    let m: serde_json::Value = serde_json::from_str(&run_ok(&["mesh-metrics", soup.to_str().unwrap()])).unwrap();
+    assert_eq!(m["vertices"].as_u64(), Some(6));
+    std::fs::remove_dir_all(&dir).ok();
+}
