@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Benchmarks (not tests). Prints one JSON object: native and wasm figures measured in the
-# same run, and their ratio. Usage: scripts/bench.sh [topology]
+# Benchmarks (not tests). Prints one JSON object: native and wasm (Node) figures measured
+# in the same run, their ratio, and for `relax` COMPAS's dr_numpy and fd_numpy on the same
+# net (a venv with compas_dr and compas_fd is made in target/bench-venv on first use).
+# Usage: scripts/bench.sh [topology|relax]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
@@ -10,4 +12,13 @@ native=$(./target/release/spaceframe bench "$what")
 if [ ! -f pkg/spaceframe_bg.wasm ] || [ -n "$(find src Cargo.toml -newer pkg/spaceframe_bg.wasm -print -quit)" ]; then
   bash scripts/build-wasm.sh >&2
 fi
-node scripts/bench-wasm.mjs "$what" "$native"
+compas=""
+if [ "$what" = relax ]; then
+  venv=target/bench-venv
+  if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv" >&2
+    "$venv/bin/pip" install -q compas_fd==0.5.4 compas_dr==0.3.1 >&2
+  fi
+  compas=$("$venv/bin/python" scripts/bench_compas.py 288)
+fi
+node scripts/bench-wasm.mjs "$what" "$native" $compas

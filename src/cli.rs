@@ -35,7 +35,10 @@ commands:\n  \
   quality metrics of a triangle mesh as JSON (bins at M metres, default 0.005)\n  \
   topology --outline OUTLINE.json --levels K [--coarse-edge H] [--voronoi] --out PLAN.obj\n                  \
   plan mesh by PTQ (or Voronoi seeds around the outline's columns); prints its metrics\n  \
-  bench topology  benchmark JSON (see scripts/bench.sh)\n  \
+  relax NETWORK.json [--out RESULT.json] [--tolerance N] [--max-iterations N]\n                  \
+  form finding by dynamic relaxation (format: README, schema: `schema network`)\n  \
+  schema network|result  JSON Schema of NETWORK.json or RESULT.json\n  \
+  bench topology|relax  benchmark JSON (see scripts/bench.sh)\n  \
   demo [RINGS [RISE]]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
@@ -108,8 +111,55 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let m = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
             writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
         }
+        Some("relax") => {
+            let mut a = Args::new(&args[1..]);
+            let out_path = a.value("--out")?;
+            let mut settings = crate::relax::Settings::default();
+            if let Some(t) = a.number("--tolerance")? {
+                settings.tolerance = t;
+            }
+            if let Some(n) = a.number("--max-iterations")? {
+                settings.max_iterations = n.max(0.0) as usize;
+            }
+            let path = a.positional("NETWORK.json")?;
+            a.finish()?;
+            let text = read(&path)?;
+            let file: crate::relax::NetworkFile = serde_json::from_str(&text).map_err(|e| input(&path, e))?;
+            let net = file.to_network().map_err(|e| input(&path, e))?;
+            let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| input(&path, e))?;
+            let result = crate::relax::NetworkResult {
+                nodes: r.positions().iter().map(|p| p.to_array()).collect(),
+                bar_forces: r.bar_forces().to_vec(),
+                iterations: p.iteration,
+                residual: p.residual,
+                converged: r.is_converged(),
+            };
+            let json = serde_json::to_string_pretty(&result).expect("results serialise");
+            match out_path {
+                Some(o) => {
+                    std::fs::write(&o, json).map_err(|source| CliError::File { path: o.clone(), source })?;
+                    writeln!(out, "{}", serde_json::json!({"iterations": p.iteration, "residual": p.residual, "converged": r.is_converged(), "out": o}))?;
+                }
+                None => writeln!(out, "{json}")?,
+            }
+        }
+        Some("schema") => {
+            let schema = match args.get(1).map(String::as_str) {
+                Some("network") => schemars::schema_for!(crate::relax::NetworkFile),
+                Some("result") => schemars::schema_for!(crate::relax::NetworkResult),
+                other => return Err(CliError::Usage(format!("schema needs network or result, not {other:?}"))),
+            };
+            writeln!(out, "{}", serde_json::to_string_pretty(&schema).expect("schemas serialise"))?;
+        }
         Some("bench") => match args.get(1).map(String::as_str) {
             Some("topology") => writeln!(out, "{}", crate::bench::topology(5))?,
+            Some("relax") => {
+                let cells = match args.get(2) {
+                    Some(c) => c.parse().map_err(|_| CliError::Usage(format!("CELLS must be a whole number, not {c:?}")))?,
+                    None => 288,
+                };
+                writeln!(out, "{}", crate::bench::relax(cells, 200, 20_000))?
+            }
             other => return Err(CliError::Usage(format!("bench needs a workload (topology), not {other:?}"))),
         },
         Some("help") | Some("--help") | Some("-h") => writeln!(out, "{USAGE}")?,

@@ -86,6 +86,40 @@ pub fn bench_plan(outline_json: &str, levels: u32, coarse_edge: f64) -> Result<V
     Ok(vec![t1 - t0, t2 - t1, m.bars as f64, m.vertices as f64])
 }
 
+/// Benchmark handle: the relaxation benchmark's square net (see `bench::square_net`),
+/// stepped from JavaScript so the clock is the engine's own `performance.now()`.
+#[wasm_bindgen]
+pub struct BenchRelax {
+    relaxation: crate::relax::Relaxation,
+    reference: Vec<f64>,
+    cells: usize,
+    bars: usize,
+}
+
+#[wasm_bindgen]
+impl BenchRelax {
+    /// Builds the net with `cells` x `cells` squares.
+    #[wasm_bindgen(constructor)]
+    pub fn new(cells: u32) -> Result<BenchRelax, JsError> {
+        let (net, reference) = crate::bench::square_net(cells.clamp(2, 2000) as usize);
+        let settings = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
+        let relaxation = crate::relax::Relaxation::new(&net, &settings).map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(BenchRelax { relaxation, reference, cells: cells as usize, bars: net.bars.len() })
+    }
+    /// Runs `n` iterations.
+    pub fn step(&mut self, n: u32) -> Result<(), JsError> {
+        self.relaxation.step(n as usize).map(|_| ()).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// Largest deviation from the force-density solution, m.
+    pub fn deviation(&self) -> f64 {
+        crate::bench::max_deviation(self.relaxation.positions(), &self.reference, self.cells)
+    }
+    /// Number of bars.
+    pub fn bars(&self) -> u32 {
+        self.bars as u32
+    }
+}
+
 /// The page's renderer handle.
 #[wasm_bindgen]
 pub struct Viewer(Renderer);

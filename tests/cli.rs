@@ -56,3 +56,29 @@ fn welding_repairs_a_face_soup() {
     assert_eq!(m["vertices"].as_u64(), Some(6));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn relax_writes_the_result_file_and_the_schema_lists_every_key() {
+    let dir = std::env::temp_dir().join(format!("sf-relax-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("result.json");
+    let printed = run_ok(&["relax", concat!(env!("CARGO_MANIFEST_DIR"), "/examples/chain.json"), "--out", out.to_str().unwrap(), "--tolerance", "1e-12"]);
+    assert!(printed.contains("\"converged\":true"), "{printed}");
+    let result: spaceframe::relax::NetworkResult = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    // The chain's closed form: z_i = (P / 2q) i (i - n), P = 1, q = 2, n = 4.
+    for (i, p) in result.nodes.iter().enumerate() {
+        let z = 0.25 * i as f64 * (i as f64 - 4.0);
+        assert!((p[2] - z).abs() < 1e-9, "node {i}");
+    }
+    assert_eq!(result.bar_forces.len(), 4);
+    let schema: serde_json::Value = serde_json::from_str(&run_ok(&["schema", "network"])).unwrap();
+    for key in ["nodes", "bars", "rest_length", "stiffness", "force_density", "fixed", "anchors", "loads"] {
+        assert!(schema["properties"].get(key).is_some(), "schema lacks {key}");
+    }
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"nodes": [[0,0,0],[1,0,0]], "bars": [[0,1]], "stiffness": [1, 2]}"#).unwrap();
+    assert!(run_err(&["relax", bad.to_str().unwrap()]).contains("stiffness has 2 entries, expected 1"));
+    std::fs::write(&bad, r#"{"nodes": [[0,0,0],[1,0,0]], "bars": [[0,1]], "stiffness": 1}"#).unwrap();
+    assert!(run_err(&["relax", bad.to_str().unwrap()]).contains("no support"));
+    std::fs::remove_dir_all(&dir).ok();
+}
