@@ -21,4 +21,4 @@ if [ "$what" = relax ]; then
   fi
   compas=$("$venv/bin/python" scripts/bench_compas.py 288)
 fi
-node scripts/bench-wasm.mjs "$what" "$native" $compas
+node scripts/bench-wasm.mjs "$what" "$native" ${compas:+"$compas"}
