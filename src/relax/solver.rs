@@ -107,11 +107,11 @@ pub struct Relaxation {
     free: Vec<DVec3>,
     bar_a: Vec<u32>,
     bar_b: Vec<u32>,
-    k: Vec<f64>,
-    l0: Vec<f64>,
-    q: Vec<f64>,
-    p: Vec<f64>,
     tension: Vec<f64>,
+    /// k + q per bar.
+    kq: Vec<f64>,
+    /// p - k L0 per bar.
+    c: Vec<f64>,
     nodal: Vec<DVec3>,
     area: Vec<DVec3>,
     network_area: Option<super::network::AreaLoads>,
@@ -159,11 +159,9 @@ impl Relaxation {
             free,
             bar_a: net.bars.iter().map(|b| b[0]).collect(),
             bar_b: net.bars.iter().map(|b| b[1]).collect(),
-            k: net.stiffness.clone(),
-            l0: net.rest_length.clone(),
-            q: net.force_density.clone(),
-            p: net.prestress.clone(),
             tension: vec![0.0; net.bars.len()],
+            kq: net.stiffness.iter().zip(&net.force_density).map(|(k, q)| k + q).collect(),
+            c: (0..net.bars.len()).map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]).collect(),
             nodal,
             area: vec![DVec3::ZERO; if net.area_loads.is_some() { n } else { 0 }],
             network_area: net.area_loads.clone(),
@@ -258,12 +256,15 @@ impl Relaxation {
         }
         self.load_norm = load2.sqrt();
         let (x, r) = (&self.x, &mut self.r);
-        for (e, (&a, &b)) in self.bar_a.iter().zip(&self.bar_b).enumerate() {
+        // T / L = (k + q) + (p - k L0) / L: one division per bar, the bar arrays zipped so
+        // the loop has no index checks on them.
+        let bars = self.bar_a.iter().zip(&self.bar_b).zip(self.kq.iter().zip(&self.c)).zip(self.tension.iter_mut());
+        for (((&a, &b), (&kq, &c)), tension) in bars {
             let d = x[b as usize] - x[a as usize];
             let len = d.length();
-            let t = self.k[e] * (len - self.l0[e]) + self.q[e] * len + self.p[e];
-            self.tension[e] = t;
-            let f = d * (t / len);
+            let t_over_l = kq + c / len;
+            *tension = t_over_l * len;
+            let f = d * t_over_l;
             r[a as usize] += f;
             r[b as usize] -= f;
         }
@@ -287,7 +288,7 @@ impl Relaxation {
         s.iter_mut().for_each(|m| *m = 0.0);
         for (e, (&a, &b)) in self.bar_a.iter().zip(&self.bar_b).enumerate() {
             let len = self.x[b as usize].distance(self.x[a as usize]).max(1e-12);
-            let stiff = self.k[e] + self.q[e] + self.tension[e].abs() / len;
+            let stiff = self.kq[e] + self.tension[e].abs() / len;
             s[a as usize] += stiff;
             s[b as usize] += stiff;
         }
