@@ -115,6 +115,8 @@ pub struct Relaxation {
     nodal: Vec<DVec3>,
     area: Vec<DVec3>,
     network_area: Option<super::network::AreaLoads>,
+    /// Normal pressure per area-load face: the uniform pressure plus its patches.
+    face_pressure: Vec<f64>,
     anchors: Vec<(u32, DVec3, f64)>,
     sliding: Vec<(u32, u32)>,
     geometry: Vec<Constraint>,
@@ -165,6 +167,15 @@ impl Relaxation {
             nodal,
             area: vec![DVec3::ZERO; if net.area_loads.is_some() { n } else { 0 }],
             network_area: net.area_loads.clone(),
+            face_pressure: net.area_loads.as_ref().map_or(Vec::new(), |al| {
+                let mut p = vec![al.pressure; al.faces.len()];
+                for patch in &al.patches {
+                    for &f in &patch.faces {
+                        p[f as usize] += patch.pressure;
+                    }
+                }
+                p
+            }),
             anchors: net.anchors.iter().map(|a| (a.node, DVec3::from(a.target), a.stiffness)).collect(),
             sliding: net.sliding.clone(),
             geometry: net.constraint_geometry.clone(),
@@ -228,17 +239,12 @@ impl Relaxation {
         let Some(al) = &self.network_area else { return };
         let g = DVec3::from(al.gravity);
         self.area.iter_mut().for_each(|a| *a = DVec3::ZERO);
-        let mut extra = vec![0.0; al.faces.len()];
-        for patch in &al.patches {
-            for &f in &patch.faces {
-                extra[f as usize] += patch.pressure;
-            }
-        }
+        let extra = &self.face_pressure;
         for (f, t) in al.faces.iter().enumerate() {
             let [a, b, c] = t.map(|i| self.x[i as usize]);
             let cross = (b - a).cross(c - a); // |cross| = 2 area, along the normal
             let area = 0.5 * cross.length();
-            let force = (g * area + cross * (0.5 * (al.pressure + extra[f]))) / 3.0;
+            let force = (g * area + cross * (0.5 * extra[f])) / 3.0;
             for &i in t {
                 self.area[i as usize] += force;
             }
