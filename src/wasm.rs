@@ -65,14 +65,6 @@ pub fn build_plan(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bo
     Ok(ModelBuffers(FlatModel::from_surface(&surface)))
 }
 
-/// Builds a plan and returns its metrics as JSON.
-#[wasm_bindgen]
-pub fn plan_metrics_json(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bool) -> Result<String, JsError> {
-    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, voronoi).map_err(|e| JsError::new(&e))?;
-    let m = crate::metrics::metrics(&surface.mesh, &surface.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
-    serde_json::to_string(&m).map_err(|e| JsError::new(&e.to_string()))
-}
-
 /// Benchmark: builds a PTQ plan and computes its metrics; returns
 /// `[build ms, metrics ms, bars, vertices]` (Date.now resolution, so use large plans).
 #[wasm_bindgen]

@@ -10,7 +10,7 @@ use spaceframe::topology::voronoi::voronoi;
 fn closed_forms(v: i64, e: i64, f: i64, k: u32) -> (i64, i64, i64) {
     let (p2, p4) = (1i64 << k, 1i64 << (2 * k));
     let fk = p4 * f;
-    let ek = p2 * e + 3 * f * (p2 / 2) * (p2 - 1) + if k == 0 { 0 } else { 0 };
+    let ek = p2 * e + 3 * f * (p2 / 2) * (p2 - 1);
     let vk = v + (p2 - 1) * e + f * (p4 - 3 * p2 + 2) / 2;
     (vk, ek, fk)
 }

@@ -113,7 +113,8 @@ pub struct Relaxation {
     /// p - k L0 per bar.
     c: Vec<f64>,
     nodal: Vec<DVec3>,
-    area: Vec<DVec3>,
+    /// Applied loads at the current form, masked by the supports.
+    external: Vec<DVec3>,
     network_area: Option<super::network::AreaLoads>,
     /// Normal pressure per area-load face: the uniform pressure plus its patches.
     face_pressure: Vec<f64>,
@@ -165,7 +166,7 @@ impl Relaxation {
             kq: net.stiffness.iter().zip(&net.force_density).map(|(k, q)| k + q).collect(),
             c: (0..net.bars.len()).map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]).collect(),
             nodal,
-            area: vec![DVec3::ZERO; if net.area_loads.is_some() { n } else { 0 }],
+            external: vec![DVec3::ZERO; n],
             network_area: net.area_loads.clone(),
             face_pressure: net.area_loads.as_ref().map_or(Vec::new(), |al| {
                 let mut p = vec![al.pressure; al.faces.len()];
@@ -189,7 +190,7 @@ impl Relaxation {
         for &(node, g) in &r.sliding {
             r.x[node as usize] = r.geometry[g as usize].project(r.x[node as usize]);
         }
-        r.update_area_loads();
+        r.update_external();
         r.forces();
         r.update_masses();
         Ok(r)
@@ -208,7 +209,7 @@ impl Relaxation {
         self.restart = true;
         self.ke_prev = 0.0;
         self.last.status = Status::Running;
-        self.update_area_loads();
+        self.update_external();
         self.forces();
         self.update_masses();
         Ok(())
@@ -234,33 +235,32 @@ impl Relaxation {
         self.last
     }
 
-    /// Area loads over tributary areas (a third of each face to each corner).
-    fn update_area_loads(&mut self) {
-        let Some(al) = &self.network_area else { return };
-        let g = DVec3::from(al.gravity);
-        self.area.iter_mut().for_each(|a| *a = DVec3::ZERO);
-        let extra = &self.face_pressure;
-        for (f, t) in al.faces.iter().enumerate() {
-            let [a, b, c] = t.map(|i| self.x[i as usize]);
-            let cross = (b - a).cross(c - a); // |cross| = 2 area, along the normal
-            let area = 0.5 * cross.length();
-            let force = (g * area + cross * (0.5 * extra[f])) / 3.0;
-            for &i in t {
-                self.area[i as usize] += force;
+    /// The applied loads at the current form, masked by the supports: nodal loads plus area
+    /// loads over tributary areas (a third of each face to each corner); and their norm.
+    fn update_external(&mut self) {
+        self.external.copy_from_slice(&self.nodal);
+        if let Some(al) = &self.network_area {
+            let g = DVec3::from(al.gravity);
+            for (t, &pressure) in al.faces.iter().zip(&self.face_pressure) {
+                let [a, b, c] = t.map(|i| self.x[i as usize]);
+                let cross = (b - a).cross(c - a); // |cross| = 2 area, along the normal
+                let force = (g * (0.5 * cross.length()) + cross * (0.5 * pressure)) / 3.0;
+                for &i in t {
+                    self.external[i as usize] += force;
+                }
             }
         }
+        let mut load2 = 0.0;
+        for (e, f) in self.external.iter_mut().zip(&self.free) {
+            *e *= *f;
+            load2 += e.length_squared();
+        }
+        self.load_norm = load2.sqrt();
     }
 
     /// Residuals at the current positions (into `self.r`); returns (max norm, sum of squares).
     fn forces(&mut self) -> (f64, f64) {
-        let has_area = self.network_area.is_some();
-        let mut load2 = 0.0;
-        for i in 0..self.x.len() {
-            let f = if has_area { self.nodal[i] + self.area[i] } else { self.nodal[i] };
-            load2 += (f * self.free[i]).length_squared();
-            self.r[i] = f;
-        }
-        self.load_norm = load2.sqrt();
+        self.r.copy_from_slice(&self.external);
         let (x, r) = (&self.x, &mut self.r);
         // T / L = (k + q) + (p - k L0) / L: one division per bar, the bar arrays zipped so
         // the loop has no index checks on them.
@@ -323,7 +323,7 @@ impl Relaxation {
                 break;
             }
             if self.network_area.is_some() && self.iteration % self.settings.area_load_every.max(1) == 0 {
-                self.update_area_loads();
+                self.update_external();
             }
             let (max_r, sum2) = self.forces();
             if !sum2.is_finite() {

@@ -3,6 +3,7 @@
 
 pub mod outline;
 pub mod ptq;
+mod region;
 pub mod voronoi;
 
 use glam::DVec3;

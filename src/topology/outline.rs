@@ -154,28 +154,36 @@ impl Boundary {
         self.points.len()
     }
 
-    /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
-    /// uniform in angle).
-    pub fn point(&self, s: usize, t: f64) -> DVec2 {
+    /// The circle of arc segment `s`: (centre, radius, start angle, included angle theta),
+    /// `None` for a straight segment. theta = 4 atan(bulge); the centre lies on the chord's
+    /// perpendicular bisector, left of the chord for a counter-clockwise arc (theta > 0),
+    /// so the arc itself bulges to the right.
+    fn arc(&self, s: usize) -> Option<(DVec2, f64, f64, f64)> {
         let n = self.points.len();
-        let (a, b) = (self.points[s % n], self.points[(s + 1) % n]);
         let bulge = self.bulges[s % n];
         if bulge == 0.0 {
-            return a.lerp(b, t);
+            return None;
         }
-        // Arc through a and b with included angle theta = 4 atan(bulge).
+        let (a, b) = (self.points[s % n], self.points[(s + 1) % n]);
         let theta = 4.0 * bulge.atan();
         let chord = b - a;
         let half = 0.5 * chord.length();
-        let radius = half / (0.5 * theta).sin();
-        let mid = 0.5 * (a + b);
         let left = DVec2::new(-chord.y, chord.x).normalize();
-        // The centre lies on the chord's perpendicular bisector, left of the chord for a
-        // counter-clockwise arc (theta > 0), so the arc itself bulges to the right.
-        let centre = mid + left * (half / (0.5 * theta).tan());
-        let start = (a - centre).to_angle();
-        let ang = start + theta * t;
-        centre + radius.abs() * DVec2::from_angle(ang)
+        let centre = 0.5 * (a + b) + left * (half / (0.5 * theta).tan());
+        let radius = (half / (0.5 * theta).sin()).abs();
+        Some((centre, radius, (a - centre).to_angle(), theta))
+    }
+
+    /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
+    /// uniform in angle).
+    pub fn point(&self, s: usize, t: f64) -> DVec2 {
+        match self.arc(s) {
+            None => {
+                let n = self.points.len();
+                self.points[s % n].lerp(self.points[(s + 1) % n], t)
+            }
+            Some((centre, radius, start, theta)) => centre + radius * DVec2::from_angle(start + theta * t),
+        }
     }
 
     /// The point at the global parameter `g` in 0..n (segment `floor(g)`, local `fract(g)`).
@@ -236,33 +244,21 @@ impl Boundary {
         for s in 0..self.points.len() {
             let n = self.points.len();
             let (a, b) = (self.points[s], self.points[(s + 1) % n]);
-            let bulge = self.bulges[s];
-            let t = if bulge == 0.0 {
-                ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0)
-            } else {
-                // Golden-section-free: sample then refine by ternary search on the arc parameter.
-                let (mut lo, mut hi) = (0.0, 1.0);
-                let f = |t: f64| self.point(s, t).distance_squared(p);
-                let mut bt = 0.0;
-                let mut bd = f64::INFINITY;
-                for k in 0..=32 {
-                    let t = k as f64 / 32.0;
-                    if f(t) < bd {
-                        bd = f(t);
-                        bt = t;
-                    }
-                }
-                lo = (bt - 1.0 / 32.0).max(lo);
-                hi = (bt + 1.0 / 32.0).min(hi);
-                for _ in 0..60 {
-                    let (m1, m2) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
-                    if f(m1) < f(m2) {
-                        hi = m2;
+            let t = match self.arc(s) {
+                None => ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0),
+                // The circle's closest point is along the ray from the centre; outside the
+                // arc's angular range the nearer end wins.
+                Some((centre, _, start, theta)) => {
+                    let rel = ((p - centre).to_angle() - start) * theta.signum();
+                    let u = rel.rem_euclid(std::f64::consts::TAU) / theta.abs();
+                    if u <= 1.0 {
+                        u
+                    } else if self.point(s, 0.0).distance_squared(p) <= self.point(s, 1.0).distance_squared(p) {
+                        0.0
                     } else {
-                        lo = m1;
+                        1.0
                     }
                 }
-                0.5 * (lo + hi)
             };
             let d = self.point(s, t).distance(p);
             if d < best.0 {

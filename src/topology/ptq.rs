@@ -114,7 +114,7 @@ pub fn ptq(outline: &Outline, settings: &PlanSettings) -> Result<Plan, TopologyE
     // A regular coarse mesh: a hexagonal lattice of seeds inside (valence 6 away from the
     // outline), the sampled outline as constraints, then refinement where the two meet.
     let h = settings.coarse_edge;
-    let seeds = super::voronoi::Region::new(&boundary).hex_lattice(h, 0.6 * h, |_| true);
+    let seeds = super::region::Region::new(&boundary).hex_lattice(h, 0.6 * h, |_| true);
     let (coarse, params) = coarse_mesh(&boundary, h, &seeds, Some(settings.min_angle_deg))?;
     subdivide_levels(coarse, params, boundary, settings.levels)
 }

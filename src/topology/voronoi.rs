@@ -11,6 +11,7 @@
 use glam::DVec2;
 
 use super::outline::Outline;
+use super::region::Region;
 use super::ptq::{check_settings, coarse_mesh, subdivide_levels, Plan, PlanSettings, TopologyError};
 
 /// Builds the Voronoi-based plan topology around `columns` (plan positions, m).
@@ -55,72 +56,4 @@ pub fn voronoi(outline: &Outline, columns: &[[f64; 2]], settings: &PlanSettings)
     seeds.extend(region.hex_lattice(h, 0.5 * h, |p| cols.iter().zip(&reach).all(|(&c, &r)| p.distance(c) > r + 0.5 * h)));
     let (coarse, params) = coarse_mesh(&boundary, h, &seeds, None)?;
     subdivide_levels(coarse, params, boundary, settings.levels)
-}
-
-/// A plan region sampled once for fast inside and distance queries while seeding.
-pub(crate) struct Region {
-    poly: Vec<DVec2>,
-    lo: DVec2,
-    hi: DVec2,
-}
-
-impl Region {
-    pub(crate) fn new(b: &super::outline::Boundary) -> Self {
-        let poly: Vec<DVec2> = b.sample(b.signed_area().abs().sqrt() / 400.0).into_iter().map(|(p, _)| p).collect();
-        let (lo, hi) = poly.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-        Self { poly, lo, hi }
-    }
-
-    /// Winding-number inside test.
-    pub(crate) fn inside(&self, p: DVec2) -> bool {
-        let mut wn = 0i32;
-        let n = self.poly.len();
-        for i in 0..n {
-            let (a, c) = (self.poly[i], self.poly[(i + 1) % n]);
-            let side = (c.x - a.x) * (p.y - a.y) - (p.x - a.x) * (c.y - a.y);
-            if a.y <= p.y {
-                if c.y > p.y && side > 0.0 {
-                    wn += 1;
-                }
-            } else if c.y <= p.y && side < 0.0 {
-                wn -= 1;
-            }
-        }
-        wn != 0
-    }
-
-    /// Inside and at least `clearance` from the outline.
-    pub(crate) fn clear(&self, p: DVec2, clearance: f64) -> bool {
-        if !self.inside(p) {
-            return false;
-        }
-        let n = self.poly.len();
-        (0..n).all(|i| {
-            let (a, b) = (self.poly[i], self.poly[(i + 1) % n]);
-            let t = ((p - a).dot(b - a) / (b - a).length_squared().max(1e-300)).clamp(0.0, 1.0);
-            a.lerp(b, t).distance_squared(p) >= clearance * clearance
-        })
-    }
-
-    /// Seeds on a hexagonal lattice of spacing `h` (rows along x), `clearance` from the
-    /// outline and accepted by `keep`.
-    pub(crate) fn hex_lattice(&self, h: f64, clearance: f64, keep: impl Fn(DVec2) -> bool) -> Vec<DVec2> {
-        let mut out = Vec::new();
-        let dy = 0.5 * 3f64.sqrt() * h;
-        let rows = ((self.hi.y - self.lo.y) / dy).floor() as usize;
-        // Centre the lattice in the bounding box so symmetric plans get symmetric seeds.
-        let y0 = 0.5 * (self.lo.y + self.hi.y) - 0.5 * rows as f64 * dy;
-        for row in 0..=rows {
-            let y = y0 + row as f64 * dy;
-            let cols = ((self.hi.x - self.lo.x) / h).floor() as usize;
-            let x0 = 0.5 * (self.lo.x + self.hi.x) - 0.5 * cols as f64 * h + if row % 2 == 1 { 0.5 * h } else { 0.0 };
-            for col in 0..=cols {
-                let p = DVec2::new(x0 + col as f64 * h, y);
-                if keep(p) && self.clear(p, clearance) {
-                    out.push(p);
-                }
-            }
-        }
-        out
-    }
 }
