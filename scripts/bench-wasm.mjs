@@ -19,37 +19,50 @@ if (what === 'topology') {
     wasm_over_native: { build: wasm.build_ms / native.build_ms, metrics: wasm.metrics_ms / native.metrics_ms },
   }, null, 2));
 } else if (what === 'relax') {
-  const cells = Math.round(Math.sqrt(native.nodes)) - 1;
-  let b = new BenchRelax(cells);
+  const b = new BenchRelax(native.levels);
+  const span = b.span();
+  const target = 1e-5 * span;
   const iters = 200;
   let t0 = performance.now();
-  b.step(iters);
+  b.single_step(iters);
   const msPerIter = (performance.now() - t0) / iters;
-  b.free();
-  b = new BenchRelax(cells);
+  b.single_reset();
   t0 = performance.now();
-  let done = 0, dev = Infinity;
-  while (done < 20000) {
-    b.step(50);
-    done += 50;
-    dev = b.deviation();
-    if (dev < 1e-5 * cells) break;
+  let dev = b.single_deviation();
+  while (dev >= target && b.single_iterations() < 20000) {
+    b.single_step(50);
+    dev = b.single_deviation();
   }
+  const single = { iterations: b.single_iterations(), ms: performance.now() - t0, max_deviation_over_span: dev / span, reached: dev < target };
+  t0 = performance.now();
+  b.multigrid_start();
+  let mdev = b.multigrid_deviation();
+  while (mdev >= target && b.multigrid_counts()[0] < 200) {
+    b.multigrid_cycle();
+    mdev = b.multigrid_deviation();
+  }
+  const [cycles, fineIterations] = b.multigrid_counts();
+  const multigrid = { cycles, fine_iterations: fineIterations, ms: performance.now() - t0, max_deviation_over_span: mdev / span, reached: mdev < target };
   const wasm = {
     bars: b.bars(), ns_per_bar_iteration: msPerIter * 1e6 / b.bars(), ms_per_iteration: msPerIter,
-    to_equilibrium: { iterations: done, ms: performance.now() - t0, max_deviation_over_span: dev / cells, reached: dev < 1e-5 * cells },
-    engine: `node ${process.version}`,
+    single_level: single, multigrid, engine: `node ${process.version}`,
   };
   const report = {
     benchmark: 'relax', native, wasm,
-    wasm_over_native: { per_iteration: wasm.ms_per_iteration / native.ms_per_iteration, to_equilibrium: wasm.to_equilibrium.ms / native.to_equilibrium.ms },
+    wasm_over_native: {
+      per_iteration: wasm.ms_per_iteration / native.ms_per_iteration,
+      single_level: wasm.single_level.ms / native.single_level.ms,
+      multigrid: wasm.multigrid.ms / native.multigrid.ms,
+    },
+    multigrid_speedup_over_single_level: { native: native.single_level.ms / native.multigrid.ms, wasm: wasm.single_level.ms / wasm.multigrid.ms },
   };
   if (process.argv[4]) {
     const compas = JSON.parse(process.argv[4]);
     report.compas = compas;
     report.ratios_against_compas = {
       dr_numpy_ms_per_iteration_over_wasm: compas.dr_numpy_ms_per_iteration / wasm.ms_per_iteration,
-      fd_numpy_solve_ms_over_wasm_to_equilibrium: compas.fd_numpy_ms / wasm.to_equilibrium.ms,
+      fd_numpy_solve_ms_over_wasm_multigrid: compas.fd_numpy_ms / wasm.multigrid.ms,
+      fd_numpy_solve_ms_over_native_multigrid: compas.fd_numpy_ms / native.multigrid.ms,
     };
   }
   console.log(JSON.stringify(report, null, 2));

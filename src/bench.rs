@@ -38,124 +38,202 @@ pub fn topology(runs: usize) -> serde_json::Value {
     })
 }
 
-/// The relaxation benchmark's net: `cells x cells` squares of side 1 m, triangulated along
-/// one diagonal, boundary fixed, 1 N down at every free node, force density 1 N/m expressed
-/// as stiffness k = 1 with zero rest length. 288 cells give 83,521 nodes and 249,408 bars.
-/// Returns the network and the force-density reference heights (conjugate gradients on
-/// the Laplacian system, solved to 1e-13 relative residual).
-pub fn square_net(cells: usize) -> (crate::relax::Network, Vec<f64>) {
+/// The relaxation benchmark's nets, coarsest first, and the PTQ records between them: a
+/// square of `coarse_cells` cells of side `2^levels` m, each split along one diagonal, then
+/// `levels` PTQ levels, so the finest net has unit cells. 9 cells and 5 levels give the
+/// 289 x 289 net: 83,521 nodes and 249,408 bars. Boundary fixed; at every level stiffness
+/// k = 1 N/m with zero rest length (force density 1) and a load of 1 N/m^2 as nodal loads
+/// (the cell area at that level) pointing down, so every level models the same membrane.
+pub fn square_levels(coarse_cells: usize, levels: u32) -> (Vec<crate::relax::Network>, Vec<crate::topology::ptq::LevelRecord>) {
     use glam::DVec3;
-    let n = cells + 1;
+    let spacing = (1u64 << levels) as f64;
+    let n = coarse_cells + 1;
     let id = |i: usize, j: usize| (i * n + j) as u32;
-    let nodes: Vec<DVec3> = (0..n).flat_map(|i| (0..n).map(move |j| DVec3::new(i as f64, j as f64, 0.0))).collect();
-    let mut bars = Vec::with_capacity(3 * cells * cells + 2 * cells);
-    for i in 0..n {
-        for j in 0..n {
-            if i < cells {
-                bars.push([id(i, j), id(i + 1, j)]);
-            }
-            if j < cells {
-                bars.push([id(i, j), id(i, j + 1)]);
-            }
-            if i < cells && j < cells {
-                bars.push([id(i, j), id(i + 1, j + 1)]);
-            }
+    let positions: Vec<DVec3> =
+        (0..n).flat_map(|i| (0..n).map(move |j| DVec3::new(i as f64 * spacing, j as f64 * spacing, 0.0))).collect();
+    let mut tris = Vec::new();
+    for i in 0..coarse_cells {
+        for j in 0..coarse_cells {
+            tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
         }
     }
-    let m = bars.len();
-    let mut net = crate::relax::Network::new(nodes, bars);
-    net.stiffness = vec![1.0; m];
-    let boundary = |k: usize| {
-        let (i, j) = (k / n, k % n);
-        i == 0 || j == 0 || i == cells || j == cells
-    };
-    net.loads = (0..n * n).map(|k| if boundary(k) { DVec3::ZERO } else { DVec3::new(0.0, 0.0, -1.0) }).collect();
-    for k in 0..n * n {
-        if boundary(k) {
-            net.fix(k as u32);
-        }
+    let side = coarse_cells as f64 * spacing;
+    let boundary = crate::topology::outline::Outline::rectangle(side, side).validate().expect("a square is a valid outline");
+    let mut surface = crate::topology::Surface::new(positions, &tris).expect("a triangulated grid is a valid mesh");
+    let mut params = vec![None; surface.positions.len()];
+    let mut surfaces = vec![surface.clone()];
+    let mut records = Vec::new();
+    for _ in 0..levels {
+        let (fine, fine_params, rec) = crate::topology::ptq::subdivide(&surface, &params, &boundary).expect("PTQ of a valid mesh");
+        surfaces.push(fine.clone());
+        records.push(rec);
+        surface = fine;
+        params = fine_params;
     }
-    // Reference: sum_j (z_j - z_i) = 1 at free nodes (q = 1), z = 0 on the boundary; the
-    // planar x, y stay put by symmetry. Solve A z = b with A the graph Laplacian (SPD).
-    let mut adj = vec![Vec::new(); n * n];
-    for &[a, b] in &net.bars {
-        adj[a as usize].push(b as usize);
-        adj[b as usize].push(a as usize);
-    }
-    let free: Vec<bool> = (0..n * n).map(|k| !boundary(k)).collect();
-    let apply = |z: &[f64], out: &mut [f64]| {
-        for i in 0..z.len() {
-            out[i] = if free[i] { adj[i].iter().map(|&j| z[i] - if free[j] { z[j] } else { 0.0 }).sum() } else { 0.0 };
-        }
-    };
-    let b: Vec<f64> = (0..n * n).map(|k| if free[k] { -1.0 } else { 0.0 }).collect();
-    let mut z = vec![0.0; n * n];
-    let mut r = b.clone();
-    let mut p = r.clone();
-    let mut ap = vec![0.0; n * n];
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let b2 = dot(&b, &b);
-    let mut rr = b2;
-    for _ in 0..100_000 {
-        if rr <= 1e-26 * b2 {
-            break;
-        }
-        apply(&p, &mut ap);
-        let alpha = rr / dot(&p, &ap);
-        for i in 0..z.len() {
-            z[i] += alpha * p[i];
-            r[i] -= alpha * ap[i];
-        }
-        let rr_new = dot(&r, &r);
-        for i in 0..p.len() {
-            p[i] = r[i] + rr_new / rr * p[i];
-        }
-        rr = rr_new;
-    }
-    // A z = b with A = -Laplacian means sum_j (z_i - z_j) = -1, i.e. the net sags.
-    (net, z)
-}
-
-/// Largest |z - reference| over the nodes (and |x, y| drift), m.
-pub fn max_deviation(x: &[glam::DVec3], reference: &[f64], cells: usize) -> f64 {
-    let n = cells + 1;
-    x.iter()
+    let nets = surfaces
+        .iter()
         .enumerate()
-        .map(|(k, p)| {
-            let (i, j) = ((k / n) as f64, (k % n) as f64);
-            (p.z - reference[k]).abs().max((p.x - i).abs()).max((p.y - j).abs())
+        .map(|(level, s)| {
+            let h = spacing / (1u64 << level) as f64;
+            let mut net = crate::relax::Network::new(s.positions.clone(), s.mesh.edge_list());
+            net.stiffness = vec![1.0; net.bars.len()];
+            net.loads = s
+                .mesh
+                .vertices()
+                .map(|v| if s.mesh.is_boundary_vertex(v) { DVec3::ZERO } else { DVec3::new(0.0, 0.0, -h * h) })
+                .collect();
+            for v in s.mesh.vertices() {
+                if s.mesh.is_boundary_vertex(v) {
+                    net.fix(v.index() as u32);
+                }
+            }
+            net
         })
-        .fold(0.0, f64::max)
+        .collect();
+    (nets, records)
 }
 
-/// Native relaxation benchmark: ns per bar-iteration over `iters` iterations, then the
-/// time and iterations until the deviation from the force-density solution is below
-/// 1e-5 of the span (checked every 50 iterations, up to `cap` iterations).
-pub fn relax(cells: usize, iters: usize, cap: usize) -> serde_json::Value {
-    let (net, reference) = square_net(cells);
-    let settings = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
-    let mut r = crate::relax::Relaxation::new(&net, &settings).expect("the benchmark net is valid");
+/// The force-density solution of a network with zero rest lengths and prestress (bar force
+/// (k + q) L), by conjugate gradients on each coordinate's linear system
+/// sum_j q_ij (x_j - x_i) + p_i = 0 at free nodes (Schek 1974), to 1e-13 relative residual.
+/// Fully fixed nodes stay put; partial supports are not supported here.
+pub fn force_density_solution(net: &crate::relax::Network) -> Vec<glam::DVec3> {
+    let n = net.nodes.len();
+    let mut fixed = vec![false; n];
+    for s in &net.supports {
+        fixed[s.node as usize] = true;
+    }
+    let q: Vec<f64> = net.stiffness.iter().zip(&net.force_density).map(|(k, q)| k + q).collect();
+    let mut out = net.nodes.clone();
+    for axis in 0..3 {
+        // A x = b on free nodes: A = weighted Laplacian, b = load + fixed neighbours' pull.
+        let mut b = vec![0.0; n];
+        for i in 0..n {
+            if !fixed[i] {
+                b[i] = net.loads.get(i).map_or(0.0, |l| l[axis]);
+            }
+        }
+        for (e, &[i, j]) in net.bars.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            if !fixed[i] && fixed[j] {
+                b[i] += q[e] * net.nodes[j][axis];
+            }
+            if !fixed[j] && fixed[i] {
+                b[j] += q[e] * net.nodes[i][axis];
+            }
+        }
+        let apply = |x: &[f64], out: &mut [f64]| {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            for (e, &[i, j]) in net.bars.iter().enumerate() {
+                let (i, j) = (i as usize, j as usize);
+                if !fixed[i] {
+                    out[i] += q[e] * (x[i] - if fixed[j] { 0.0 } else { x[j] });
+                }
+                if !fixed[j] {
+                    out[j] += q[e] * (x[j] - if fixed[i] { 0.0 } else { x[i] });
+                }
+            }
+        };
+        let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
+        let mut x: Vec<f64> = (0..n).map(|i| if fixed[i] { 0.0 } else { net.nodes[i][axis] }).collect();
+        let mut ax = vec![0.0; n];
+        apply(&x, &mut ax);
+        let mut r: Vec<f64> = (0..n).map(|i| b[i] - ax[i]).collect();
+        let mut p = r.clone();
+        let b2 = dot(&b, &b).max(1e-300);
+        let mut rr = dot(&r, &r);
+        for _ in 0..10 * n + 100 {
+            if rr <= 1e-26 * b2 {
+                break;
+            }
+            apply(&p, &mut ax);
+            let alpha = rr / dot(&p, &ax);
+            for i in 0..n {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * ax[i];
+            }
+            let rr_new = dot(&r, &r);
+            let beta = rr_new / rr;
+            for i in 0..n {
+                p[i] = r[i] + beta * p[i];
+            }
+            rr = rr_new;
+        }
+        for i in 0..n {
+            if !fixed[i] {
+                out[i][axis] = x[i];
+            }
+        }
+    }
+    out
+}
+
+/// Largest distance between two sets of positions, m.
+pub fn max_deviation(x: &[glam::DVec3], reference: &[glam::DVec3]) -> f64 {
+    x.iter().zip(reference).map(|(p, r)| p.distance(*r)).fold(0.0, f64::max)
+}
+
+/// Settings of the benchmark's coarse levels: relaxed to 1e-8 of the load norm.
+pub fn coarse_settings() -> crate::relax::Settings {
+    crate::relax::Settings { max_iterations: 20_000, tolerance: 0.0, relative_tolerance: 1e-8, ..Default::default() }
+}
+
+/// Native relaxation benchmark on the 289 x 289 net (9 coarse cells, 5 levels):
+/// - ns per bar-iteration over `iters` fine iterations;
+/// - single level: iterations and time until the deviation from the force-density solution
+///   is below 1e-5 of the span (checked every 50 iterations, up to `cap`);
+/// - coarse to fine: the same, after relaxing the coarse levels (their time included).
+pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serde_json::Value {
+    let (nets, records) = square_levels(coarse_cells, levels);
+    let fine = nets.last().expect("at least one level");
+    let reference = force_density_solution(fine);
+    let span = fine.nodes.iter().map(|p| p.x).fold(0.0, f64::max);
+    let unbounded = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
+    let mut r = crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
     let t0 = Instant::now();
     r.step(iters).expect("no divergence");
     let per_iter = t0.elapsed().as_secs_f64() / iters as f64;
-    let bars = net.bars.len();
-    let mut r = crate::relax::Relaxation::new(&net, &settings).expect("the benchmark net is valid");
-    let span = cells as f64;
-    let t0 = Instant::now();
-    let mut done = 0;
-    let mut dev = f64::INFINITY;
-    while done < cap {
-        r.step(50).expect("no divergence");
-        done += 50;
-        dev = max_deviation(r.positions(), &reference, cells);
-        if dev < 1e-5 * span {
-            break;
+    let bars = fine.bars.len();
+
+    let until = |r: &mut crate::relax::Relaxation| {
+        let mut dev = max_deviation(r.positions(), &reference);
+        while dev >= 1e-5 * span && r.iterations() < cap {
+            r.step(50).expect("no divergence");
+            dev = max_deviation(r.positions(), &reference);
         }
+        dev
+    };
+    let t0 = Instant::now();
+    let mut single = crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
+    let dev_single = until(&mut single);
+    let ms_single = t0.elapsed().as_secs_f64() * 1e3;
+
+    let t0 = Instant::now();
+    let fine_start = crate::relax::Settings { max_iterations: 0, ..unbounded.clone() };
+    let mut lv = crate::relax::relax_levels(&nets, &records, &coarse_settings(), &fine_start).expect("the benchmark nets are valid");
+    let coarse_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let coarse_iterations: Vec<usize> = lv.per_level[..lv.per_level.len() - 1].iter().map(|p| p.iteration).collect();
+    lv.relaxation.set_max_iterations(usize::MAX);
+    let dev_c2f = until(&mut lv.relaxation);
+    let ms_c2f = t0.elapsed().as_secs_f64() * 1e3;
+    let t0 = Instant::now();
+    let mg_settings = crate::relax::MultigridSettings::default();
+    let mut mg = crate::relax::Multigrid::new(&nets, &records, &coarse_settings(), &unbounded, &mg_settings).expect("the benchmark nets are valid");
+    let mut dev_mg = max_deviation(mg.finest().positions(), &reference);
+    while dev_mg >= 1e-5 * span && mg.cycles() < 200 {
+        mg.cycle().expect("no divergence");
+        dev_mg = max_deviation(mg.finest().positions(), &reference);
     }
+    let ms_mg = t0.elapsed().as_secs_f64() * 1e3;
     serde_json::json!({
-        "nodes": net.nodes.len(), "bars": bars,
+        "multigrid": {"cycles": mg.cycles(), "fine_iterations": mg.finest().iterations(), "ms": ms_mg, "settings": mg_settings,
+                      "max_deviation_over_span": dev_mg / span, "reached": dev_mg < 1e-5 * span},
+        "nodes": fine.nodes.len(), "bars": bars, "coarse_cells": coarse_cells, "levels": levels,
         "ns_per_bar_iteration": per_iter * 1e9 / bars as f64,
         "ms_per_iteration": per_iter * 1e3,
-        "to_equilibrium": {"iterations": done, "ms": t0.elapsed().as_secs_f64() * 1e3, "max_deviation_over_span": dev / span, "reached": dev < 1e-5 * span},
+        "single_level": {"iterations": single.iterations(), "ms": ms_single, "max_deviation_over_span": dev_single / span, "reached": dev_single < 1e-5 * span},
+        "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms, "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,
+                           "max_deviation_over_span": dev_c2f / span, "reached": dev_c2f < 1e-5 * span},
     })
 }

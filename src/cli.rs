@@ -38,7 +38,7 @@ commands:\n  \
   relax NETWORK.json [--out RESULT.json] [--tolerance N] [--max-iterations N]\n                  \
   form finding by dynamic relaxation (format: README, schema: `schema network`)\n  \
   schema network|result  JSON Schema of NETWORK.json or RESULT.json\n  \
-  bench topology|relax  benchmark JSON (see scripts/bench.sh)\n  \
+  bench topology|relax [LEVELS]  benchmark JSON (see scripts/bench.sh)\n  \
   demo [RINGS [RISE]]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
@@ -154,11 +154,11 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         Some("bench") => match args.get(1).map(String::as_str) {
             Some("topology") => writeln!(out, "{}", crate::bench::topology(5))?,
             Some("relax") => {
-                let cells = match args.get(2) {
-                    Some(c) => c.parse().map_err(|_| CliError::Usage(format!("CELLS must be a whole number, not {c:?}")))?,
-                    None => 288,
+                let levels = match args.get(2) {
+                    Some(c) => c.parse().ok().filter(|&l: &u32| l <= 8).ok_or_else(|| CliError::Usage(format!("LEVELS must be 0 to 8, not {c:?}")))?,
+                    None => 5,
                 };
-                writeln!(out, "{}", crate::bench::relax(cells, 200, 20_000))?
+                writeln!(out, "{}", crate::bench::relax(9, levels, 200, 20_000))?
             }
             other => return Err(CliError::Usage(format!("bench needs a workload (topology), not {other:?}"))),
         },

@@ -78,37 +78,77 @@ pub fn bench_plan(outline_json: &str, levels: u32, coarse_edge: f64) -> Result<V
     Ok(vec![t1 - t0, t2 - t1, m.bars as f64, m.vertices as f64])
 }
 
-/// Benchmark handle: the relaxation benchmark's square net (see `bench::square_net`),
+/// Benchmark handle for the relaxation benchmark's nets (see `bench::square_levels`),
 /// stepped from JavaScript so the clock is the engine's own `performance.now()`.
 #[wasm_bindgen]
 pub struct BenchRelax {
-    relaxation: crate::relax::Relaxation,
-    reference: Vec<f64>,
-    cells: usize,
-    bars: usize,
+    nets: Vec<crate::relax::Network>,
+    records: Vec<crate::topology::ptq::LevelRecord>,
+    reference: Vec<glam::DVec3>,
+    single: crate::relax::Relaxation,
+    multigrid: Option<crate::relax::Multigrid>,
+}
+
+fn unbounded() -> crate::relax::Settings {
+    crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() }
 }
 
 #[wasm_bindgen]
 impl BenchRelax {
-    /// Builds the net with `cells` x `cells` squares.
+    /// Builds the nets: 9 coarse cells and `levels` PTQ levels (5 gives 289 x 289).
     #[wasm_bindgen(constructor)]
-    pub fn new(cells: u32) -> Result<BenchRelax, JsError> {
-        let (net, reference) = crate::bench::square_net(cells.clamp(2, 2000) as usize);
-        let settings = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
-        let relaxation = crate::relax::Relaxation::new(&net, &settings).map_err(|e| JsError::new(&e.to_string()))?;
-        Ok(BenchRelax { relaxation, reference, cells: cells as usize, bars: net.bars.len() })
+    pub fn new(levels: u32) -> Result<BenchRelax, JsError> {
+        let (nets, records) = crate::bench::square_levels(9, levels.min(7));
+        let fine = nets.last().ok_or_else(|| JsError::new("no levels"))?;
+        let reference = crate::bench::force_density_solution(fine);
+        let single = crate::relax::Relaxation::new(fine, &unbounded()).map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(BenchRelax { nets, records, reference, single, multigrid: None })
     }
-    /// Runs `n` iterations.
-    pub fn step(&mut self, n: u32) -> Result<(), JsError> {
-        self.relaxation.step(n as usize).map(|_| ()).map_err(|e| JsError::new(&e.to_string()))
-    }
-    /// Largest deviation from the force-density solution, m.
-    pub fn deviation(&self) -> f64 {
-        crate::bench::max_deviation(self.relaxation.positions(), &self.reference, self.cells)
-    }
-    /// Number of bars.
+    /// Number of bars of the finest net.
     pub fn bars(&self) -> u32 {
-        self.bars as u32
+        self.nets.last().map_or(0, |n| n.bars.len()) as u32
+    }
+    /// The span (m).
+    pub fn span(&self) -> f64 {
+        self.nets.last().map_or(0.0, |n| n.nodes.iter().map(|p| p.x).fold(0.0, f64::max))
+    }
+    /// Restarts the single-level solver.
+    pub fn single_reset(&mut self) -> Result<(), JsError> {
+        let fine = self.nets.last().ok_or_else(|| JsError::new("no levels"))?;
+        self.single = crate::relax::Relaxation::new(fine, &unbounded()).map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(())
+    }
+    /// Runs `n` single-level iterations.
+    pub fn single_step(&mut self, n: u32) -> Result<(), JsError> {
+        self.single.step(n as usize).map(|_| ()).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// Single-level iterations so far.
+    pub fn single_iterations(&self) -> u32 {
+        self.single.iterations() as u32
+    }
+    /// Single-level deviation from the force-density solution (m).
+    pub fn single_deviation(&self) -> f64 {
+        crate::bench::max_deviation(self.single.positions(), &self.reference)
+    }
+    /// Starts multigrid (runs nested iteration).
+    pub fn multigrid_start(&mut self) -> Result<(), JsError> {
+        let mg = crate::relax::Multigrid::new(&self.nets, &self.records, &crate::bench::coarse_settings(), &unbounded(), &Default::default())
+            .map_err(|e| JsError::new(&e.to_string()))?;
+        self.multigrid = Some(mg);
+        Ok(())
+    }
+    /// One V-cycle.
+    pub fn multigrid_cycle(&mut self) -> Result<(), JsError> {
+        let mg = self.multigrid.as_mut().ok_or_else(|| JsError::new("call multigrid_start first"))?;
+        mg.cycle().map(|_| ()).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// Multigrid deviation from the force-density solution (m), infinite before the start.
+    pub fn multigrid_deviation(&self) -> f64 {
+        self.multigrid.as_ref().map_or(f64::INFINITY, |mg| crate::bench::max_deviation(mg.finest().positions(), &self.reference))
+    }
+    /// [cycles, fine iterations] of multigrid.
+    pub fn multigrid_counts(&self) -> Vec<u32> {
+        self.multigrid.as_ref().map_or(vec![0, 0], |mg| vec![mg.cycles() as u32, mg.finest().iterations() as u32])
     }
 }
 

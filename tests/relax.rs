@@ -199,3 +199,40 @@ fn bad_networks_are_refused_before_solving() {
     n.nodes.push(DVec3::Z); // a loose node
     assert_eq!(err(n), NetworkError::Mechanism(3));
 }
+
+#[test]
+fn coarse_to_fine_and_multigrid_reach_the_force_density_solution_faster() {
+    use spaceframe::bench::{coarse_settings, force_density_solution, max_deviation, square_levels};
+    use spaceframe::relax::{relax_levels, Multigrid, MultigridSettings, Relaxation};
+    // 6 coarse cells, 3 PTQ levels: a 49 x 49 net.
+    let (nets, records) = square_levels(6, 3);
+    let fine = nets.last().unwrap();
+    let reference = force_density_solution(fine);
+    let span = 48.0;
+    let target = 1e-7 * span;
+    let open = Settings { max_iterations: 1_000_000, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
+    let until = |r: &mut Relaxation| {
+        while max_deviation(r.positions(), &reference) >= target {
+            r.step(10).unwrap();
+            assert!(r.iterations() < 100_000, "no convergence");
+        }
+        r.iterations()
+    };
+    let single = until(&mut Relaxation::new(fine, &open).unwrap());
+    let mut lv = relax_levels(&nets, &records, &coarse_settings(), &Settings { max_iterations: 0, ..open.clone() }).unwrap();
+    lv.relaxation.set_max_iterations(1_000_000);
+    let nested = until(&mut lv.relaxation);
+    let tight_coarse = Settings { relative_tolerance: 1e-10, ..coarse_settings() };
+    let mut mg = Multigrid::new(&nets, &records, &tight_coarse, &open, &MultigridSettings::default()).unwrap();
+    while max_deviation(mg.finest().positions(), &reference) >= target {
+        mg.cycle().unwrap();
+        assert!(mg.cycles() < 50, "multigrid does not converge");
+    }
+    let multigrid = mg.finest().iterations();
+    assert!(nested < single, "nested iteration {nested} vs single level {single}");
+    assert!(multigrid * 5 < single, "multigrid {multigrid} fine iterations vs single level {single}");
+    // Supports never move.
+    for s in &fine.supports {
+        assert_eq!(mg.finest().positions()[s.node as usize], fine.nodes[s.node as usize]);
+    }
+}

@@ -8,10 +8,12 @@
 //! force-density method of Schek (1974), whose linear solution the solver must reproduce.
 
 mod file;
+mod levels;
 mod network;
 mod solver;
 
 pub use file::{NetworkFile, NetworkResult, PerBar};
+pub use levels::{relax_levels, LevelsResult, Multigrid, MultigridSettings};
 pub use network::{Anchor, AreaLoads, Constraint, Network, NetworkError, Support};
 pub use solver::{Progress, Relaxation, RelaxError, Settings, Status};
 

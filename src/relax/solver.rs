@@ -115,6 +115,8 @@ pub struct Relaxation {
     nodal: Vec<DVec3>,
     /// Applied loads at the current form, masked by the supports.
     external: Vec<DVec3>,
+    /// Extra nodal loads set from outside (the coarse-level correction of multigrid).
+    extra: Vec<DVec3>,
     network_area: Option<super::network::AreaLoads>,
     /// Normal pressure per area-load face: the uniform pressure plus its patches.
     face_pressure: Vec<f64>,
@@ -167,6 +169,7 @@ impl Relaxation {
             c: (0..net.bars.len()).map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]).collect(),
             nodal,
             external: vec![DVec3::ZERO; n],
+            extra: Vec::new(),
             network_area: net.area_loads.clone(),
             face_pressure: net.area_loads.as_ref().map_or(Vec::new(), |al| {
                 let mut p = vec![al.pressure; al.faces.len()];
@@ -205,6 +208,9 @@ impl Relaxation {
             return Err(NetworkError::NonFinite { field: "positions", element: i }.into());
         }
         self.x.copy_from_slice(x);
+        for &(node, g) in &self.sliding {
+            self.x[node as usize] = self.geometry[g as usize].project(self.x[node as usize]);
+        }
         self.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
         self.restart = true;
         self.ke_prev = 0.0;
@@ -213,6 +219,49 @@ impl Relaxation {
         self.forces();
         self.update_masses();
         Ok(())
+    }
+
+    /// Changes the iteration cap (counted from the start of this relaxation), so a caller
+    /// can keep stepping after a cap was reached.
+    pub fn set_max_iterations(&mut self, n: usize) {
+        self.settings.max_iterations = n;
+        if self.last.status == Status::MaxIterations && self.iteration < n {
+            self.last.status = Status::Running;
+        }
+    }
+
+    /// Adds extra nodal loads (N) to the applied loads, replacing earlier extra loads; an
+    /// empty slice removes them. Used by multigrid for the coarse-level correction.
+    pub fn set_extra_loads(&mut self, extra: &[DVec3]) -> Result<(), RelaxError> {
+        if !extra.is_empty() && extra.len() != self.x.len() {
+            return Err(NetworkError::Length { field: "extra loads", got: extra.len(), expected: self.x.len() }.into());
+        }
+        self.extra.clear();
+        self.extra.extend_from_slice(extra);
+        self.update_external();
+        Ok(())
+    }
+
+    /// The residual (applied loads plus bar and anchor forces, zero on supported axes) at
+    /// the current positions.
+    pub fn residual(&mut self) -> &[DVec3] {
+        if self.network_area.is_some() {
+            self.update_external();
+        }
+        self.forces();
+        &self.r
+    }
+
+    /// Zeroes the supported axes of a per-node vector (corrections must not move supports).
+    pub fn mask_supported(&self, v: &mut [DVec3]) {
+        for (x, f) in v.iter_mut().zip(&self.free) {
+            *x *= *f;
+        }
+    }
+
+    /// Iterations done so far.
+    pub fn iterations(&self) -> usize {
+        self.iteration
     }
 
     /// Current positions.
@@ -239,6 +288,9 @@ impl Relaxation {
     /// loads over tributary areas (a third of each face to each corner); and their norm.
     fn update_external(&mut self) {
         self.external.copy_from_slice(&self.nodal);
+        for (e, x) in self.external.iter_mut().zip(&self.extra) {
+            *e += *x;
+        }
         if let Some(al) = &self.network_area {
             let g = DVec3::from(al.gravity);
             for (t, &pressure) in al.faces.iter().zip(&self.face_pressure) {
