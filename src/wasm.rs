@@ -78,6 +78,44 @@ pub fn bench_plan(outline_json: &str, levels: u32, coarse_edge: f64) -> Result<V
     Ok(vec![t1 - t0, t2 - t1, m.bars as f64, m.vertices as f64])
 }
 
+/// A relaxation the worker steps between messages: build it from NETWORK.json text (and
+/// optional settings JSON), call `step(n)` until `is_converged()`, read `positions()`.
+#[wasm_bindgen]
+pub struct Relaxer(crate::relax::Relaxation);
+
+#[wasm_bindgen]
+impl Relaxer {
+    /// Parses and validates the network; errors name the field and element.
+    #[wasm_bindgen(constructor)]
+    pub fn new(network_json: &str, settings_json: Option<String>) -> Result<Relaxer, JsError> {
+        let file: crate::relax::NetworkFile = serde_json::from_str(network_json).map_err(|e| JsError::new(&format!("network: {e}")))?;
+        let net = file.to_network().map_err(|e| JsError::new(&format!("network: {e}")))?;
+        let settings: crate::relax::Settings = match settings_json {
+            Some(s) => serde_json::from_str(&s).map_err(|e| JsError::new(&format!("settings: {e}")))?,
+            None => Default::default(),
+        };
+        crate::relax::Relaxation::new(&net, &settings).map(Relaxer).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// Runs up to `n` iterations; returns the progress record (iteration, residual,
+    /// relative_residual, kinetic_energy, resets, elapsed_ms, status).
+    pub fn step(&mut self, n: u32) -> Result<JsValue, JsError> {
+        let p = self.0.step(n as usize).map_err(|e| JsError::new(&e.to_string()))?;
+        serde_wasm_bindgen::to_value(&p).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// Positions as x, y, z per node (f64).
+    pub fn positions(&self) -> Vec<f64> {
+        self.0.positions().iter().flat_map(|p| p.to_array()).collect()
+    }
+    /// Bar forces (N).
+    pub fn bar_forces(&self) -> Vec<f64> {
+        self.0.bar_forces().to_vec()
+    }
+    /// Whether the tolerance was met.
+    pub fn is_converged(&self) -> bool {
+        self.0.is_converged()
+    }
+}
+
 /// Benchmark handle for the relaxation benchmark's nets (see `bench::square_levels`),
 /// stepped from JavaScript so the clock is the engine's own `performance.now()`.
 #[wasm_bindgen]

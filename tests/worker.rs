@@ -26,3 +26,21 @@ fn worker_builds_the_pier_plan_bit_identical_to_native() {
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
     assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/plan_pier_k2.checksum").trim());
 }
+
+#[wasm_bindgen_test]
+fn worker_relaxes_the_chain_step_by_step() {
+    let settings = Some(r#"{"tolerance": 1e-12}"#.to_string());
+    let mut r = spaceframe::wasm::Relaxer::new(include_str!("../examples/chain.json"), settings).map_err(|_| "network").unwrap();
+    let mut calls = 0;
+    while !r.is_converged() {
+        r.step(20).map_err(|_| "step").unwrap();
+        calls += 1;
+        assert!(calls < 1000, "no convergence");
+    }
+    let x = r.positions();
+    for i in 0..5 {
+        let z = 0.25 * i as f64 * (i as f64 - 4.0);
+        assert!((x[3 * i + 2] - z).abs() < 1e-9, "node {i}: {}", x[3 * i + 2]);
+    }
+    assert!(spaceframe::wasm::Relaxer::new(r#"{"nodes": [[0,0,0]], "bars": [[0,0]]}"#, None).is_err());
+}

@@ -73,6 +73,8 @@ pub struct Progress {
     pub kinetic_energy: f64,
     /// Kinetic-energy peaks (resets) so far.
     pub resets: usize,
+    /// Wall time since the relaxation was created (ms; `web_time`, so also in a browser).
+    pub elapsed_ms: f64,
     /// Status.
     pub status: Status,
 }
@@ -129,6 +131,7 @@ pub struct Relaxation {
     restart: bool,
     resets: usize,
     last: Progress,
+    started: web_time::Instant,
 }
 
 impl Relaxation {
@@ -188,7 +191,8 @@ impl Relaxation {
             ke_prev: 0.0,
             restart: true,
             resets: 0,
-            last: Progress { iteration: 0, residual: f64::INFINITY, relative_residual: f64::INFINITY, kinetic_energy: 0.0, resets: 0, status: Status::Running },
+            last: Progress { iteration: 0, residual: f64::INFINITY, relative_residual: f64::INFINITY, kinetic_energy: 0.0, resets: 0, elapsed_ms: 0.0, status: Status::Running },
+            started: web_time::Instant::now(),
         };
         for &(node, g) in &r.sliding {
             r.x[node as usize] = r.geometry[g as usize].project(r.x[node as usize]);
@@ -388,6 +392,7 @@ impl Relaxation {
                 relative_residual: rel,
                 kinetic_energy: self.ke_prev,
                 resets: self.resets,
+                elapsed_ms: self.started.elapsed().as_secs_f64() * 1e3,
                 status: Status::Running,
             };
             if max_r <= self.settings.tolerance || rel <= self.settings.relative_tolerance {
@@ -440,6 +445,7 @@ impl Relaxation {
             self.last.status = Status::MaxIterations;
         }
         self.last.resets = self.resets;
+        self.last.elapsed_ms = self.started.elapsed().as_secs_f64() * 1e3;
         Ok(self.last)
     }
 }
