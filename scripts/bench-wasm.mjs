@@ -23,6 +23,7 @@ if (what === 'topology') {
   const span = b.span();
   const target = 1e-5 * span;
   const iters = 200;
+  b.single_step(50); // warm-up: lets the engine tier up, as the native run warms its caches
   let t0 = performance.now();
   b.single_step(iters);
   const msPerIter = (performance.now() - t0) / iters;

@@ -180,7 +180,7 @@ pub fn coarse_settings() -> crate::relax::Settings {
 }
 
 /// Native relaxation benchmark on the 289 x 289 net (9 coarse cells, 5 levels):
-/// - ns per bar-iteration over `iters` fine iterations;
+/// - ns per bar-iteration over `iters` fine iterations after 50 warm-up iterations;
 /// - single level: iterations and time until the deviation from the force-density solution
 ///   is below 1e-5 of the span (checked every 50 iterations, up to `cap`);
 /// - coarse to fine: the same, after relaxing the coarse levels (their time included).
@@ -191,6 +191,7 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     let span = fine.nodes.iter().map(|p| p.x).fold(0.0, f64::max);
     let unbounded = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
     let mut r = crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
+    r.step(50).expect("no divergence"); // warm-up, as for the JIT in wasm
     let t0 = Instant::now();
     r.step(iters).expect("no divergence");
     let per_iter = t0.elapsed().as_secs_f64() / iters as f64;

@@ -4,4 +4,5 @@
 mod cli;
 mod determinism;
 mod relax;
+mod smooth;
 mod topology;

@@ -1,0 +1,72 @@
+//! Small geometric queries shared by the solvers: closest points on segments and triangles,
+//! circumcentres.
+
+use glam::DVec3;
+
+/// Closest point on segment ab.
+pub fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-300)).clamp(0.0, 1.0);
+    a + ab * t
+}
+
+/// Closest point on a triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+pub fn closest_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// The circumcentre of a triangle in 3D (in its plane); `None` when degenerate.
+///
+/// c = a + ((|ac|^2 (ab x ac) x ab + |ab|^2 ac x (ab x ac)) / (2 |ab x ac|^2)).
+pub fn circumcentre(a: DVec3, b: DVec3, c: DVec3) -> Option<DVec3> {
+    let (ab, ac) = (b - a, c - a);
+    let n = ab.cross(ac);
+    let n2 = n.length_squared();
+    if n2 <= 1e-300 {
+        return None;
+    }
+    Some(a + (n.cross(ab) * ac.length_squared() + ac.cross(n) * ab.length_squared()) / (2.0 * n2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circumcentre_is_equidistant() {
+        let (a, b, c) = (DVec3::new(0.0, 0.0, 1.0), DVec3::new(3.0, 0.5, 1.0), DVec3::new(1.0, 2.0, 2.0));
+        let o = circumcentre(a, b, c).unwrap();
+        assert!((o.distance(a) - o.distance(b)).abs() < 1e-12 && (o.distance(a) - o.distance(c)).abs() < 1e-12);
+        assert!((o - a).dot((b - a).cross(c - a)).abs() < 1e-12, "in the plane");
+        assert!(circumcentre(a, a, c).is_none());
+        assert_eq!(closest_on_triangle(DVec3::new(0.2, 0.2, 5.0), [DVec3::ZERO, DVec3::X, DVec3::Y]), DVec3::new(0.2, 0.2, 0.0));
+    }
+}

@@ -1,0 +1,416 @@
+//! Step 8 of the paper: redistribute the nodes on the already fixed form so element sizes
+//! are even and odd-valence nodes do not show, by modified Optimal Delaunay Triangulation
+//! smoothing (Chen and Xu 2004, "Optimal Delaunay triangulations", J. Comput. Math. 22(2);
+//! Chen 2007), with Laplacian smoothing for comparison.
+//!
+//! ODT moves each vertex towards the area-weighted mean of its incident triangles'
+//! circumcentres, m = sum |t| c_t / sum |t|, by v* = v + gamma (m - v) (the paper's
+//! pseudo-code). Laplacian uses the mean of the one-ring instead, which pulls nodes towards
+//! low-valence vertices and away from high-valence ones (the valence sensitivity the paper
+//! reports). Topology is never changed: the frame's valences are a design decision.
+//!
+//! On a curved surface the move is taken in the tangent plane and the vertex is then
+//! projected onto the reference form (the surface before smoothing, an R*-tree of its
+//! triangles), so the shape does not drift. Vertices on a constraint curve slide along it;
+//! fixed vertices stay; axis locks zero components of the move.
+//!
+//! The sweep is Gauss-Seidel (vertices updated in place, in index order, so the result is
+//! deterministic): the inversion guard then checks the exact new triangles, and a move that
+//! would flip or collapse one is halved up to four times, then refused.
+
+use glam::DVec3;
+use rstar::{PointDistance, RTree, RTreeObject, AABB};
+use serde::{Deserialize, Serialize};
+
+use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle};
+use crate::mesh::{Mesh, VertexId};
+
+/// The smoothing rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Optimal Delaunay triangulation: area-weighted mean of incident circumcentres.
+    Odt,
+    /// Uniform Laplacian: mean of the one-ring.
+    Laplacian,
+}
+
+/// Smoothing settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SmoothSettings {
+    /// The rule.
+    pub method: Method,
+    /// Fraction gamma of the move applied per sweep (0, 1].
+    pub gamma: f64,
+    /// Stop when the largest move of a sweep is below this (m).
+    pub tolerance: f64,
+    /// Sweep cap.
+    pub max_iterations: usize,
+}
+
+impl Default for SmoothSettings {
+    fn default() -> Self {
+        Self { method: Method::Odt, gamma: 0.5, tolerance: 1e-6, max_iterations: 100 }
+    }
+}
+
+/// How a vertex may move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Along the reference surface.
+    Free,
+    /// Not at all.
+    Fixed,
+    /// Along constraint curve `curve` (index into [`Constraints::curves`]).
+    Curve(u32),
+}
+
+/// Per-vertex constraints (paper, steps 1-2 of its pseudo-code).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraints {
+    /// How each vertex moves.
+    pub kind: Vec<Kind>,
+    /// Per-vertex x, y, z movement locks.
+    pub locks: Vec<[bool; 3]>,
+    /// Constraint curves (open polylines; repeat the first point to close one).
+    pub curves: Vec<Vec<DVec3>>,
+}
+
+impl Constraints {
+    /// Everything free.
+    pub fn free(n: usize) -> Self {
+        Self { kind: vec![Kind::Free; n], locks: vec![[false; 3]; n], curves: Vec::new() }
+    }
+
+    /// The default for a surface with boundary: boundary vertices slide along their own
+    /// boundary loop (as a closed polyline), corners sharper than `corner_deg` (turning
+    /// angle) are fixed; or, with `fix_boundary`, every boundary vertex is fixed.
+    pub fn boundary(mesh: &Mesh, positions: &[DVec3], fix_boundary: bool, corner_deg: f64) -> Self {
+        let mut c = Self::free(mesh.vertex_count());
+        for lp in mesh.boundary_loops() {
+            if fix_boundary {
+                for v in lp {
+                    c.kind[v.index()] = Kind::Fixed;
+                }
+                continue;
+            }
+            let curve = c.curves.len() as u32;
+            let mut pts: Vec<DVec3> = lp.iter().map(|v| positions[v.index()]).collect();
+            pts.push(pts[0]);
+            c.curves.push(pts);
+            let n = lp.len();
+            for (k, v) in lp.iter().enumerate() {
+                let (prev, here, next) = (positions[lp[(k + n - 1) % n].index()], positions[v.index()], positions[lp[(k + 1) % n].index()]);
+                let turn = (here - prev).angle_between(next - here).to_degrees();
+                c.kind[v.index()] = if turn > corner_deg { Kind::Fixed } else { Kind::Curve(curve) };
+            }
+        }
+        c
+    }
+
+    /// Assigns constraints by proximity to constraint geometry: vertices within `tol` of a
+    /// point are fixed, within `tol` of a curve slide on it (paper, step 1).
+    pub fn by_proximity(positions: &[DVec3], points: &[DVec3], curves: Vec<Vec<DVec3>>, tol: f64) -> Self {
+        let mut c = Self::free(positions.len());
+        for (i, p) in positions.iter().enumerate() {
+            if points.iter().any(|q| q.distance(*p) <= tol) {
+                c.kind[i] = Kind::Fixed;
+            } else if let Some(k) = curves.iter().position(|cv| cv.windows(2).any(|w| closest_on_segment(*p, w[0], w[1]).distance(*p) <= tol)) {
+                c.kind[i] = Kind::Curve(k as u32);
+            }
+        }
+        c.curves = curves;
+        c
+    }
+}
+
+/// Why smoothing cannot start.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SmoothError {
+    /// Sizes disagree.
+    #[error("{field} has {got} entries, expected {expected}")]
+    Length {
+        /// Field.
+        field: &'static str,
+        /// Given.
+        got: usize,
+        /// Expected.
+        expected: usize,
+    },
+    /// A setting is out of range.
+    #[error("{0} is out of range: {1}")]
+    Setting(&'static str, &'static str),
+    /// A curve constraint refers to a missing or degenerate curve.
+    #[error("vertex {vertex} slides on curve {curve}, which is missing or has fewer than two points")]
+    BadCurve {
+        /// The vertex.
+        vertex: usize,
+        /// The curve.
+        curve: u32,
+    },
+    /// A position is NaN or infinite.
+    #[error("vertex {0} has a non-finite position")]
+    NonFinite(usize),
+}
+
+/// Progress of one sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SmoothProgress {
+    /// Sweeps done.
+    pub iteration: usize,
+    /// Largest move of the last sweep (m).
+    pub max_move: f64,
+    /// Mean move of the last sweep (m).
+    pub mean_move: f64,
+    /// Moves shortened or refused by the inversion guard in the last sweep.
+    pub guarded: usize,
+    /// Whether the largest move fell below the tolerance.
+    pub converged: bool,
+}
+
+#[derive(Clone, Copy)]
+struct RefTriangle([DVec3; 3]);
+
+impl RTreeObject for RefTriangle {
+    type Envelope = AABB<[f64; 3]>;
+    fn envelope(&self) -> Self::Envelope {
+        let [a, b, c] = self.0;
+        AABB::from_corners(a.min(b).min(c).to_array(), a.max(b).max(c).to_array())
+    }
+}
+
+impl PointDistance for RefTriangle {
+    fn distance_2(&self, p: &[f64; 3]) -> f64 {
+        let q = DVec3::from(*p);
+        closest_on_triangle(q, self.0).distance_squared(q)
+    }
+}
+
+/// The reference form vertices are projected back onto.
+pub struct ReferenceSurface {
+    tree: RTree<RefTriangle>,
+}
+
+impl ReferenceSurface {
+    /// Indexes the triangles of a mesh at the given positions.
+    pub fn new(mesh: &Mesh, positions: &[DVec3]) -> Self {
+        let tris = mesh.faces().map(|f| RefTriangle(mesh.face_vertices(f).map(|v| positions[v.index()]))).collect();
+        Self { tree: RTree::bulk_load(tris) }
+    }
+
+    /// The closest point of the reference surface to `p`.
+    pub fn project(&self, p: DVec3) -> DVec3 {
+        match self.tree.nearest_neighbor(&p.to_array()) {
+            Some(t) => closest_on_triangle(p, t.0),
+            None => p,
+        }
+    }
+
+    /// The distance from `p` to the reference surface.
+    pub fn distance(&self, p: DVec3) -> f64 {
+        self.project(p).distance(p)
+    }
+}
+
+/// A smoothing run: owns the positions; stepped from outside like the relaxation.
+pub struct Smoother<'m> {
+    mesh: &'m Mesh,
+    x: Vec<DVec3>,
+    reference: ReferenceSurface,
+    constraints: Constraints,
+    settings: SmoothSettings,
+    iteration: usize,
+    last: SmoothProgress,
+}
+
+impl<'m> Smoother<'m> {
+    /// Prepares smoothing of `mesh` at `positions`; the reference form is the mesh as given.
+    pub fn new(mesh: &'m Mesh, positions: &[DVec3], constraints: Constraints, settings: &SmoothSettings) -> Result<Self, SmoothError> {
+        let n = mesh.vertex_count();
+        if positions.len() != n {
+            return Err(SmoothError::Length { field: "positions", got: positions.len(), expected: n });
+        }
+        if constraints.kind.len() != n || constraints.locks.len() != n {
+            return Err(SmoothError::Length { field: "constraints", got: constraints.kind.len().min(constraints.locks.len()), expected: n });
+        }
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(SmoothError::NonFinite(i));
+        }
+        if !(settings.gamma > 0.0 && settings.gamma <= 1.0) {
+            return Err(SmoothError::Setting("gamma", "in (0, 1]"));
+        }
+        if !(settings.tolerance >= 0.0) {
+            return Err(SmoothError::Setting("tolerance", "non-negative"));
+        }
+        for (v, k) in constraints.kind.iter().enumerate() {
+            if let Kind::Curve(c) = *k {
+                if constraints.curves.get(c as usize).is_none_or(|cv| cv.len() < 2) {
+                    return Err(SmoothError::BadCurve { vertex: v, curve: c });
+                }
+            }
+        }
+        Ok(Self {
+            mesh,
+            x: positions.to_vec(),
+            reference: ReferenceSurface::new(mesh, positions),
+            constraints,
+            settings: settings.clone(),
+            iteration: 0,
+            last: SmoothProgress { iteration: 0, max_move: f64::INFINITY, mean_move: f64::INFINITY, guarded: 0, converged: false },
+        })
+    }
+
+    /// Current positions.
+    pub fn positions(&self) -> &[DVec3] {
+        &self.x
+    }
+
+    /// The reference form.
+    pub fn reference(&self) -> &ReferenceSurface {
+        &self.reference
+    }
+
+    /// The target point of vertex `v` under the rule, and its unit normal.
+    fn target(&self, v: VertexId) -> Option<(DVec3, DVec3)> {
+        let m = self.mesh;
+        let p = self.x[v.index()];
+        let mut normal = DVec3::ZERO;
+        let mut acc = DVec3::ZERO;
+        let mut weight = 0.0;
+        for f in m.vertex_faces(v) {
+            let [a, b, c] = m.face_vertices(f).map(|u| self.x[u.index()]);
+            let cross = (b - a).cross(c - a);
+            normal += cross;
+            if self.settings.method == Method::Odt {
+                let area = 0.5 * cross.length();
+                // Guard: a near-degenerate triangle's circumcentre runs off to infinity;
+                // beyond twice its longest edge, use its centroid instead.
+                let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+                let centroid = (a + b + c) / 3.0;
+                let cc = circumcentre(a, b, c).filter(|o| o.distance(centroid) <= 2.0 * longest).unwrap_or(centroid);
+                acc += cc * area;
+                weight += area;
+            }
+        }
+        if self.settings.method == Method::Laplacian {
+            for u in m.neighbors(v) {
+                acc += self.x[u.index()];
+                weight += 1.0;
+            }
+        }
+        (weight > 0.0).then(|| (acc / weight, normal.normalize_or(DVec3::Z))).filter(|(t, _)| t.is_finite() && p.is_finite())
+    }
+
+    /// Whether placing `v` at `q` keeps every incident triangle oriented along `normal`
+    /// with at least a small fraction of its current area.
+    fn keeps_orientation(&self, v: VertexId, q: DVec3) -> bool {
+        let m = self.mesh;
+        m.vertex_faces(v).all(|f| {
+            let vs = m.face_vertices(f);
+            let [a, b, c] = vs.map(|u| if u == v { q } else { self.x[u.index()] });
+            let [a0, b0, c0] = vs.map(|u| self.x[u.index()]);
+            let before = (b0 - a0).cross(c0 - a0);
+            let after = (b - a).cross(c - a);
+            after.dot(before) > 0.05 * before.length_squared()
+        })
+    }
+
+    /// Projects a candidate position according to the vertex's constraint.
+    fn constrain(&self, i: usize, p: DVec3, q: DVec3) -> DVec3 {
+        let locks = self.constraints.locks[i];
+        let mut q = q;
+        for axis in 0..3 {
+            if locks[axis] {
+                q[axis] = p[axis];
+            }
+        }
+        match self.constraints.kind[i] {
+            Kind::Fixed => p,
+            Kind::Free => {
+                let r = self.reference.project(q);
+                // Keep the locked axes after projection too.
+                let mut r = r;
+                for axis in 0..3 {
+                    if locks[axis] {
+                        r[axis] = p[axis];
+                    }
+                }
+                r
+            }
+            Kind::Curve(c) => {
+                let curve = &self.constraints.curves[c as usize];
+                curve
+                    .windows(2)
+                    .map(|w| closest_on_segment(q, w[0], w[1]))
+                    .min_by(|a, b| a.distance_squared(q).total_cmp(&b.distance_squared(q)))
+                    .unwrap_or(p)
+            }
+        }
+    }
+
+    /// Runs up to `n` sweeps (fewer when converged); returns the last sweep's progress.
+    pub fn step(&mut self, n: usize) -> SmoothProgress {
+        let gamma = self.settings.gamma;
+        for _ in 0..n {
+            if self.iteration >= self.settings.max_iterations || self.last.converged {
+                break;
+            }
+            let (mut max_move, mut sum_move, mut guarded, mut moved) = (0.0f64, 0.0, 0, 0usize);
+            for v in self.mesh.vertices() {
+                let i = v.index();
+                if self.constraints.kind[i] == Kind::Fixed {
+                    continue;
+                }
+                let Some((target, normal)) = self.target(v) else { continue };
+                let p = self.x[i];
+                let mut d = (target - p) * gamma;
+                if self.constraints.kind[i] == Kind::Free {
+                    d -= normal * d.dot(normal); // tangent plane
+                }
+                // Shorten a move that would flip or collapse a triangle; refuse it after four halvings.
+                let mut accepted = None;
+                for halvings in 0..5 {
+                    let q = self.constrain(i, p, p + d);
+                    if self.keeps_orientation(v, q) {
+                        accepted = Some((q, halvings));
+                        break;
+                    }
+                    d *= 0.5;
+                }
+                let q = match accepted {
+                    Some((q, 0)) => q,
+                    Some((q, _)) => {
+                        guarded += 1;
+                        q
+                    }
+                    None => {
+                        guarded += 1;
+                        p
+                    }
+                };
+                let step = q.distance(p);
+                max_move = max_move.max(step);
+                sum_move += step;
+                moved += 1;
+                self.x[i] = q;
+            }
+            self.iteration += 1;
+            self.last = SmoothProgress {
+                iteration: self.iteration,
+                max_move,
+                mean_move: if moved > 0 { sum_move / moved as f64 } else { 0.0 },
+                guarded,
+                converged: max_move < self.settings.tolerance,
+            };
+        }
+        self.last
+    }
+}
+
+/// Smooths in one call: the CLI's path.
+pub fn smooth(mesh: &Mesh, positions: &[DVec3], constraints: Constraints, settings: &SmoothSettings) -> Result<(Vec<DVec3>, SmoothProgress), SmoothError> {
+    let mut s = Smoother::new(mesh, positions, constraints, settings)?;
+    let p = s.step(settings.max_iterations);
+    Ok((s.x, p))
+}
