@@ -1,7 +1,7 @@
 // The wasm half of scripts/bench.sh: runs the same workload in Node on the --target web
 // package (loaded from bytes) and prints native, wasm and their ratio as JSON.
 import { readFileSync } from 'node:fs';
-import { initSync, bench_plan, BenchRelax } from '../pkg/spaceframe.js';
+import { initSync, bench_plan, BenchRelax, run_bench } from '../pkg/spaceframe.js';
 
 const [what, nativeJson] = process.argv.slice(2);
 const native = JSON.parse(nativeJson);
@@ -67,6 +67,10 @@ if (what === 'topology') {
     };
   }
   console.log(JSON.stringify(report, null, 2));
+} else if (what === 'smooth') {
+  const wasm = { ...JSON.parse(run_bench('smooth')), engine: `node ${process.version}` };
+  if (wasm.checksum !== native.checksum) throw new Error(`wasm smoothed to ${wasm.checksum}, native to ${native.checksum}`);
+  console.log(JSON.stringify({ benchmark: 'smooth', native, wasm, wasm_over_native: { per_sweep: wasm.ms_per_sweep / native.ms_per_sweep } }, null, 2));
 } else {
   throw new Error(`unknown benchmark ${what}`);
 }

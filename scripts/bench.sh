@@ -2,7 +2,7 @@
 # Benchmarks (not tests). Prints one JSON object: native and wasm (Node) figures measured
 # in the same run, their ratio, and for `relax` COMPAS's dr_numpy and fd_numpy on the same
 # net (a venv with compas_dr and compas_fd is made in target/bench-venv on first use).
-# Usage: scripts/bench.sh [topology|relax]
+# Usage: scripts/bench.sh [topology|relax|smooth]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh

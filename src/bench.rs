@@ -1,7 +1,7 @@
 //! Benchmarks (not tests): the CLI's `bench` command prints their JSON, and
 //! `scripts/bench.sh` sets the same workloads against the wasm build in the same run.
 
-use std::time::Instant;
+use web_time::Instant;
 
 /// The topology benchmark's outline: a 1,000 m x 500 m plan, about 250,000 bars at
 /// coarse edge 25 m and 3 PTQ levels.
@@ -236,5 +236,33 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
         "single_level": {"iterations": single.iterations(), "ms": ms_single, "max_deviation_over_span": dev_single / span, "reached": dev_single < 1e-5 * span},
         "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms, "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,
                            "max_deviation_over_span": dev_c2f / span, "reached": dev_c2f < 1e-5 * span},
+    })
+}
+
+/// ODT benchmark: the topology benchmark's plan (about 268,000 bars), lifted into a dome so
+/// the reference-form projection does real work, and `sweeps` ODT sweeps with the boundary
+/// sliding on its curve; milliseconds per sweep and the edge-length CV before and after.
+pub fn smooth(sweeps: usize) -> serde_json::Value {
+    let mut s = crate::topology::plan_from_json(TOPOLOGY_OUTLINE, TOPOLOGY_LEVELS, TOPOLOGY_COARSE_EDGE, false)
+        .expect("the benchmark outline is valid");
+    for p in &mut s.positions {
+        let (u, v) = (p.x / 1000.0 - 0.5, p.y / 500.0 - 0.5);
+        p.z = 40.0 * (1.0 - 4.0 * u * u) * (1.0 - 4.0 * v * v);
+    }
+    let before = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+    let t0 = Instant::now();
+    let constraints = crate::smooth::Constraints::boundary(&s.mesh, &s.positions, false, 30.0);
+    let settings = crate::smooth::SmoothSettings { tolerance: 0.0, max_iterations: sweeps, ..Default::default() };
+    let mut smoother = crate::smooth::Smoother::new(&s.mesh, &s.positions, constraints, &settings).expect("valid input");
+    let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t0 = Instant::now();
+    let p = smoother.step(sweeps);
+    let per_sweep = t0.elapsed().as_secs_f64() * 1e3 / sweeps.max(1) as f64;
+    let after = crate::metrics::metrics(&s.mesh, smoother.positions(), crate::metrics::DEFAULT_BIN_TOLERANCE);
+    serde_json::json!({
+        "bars": before.bars, "vertices": before.vertices, "sweeps": sweeps,
+        "setup_ms": setup_ms, "ms_per_sweep": per_sweep,
+        "cv_before": before.edge_length_cv, "cv_after": after.edge_length_cv, "last_max_move": p.max_move,
+        "checksum": format!("{:016x}", crate::buffers::geometry_checksum(smoother.positions(), &[])),
     })
 }

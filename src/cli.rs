@@ -37,8 +37,10 @@ commands:\n  \
   plan mesh by PTQ (or Voronoi seeds around the outline's columns); prints its metrics\n  \
   relax NETWORK.json [--out RESULT.json] [--tolerance N] [--max-iterations N]\n                  \
   form finding by dynamic relaxation (format: README, schema: `schema network`)\n  \
+  smooth MESH.obj --method odt|laplacian --iterations N [--gamma G] [--fix-boundary] --out OUT.obj\n                  \
+  ODT or Laplacian smoothing on the mesh's own form; prints metrics before and after\n  \
   schema network|result  JSON Schema of NETWORK.json or RESULT.json\n  \
-  bench topology|relax [LEVELS]  benchmark JSON (see scripts/bench.sh)\n  \
+  bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
   demo [RINGS [RISE]]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
@@ -143,6 +145,40 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 None => writeln!(out, "{json}")?,
             }
         }
+        Some("smooth") => {
+            let mut a = Args::new(&args[1..]);
+            let out_path = a.value("--out")?.ok_or_else(|| CliError::Usage("--out OUT.obj is required".into()))?;
+            let mut settings = crate::smooth::SmoothSettings { tolerance: 0.0, ..Default::default() };
+            settings.method = match a.value("--method")?.as_deref() {
+                None | Some("odt") => crate::smooth::Method::Odt,
+                Some("laplacian") => crate::smooth::Method::Laplacian,
+                Some(other) => return Err(CliError::Usage(format!("--method must be odt or laplacian, not {other:?}"))),
+            };
+            if let Some(n) = a.number("--iterations")? {
+                if n < 0.0 || n.fract() != 0.0 {
+                    return Err(CliError::Usage(format!("--iterations must be a whole number, not {n}")));
+                }
+                settings.max_iterations = n as usize;
+            }
+            if let Some(g) = a.number("--gamma")? {
+                settings.gamma = g;
+            }
+            if let Some(t) = a.number("--tolerance")? {
+                settings.tolerance = t;
+            }
+            let fix_boundary = a.flag("--fix-boundary");
+            let path = a.positional("MESH.obj")?;
+            a.finish()?;
+            let s = crate::obj::read_obj(&read(&path)?).map_err(|e| input(&path, e))?;
+            let before = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+            let constraints = crate::smooth::Constraints::boundary(&s.mesh, &s.positions, fix_boundary, 30.0);
+            let (x, progress) = crate::smooth::smooth(&s.mesh, &s.positions, constraints, &settings).map_err(|e| input(&path, e))?;
+            let after = crate::metrics::metrics(&s.mesh, &x, crate::metrics::DEFAULT_BIN_TOLERANCE);
+            let smoothed = crate::topology::Surface { mesh: s.mesh, positions: x };
+            std::fs::write(&out_path, crate::obj::write_obj(&smoothed)).map_err(|source| CliError::File { path: out_path.clone(), source })?;
+            let report = serde_json::json!({"before": before, "after": after, "progress": progress, "settings": settings});
+            writeln!(out, "{}", serde_json::to_string_pretty(&report).expect("reports serialise"))?;
+        }
         Some("schema") => {
             let schema = match args.get(1).map(String::as_str) {
                 Some("network") => schemars::schema_for!(crate::relax::NetworkFile),
@@ -153,6 +189,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         }
         Some("bench") => match args.get(1).map(String::as_str) {
             Some("topology") => writeln!(out, "{}", crate::bench::topology(5))?,
+            Some("smooth") => writeln!(out, "{}", crate::bench::smooth(5))?,
             Some("relax") => {
                 let levels = match args.get(2) {
                     Some(c) => c.parse().ok().filter(|&l: &u32| l <= 8).ok_or_else(|| CliError::Usage(format!("LEVELS must be 0 to 8, not {c:?}")))?,
@@ -160,7 +197,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 };
                 writeln!(out, "{}", crate::bench::relax(9, levels, 200, 20_000))?
             }
-            other => return Err(CliError::Usage(format!("bench needs a workload (topology), not {other:?}"))),
+            other => return Err(CliError::Usage(format!("bench needs a workload (topology, relax, smooth), not {other:?}"))),
         },
         Some("help") | Some("--help") | Some("-h") => writeln!(out, "{USAGE}")?,
         Some(other) => return Err(CliError::Usage(format!("unknown command {other:?}"))),

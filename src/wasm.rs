@@ -78,6 +78,17 @@ pub fn bench_plan(outline_json: &str, levels: u32, coarse_edge: f64) -> Result<V
     Ok(vec![t1 - t0, t2 - t1, m.bars as f64, m.vertices as f64])
 }
 
+/// Runs a native benchmark workload inside wasm (`bench::smooth` for "smooth"): the same
+/// code and clock (`web_time`) as `spaceframe bench`, so the two are comparable.
+#[wasm_bindgen]
+pub fn run_bench(name: &str) -> Result<String, JsError> {
+    match name {
+        "smooth" => Ok(crate::bench::smooth(5).to_string()),
+        "topology" => Ok(crate::bench::topology(5).to_string()),
+        other => Err(JsError::new(&format!("unknown benchmark {other:?}"))),
+    }
+}
+
 /// A relaxation the worker steps between messages: build it from NETWORK.json text (and
 /// optional settings JSON), call `step(n)` until `is_converged()`, read `positions()`.
 #[wasm_bindgen]

@@ -82,3 +82,26 @@ fn relax_writes_the_result_file_and_the_schema_lists_every_key() {
     assert!(run_err(&["relax", bad.to_str().unwrap()]).contains("no support"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn smooth_prints_metrics_before_and_after_and_keeps_ids() {
+    let dir = std::env::temp_dir().join(format!("sf-smooth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("plan.obj");
+    let outline = dir.join("outline.json");
+    std::fs::write(&outline, r#"{"points": [[0,0],[50,0],[50,30],[0,30]]}"#).unwrap();
+    run_ok(&["topology", "--outline", outline.to_str().unwrap(), "--levels", "1", "--coarse-edge", "6", "--out", plan.to_str().unwrap()]);
+    let out = dir.join("smooth.obj");
+    let r: serde_json::Value = serde_json::from_str(&run_ok(&[
+        "smooth", plan.to_str().unwrap(), "--method", "odt", "--iterations", "20", "--fix-boundary", "--out", out.to_str().unwrap(),
+    ]))
+    .unwrap();
+    let (cv0, cv1) = (r["before"]["edge_length_cv"].as_f64().unwrap(), r["after"]["edge_length_cv"].as_f64().unwrap());
+    assert!(cv1 < cv0, "ODT lowers the edge-length CV: {cv0} -> {cv1}");
+    assert_eq!(r["progress"]["iteration"], 20);
+    let a = spaceframe::obj::read_obj(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let b = spaceframe::obj::read_obj(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(a.mesh, b.mesh, "same topology and stable ids");
+    assert!(run_err(&["smooth", plan.to_str().unwrap(), "--method", "taubin", "--out", "x.obj"]).contains("odt or laplacian"));
+    std::fs::remove_dir_all(&dir).ok();
+}
