@@ -67,6 +67,8 @@ mod tests {
         assert!((o.distance(a) - o.distance(b)).abs() < 1e-12 && (o.distance(a) - o.distance(c)).abs() < 1e-12);
         assert!((o - a).dot((b - a).cross(c - a)).abs() < 1e-12, "in the plane");
         assert!(circumcentre(a, a, c).is_none());
-        assert_eq!(closest_on_triangle(DVec3::new(0.2, 0.2, 5.0), [DVec3::ZERO, DVec3::X, DVec3::Y]), DVec3::new(0.2, 0.2, 0.0));
+        let q = closest_on_triangle(DVec3::new(0.2, 0.2, 5.0), [DVec3::ZERO, DVec3::X, DVec3::Y]);
+        assert!(q.distance(DVec3::new(0.2, 0.2, 0.0)) < 1e-15, "{q}");
+        assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), [DVec3::ZERO, DVec3::X, DVec3::Y]), DVec3::ZERO);
     }
 }
