@@ -3,6 +3,44 @@
 
 use glam::DVec3;
 
+/// Transcendental functions from the `libm` crate, the same code natively and in wasm.
+///
+/// `f64::sin` and friends call the platform's C library natively but a Rust port in wasm;
+/// they may differ in the last bit, which breaks bit-for-bit determinism between the CLI and
+/// the browser. Every transcendental function that reaches geometry goes through here.
+pub mod det {
+    use glam::{DVec2, DVec3};
+
+    /// sin x.
+    pub fn sin(x: f64) -> f64 {
+        libm::sin(x)
+    }
+    /// cos x.
+    pub fn cos(x: f64) -> f64 {
+        libm::cos(x)
+    }
+    /// tan x.
+    pub fn tan(x: f64) -> f64 {
+        libm::tan(x)
+    }
+    /// atan x.
+    pub fn atan(x: f64) -> f64 {
+        libm::atan(x)
+    }
+    /// The angle of a 2D vector, atan2(y, x).
+    pub fn to_angle(v: DVec2) -> f64 {
+        libm::atan2(v.y, v.x)
+    }
+    /// The unit vector at angle `a`.
+    pub fn from_angle(a: f64) -> DVec2 {
+        DVec2::new(libm::cos(a), libm::sin(a))
+    }
+    /// The angle between two vectors, radians, in [0, pi].
+    pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
+        libm::acos((a.dot(b) / (a.length_squared() * b.length_squared()).sqrt()).clamp(-1.0, 1.0))
+    }
+}
+
 /// Closest point on segment ab.
 pub fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
     let ab = b - a;

@@ -125,7 +125,7 @@ pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
     for f in mesh.faces() {
         let [a, b, c] = mesh.face_vertices(f).map(|v| positions[v.index()]);
         for (p, q, r) in [(a, b, c), (b, c, a), (c, a, b)] {
-            let ang = (q - p).angle_between(r - p).to_degrees();
+            let ang = crate::geom::det::angle_between(q - p, r - p).to_degrees();
             amin = amin.min(ang);
             amax = amax.max(ang);
             asum += ang;

@@ -16,3 +16,12 @@ fn pier_plan_checksum_is_the_golden_one() {
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
     assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/plan_pier_k2.checksum").trim());
 }
+
+#[path = "cases.rs"]
+mod cases;
+
+#[test]
+fn smoothed_pier_checksum_is_the_golden_one() {
+    let (s, x) = cases::smoothed_pier();
+    assert_eq!(cases::checksum(&s, &x), include_str!("golden/smoothed_pier.checksum").trim());
+}

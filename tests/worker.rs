@@ -44,3 +44,12 @@ fn worker_relaxes_the_chain_step_by_step() {
     }
     assert!(spaceframe::wasm::Relaxer::new(r#"{"nodes": [[0,0,0]], "bars": [[0,0]]}"#, None).is_err());
 }
+
+#[path = "cases.rs"]
+mod cases;
+
+#[wasm_bindgen_test]
+fn worker_smooths_the_pier_bit_identical_to_native() {
+    let (s, x) = cases::smoothed_pier();
+    assert_eq!(cases::checksum(&s, &x), include_str!("golden/smoothed_pier.checksum").trim());
+}

@@ -109,7 +109,9 @@ pub struct Relaxation {
     free: Vec<DVec3>,
     bar_a: Vec<u32>,
     bar_b: Vec<u32>,
-    tension: Vec<f64>,
+    /// Whether every bar has zero rest length and prestress (force density only), so the
+    /// bar force is (k + q) times the bar vector and needs no square root.
+    linear: bool,
     /// k + q per bar.
     kq: Vec<f64>,
     /// p - k L0 per bar.
@@ -167,7 +169,7 @@ impl Relaxation {
             free,
             bar_a: net.bars.iter().map(|b| b[0]).collect(),
             bar_b: net.bars.iter().map(|b| b[1]).collect(),
-            tension: vec![0.0; net.bars.len()],
+            linear: (0..net.bars.len()).all(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e] == 0.0),
             kq: net.stiffness.iter().zip(&net.force_density).map(|(k, q)| k + q).collect(),
             c: (0..net.bars.len()).map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]).collect(),
             nodal,
@@ -273,9 +275,14 @@ impl Relaxation {
         &self.x
     }
 
-    /// Bar tensions (N) at the current positions.
-    pub fn bar_forces(&self) -> &[f64] {
-        &self.tension
+    /// Bar tensions T = (k + q) L + p - k L0 (N) at the current positions.
+    pub fn bar_forces(&self) -> Vec<f64> {
+        self.bar_a
+            .iter()
+            .zip(&self.bar_b)
+            .zip(self.kq.iter().zip(&self.c))
+            .map(|((&a, &b), (&kq, &c))| kq * self.x[b as usize].distance(self.x[a as usize]) + c)
+            .collect()
     }
 
     /// Whether the last step met the tolerance.
@@ -318,17 +325,23 @@ impl Relaxation {
     fn forces(&mut self) -> (f64, f64) {
         self.r.copy_from_slice(&self.external);
         let (x, r) = (&self.x, &mut self.r);
-        // T / L = (k + q) + (p - k L0) / L: one division per bar, the bar arrays zipped so
-        // the loop has no index checks on them.
-        let bars = self.bar_a.iter().zip(&self.bar_b).zip(self.kq.iter().zip(&self.c)).zip(self.tension.iter_mut());
-        for (((&a, &b), (&kq, &c)), tension) in bars {
-            let d = x[b as usize] - x[a as usize];
-            let len = d.length();
-            let t_over_l = kq + c / len;
-            *tension = t_over_l * len;
-            let f = d * t_over_l;
-            r[a as usize] += f;
-            r[b as usize] -= f;
+        // T / L = (k + q) + (p - k L0) / L: one square root and one division per bar, none
+        // for force-density networks; the bar arrays are zipped so the loop has no index
+        // checks on them.
+        let bars = self.bar_a.iter().zip(&self.bar_b).zip(self.kq.iter().zip(&self.c));
+        if self.linear {
+            for ((&a, &b), (&kq, _)) in bars {
+                let f = (x[b as usize] - x[a as usize]) * kq;
+                r[a as usize] += f;
+                r[b as usize] -= f;
+            }
+        } else {
+            for ((&a, &b), (&kq, &c)) in bars {
+                let d = x[b as usize] - x[a as usize];
+                let f = d * (kq + c / d.length());
+                r[a as usize] += f;
+                r[b as usize] -= f;
+            }
         }
         for &(i, target, kappa) in &self.anchors {
             r[i as usize] += (target - x[i as usize]) * kappa;
@@ -344,13 +357,13 @@ impl Relaxation {
         (max2.sqrt(), sum2)
     }
 
-    /// m_i = lambda S_i / 2 from the current tensions.
+    /// m_i = lambda S_i / 2 from the current tensions (S_i sums k + q + |T| / L).
     fn update_masses(&mut self) {
         let s = &mut self.inv_mass;
         s.iter_mut().for_each(|m| *m = 0.0);
         for (e, (&a, &b)) in self.bar_a.iter().zip(&self.bar_b).enumerate() {
             let len = self.x[b as usize].distance(self.x[a as usize]).max(1e-12);
-            let stiff = self.kq[e] + self.tension[e].abs() / len;
+            let stiff = self.kq[e] + (self.kq[e] + self.c[e] / len).abs();
             s[a as usize] += stiff;
             s[b as usize] += stiff;
         }

@@ -102,7 +102,7 @@ impl Constraints {
             let n = lp.len();
             for (k, v) in lp.iter().enumerate() {
                 let (prev, here, next) = (positions[lp[(k + n - 1) % n].index()], positions[v.index()], positions[lp[(k + 1) % n].index()]);
-                let turn = (here - prev).angle_between(next - here).to_degrees();
+                let turn = crate::geom::det::angle_between(here - prev, next - here).to_degrees();
                 c.kind[v.index()] = if turn > corner_deg { Kind::Fixed } else { Kind::Curve(curve) };
             }
         }

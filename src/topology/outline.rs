@@ -3,6 +3,8 @@
 //! left of the chord direction, 0 for a straight segment).
 
 use glam::DVec2;
+
+use crate::geom::det;
 use serde::{Deserialize, Serialize};
 
 /// A closed plan outline, counter-clockwise (clockwise input is reversed on validation).
@@ -66,7 +68,7 @@ impl Outline {
 
     /// A disc of radius `r` centred at the origin, as four quarter arcs.
     pub fn disc(r: f64) -> Self {
-        let b = (std::f64::consts::FRAC_PI_2 / 4.0).tan();
+        let b = det::tan(std::f64::consts::FRAC_PI_2 / 4.0);
         Self { points: vec![[r, 0.0], [0.0, r], [-r, 0.0], [0.0, -r]], bulges: vec![b; 4], columns: vec![] }
     }
 
@@ -165,13 +167,13 @@ impl Boundary {
             return None;
         }
         let (a, b) = (self.points[s % n], self.points[(s + 1) % n]);
-        let theta = 4.0 * bulge.atan();
+        let theta = 4.0 * det::atan(bulge);
         let chord = b - a;
         let half = 0.5 * chord.length();
         let left = DVec2::new(-chord.y, chord.x).normalize();
-        let centre = 0.5 * (a + b) + left * (half / (0.5 * theta).tan());
-        let radius = (half / (0.5 * theta).sin()).abs();
-        Some((centre, radius, (a - centre).to_angle(), theta))
+        let centre = 0.5 * (a + b) + left * (half / det::tan(0.5 * theta));
+        let radius = (half / det::sin(0.5 * theta)).abs();
+        Some((centre, radius, det::to_angle(a - centre), theta))
     }
 
     /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
@@ -182,7 +184,7 @@ impl Boundary {
                 let n = self.points.len();
                 self.points[s % n].lerp(self.points[(s + 1) % n], t)
             }
-            Some((centre, radius, start, theta)) => centre + radius * DVec2::from_angle(start + theta * t),
+            Some((centre, radius, start, theta)) => centre + radius * det::from_angle(start + theta * t),
         }
     }
 
@@ -202,8 +204,8 @@ impl Boundary {
         if bulge == 0.0 {
             return chord;
         }
-        let theta = 4.0 * bulge.atan();
-        (0.5 * chord / (0.5 * theta).sin() * theta).abs()
+        let theta = 4.0 * det::atan(bulge);
+        (0.5 * chord / det::sin(0.5 * theta) * theta).abs()
     }
 
     /// Signed area (positive when counter-clockwise), arcs included exactly.
@@ -216,9 +218,9 @@ impl Boundary {
             let bulge = self.bulges[s];
             if bulge != 0.0 {
                 // Circular segment between chord and arc: r^2 (theta - sin theta) / 2, signed.
-                let theta = 4.0 * bulge.atan();
-                let r = 0.5 * a.distance(b) / (0.5 * theta).sin();
-                area += 0.5 * r * r * (theta - theta.sin());
+                let theta = 4.0 * det::atan(bulge);
+                let r = 0.5 * a.distance(b) / det::sin(0.5 * theta);
+                area += 0.5 * r * r * (theta - det::sin(theta));
             }
         }
         area
@@ -249,7 +251,7 @@ impl Boundary {
                 // The circle's closest point is along the ray from the centre; outside the
                 // arc's angular range the nearer end wins.
                 Some((centre, _, start, theta)) => {
-                    let rel = ((p - centre).to_angle() - start) * theta.signum();
+                    let rel = (det::to_angle(p - centre) - start) * theta.signum();
                     let u = rel.rem_euclid(std::f64::consts::TAU) / theta.abs();
                     if u <= 1.0 {
                         u

@@ -45,7 +45,7 @@ pub fn voronoi(outline: &Outline, columns: &[[f64; 2]], settings: &PlanSettings)
             let phase = if j % 2 == 0 { 0.5 } else { 0.0 };
             for k in 0..n {
                 let a = std::f64::consts::TAU * (k as f64 + phase) / n as f64;
-                let p = c + j as f64 * h * DVec2::from_angle(a);
+                let p = c + j as f64 * h * crate::geom::det::from_angle(a);
                 if region.clear(p, 0.5 * h) {
                     seeds.push(p);
                 }
