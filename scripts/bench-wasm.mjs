@@ -22,7 +22,7 @@ if (what === 'topology') {
   const b = new BenchRelax(native.levels);
   const span = b.span();
   const target = 1e-5 * span;
-  const iters = 200;
+  const iters = 1000;
   b.single_step(50); // warm-up: lets the engine tier up, as the native run warms its caches
   let t0 = performance.now();
   b.single_step(iters);

@@ -195,7 +195,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                     Some(c) => c.parse().ok().filter(|&l: &u32| l <= 8).ok_or_else(|| CliError::Usage(format!("LEVELS must be 0 to 8, not {c:?}")))?,
                     None => 5,
                 };
-                writeln!(out, "{}", crate::bench::relax(9, levels, 200, 20_000))?
+                writeln!(out, "{}", crate::bench::relax(9, levels, 1000, 20_000))?
             }
             other => return Err(CliError::Usage(format!("bench needs a workload (topology, relax, smooth), not {other:?}"))),
         },

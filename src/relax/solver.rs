@@ -105,6 +105,8 @@ pub struct Relaxation {
     x: Vec<DVec3>,
     v: Vec<DVec3>,
     r: Vec<DVec3>,
+    /// The masked residual of the last iteration (for the kinetic-damping correction).
+    r_last: Vec<DVec3>,
     inv_mass: Vec<f64>,
     free: Vec<DVec3>,
     bar_a: Vec<u32>,
@@ -165,6 +167,7 @@ impl Relaxation {
             x: net.nodes.clone(),
             v: vec![DVec3::ZERO; n],
             r: vec![DVec3::ZERO; n],
+            r_last: vec![DVec3::ZERO; n],
             inv_mass: vec![0.0; n],
             free,
             bar_a: net.bars.iter().map(|b| b[0]).collect(),
@@ -324,6 +327,20 @@ impl Relaxation {
     /// Residuals at the current positions (into `self.r`); returns (max norm, sum of squares).
     fn forces(&mut self) -> (f64, f64) {
         self.r.copy_from_slice(&self.external);
+        self.add_internal();
+        let mut max2: f64 = 0.0;
+        let mut sum2 = 0.0;
+        for (ri, fi) in self.r.iter_mut().zip(&self.free) {
+            *ri *= *fi;
+            let l2 = ri.length_squared();
+            max2 = max2.max(l2);
+            sum2 += l2;
+        }
+        (max2.sqrt(), sum2)
+    }
+
+    /// Adds bar and anchor forces at the current positions to `self.r`.
+    fn add_internal(&mut self) {
         let (x, r) = (&self.x, &mut self.r);
         // T / L = (k + q) + (p - k L0) / L: one square root and one division per bar, none
         // for force-density networks; the bar arrays are zipped so the loop has no index
@@ -346,15 +363,6 @@ impl Relaxation {
         for &(i, target, kappa) in &self.anchors {
             r[i as usize] += (target - x[i as usize]) * kappa;
         }
-        let mut max2: f64 = 0.0;
-        let mut sum2 = 0.0;
-        for (ri, fi) in r.iter_mut().zip(&self.free) {
-            *ri *= *fi;
-            let l2 = ri.length_squared();
-            max2 = max2.max(l2);
-            sum2 += l2;
-        }
-        (max2.sqrt(), sum2)
     }
 
     /// m_i = lambda S_i / 2 from the current tensions (S_i sums k + q + |T| / L).
@@ -386,6 +394,8 @@ impl Relaxation {
     pub fn step(&mut self, n: usize) -> Result<Progress, RelaxError> {
         let kinetic = self.settings.kinetic_damping;
         let damp = self.settings.viscous_damping;
+        // Invariant inside the loop: r holds the applied loads when an iteration starts.
+        self.r.copy_from_slice(&self.external);
         for _ in 0..n {
             if self.iteration >= self.settings.max_iterations {
                 self.last.status = Status::MaxIterations;
@@ -393,11 +403,31 @@ impl Relaxation {
             }
             if self.network_area.is_some() && self.iteration % self.settings.area_load_every.max(1) == 0 {
                 self.update_external();
+                self.r.copy_from_slice(&self.external);
             }
-            let (max_r, sum2) = self.forces();
+            // One pass over the bars, then one over the nodes that masks the residual, takes
+            // its norms, resets r to the applied loads for the next iteration and moves the
+            // node (leapfrog). Should the residual prove converged, the move is undone.
+            self.add_internal();
+            let first = self.restart;
+            let (mut max2, mut sum2, mut ke) = (0.0f64, 0.0, 0.0);
+            for i in 0..self.x.len() {
+                let ri = self.r[i] * self.free[i];
+                let l2 = ri.length_squared();
+                max2 = max2.max(l2);
+                sum2 += l2;
+                self.r_last[i] = ri;
+                self.r[i] = self.external[i];
+                let a = ri * self.inv_mass[i];
+                let v = if first { a * 0.5 } else { self.v[i] * damp + a };
+                self.v[i] = v;
+                self.x[i] += v;
+                ke += v.length_squared() / self.inv_mass[i];
+            }
             if !sum2.is_finite() {
                 return Err(RelaxError::Diverged { iteration: self.iteration, node: self.first_bad() });
             }
+            let max_r = max2.sqrt();
             let rel = if self.load_norm > 0.0 { sum2.sqrt() / self.load_norm } else { f64::INFINITY };
             self.last = Progress {
                 iteration: self.iteration,
@@ -409,18 +439,14 @@ impl Relaxation {
                 status: Status::Running,
             };
             if max_r <= self.settings.tolerance || rel <= self.settings.relative_tolerance {
+                for (x, v) in self.x.iter_mut().zip(self.v.iter_mut()) {
+                    *x -= *v;
+                    *v = DVec3::ZERO;
+                }
+                self.restart = true;
+                self.ke_prev = 0.0;
                 self.last.status = Status::Converged;
                 return Ok(self.last);
-            }
-            // Leapfrog.
-            let mut ke = 0.0;
-            let first = self.restart;
-            for i in 0..self.x.len() {
-                let a = self.r[i] * self.inv_mass[i];
-                let v = if first { a * 0.5 } else { self.v[i] * damp + a };
-                self.v[i] = v;
-                self.x[i] += v;
-                ke += v.length_squared() / self.inv_mass[i];
             }
             ke *= 0.5;
             self.restart = false;
@@ -428,7 +454,7 @@ impl Relaxation {
             if kinetic && ke < self.ke_prev {
                 // Peak passed: back to the peak estimate, reset velocities.
                 for i in 0..self.x.len() {
-                    self.x[i] += -1.5 * self.v[i] + self.r[i] * (0.5 * self.inv_mass[i]);
+                    self.x[i] += -1.5 * self.v[i] + self.r_last[i] * (0.5 * self.inv_mass[i]);
                     self.v[i] = DVec3::ZERO;
                 }
                 self.ke_prev = 0.0;
