@@ -153,3 +153,41 @@ fn on_a_sphere_cap_vertices_stay_on_the_reference_and_boundary_on_its_curve() {
     assert!(moved > x.len() / 2, "smoothing did something");
     let _ = Mesh::validate(m);
 }
+
+#[test]
+fn constraints_by_proximity_slide_vertices_on_a_constraint_mesh() {
+    // A jittered cap on a sphere; the constraint mesh is a much finer triangulation of the
+    // same sphere. Vertices near it (all interior ones) slide on it, so they end closer to
+    // the sphere than the cap's own coarse triangles would allow.
+    let radius = 30.0;
+    let lift = |x: f64, y: f64| DVec3::new(x, y, (radius * radius - x * x - y * y).sqrt());
+    let mut cap = spaceframe::topology::hex_patch(8, 2.0).unwrap();
+    let mut rng = Lcg(5);
+    let boundary: Vec<bool> = cap.mesh.vertices().map(|v| cap.mesh.is_boundary_vertex(v)).collect();
+    for (i, p) in cap.positions.iter_mut().enumerate() {
+        let j = if boundary[i] { DVec2::ZERO } else { DVec2::new(rng.next(), rng.next()) * 0.5 };
+        *p = lift(p.x + j.x, p.y + j.y);
+    }
+    let fine = spaceframe::topology::hex_patch(50, 0.4).unwrap();
+    let soup: Vec<[DVec3; 3]> = fine.mesh.faces().map(|f| fine.mesh.face_vertices(f).map(|v| {
+        let p = fine.positions[v.index()];
+        lift(p.x, p.y)
+    })).collect();
+    let m = &cap.mesh;
+    let loop0: Vec<DVec3> = m.boundary_loops()[0].iter().chain(m.boundary_loops()[0].first()).map(|v| cap.positions[v.index()]).collect();
+    let corners: Vec<DVec3> = m.vertices().filter(|&v| m.is_boundary_vertex(v) && m.valence(v) == 3).map(|v| cap.positions[v.index()]).collect();
+    let c = Constraints::by_proximity(&cap.positions, &corners, vec![loop0], vec![soup.clone()], 0.01);
+    assert_eq!(c.kind.iter().filter(|k| matches!(k, Kind::Fixed)).count(), 6, "the six corners");
+    assert!(c.kind.iter().filter(|k| matches!(k, Kind::Mesh(0))).count() >= m.vertex_count() - 48);
+    let (x, _) = smooth(m, &cap.positions, c.clone(), &settings(Method::Odt, 30)).unwrap();
+    let on_mesh = ReferenceSurface::from_triangles(soup);
+    // A point on a triangle of circumradius rc lies within rc^2 / (2 R) of the sphere; the
+    // lifted fine edges are under 0.5 m, so rc < 0.5 / sqrt 3 (the cap's own: about 2.5 m).
+    let fine_sag = 0.5 * 0.5 / 3.0 / (2.0 * radius);
+    for (i, q) in x.iter().enumerate() {
+        if let Kind::Mesh(_) = c.kind[i] {
+            assert!(on_mesh.distance(*q) < 1e-9, "vertex {i} left the constraint mesh");
+            assert!((q.length() - radius).abs() < fine_sag, "vertex {i}: {} off the sphere", (q.length() - radius).abs());
+        }
+    }
+}

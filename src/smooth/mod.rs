@@ -64,6 +64,9 @@ pub enum Kind {
     Fixed,
     /// Along constraint curve `curve` (index into [`Constraints::curves`]).
     Curve(u32),
+    /// On constraint mesh `mesh` (index into [`Constraints::meshes`]), moving in its
+    /// tangent plane and projected onto it.
+    Mesh(u32),
 }
 
 /// Per-vertex constraints (paper, steps 1-2 of its pseudo-code).
@@ -75,12 +78,14 @@ pub struct Constraints {
     pub locks: Vec<[bool; 3]>,
     /// Constraint curves (open polylines; repeat the first point to close one).
     pub curves: Vec<Vec<DVec3>>,
+    /// Constraint meshes (triangle soups), e.g. a standardised part's surface.
+    pub meshes: Vec<Vec<[DVec3; 3]>>,
 }
 
 impl Constraints {
     /// Everything free.
     pub fn free(n: usize) -> Self {
-        Self { kind: vec![Kind::Free; n], locks: vec![[false; 3]; n], curves: Vec::new() }
+        Self { kind: vec![Kind::Free; n], locks: vec![[false; 3]; n], curves: Vec::new(), meshes: Vec::new() }
     }
 
     /// The default for a surface with boundary: boundary vertices slide along their own
@@ -109,18 +114,22 @@ impl Constraints {
         c
     }
 
-    /// Assigns constraints by proximity to constraint geometry: vertices within `tol` of a
-    /// point are fixed, within `tol` of a curve slide on it (paper, step 1).
-    pub fn by_proximity(positions: &[DVec3], points: &[DVec3], curves: Vec<Vec<DVec3>>, tol: f64) -> Self {
+    /// Assigns constraints by proximity to constraint geometry (paper, step 1): vertices
+    /// within `tol` of a point are fixed, else within `tol` of a curve slide on it, else
+    /// within `tol` of a constraint mesh slide on that.
+    pub fn by_proximity(positions: &[DVec3], points: &[DVec3], curves: Vec<Vec<DVec3>>, meshes: Vec<Vec<[DVec3; 3]>>, tol: f64) -> Self {
         let mut c = Self::free(positions.len());
         for (i, p) in positions.iter().enumerate() {
             if points.iter().any(|q| q.distance(*p) <= tol) {
                 c.kind[i] = Kind::Fixed;
             } else if let Some(k) = curves.iter().position(|cv| cv.windows(2).any(|w| closest_on_segment(*p, w[0], w[1]).distance(*p) <= tol)) {
                 c.kind[i] = Kind::Curve(k as u32);
+            } else if let Some(k) = meshes.iter().position(|m| m.iter().any(|t| closest_on_triangle(*p, *t).distance(*p) <= tol)) {
+                c.kind[i] = Kind::Mesh(k as u32);
             }
         }
         c.curves = curves;
+        c.meshes = meshes;
         c
     }
 }
@@ -141,6 +150,14 @@ pub enum SmoothError {
     /// A setting is out of range.
     #[error("{0} is out of range: {1}")]
     Setting(&'static str, &'static str),
+    /// A mesh constraint refers to a missing or empty mesh.
+    #[error("vertex {vertex} slides on constraint mesh {mesh}, which is missing or empty")]
+    BadMesh {
+        /// The vertex.
+        vertex: usize,
+        /// The mesh.
+        mesh: u32,
+    },
     /// A curve constraint refers to a missing or degenerate curve.
     #[error("vertex {vertex} slides on curve {curve}, which is missing or has fewer than two points")]
     BadCurve {
@@ -195,8 +212,12 @@ pub struct ReferenceSurface {
 impl ReferenceSurface {
     /// Indexes the triangles of a mesh at the given positions.
     pub fn new(mesh: &Mesh, positions: &[DVec3]) -> Self {
-        let tris = mesh.faces().map(|f| RefTriangle(mesh.face_vertices(f).map(|v| positions[v.index()]))).collect();
-        Self { tree: RTree::bulk_load(tris) }
+        Self::from_triangles(mesh.faces().map(|f| mesh.face_vertices(f).map(|v| positions[v.index()])).collect())
+    }
+
+    /// Indexes a triangle soup.
+    pub fn from_triangles(triangles: Vec<[DVec3; 3]>) -> Self {
+        Self { tree: RTree::bulk_load(triangles.into_iter().map(RefTriangle).collect()) }
     }
 
     /// The closest point of the reference surface to `p`.
@@ -218,6 +239,7 @@ pub struct Smoother<'m> {
     mesh: &'m Mesh,
     x: Vec<DVec3>,
     reference: ReferenceSurface,
+    constraint_meshes: Vec<ReferenceSurface>,
     constraints: Constraints,
     settings: SmoothSettings,
     iteration: usize,
@@ -244,16 +266,22 @@ impl<'m> Smoother<'m> {
             return Err(SmoothError::Setting("tolerance", "non-negative"));
         }
         for (v, k) in constraints.kind.iter().enumerate() {
-            if let Kind::Curve(c) = *k {
-                if constraints.curves.get(c as usize).is_none_or(|cv| cv.len() < 2) {
+            match *k {
+                Kind::Curve(c) if constraints.curves.get(c as usize).is_none_or(|cv| cv.len() < 2) => {
                     return Err(SmoothError::BadCurve { vertex: v, curve: c });
                 }
+                Kind::Mesh(m) if constraints.meshes.get(m as usize).is_none_or(|t| t.is_empty()) => {
+                    return Err(SmoothError::BadMesh { vertex: v, mesh: m });
+                }
+                _ => {}
             }
         }
+        let constraint_meshes = constraints.meshes.iter().map(|t| ReferenceSurface::from_triangles(t.clone())).collect();
         Ok(Self {
             mesh,
             x: positions.to_vec(),
             reference: ReferenceSurface::new(mesh, positions),
+            constraint_meshes,
             constraints,
             settings: settings.clone(),
             iteration: 0,
@@ -327,10 +355,13 @@ impl<'m> Smoother<'m> {
         }
         match self.constraints.kind[i] {
             Kind::Fixed => p,
-            Kind::Free => {
-                let r = self.reference.project(q);
+            Kind::Free | Kind::Mesh(_) => {
+                let surface = match self.constraints.kind[i] {
+                    Kind::Mesh(m) => &self.constraint_meshes[m as usize],
+                    _ => &self.reference,
+                };
                 // Keep the locked axes after projection too.
-                let mut r = r;
+                let mut r = surface.project(q);
                 for axis in 0..3 {
                     if locks[axis] {
                         r[axis] = p[axis];
@@ -365,7 +396,7 @@ impl<'m> Smoother<'m> {
                 let Some((target, normal)) = self.target(v) else { continue };
                 let p = self.x[i];
                 let mut d = (target - p) * gamma;
-                if self.constraints.kind[i] == Kind::Free {
+                if matches!(self.constraints.kind[i], Kind::Free | Kind::Mesh(_)) {
                     d -= normal * d.dot(normal); // tangent plane
                 }
                 // Shorten a move that would flip or collapse a triangle; refuse it after four halvings.
