@@ -88,11 +88,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let outline_path = a.value("--outline")?.ok_or_else(|| CliError::Usage("--outline OUTLINE.json is required".into()))?;
             let out_path = a.value("--out")?.ok_or_else(|| CliError::Usage("--out PLAN.obj is required".into()))?;
             let mut settings = crate::topology::ptq::PlanSettings::default();
-            if let Some(k) = a.number("--levels")? {
-                if k < 0.0 || k.fract() != 0.0 {
-                    return Err(CliError::Usage(format!("--levels must be a whole number, not {k}")));
-                }
-                settings.levels = k as u32;
+            if let Some(k) = a.whole("--levels")? {
+                settings.levels = k.min(u32::MAX as usize) as u32;
             }
             if let Some(h) = a.number("--coarse-edge")? {
                 settings.coarse_edge = h;
@@ -120,8 +117,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             if let Some(t) = a.number("--tolerance")? {
                 settings.tolerance = t;
             }
-            if let Some(n) = a.number("--max-iterations")? {
-                settings.max_iterations = n.max(0.0) as usize;
+            if let Some(n) = a.whole("--max-iterations")? {
+                settings.max_iterations = n;
             }
             let path = a.positional("NETWORK.json")?;
             a.finish()?;
@@ -154,11 +151,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 Some("laplacian") => crate::smooth::Method::Laplacian,
                 Some(other) => return Err(CliError::Usage(format!("--method must be odt or laplacian, not {other:?}"))),
             };
-            if let Some(n) = a.number("--iterations")? {
-                if n < 0.0 || n.fract() != 0.0 {
-                    return Err(CliError::Usage(format!("--iterations must be a whole number, not {n}")));
-                }
-                settings.max_iterations = n as usize;
+            if let Some(n) = a.whole("--iterations")? {
+                settings.max_iterations = n;
             }
             if let Some(g) = a.number("--gamma")? {
                 settings.gamma = g;
@@ -242,6 +236,11 @@ impl<'a> Args<'a> {
     fn number(&mut self, name: &str) -> Result<Option<f64>, CliError> {
         self.value(name)?
             .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| CliError::Usage(format!("{name} must be a number, not {v:?}"))))
+            .transpose()
+    }
+    fn whole(&mut self, name: &str) -> Result<Option<usize>, CliError> {
+        self.value(name)?
+            .map(|v| v.parse::<usize>().map_err(|_| CliError::Usage(format!("{name} must be a whole number, not {v:?}"))))
             .transpose()
     }
     fn positional(&mut self, what: &str) -> Result<String, CliError> {
