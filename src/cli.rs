@@ -41,7 +41,11 @@ commands:\n  \
   ODT or Laplacian smoothing on the mesh's own form; prints metrics before and after\n  \
   schema network|result  JSON Schema of NETWORK.json or RESULT.json\n  \
   bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
-  demo [RINGS [RISE]]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
+  frame MESH.obj [--depth D] [--depth-max M --span-ratio R --supports X,Y;X,Y...] [--color type|length|force]\n        \
+        [--out FRAME.glb] [--csv PREFIX] [--tolerance M]\n                  \
+  tetrahedral double layer under the mesh at least D deep (deeper with span); prints frame metrics;\n                  \
+  writes GLB and PREFIXnodes.csv, PREFIXbars.csv\n  \
+  demo [RINGS [RISE]] [--obj OUT.obj]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
 /// Runs one command line (without the program name), writing results to `out`.
@@ -49,16 +53,22 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
     match args.first().map(String::as_str) {
         Some("version") => writeln!(out, "spaceframe {}", env!("CARGO_PKG_VERSION"))?,
         Some("demo") => {
-            let rings = match args.get(1) {
+            let mut a = Args::new(&args[1..]);
+            let obj = a.value("--obj")?;
+            let rings = match a.optional_positional() {
                 None => 10,
                 Some(s) => s.parse().map_err(|_| CliError::Usage(format!("RINGS must be a whole number, not {s:?}")))?,
             };
-            let rise = match args.get(2) {
+            let rise = match a.optional_positional() {
                 None => 8.0,
                 Some(s) => s.parse().map_err(|_| CliError::Usage(format!("RISE must be a number of metres, not {s:?}")))?,
             };
+            a.finish()?;
             let s = crate::demo::test_surface(rings, rise).map_err(|e| CliError::Usage(e.to_string()))?;
             let flat = crate::buffers::FlatModel::from_surface(&s);
+            if let Some(o) = obj {
+                std::fs::write(&o, crate::obj::write_obj(&s)).map_err(|source| CliError::File { path: o.clone(), source })?;
+            }
             let summary = serde_json::json!({
                 "nodes": s.mesh.vertex_count(),
                 "bars": s.mesh.edge_count(),
@@ -66,6 +76,49 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 "checksum": format!("{:016x}", flat.checksum),
             });
             writeln!(out, "{summary:#}")?;
+        }
+        Some("frame") => {
+            let mut a = Args::new(&args[1..]);
+            let depth = a.number("--depth")?.unwrap_or(crate::frame::DepthRule::default().min);
+            let depth_max = a.number("--depth-max")?;
+            let span_ratio = a.number("--span-ratio")?;
+            let supports = a.value("--supports")?.map(|s| parse_points(&s)).transpose()?;
+            let tol = a.number("--tolerance")?.unwrap_or(crate::metrics::DEFAULT_BIN_TOLERANCE);
+            let color_by = match a.value("--color")?.as_deref() {
+                None | Some("type") => crate::export::ColorBy::Type,
+                Some("length") => crate::export::ColorBy::Length,
+                Some("force") => crate::export::ColorBy::Force,
+                Some(other) => return Err(CliError::Usage(format!("--color must be type, length or force, not {other:?}"))),
+            };
+            let glb = a.value("--out")?;
+            let csv = a.value("--csv")?;
+            let path = a.positional("MESH.obj")?;
+            a.finish()?;
+            let s = crate::obj::read_obj(&read(&path)?).map_err(|e| input(&path, e))?;
+            let mut rule = crate::frame::DepthRule::uniform(depth);
+            if let Some(m) = depth_max {
+                rule.max = m;
+            }
+            if let Some(r) = span_ratio {
+                rule.span_ratio = r;
+            }
+            let depths = rule.depths(&s.positions, supports.as_deref().unwrap_or(&[]));
+            let frame = crate::frame::double_layer(&s, &depths).map_err(|e| input(&path, e))?;
+            let m = crate::frame::frame_metrics(&frame, &s, tol);
+            if let Some(o) = &glb {
+                let summary = serde_json::json!({ "source": path, "depth_rule": rule });
+                let bytes = crate::export::frame_glb(&frame, &s, &m, color_by, summary).map_err(|e| input(o, e))?;
+                std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
+            }
+            if let Some(prefix) = &csv {
+                for (suffix, nodes) in [("nodes", true), ("bars", false)] {
+                    let name = format!("{prefix}{suffix}.csv");
+                    let file = std::fs::File::create(&name).map_err(|source| CliError::File { path: name.clone(), source })?;
+                    let w = std::io::BufWriter::new(file);
+                    if nodes { crate::export::write_nodes_csv(&frame, w) } else { crate::export::write_bars_csv(&frame, w) }.map_err(|e| input(&name, e))?;
+                }
+            }
+            writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
         }
         Some("mesh-metrics") => {
             let mut a = Args::new(&args[1..]);
@@ -200,6 +253,20 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Parses "x,y;x,y;..." into plan points (z = 0).
+fn parse_points(s: &str) -> Result<Vec<glam::DVec3>, CliError> {
+    s.split(';')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let c: Vec<f64> = p.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| CliError::Usage(format!("--supports: {p:?} is not x,y")))?;
+            match c.as_slice() {
+                [x, y] => Ok(glam::DVec3::new(*x, *y, 0.0)),
+                _ => Err(CliError::Usage(format!("--supports: {p:?} is not x,y"))),
+            }
+        })
+        .collect()
+}
+
 fn read(path: &str) -> Result<String, CliError> {
     std::fs::read_to_string(path).map_err(|source| CliError::File { path: path.to_string(), source })
 }
@@ -248,6 +315,10 @@ impl<'a> Args<'a> {
             Some(i) => Ok(self.rest.remove(i).to_string()),
             None => Err(CliError::Usage(format!("{what} is required"))),
         }
+    }
+    fn optional_positional(&mut self) -> Option<String> {
+        let i = self.rest.iter().position(|a| !a.starts_with("--"))?;
+        Some(self.rest.remove(i).to_string())
     }
     fn finish(self) -> Result<(), CliError> {
         match self.rest.first() {

@@ -1,5 +1,5 @@
 //! Small geometric queries shared by the solvers: closest points on segments and triangles,
-//! circumcentres.
+//! circumcentres, triangle-triangle distances.
 
 use glam::DVec3;
 
@@ -94,6 +94,90 @@ pub fn circumcentre(a: DVec3, b: DVec3, c: DVec3) -> Option<DVec3> {
     Some(a + (n.cross(ab) * ac.length_squared() + ac.cross(n) * ab.length_squared()) / (2.0 * n2))
 }
 
+/// Closest points of segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection, 5.1.9).
+pub fn closest_segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DVec3) {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.length_squared(), d2.length_squared(), d2.dot(r));
+    const EPS: f64 = 1e-300;
+    let (s, t);
+    if a <= EPS && e <= EPS {
+        return (p1, p2);
+    }
+    if a <= EPS {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(r);
+        if e <= EPS {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > EPS { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    (p1 + d1 * s, p2 + d2 * t)
+}
+
+/// Whether segment pq crosses or touches triangle abc (Moller-Trumbore with the parameter
+/// restricted to the segment).
+pub fn segment_hits_triangle(p: DVec3, q: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
+    let d = q - p;
+    let (e1, e2) = (b - a, c - a);
+    let h = d.cross(e2);
+    let det = e1.dot(h);
+    let scale = e1.length() * e2.length() * d.length();
+    if det.abs() <= 1e-14 * scale {
+        return false; // parallel: the edge-edge and vertex-face distances cover coplanar cases
+    }
+    let inv = 1.0 / det;
+    let s = p - a;
+    let u = inv * s.dot(h);
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let qv = s.cross(e1);
+    let v = inv * d.dot(qv);
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = inv * e2.dot(qv);
+    (0.0..=1.0).contains(&t)
+}
+
+/// The exact distance between two triangles: zero when they intersect, otherwise the
+/// smallest of the six vertex-triangle and nine edge-edge distances (the closest pair of two
+/// disjoint triangles is always realised by one of these feature pairs).
+pub fn triangle_distance(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
+    for i in 0..3 {
+        let j = (i + 1) % 3;
+        if segment_hits_triangle(t[i], t[j], u) || segment_hits_triangle(u[i], u[j], t) {
+            return 0.0;
+        }
+    }
+    let mut d2 = f64::INFINITY;
+    for i in 0..3 {
+        d2 = d2.min(closest_on_triangle(t[i], u).distance_squared(t[i]));
+        d2 = d2.min(closest_on_triangle(u[i], t).distance_squared(u[i]));
+        for j in 0..3 {
+            let (x, y) = closest_segment_segment(t[i], t[(i + 1) % 3], u[j], u[(j + 1) % 3]);
+            d2 = d2.min(x.distance_squared(y));
+        }
+    }
+    d2.sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,5 +192,21 @@ mod tests {
         let q = closest_on_triangle(DVec3::new(0.2, 0.2, 5.0), [DVec3::ZERO, DVec3::X, DVec3::Y]);
         assert!(q.distance(DVec3::new(0.2, 0.2, 0.0)) < 1e-15, "{q}");
         assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), [DVec3::ZERO, DVec3::X, DVec3::Y]), DVec3::ZERO);
+    }
+
+    #[test]
+    fn triangle_distances() {
+        let t = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        // Parallel, one unit above: vertex-face distance.
+        assert!((triangle_distance(t, t.map(|p| p + DVec3::Z)) - 1.0).abs() < 1e-15);
+        // Crossing: zero.
+        let u = [DVec3::new(0.2, 0.2, -1.0), DVec3::new(0.2, 0.2, 1.0), DVec3::new(0.3, 0.1, 1.0)];
+        assert_eq!(triangle_distance(t, u), 0.0);
+        // Edge-edge: skew edges 2 apart in z, crossing in plan.
+        let v = [DVec3::new(0.5, -1.0, 2.0), DVec3::new(0.5, 1.0, 2.0), DVec3::new(0.5, 0.0, 5.0)];
+        let w = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 0.0, -3.0)];
+        assert!((triangle_distance(v, w) - 2.0).abs() < 1e-15, "{}", triangle_distance(v, w));
+        let (a, b) = closest_segment_segment(v[0], v[1], w[0], w[1]);
+        assert!(a.distance(DVec3::new(0.5, 0.0, 2.0)) < 1e-15 && b.distance(DVec3::new(0.5, 0.0, 0.0)) < 1e-15);
     }
 }

@@ -12,6 +12,8 @@ pub mod buffers;
 pub mod cli;
 pub mod colormap;
 pub mod demo;
+pub mod export;
+pub mod frame;
 pub mod geom;
 pub mod metrics;
 pub mod mesh;

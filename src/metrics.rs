@@ -66,16 +66,35 @@ pub const DEFAULT_BIN_TOLERANCE: f64 = 0.005;
 /// assert_eq!(spaceframe::metrics::count_bins(&mut vec![1.0, 1.004, 1.006, 2.0], 0.005), 3);
 /// ```
 pub fn count_bins(lengths: &mut [f64], tol: f64) -> usize {
+    bin_sizes(lengths, tol).len()
+}
+
+/// The sizes of the bins [`count_bins`] forms (sorts `lengths`), shortest bin first.
+///
+/// ```
+/// assert_eq!(spaceframe::metrics::bin_sizes(&mut vec![2.0, 1.0, 1.004, 1.006], 0.005), vec![2, 1, 1]);
+/// ```
+pub fn bin_sizes(lengths: &mut [f64], tol: f64) -> Vec<usize> {
     lengths.sort_unstable_by(f64::total_cmp);
-    let mut bins = 0;
+    let mut sizes = Vec::new();
     let mut start = f64::NEG_INFINITY;
     for &l in lengths.iter() {
         if l > start + tol {
-            bins += 1;
+            sizes.push(0);
             start = l;
         }
+        *sizes.last_mut().expect("a bin was opened") += 1;
     }
-    bins
+    sizes
+}
+
+/// Summary statistics of a non-empty slice (zeros when empty).
+pub fn stats(values: &[f64]) -> Stats {
+    if values.is_empty() {
+        return Stats { min: 0.0, max: 0.0, mean: 0.0 };
+    }
+    let (min, max, sum) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), v| (a.min(*v), b.max(*v), s + v));
+    Stats { min, max, mean: sum / values.len() as f64 }
 }
 
 /// Computes the metrics of a mesh with its positions; `bin_tol` is the strut-length

@@ -105,3 +105,32 @@ fn smooth_prints_metrics_before_and_after_and_keeps_ids() {
     assert!(run_err(&["smooth", plan.to_str().unwrap(), "--method", "taubin", "--out", "x.obj"]).contains("odt or laplacian"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn frame_writes_glb_and_csv_and_deepens_with_span() {
+    let dir = std::env::temp_dir().join(format!("sf-cli-frame-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("dome.obj");
+    run_ok(&["demo", "6", "4", "--obj", obj.to_str().unwrap()]);
+    let glb = dir.join("frame.glb");
+    let prefix = format!("{}/f-", dir.display());
+    let m: serde_json::Value = serde_json::from_str(&run_ok(&[
+        "frame", obj.to_str().unwrap(), "--depth", "1.5", "--depth-max", "3", "--span-ratio", "10", "--supports", "0,0", "--out", glb.to_str().unwrap(), "--csv", &prefix,
+    ]))
+    .unwrap();
+    let faces = 216;
+    assert_eq!(m["bars"], 6 * faces);
+    // Depth 2 d / 10 clamped to 1.5..3: the far rim of the 30 m dome is at the maximum.
+    assert!(m["depth"]["min"].as_f64().unwrap() >= 1.5 - 1e-9);
+    assert!(m["depth"]["max"].as_f64().unwrap() > 2.9, "{}", m["depth"]);
+    assert!(m["offset"]["min_ratio"].as_f64().unwrap() >= 1.0 - 1e-9);
+    let bytes = std::fs::read(&glb).unwrap();
+    assert_eq!(&bytes[..4], b"glTF");
+    let bars = std::fs::read_to_string(format!("{prefix}bars.csv")).unwrap();
+    assert_eq!(bars.lines().count(), 1 + 6 * faces);
+    assert!(std::fs::read_to_string(format!("{prefix}nodes.csv")).unwrap().starts_with("uid,layer,source_uid,x,y,z\n0,top,0,"));
+
+    assert!(run_err(&["frame", obj.to_str().unwrap(), "--depth", "-1"]).contains("positive"));
+    assert!(run_err(&["frame", obj.to_str().unwrap(), "--supports", "1;2"]).contains("not x,y"));
+    assert!(run_err(&["frame", obj.to_str().unwrap(), "--color", "pink"]).contains("--color"));
+}

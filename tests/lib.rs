@@ -3,6 +3,7 @@
 
 mod cli;
 mod determinism;
+mod frame;
 mod relax;
 mod smooth;
 mod topology;

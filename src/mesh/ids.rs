@@ -59,6 +59,10 @@ id_type!(
     /// A bar of a frame (an edge of a bar network).
     BarId
 );
+id_type!(
+    /// A node of a double-layer frame (top-layer nodes first, then bottom-layer nodes).
+    NodeId
+);
 
 impl HalfedgeId {
     /// The oppositely directed half-edge of the same edge.

@@ -12,7 +12,7 @@
 mod ids;
 pub mod weld;
 
-pub use ids::{BarId, EdgeId, FaceId, HalfedgeId, StableId, VertexId};
+pub use ids::{BarId, EdgeId, FaceId, HalfedgeId, NodeId, StableId, VertexId};
 
 use std::collections::HashMap;
 

@@ -1,0 +1,144 @@
+//! The checks engineers run on a double-layer frame: counts per bar type, node valence per
+//! layer, the angles between members at every node (small angles make big, heavy nodes),
+//! strut-length bins per type, and the depth actually achieved between the layers.
+
+use std::collections::BTreeMap;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::{BarKind, Frame, OffsetReport};
+use crate::mesh::StableId;
+use crate::metrics::{bin_sizes, stats, Stats};
+use crate::smooth::ReferenceSurface;
+use crate::topology::Surface;
+
+/// Per bar type: how many, how long, how many distinct lengths.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KindMetrics {
+    /// Number of bars.
+    pub count: usize,
+    /// Lengths, m.
+    pub length: Stats,
+    /// Distinct lengths at the binning tolerance.
+    pub length_bins: usize,
+    /// Share of the bars in the largest bin (0 to 1).
+    pub largest_bin_share: f64,
+}
+
+/// Every metric of a frame, serialisable to JSON for the report, the studio and glTF extras.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameMetrics {
+    /// Top-layer nodes.
+    pub top_nodes: usize,
+    /// Bottom-layer nodes.
+    pub bottom_nodes: usize,
+    /// All bars.
+    pub bars: usize,
+    /// Per bar type.
+    pub by_kind: BTreeMap<BarKind, KindMetrics>,
+    /// Distinct lengths over all bars at the tolerance (one cutting list).
+    pub length_bins: usize,
+    /// The binning tolerance, m.
+    pub length_bin_tolerance: f64,
+    /// Valence (all members) -> number of top nodes.
+    pub valence_top: BTreeMap<usize, usize>,
+    /// Valence -> number of bottom nodes.
+    pub valence_bottom: BTreeMap<usize, usize>,
+    /// The smallest angle between two members meeting at a node, degrees.
+    pub member_angle_min_deg: f64,
+    /// The node where it occurs (frame node uid).
+    pub member_angle_min_node: StableId,
+    /// Per node smallest member angle: statistics, degrees.
+    pub node_min_angle_deg: Stats,
+    /// Per node smallest member angle: histogram in 5-degree bins (key: bin start, degrees).
+    pub node_min_angle_histogram: BTreeMap<u32, usize>,
+    /// Distance from each bottom node to the cladding, m.
+    pub depth: Stats,
+    /// The offset check (minimum distance between the cladding and the offset layer).
+    pub offset: OffsetReport,
+}
+
+/// Computes the metrics of `frame` built under `cladding`; `bin_tol` is the strut-length
+/// binning tolerance, m.
+pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMetrics {
+    let n = frame.nodes.len();
+    let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
+
+    let mut by_kind = BTreeMap::new();
+    for kind in BarKind::ALL {
+        let mut l: Vec<f64> = lengths.iter().zip(&frame.kind).filter(|(_, k)| **k == kind).map(|(l, _)| *l).collect();
+        if l.is_empty() {
+            continue;
+        }
+        let length = stats(&l);
+        let sizes = bin_sizes(&mut l, bin_tol);
+        let largest = sizes.iter().copied().max().unwrap_or(0);
+        by_kind.insert(kind, KindMetrics { count: l.len(), length, length_bins: sizes.len(), largest_bin_share: largest as f64 / l.len() as f64 });
+    }
+    let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
+
+    // Incident unit directions per node, in CSR form.
+    let mut start = vec![0usize; n + 1];
+    for [a, b] in &frame.bars {
+        start[a.index() + 1] += 1;
+        start[b.index() + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut dirs = vec![DVec3::ZERO; start[n]];
+    for [a, b] in &frame.bars {
+        let d = (frame.nodes[b.index()] - frame.nodes[a.index()]).normalize_or_zero();
+        dirs[fill[a.index()]] = d;
+        fill[a.index()] += 1;
+        dirs[fill[b.index()]] = -d;
+        fill[b.index()] += 1;
+    }
+    let (mut valence_top, mut valence_bottom) = (BTreeMap::new(), BTreeMap::new());
+    let mut node_min = Vec::with_capacity(n);
+    let mut histogram = BTreeMap::new();
+    let (mut amin, mut amin_node) = (f64::INFINITY, StableId(0));
+    for i in 0..n {
+        let d = &dirs[start[i]..start[i + 1]];
+        let hist = if i < frame.top_count { &mut valence_top } else { &mut valence_bottom };
+        *hist.entry(d.len()).or_insert(0) += 1;
+        if d.len() < 2 {
+            continue;
+        }
+        // The smallest angle is the largest cosine.
+        let mut cmax = -1.0_f64;
+        for j in 0..d.len() {
+            for k in j + 1..d.len() {
+                cmax = cmax.max(d[j].dot(d[k]));
+            }
+        }
+        let a = libm::acos(cmax.clamp(-1.0, 1.0)).to_degrees();
+        if a < amin {
+            (amin, amin_node) = (a, frame.node_uid[i]);
+        }
+        node_min.push(a);
+        *histogram.entry((a / 5.0).floor() as u32 * 5).or_insert(0) += 1;
+    }
+
+    let reference = ReferenceSurface::new(&cladding.mesh, &cladding.positions);
+    let depths: Vec<f64> = frame.nodes[frame.top_count..].iter().map(|p| reference.distance(*p)).collect();
+
+    FrameMetrics {
+        top_nodes: frame.top_count,
+        bottom_nodes: n - frame.top_count,
+        bars: frame.bars.len(),
+        by_kind,
+        length_bins,
+        length_bin_tolerance: bin_tol,
+        valence_top,
+        valence_bottom,
+        member_angle_min_deg: amin,
+        member_angle_min_node: amin_node,
+        node_min_angle_deg: stats(&node_min),
+        node_min_angle_histogram: histogram,
+        depth: stats(&depths),
+        offset: frame.offset.clone(),
+    }
+}

@@ -1,0 +1,190 @@
+//! The variable mesh offset of the paper's FLB section (Figure 9): every vertex moves along
+//! its averaged face normal by a distance computed so that every offset face keeps at least
+//! the required distance from the original faces, which a constant offset does not do where
+//! the mesh is sharply curved.
+//!
+//! For a vertex v with unit face normals n_f of its incident faces and the unit averaged
+//! normal n_v = normalize(sum n_f), moving v by d_v n_v puts it at height d_v (n_v . n_f)
+//! above the plane of each incident face f. Choosing
+//!
+//! d_v = max over f of  r_f / (n_v . n_f)
+//!
+//! (r_f the face's required distance) puts all three offset corners of every face at least
+//! r_f above that face's plane, hence the whole offset triangle (a convex combination).
+//! Across a concave crease an offset face can still come closer to a *neighbouring* original
+//! face, so the result is verified with exact triangle-triangle distances against every
+//! original face near it (an R*-tree query), and the offsets of the corners of a face that
+//! falls short are scaled up by the shortfall and checked again. The report gives the
+//! smallest ratio of achieved to required distance found by that check.
+
+use glam::DVec3;
+use rstar::{RTree, RTreeObject, AABB};
+use serde::{Deserialize, Serialize};
+
+use super::FrameError;
+use crate::geom::triangle_distance;
+use crate::mesh::{FaceId, Mesh, VertexId};
+
+/// How the offset turned out, measured by closest-point queries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OffsetReport {
+    /// Smallest distance between an offset face and an original face, m.
+    pub min_distance: f64,
+    /// Smallest ratio of achieved to required distance over all offset faces (>= 1 when the
+    /// guarantee holds).
+    pub min_ratio: f64,
+    /// The face where that ratio occurs.
+    pub worst_face: FaceId,
+    /// Smallest vertex offset, m.
+    pub min_offset: f64,
+    /// Largest vertex offset, m.
+    pub max_offset: f64,
+    /// Correction rounds after the closed-form offset (0 when it already held).
+    pub corrections: usize,
+}
+
+/// Unit face normals (counter-clockwise faces, right-hand rule).
+pub fn face_normals(mesh: &Mesh, x: &[DVec3]) -> Vec<DVec3> {
+    mesh.faces()
+        .map(|f| {
+            let [a, b, c] = mesh.face_vertices(f).map(|v| x[v.index()]);
+            (b - a).cross(c - a).normalize_or_zero()
+        })
+        .collect()
+}
+
+/// Averaged vertex normals: the normalised sum of the unit normals of the incident faces
+/// (the paper's "local average face normal").
+pub fn vertex_normals(mesh: &Mesh, face_normals: &[DVec3]) -> Vec<DVec3> {
+    mesh.vertices().map(|v| mesh.vertex_faces(v).map(|f| face_normals[f.index()]).sum::<DVec3>().normalize_or_zero()).collect()
+}
+
+/// Offsets the mesh to the side its normals point to when `sign` is +1, the other side when
+/// -1. `required[v]` is the distance wanted around vertex v; a face requires the mean of its
+/// corners'. Returns the offset positions (same connectivity) and the verified report.
+///
+/// ```
+/// use spaceframe::frame::offset::variable_offset;
+/// let s = spaceframe::topology::hex_patch(2, 1.0).unwrap();
+/// let (y, rep) = variable_offset(&s.mesh, &s.positions, &vec![0.5; 19], -1.0).unwrap();
+/// assert!((y[0].z + 0.5).abs() < 1e-12 && (rep.min_distance - 0.5).abs() < 1e-12);
+/// ```
+pub fn variable_offset(mesh: &Mesh, x: &[DVec3], required: &[f64], sign: f64) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
+    if required.len() != x.len() {
+        return Err(FrameError::DepthCount { expected: x.len(), found: required.len() });
+    }
+    if let Some(v) = required.iter().position(|r| !(r.is_finite() && *r > 0.0)) {
+        return Err(FrameError::BadDepth { vertex: VertexId::new(v), value: required[v] });
+    }
+    let fnorm = face_normals(mesh, x);
+    if let Some(f) = fnorm.iter().position(|n| *n == DVec3::ZERO) {
+        return Err(FrameError::DegenerateFace { face: FaceId::new(f) });
+    }
+    let vnorm = vertex_normals(mesh, &fnorm);
+    let face_req: Vec<f64> = mesh.faces().map(|f| mesh.face_vertices(f).iter().map(|v| required[v.index()]).sum::<f64>() / 3.0).collect();
+
+    // Closed form: d_v = max_f r_f / (n_v . n_f).
+    let mut dist = vec![0.0; x.len()];
+    for v in mesh.vertices() {
+        let n = vnorm[v.index()];
+        let mut d: f64 = 0.0;
+        for f in mesh.vertex_faces(v) {
+            let c = n.dot(fnorm[f.index()]);
+            if c < 0.05 {
+                return Err(FrameError::TooSharp { vertex: v, cos: c });
+            }
+            d = d.max(face_req[f.index()] / c);
+        }
+        dist[v.index()] = d;
+    }
+
+    let tree = triangle_tree(mesh, x);
+    let mut corrections = 0;
+    loop {
+        let y: Vec<DVec3> = (0..x.len()).map(|i| x[i] + vnorm[i] * (sign * dist[i])).collect();
+        let check = verify(mesh, &tree, &y, &face_req);
+        let short: Vec<(FaceId, f64)> = check.ratios.iter().enumerate().filter(|(_, r)| **r < 1.0 - 1e-9).map(|(f, r)| (FaceId::new(f), *r)).collect();
+        if short.is_empty() || corrections == 20 {
+            if !short.is_empty() {
+                let (face, ratio) = (check.worst_face, check.min_ratio);
+                return Err(FrameError::OffsetInfeasible { face, distance: ratio * face_req[face.index()], required: face_req[face.index()] });
+            }
+            let (min_offset, max_offset) = dist.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
+            let report = OffsetReport { min_distance: check.min_distance, min_ratio: check.min_ratio, worst_face: check.worst_face, min_offset, max_offset, corrections };
+            return Ok((y, report));
+        }
+        corrections += 1;
+        let mut scale = vec![1.0_f64; x.len()];
+        for (f, r) in short {
+            let s = (1.0 / r.max(0.25)).min(2.0) * (1.0 + 1e-6);
+            for v in mesh.face_vertices(f) {
+                scale[v.index()] = scale[v.index()].max(s);
+            }
+        }
+        for (d, s) in dist.iter_mut().zip(&scale) {
+            *d *= s;
+        }
+    }
+}
+
+/// The measured distances of an offset: per offset face, its smallest distance to any
+/// original face divided by the distance required for that pair.
+pub struct Verification {
+    /// Per face: achieved / required.
+    pub ratios: Vec<f64>,
+    /// Smallest achieved distance, m.
+    pub min_distance: f64,
+    /// Smallest ratio.
+    pub min_ratio: f64,
+    /// Where it occurs.
+    pub worst_face: FaceId,
+}
+
+/// Measures an offset mesh `y` of the original triangles in `tree`: for each offset face,
+/// the exact distance to every original face whose box comes within its requirement
+/// (pairs require the smaller of the two faces' requirements).
+pub fn verify(mesh: &Mesh, tree: &RTree<Tri>, y: &[DVec3], face_req: &[f64]) -> Verification {
+    let mut ratios = vec![f64::INFINITY; mesh.face_count()];
+    let mut min_distance = f64::INFINITY;
+    for f in mesh.faces() {
+        let t = mesh.face_vertices(f).map(|v| y[v.index()]);
+        let r = face_req[f.index()];
+        let (lo, hi) = (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
+        let mut ratio = f64::INFINITY;
+        for g in tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array())) {
+            let d = triangle_distance(t, g.corners);
+            min_distance = min_distance.min(d);
+            ratio = ratio.min(d / r.min(face_req[g.face.index()]));
+        }
+        ratios[f.index()] = ratio;
+    }
+    let (worst, min_ratio) = ratios.iter().enumerate().fold((0, f64::INFINITY), |(w, m), (i, r)| if *r < m { (i, *r) } else { (w, m) });
+    Verification { ratios, min_distance, min_ratio, worst_face: FaceId::new(worst) }
+}
+
+/// An original triangle in the R*-tree.
+#[derive(Clone, Copy, Debug)]
+pub struct Tri {
+    corners: [DVec3; 3],
+    face: FaceId,
+}
+
+impl RTreeObject for Tri {
+    type Envelope = AABB<[f64; 3]>;
+    fn envelope(&self) -> Self::Envelope {
+        let [a, b, c] = self.corners;
+        AABB::from_corners(a.min(b).min(c).to_array(), a.max(b).max(c).to_array())
+    }
+}
+
+/// Builds the R*-tree of a mesh's triangles for [`verify`].
+pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> RTree<Tri> {
+    RTree::bulk_load(mesh.faces().map(|f| Tri { corners: mesh.face_vertices(f).map(|v| x[v.index()]), face: f }).collect())
+}
+
+/// A constant offset along the averaged normals (for comparison: it falls short where the
+/// mesh is sharply curved).
+pub fn constant_offset(mesh: &Mesh, x: &[DVec3], distance: f64, sign: f64) -> Vec<DVec3> {
+    let vnorm = vertex_normals(mesh, &face_normals(mesh, x));
+    x.iter().zip(&vnorm).map(|(p, n)| *p + *n * (sign * distance)).collect()
+}

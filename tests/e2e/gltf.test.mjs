@@ -1,0 +1,47 @@
+// The frame's GLB passes the Khronos glTF-Validator (npm gltf-validator) with no errors
+// and no warnings, for every colouring; a corrupted copy is caught (so the check can fail).
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { readFileSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import validator from 'gltf-validator';
+import { root, artifacts } from './harness.mjs';
+
+const exe = join(root, 'target', 'debug', 'spaceframe');
+
+function cli(...args) {
+  return execFileSync(exe, args, { cwd: root, encoding: 'utf8' });
+}
+
+test('frame GLB validates with no errors or warnings', async () => {
+  execFileSync('cargo', ['build', '--quiet', '--bin', 'spaceframe'], { cwd: root, stdio: 'inherit' });
+  const obj = join(artifacts, 'dome.obj');
+  cli('demo', '8', '6', '--obj', obj);
+  for (const color of ['type', 'length', 'force']) {
+    const glb = join(artifacts, `dome-${color}.glb`);
+    const metrics = JSON.parse(cli('frame', obj, '--depth', '1.5', '--depth-max', '3', '--supports', '0,0', '--color', color, '--out', glb));
+    const bytes = new Uint8Array(readFileSync(glb));
+    const report = await validator.validateBytes(bytes, { maxIssues: 50, writeTimestamp: false });
+    const { numErrors, numWarnings, numInfos, numHints, messages } = report.issues;
+    assert.equal(numErrors, 0, JSON.stringify(messages));
+    assert.equal(numWarnings, 0, JSON.stringify(messages));
+    console.log(`${color}: ${bytes.length} bytes, ${metrics.bars} bars, infos ${numInfos}, hints ${numHints}, primitives ${report.info.totalVertexCount} vertices`);
+    assert.equal(report.info.drawCallCount, 6, 'cladding, three bar types, two node layers');
+  }
+  // Corrupt the first POSITION accessor's declared max: the validator must object.
+  const glb = readFileSync(join(artifacts, 'dome-type.glb'));
+  const jsonLength = glb.readUInt32LE(12);
+  const json = JSON.parse(glb.subarray(20, 20 + jsonLength).toString('utf8'));
+  json.accessors[0].max = [0, 0, 0];
+  let text = JSON.stringify(json);
+  text = text.padEnd(Math.ceil(text.length / 4) * 4, ' ');
+  const bin = glb.subarray(20 + jsonLength);
+  const out = Buffer.alloc(20 + text.length + bin.length);
+  out.write('glTF', 0); out.writeUInt32LE(2, 4); out.writeUInt32LE(out.length, 8);
+  out.writeUInt32LE(text.length, 12); out.write('JSON', 16); out.write(text, 20);
+  bin.copy(out, 20 + text.length);
+  writeFileSync(join(artifacts, 'dome-corrupt.glb'), out);
+  const bad = await validator.validateBytes(new Uint8Array(out), { maxIssues: 50 });
+  assert.ok(bad.issues.numErrors > 0, 'a wrong accessor max is an error');
+});
