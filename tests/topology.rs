@@ -115,3 +115,28 @@ fn bad_settings_and_outlines_are_named() {
     let e = ptq(&bow, &PlanSettings::default()).unwrap_err();
     assert!(e.to_string().contains("intersect"), "{e}");
 }
+
+#[test]
+fn ptq_with_a_hole_keeps_the_rim_on_its_circle() {
+    use glam::DVec2;
+    use spaceframe::topology::outline::Outline;
+    use spaceframe::topology::ptq::{ptq_with_holes, PlanSettings};
+    let outline = Outline::rectangle(100.0, 80.0);
+    let (c, r) = (DVec2::new(50.0, 40.0), 12.0);
+    let settings = PlanSettings { coarse_edge: 8.0, levels: 2, ..Default::default() };
+    let plan = ptq_with_holes(&outline, &[(c, r)], &settings).unwrap();
+    let s = plan.surface();
+    s.mesh.validate().unwrap();
+    assert_eq!(s.mesh.euler_characteristic(), 0, "an annulus");
+    let loops = s.mesh.boundary_loops();
+    assert_eq!(loops.len(), 2);
+    let rim: Vec<usize> = (0..s.positions.len()).filter(|i| plan.hole_of[*i] == Some(0)).collect();
+    let n0 = ((std::f64::consts::TAU * r / 8.0).round() as usize).max(8);
+    assert_eq!(rim.len(), 4 * n0, "2^k times the coarse rim");
+    for &i in &rim {
+        assert!((s.positions[i].truncate().distance(c) - r).abs() < 1e-9);
+    }
+    assert!(loops.iter().any(|l| l.len() == rim.len() && l.iter().all(|v| plan.hole_of[v.index()] == Some(0))));
+    // A hole that reaches the outline is refused, naming it.
+    assert!(ptq_with_holes(&outline, &[(DVec2::new(5.0, 40.0), 12.0)], &settings).unwrap_err().to_string().contains("column 0"));
+}

@@ -98,6 +98,10 @@ pub struct Plan {
     pub boundary_param: Vec<Option<f64>>,
     /// The validated outline.
     pub boundary: Boundary,
+    /// Circular holes (plan centre, radius), e.g. funnel openings.
+    pub holes: Vec<(DVec2, f64)>,
+    /// For each vertex of the finest level: the hole whose rim it lies on.
+    pub hole_of: Vec<Option<u32>>,
 }
 
 impl Plan {
@@ -109,14 +113,30 @@ impl Plan {
 
 /// Builds the plan topology by PTQ.
 pub fn ptq(outline: &Outline, settings: &PlanSettings) -> Result<Plan, TopologyError> {
+    ptq_with_holes(outline, &[], settings)
+}
+
+/// Builds the plan topology by PTQ with circular holes (centre, radius), each at least one
+/// coarse edge inside the outline and apart. Hole rims are sampled with
+/// max(8, round(2 pi r / h)) coarse vertices; PTQ midpoints on a rim go onto the circle,
+/// so after k levels a rim has 2^k times as many vertices (the funnels' hoops).
+pub fn ptq_with_holes(outline: &Outline, holes: &[(DVec2, f64)], settings: &PlanSettings) -> Result<Plan, TopologyError> {
     check_settings(settings)?;
     let boundary = outline.validate()?;
     // A regular coarse mesh: a hexagonal lattice of seeds inside (valence 6 away from the
     // outline), the sampled outline as constraints, then refinement where the two meet.
     let h = settings.coarse_edge;
-    let seeds = super::region::Region::new(&boundary).hex_lattice(h, 0.6 * h, |_| true);
-    let (coarse, params) = coarse_mesh(&boundary, h, &seeds, Some(settings.min_angle_deg))?;
-    subdivide_levels(coarse, params, boundary, settings.levels)
+    let region = super::region::Region::new(&boundary);
+    for (i, (c, r)) in holes.iter().enumerate() {
+        if !(r.is_finite() && *r > 0.0) || !region.clear(*c, r + 0.5 * h) {
+            return Err(TopologyError::ColumnOutside(i, c.x, c.y));
+        }
+    }
+    let seeds = region.hex_lattice(h, 0.6 * h, |p| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h));
+    let (coarse, params, hole_of) = coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?;
+    let mut plan = subdivide_levels_with_holes(coarse, params, hole_of, boundary, holes, settings.levels)?;
+    plan.holes = holes.to_vec();
+    Ok(plan)
 }
 
 pub(crate) fn check_settings(s: &PlanSettings) -> Result<(), TopologyError> {
@@ -134,19 +154,32 @@ pub(crate) fn check_settings(s: &PlanSettings) -> Result<(), TopologyError> {
 
 pub(crate) fn subdivide_levels(
     coarse: Surface,
-    mut params: Vec<Option<f64>>,
+    params: Vec<Option<f64>>,
     boundary: Boundary,
+    levels: u32,
+) -> Result<Plan, TopologyError> {
+    let n = coarse.positions.len();
+    subdivide_levels_with_holes(coarse, params, vec![None; n], boundary, &[], levels)
+}
+
+fn subdivide_levels_with_holes(
+    coarse: Surface,
+    mut params: Vec<Option<f64>>,
+    mut hole_of: Vec<Option<u32>>,
+    boundary: Boundary,
+    holes: &[(DVec2, f64)],
     levels: u32,
 ) -> Result<Plan, TopologyError> {
     let mut plan_levels = vec![coarse];
     let mut records = Vec::new();
     for _ in 0..levels {
-        let (fine, fine_params, record) = subdivide(plan_levels.last().unwrap(), &params, &boundary)?;
+        let (fine, fine_params, fine_holes, record) = subdivide_with_holes(plan_levels.last().unwrap(), &params, &boundary, holes, &hole_of)?;
         plan_levels.push(fine);
         records.push(record);
         params = fine_params;
+        hole_of = fine_holes;
     }
-    Ok(Plan { levels: plan_levels, records, boundary_param: params, boundary })
+    Ok(Plan { levels: plan_levels, records, boundary_param: params, boundary, holes: holes.to_vec(), hole_of })
 }
 
 /// A constrained Delaunay triangulation of the outline sampled at spacing `h`, plus
@@ -158,6 +191,17 @@ pub(crate) fn coarse_mesh(
     seeds: &[DVec2],
     min_angle: Option<f64>,
 ) -> Result<(Surface, Vec<Option<f64>>), TopologyError> {
+    coarse_mesh_with_holes(boundary, &[], h, seeds, min_angle).map(|(s, p, _)| (s, p))
+}
+
+#[allow(clippy::type_complexity)]
+fn coarse_mesh_with_holes(
+    boundary: &Boundary,
+    holes: &[(DVec2, f64)],
+    h: f64,
+    seeds: &[DVec2],
+    min_angle: Option<f64>,
+) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>), TopologyError> {
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
     let samples = boundary.sample(h);
     let mut handles = Vec::with_capacity(samples.len());
@@ -169,6 +213,23 @@ pub(crate) fn coarse_mesh(
         if a != b {
             cdt.add_constraint(a, b);
         }
+    }
+    // Hole rims: constraint loops; spade's outer-face exclusion counts constraint
+    // crossings, so the discs inside them are excluded like the outside.
+    let mut rim_handles = Vec::new();
+    for (k, (c, r)) in holes.iter().enumerate() {
+        let n = ((std::f64::consts::TAU * r / h).round() as usize).max(8);
+        let loop_handles: Vec<_> = (0..n)
+            .map(|i| {
+                let d = crate::geom::det::from_angle(std::f64::consts::TAU * i as f64 / n as f64);
+                let p = *c + d * *r;
+                cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))
+            })
+            .collect::<Result<_, _>>()?;
+        for i in 0..n {
+            cdt.add_constraint(loop_handles[i], loop_handles[(i + 1) % n]);
+        }
+        rim_handles.extend(loop_handles.into_iter().map(|hd| (hd, k as u32)));
     }
     for p in seeds {
         cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?;
@@ -212,8 +273,15 @@ pub(crate) fn coarse_mesh(
             param_of[k as usize] = Some(*g);
         }
     }
+    let mut hole_of = vec![None; used.len()];
+    for (handle, k) in &rim_handles {
+        let i = new_index[handle.index()];
+        if i != u32::MAX {
+            hole_of[i as usize] = Some(*k);
+        }
+    }
     let tris: Vec<[u32; 3]> = faces.iter().map(|t| t.map(|v| new_index[v])).collect();
-    Ok((Surface::new(positions, &tris)?, param_of))
+    Ok((Surface::new(positions, &tris)?, param_of, hole_of))
 }
 
 /// One PTQ level. Old vertices keep their indices and stable ids; the midpoint of edge `e`
@@ -223,7 +291,21 @@ pub fn subdivide(
     params: &[Option<f64>],
     boundary: &Boundary,
 ) -> Result<(Surface, Vec<Option<f64>>, LevelRecord), TopologyError> {
+    let none = vec![None; s.positions.len()];
+    subdivide_with_holes(s, params, boundary, &[], &none).map(|(a, b, _, d)| (a, b, d))
+}
+
+/// [`subdivide`] with circular holes: midpoints of rim edges go radially onto their circle.
+#[allow(clippy::type_complexity)]
+pub fn subdivide_with_holes(
+    s: &Surface,
+    params: &[Option<f64>],
+    boundary: &Boundary,
+    holes: &[(DVec2, f64)],
+    hole_of: &[Option<u32>],
+) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>, LevelRecord), TopologyError> {
     let m = &s.mesh;
+    let mut fine_holes = hole_of.to_vec();
     let nv = m.vertex_count();
     let n_seg = boundary.segment_count() as f64;
     let mut positions = s.positions.clone();
@@ -236,8 +318,16 @@ pub fn subdivide(
         let (pa, pb) = (s.positions[a.index()], s.positions[b.index()]);
         let mut p = 0.5 * (pa + pb);
         let mut param = None;
+        let mut rim = None;
         if m.is_boundary_edge(e) {
-            if let (Some(ga), Some(gb)) = (params[a.index()], params[b.index()]) {
+            if let (Some(ka), Some(kb)) = (hole_of[a.index()], hole_of[b.index()]) {
+                if ka == kb {
+                    let (c, r) = holes[ka as usize];
+                    let q = c + (p.truncate() - c).normalize() * r;
+                    p = DVec3::new(q.x, q.y, p.z);
+                    rim = Some(ka);
+                }
+            } else if let (Some(ga), Some(gb)) = (params[a.index()], params[b.index()]) {
                 let d = (gb - ga).rem_euclid(n_seg);
                 let mid = if d <= 0.5 * n_seg { ga + 0.5 * d } else { gb + 0.5 * (ga - gb).rem_euclid(n_seg) };
                 let mid = mid.rem_euclid(n_seg);
@@ -248,6 +338,7 @@ pub fn subdivide(
         }
         positions.push(p);
         fine_params.push(param);
+        fine_holes.push(rim);
     }
     let mid = |h: crate::mesh::HalfedgeId| (nv + h.edge().index()) as u32;
     let mut tris = Vec::with_capacity(4 * m.face_count());
@@ -268,6 +359,7 @@ pub fn subdivide(
     Ok((
         Surface { mesh, positions },
         fine_params,
+        fine_holes,
         LevelRecord { coarse_vertices: nv, edge_parents, face_parents },
     ))
 }
