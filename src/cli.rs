@@ -39,7 +39,10 @@ commands:\n  \
   form finding by dynamic relaxation (format: README, schema: `schema network`)\n  \
   smooth MESH.obj --method odt|laplacian --iterations N [--gamma G] [--fix-boundary] --out OUT.obj\n                  \
   ODT or Laplacian smoothing on the mesh's own form; prints metrics before and after\n  \
-  schema network|result  JSON Schema of NETWORK.json or RESULT.json\n  \
+  init [FILE] [--small]  write the default (airport) scenario, or the small test one, to FILE or stdout\n  \
+  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json] [--csv PREFIX] [--stages DIR]\n                  \
+  the whole pipeline (steps 1-10) on the scenario (default: the airport); prints counts and times\n  \
+  schema scenario|network|result  JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json\n  \
   bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
   frame MESH.obj [--depth D] [--depth-max M --span-ratio R --supports X,Y;X,Y...] [--color type|length|force]\n        \
         [--out FRAME.glb] [--csv PREFIX] [--tolerance M]\n                  \
@@ -226,11 +229,89 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let report = serde_json::json!({"before": before, "after": after, "progress": progress, "settings": settings});
             writeln!(out, "{}", serde_json::to_string_pretty(&report).expect("reports serialise"))?;
         }
+        Some("init") => {
+            let mut a = Args::new(&args[1..]);
+            let small = a.flag("--small");
+            let file = a.optional_positional();
+            a.finish()?;
+            let sc = if small { crate::scenario::small() } else { crate::scenario::airport() };
+            let json = serde_json::to_string_pretty(&sc).expect("scenarios serialise");
+            match file {
+                Some(f) => std::fs::write(&f, json + "\n").map_err(|source| CliError::File { path: f.clone(), source })?,
+                None => writeln!(out, "{json}")?,
+            }
+        }
+        Some("run") => {
+            let mut a = Args::new(&args[1..]);
+            let level = match a.value("--level")?.as_deref() {
+                None | Some("review") => crate::pipeline::Level::Review,
+                Some("full") => crate::pipeline::Level::Full,
+                Some(k) => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| CliError::Usage(format!("--level must be review, full or 0 to 6, not {k:?}")))?),
+            };
+            let glb = a.value("--out")?;
+            let report_path = a.value("--report")?;
+            let stages = a.value("--stages")?;
+            let csv = a.value("--csv")?;
+            let quiet = a.flag("--quiet");
+            let file = a.optional_positional();
+            a.finish()?;
+            let sc = match &file {
+                Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
+                None => crate::scenario::airport(),
+            };
+            let mut log = |step: &str| {
+                if !quiet {
+                    eprintln!("spaceframe run: {step}");
+                }
+            };
+            let model = crate::pipeline::run(&sc, level, &mut log).map_err(|e| input(file.as_deref().unwrap_or("(default scenario)"), e))?;
+            if let Some(dir) = &stages {
+                std::fs::create_dir_all(dir).map_err(|source| CliError::File { path: dir.clone(), source })?;
+                for (name, s) in [("1-plan", model.plan.surface()), ("2-sides", &model.sides.surface), ("45-torso", &model.torso.surface), ("6-relaxed", &model.relaxed), ("7-stitched", &model.stitched), ("8-smoothed", &model.smoothed)] {
+                    let path = format!("{dir}/{name}.obj");
+                    std::fs::write(&path, crate::obj::write_obj(s)).map_err(|source| CliError::File { path, source })?;
+                }
+                let mut bridges = String::new();
+                let mut offset = 0;
+                for b in &model.bridges {
+                    for p in &b.surface.positions {
+                        bridges.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+                    }
+                    for t in b.surface.mesh.triangles() {
+                        bridges.push_str(&format!("f {} {} {}\n", t[0] as usize + offset + 1, t[1] as usize + offset + 1, t[2] as usize + offset + 1));
+                    }
+                    offset += b.surface.positions.len();
+                }
+                let path = format!("{dir}/3-bridges.obj");
+                std::fs::write(&path, bridges).map_err(|source| CliError::File { path, source })?;
+            }
+            let mut summary = serde_json::json!({ "scenario": sc.name, "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
+            if let Some(o) = &glb {
+                let bytes = crate::export::frame_glb(&model.frame, &model.smoothed, &model.report.frame, crate::export::ColorBy::Type, summary.clone()).map_err(|e| input(o, e))?;
+                summary["glb_bytes"] = bytes.len().into();
+                std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
+            }
+            if let Some(prefix) = &csv {
+                for (suffix, nodes) in [("nodes", true), ("bars", false)] {
+                    let name = format!("{prefix}{suffix}.csv");
+                    let f = std::fs::File::create(&name).map_err(|source| CliError::File { path: name.clone(), source })?;
+                    let w = std::io::BufWriter::new(f);
+                    if nodes { crate::export::write_nodes_csv(&model.frame, w) } else { crate::export::write_bars_csv(&model.frame, w) }.map_err(|e| input(&name, e))?;
+                }
+            }
+            summary["total_ms"] = model.report.total_ms.into();
+            summary["steps_ms"] = model.report.steps.iter().map(|s| (s.step.clone(), serde_json::Value::from(s.time_ms))).collect::<serde_json::Map<_, _>>().into();
+            if let Some(r) = &report_path {
+                std::fs::write(r, serde_json::to_string_pretty(&model.report).expect("reports serialise")).map_err(|source| CliError::File { path: r.clone(), source })?;
+            }
+            writeln!(out, "{summary:#}")?;
+        }
         Some("schema") => {
             let schema = match args.get(1).map(String::as_str) {
                 Some("network") => schemars::schema_for!(crate::relax::NetworkFile),
                 Some("result") => schemars::schema_for!(crate::relax::NetworkResult),
-                other => return Err(CliError::Usage(format!("schema needs network or result, not {other:?}"))),
+                Some("scenario") => schemars::schema_for!(crate::scenario::Scenario),
+                other => return Err(CliError::Usage(format!("schema needs scenario, network or result, not {other:?}"))),
             };
             writeln!(out, "{}", serde_json::to_string_pretty(&schema).expect("schemas serialise"))?;
         }

@@ -18,9 +18,12 @@ pub mod geom;
 pub mod metrics;
 pub mod mesh;
 pub mod obj;
+pub mod pipeline;
 pub mod relax;
 pub mod smooth;
 pub mod render;
+pub mod scenario;
+pub mod shape;
 pub mod topology;
 pub mod view;
 

@@ -5,5 +5,6 @@ mod cli;
 mod determinism;
 mod frame;
 mod relax;
+mod scenario;
 mod smooth;
 mod topology;

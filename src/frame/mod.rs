@@ -109,6 +109,9 @@ pub enum FrameError {
         /// The distance required, m.
         required: f64,
     },
+    /// The part to offset is not a valid mesh.
+    #[error("mesh: {0}")]
+    Mesh(String),
     /// The relaxed forces do not match the cladding edges.
     #[error("forces: expected one value per top chord ({expected}), found {found}")]
     ForceCount {
@@ -142,6 +145,11 @@ impl DepthRule {
     /// A constant depth.
     pub fn uniform(depth: f64) -> Self {
         Self { min: depth, max: depth, span_ratio: 25.0 }
+    }
+
+    /// The depth at plan distance `d` from the nearest support.
+    pub fn depth_at(&self, d: f64) -> f64 {
+        (2.0 * d / self.span_ratio).clamp(self.min, self.max.max(self.min))
     }
 
     /// The depth at each position given the supports (plan distance, x and y); with no

@@ -8,7 +8,7 @@ use crate::geom::det;
 use serde::{Deserialize, Serialize};
 
 /// A closed plan outline, counter-clockwise (clockwise input is reversed on validation).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Outline {
     /// Corner points (m), not repeating the first at the end.

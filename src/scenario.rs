@@ -1,0 +1,507 @@
+//! The scenario: the paper's constraints model in one versioned JSON file (plan outline,
+//! funnels, ridge curves, gates, perimeter profile, shape-function controls, loads and the
+//! settings of every stage). `Scenario::parse` checks everything before any work and names
+//! the field at fault by its serde path.
+
+use glam::DVec2;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::frame::DepthRule;
+use crate::geom::det;
+use crate::shape::functions::BezierShape;
+use crate::smooth::{Method, SmoothSettings};
+use crate::topology::outline::Outline;
+
+/// The file format version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// A funnel column (paper, "The Funnels").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Funnel {
+    /// Plan centre, m.
+    pub centre: [f64; 2],
+    /// Radius where it meets the roof, m.
+    pub roof_radius: f64,
+    /// Radius at the ground, m.
+    pub ground_radius: f64,
+    /// Height of the rim where it meets the roof, m.
+    pub height: f64,
+}
+
+/// Which family a ridge curve belongs to (the paper weights x and y differently).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RidgeGroup {
+    /// Along the piers.
+    X,
+    /// Across the piers.
+    Y,
+}
+
+/// A reference curve for z_r (Eq. 4): a plan polyline.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Ridge {
+    /// Plan points, m.
+    pub points: Vec<[f64; 2]>,
+    /// Its group.
+    pub group: RidgeGroup,
+}
+
+/// The perimeter profile of the standardised sides (paper, "Standardised Perimeter").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Perimeter {
+    /// Plan distance from the roof interface (the outline) out to the ground line, m.
+    pub width: f64,
+    /// Angle between the side and the ground, degrees (90 = vertical).
+    pub ground_angle_deg: f64,
+    /// Floor plate levels the panel rows align to, m (ascending, below the interface).
+    pub floor_plates: Vec<f64>,
+    /// Outline segments whose sides are geodesic-dome end caps (spherical) instead of
+    /// swept-arc torus patches.
+    #[serde(default)]
+    pub end_caps: Vec<usize>,
+}
+
+/// A fixed link bridge template (one mirror-symmetric geometry for every gate).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Bridge {
+    /// Length out from where it meets the side, m.
+    pub length: f64,
+    /// Clear width, m.
+    pub width: f64,
+    /// Arch height above the floor, m.
+    pub height: f64,
+    /// Floor level, m.
+    pub floor: f64,
+    /// Minimum distance between cladding and structure layers, m.
+    pub cladding_offset: f64,
+}
+
+/// Shape functions (Eqs. 2-5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Shape {
+    /// z_p over the distance to the edge (metres; P0 is the interface height, the top of
+    /// the sides).
+    pub z_p: BezierShape,
+    /// z_f over the distance beyond a funnel's rim (fractions of the funnel's drop: 1 at the
+    /// rim, 0 at d_max).
+    pub z_f: BezierShape,
+    /// z_r: distance range mapped to t.
+    pub ridge_d_min: f64,
+    /// z_r: distance where the ridge term vanishes, m.
+    pub ridge_d_max: f64,
+    /// Z_max of the x group, m (negative raises: z_r = -(1 - t) Z_max R(p)).
+    pub ridge_z_max_x: f64,
+    /// Z_max of the y group, m.
+    pub ridge_z_max_y: f64,
+}
+
+/// A pressure patch: extra normal pressure on the faces whose centroid lies in a plan disc.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Patch {
+    /// Plan centre, m.
+    pub centre: [f64; 2],
+    /// Radius, m.
+    pub radius: f64,
+    /// Pressure, N/m^2 (positive along the upward face normals).
+    pub pressure: f64,
+}
+
+/// The form-finding load case (paper, "Form Finding").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Loads {
+    /// Self-weight as a constant force per area, N/m^2, applied reversed (upwards) so the
+    /// tension net finds a compression form.
+    pub gravity: f64,
+    /// Side pressure P_s on the band of faces next to the sides, N/m^2.
+    pub side_pressure: f64,
+    /// Width of that band from the edge, m.
+    pub side_band: f64,
+    /// Pressure patches.
+    #[serde(default)]
+    pub patches: Vec<Patch>,
+}
+
+/// Relaxation settings of the scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RelaxSettings {
+    /// Axial stiffness of every bar, N/m.
+    pub stiffness: f64,
+    /// Rest length as a fraction of the bar's length in M_3D (0 = force density).
+    pub rest_factor: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Residual tolerance relative to the applied load.
+    pub relative_tolerance: f64,
+}
+
+/// Plan topology levels.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TopologySettings {
+    /// Coarse edge before PTQ, m.
+    pub coarse_edge: f64,
+    /// PTQ levels for review models.
+    pub review_level: u32,
+    /// PTQ levels for the full model.
+    pub full_level: u32,
+}
+
+/// Smoothing settings of the scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SmoothStage {
+    /// ODT or Laplacian.
+    pub method: Method,
+    /// Sweeps.
+    pub iterations: usize,
+    /// Move fraction gamma.
+    pub gamma: f64,
+}
+
+/// A whole scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// File format version (must be 1).
+    pub version: u32,
+    /// A name for reports.
+    pub name: String,
+    /// Plan outline (the roof's interface with the sides).
+    pub outline: Outline,
+    /// Funnel columns.
+    pub funnels: Vec<Funnel>,
+    /// Ridge curves for z_r.
+    #[serde(default)]
+    pub ridges: Vec<Ridge>,
+    /// Gate positions on the outline for the fixed link bridges, m.
+    #[serde(default)]
+    pub gates: Vec<[f64; 2]>,
+    /// Perimeter profile.
+    pub perimeter: Perimeter,
+    /// Bridge template.
+    pub bridge: Bridge,
+    /// Shape functions.
+    pub shape: Shape,
+    /// Load case.
+    pub loads: Loads,
+    /// Topology.
+    pub topology: TopologySettings,
+    /// Relaxation.
+    pub relax: RelaxSettings,
+    /// Smoothing.
+    pub smooth: SmoothStage,
+    /// Double-layer depth.
+    pub frame: DepthRule,
+}
+
+/// What is wrong with a scenario, with the serde path of the field.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("{path}: {message}")]
+pub struct ScenarioError {
+    /// The field, as a serde path (e.g. `funnels[3].centre`).
+    pub path: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn err(path: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+    ScenarioError { path: path.into(), message: message.into() }
+}
+
+impl Scenario {
+    /// Parses and validates JSON text.
+    pub fn parse(text: &str) -> Result<Self, ScenarioError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            err(if path == "." { "(root)".to_string() } else { path }, e.inner().to_string())
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every field that JSON types cannot: the version, geometry relations
+    /// (funnels inside and apart, gates on the perimeter) and monotone shape functions.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.version != VERSION {
+            let why = if self.version > VERSION { "written by a newer spaceframe" } else { "unknown version" };
+            return Err(err("version", format!("{} is not supported ({why}); this build reads version {VERSION}", self.version)));
+        }
+        let boundary = self.outline.validate().map_err(|e| err("outline", e.to_string()))?;
+        let region_ok = |p: DVec2, clearance: f64| {
+            let (d, _) = boundary.closest(p);
+            inside(&boundary, p) && d >= clearance
+        };
+        for (i, f) in self.funnels.iter().enumerate() {
+            let c = DVec2::from(f.centre);
+            if !(f.roof_radius > f.ground_radius && f.ground_radius > 0.0 && f.height > 0.0) {
+                return Err(err(format!("funnels[{i}]"), "needs roof_radius > ground_radius > 0 and height > 0"));
+            }
+            if !region_ok(c, f.roof_radius + self.topology.coarse_edge) {
+                return Err(err(format!("funnels[{i}].centre"), format!("({}, {}) lies outside the outline or within roof_radius + coarse_edge of it", c.x, c.y)));
+            }
+            for (j, g) in self.funnels.iter().enumerate().take(i) {
+                let gap = c.distance(DVec2::from(g.centre)) - f.roof_radius - g.roof_radius;
+                if gap < self.topology.coarse_edge {
+                    return Err(err(format!("funnels[{i}]"), format!("overlaps funnels[{j}] (rims {gap:.2} m apart, need at least coarse_edge)")));
+                }
+            }
+        }
+        for (i, g) in self.gates.iter().enumerate() {
+            let (d, _) = boundary.closest(DVec2::from(*g));
+            if d > 0.5 {
+                return Err(err(format!("gates[{i}]"), format!("({}, {}) is {d:.2} m off the perimeter (at most 0.5 m)", g[0], g[1])));
+            }
+        }
+        for (i, r) in self.ridges.iter().enumerate() {
+            if r.points.len() < 2 {
+                return Err(err(format!("ridges[{i}].points"), "needs at least two points"));
+            }
+        }
+        for (name, z) in [("shape.z_p", &self.shape.z_p), ("shape.z_f", &self.shape.z_f)] {
+            if !(z.d_max > z.d_min) {
+                return Err(err(format!("{name}.d_max"), "must exceed d_min"));
+            }
+            if let Some(t) = z.turning_point() {
+                return Err(err(format!("{name}.p"), format!("control points {:?} make a non-monotone shape function (it turns back near t = {t:.2})", z.p)));
+            }
+        }
+        if !(self.shape.ridge_d_max > self.shape.ridge_d_min) {
+            return Err(err("shape.ridge_d_max", "must exceed ridge_d_min"));
+        }
+        let p = &self.perimeter;
+        let top = self.shape.z_p.p[0];
+        if !(p.width > 0.0 && p.ground_angle_deg > 0.0 && p.ground_angle_deg <= 90.0) {
+            return Err(err("perimeter", "width must be positive and ground_angle_deg in (0, 90]"));
+        }
+        let mut last = 0.0;
+        for (i, z) in p.floor_plates.iter().enumerate() {
+            if !(*z > last && *z < top) {
+                return Err(err(format!("perimeter.floor_plates[{i}]"), format!("{z} must be ascending, above the ground and below the interface height shape.z_p.p[0] = {top}")));
+            }
+            last = *z;
+        }
+        for (i, s) in p.end_caps.iter().enumerate() {
+            if *s >= self.outline.points.len() {
+                return Err(err(format!("perimeter.end_caps[{i}]"), format!("segment {s} does not exist (the outline has {})", self.outline.points.len())));
+            }
+        }
+        let a = p.ground_angle_deg.to_radians();
+        if p.width * det::sin(a) - top * det::cos(a) <= 0.0 {
+            return Err(err("perimeter.ground_angle_deg", "too shallow for the side's width and height (no arc profile rises inwards)"));
+        }
+        let b = &self.bridge;
+        if !(b.length > 0.0 && b.width > 0.0 && b.height > 0.0 && b.cladding_offset > 0.0 && b.floor >= 0.0 && b.floor + b.height < top) {
+            return Err(err("bridge", "length, width, height and cladding_offset must be positive, and floor + height below the interface height"));
+        }
+        if !(self.topology.coarse_edge > 0.0) || self.topology.full_level > 6 || self.topology.review_level > self.topology.full_level {
+            return Err(err("topology", "coarse_edge must be positive and review_level <= full_level <= 6"));
+        }
+        if !(self.relax.stiffness > 0.0 && (0.0..=1.0).contains(&self.relax.rest_factor)) {
+            return Err(err("relax", "stiffness must be positive and rest_factor in [0, 1]"));
+        }
+        if !(self.frame.min > 0.0 && self.frame.max >= self.frame.min && self.frame.span_ratio > 0.0) {
+            return Err(err("frame", "needs 0 < min <= max and span_ratio > 0"));
+        }
+        Ok(())
+    }
+
+    /// Smoothing settings for `smooth`.
+    pub fn smooth_settings(&self) -> SmoothSettings {
+        SmoothSettings { method: self.smooth.method, gamma: self.smooth.gamma, tolerance: 0.0, max_iterations: self.smooth.iterations }
+    }
+
+    /// The JSON Schema of the file.
+    pub fn schema() -> serde_json::Value {
+        serde_json::to_value(schemars::schema_for!(Scenario)).expect("schemas serialise")
+    }
+}
+
+fn inside(b: &crate::topology::outline::Boundary, p: DVec2) -> bool {
+    let poly: Vec<DVec2> = b.sample(1.0).into_iter().map(|(q, _)| q).collect();
+    let mut wn = 0i32;
+    for i in 0..poly.len() {
+        let (a, c) = (poly[i], poly[(i + 1) % poly.len()]);
+        let side = (c.x - a.x) * (p.y - a.y) - (p.x - a.x) * (c.y - a.y);
+        if a.y <= p.y {
+            if c.y > p.y && side > 0.0 {
+                wn += 1;
+            }
+        } else if c.y <= p.y && side < 0.0 {
+            wn -= 1;
+        }
+    }
+    wn != 0
+}
+
+/// The arc through the sweep angle `phi` (signed, radians) has bulge tan(phi / 4).
+fn bulge(phi: f64) -> f64 {
+    det::tan(phi / 4.0)
+}
+
+/// z_p's P1 for a roof that leaves the sides tangentially: P0 + slope (d_max - d_min) / 3,
+/// the slope being the side profile's at the interface.
+pub fn tangent_p1(perimeter: &Perimeter, top: f64, d_min: f64, d_max: f64) -> f64 {
+    let profile = crate::shape::sides::Profile::new(perimeter.width, top, perimeter.ground_angle_deg.to_radians());
+    top + profile.top_slope(top) * (d_max - d_min) / 3.0
+}
+
+/// The small test scenario: a 120 m square plan with one funnel in the middle, one ridge
+/// each way, two gates, two end caps.
+pub fn small() -> Scenario {
+    let perimeter = Perimeter { width: 10.0, ground_angle_deg: 80.0, floor_plates: vec![6.3, 12.3], end_caps: vec![] };
+    let p1 = tangent_p1(&perimeter, 16.0, 0.0, 40.0);
+    Scenario {
+        version: VERSION,
+        name: "small: one funnel on a square plan".into(),
+        outline: Outline { points: vec![[0.0, 0.0], [120.0, 0.0], [120.0, 120.0], [0.0, 120.0]], bulges: vec![], columns: vec![] },
+        funnels: vec![Funnel { centre: [60.0, 60.0], roof_radius: 14.0, ground_radius: 3.0, height: 20.0 }],
+        ridges: vec![
+            Ridge { points: vec![[0.0, 60.0], [26.0, 60.0]], group: RidgeGroup::X },
+            Ridge { points: vec![[60.0, 94.0], [60.0, 120.0]], group: RidgeGroup::Y },
+        ],
+        gates: vec![[40.0, 0.0], [80.0, 0.0]],
+        perimeter,
+        bridge: Bridge { length: 12.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
+        shape: Shape {
+            z_p: BezierShape { p: [16.0, p1, 28.0, 28.0], d_min: 0.0, d_max: 40.0 },
+            z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 30.0 },
+            ridge_d_min: 0.0,
+            ridge_d_max: 20.0,
+            ridge_z_max_x: -2.0,
+            ridge_z_max_y: -3.0,
+        },
+        loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 12.0, patches: vec![] },
+        topology: TopologySettings { coarse_edge: 16.0, review_level: 2, full_level: 3 },
+        relax: RelaxSettings { stiffness: 2.0e5, rest_factor: 0.9, max_iterations: 20_000, relative_tolerance: 1e-4 },
+        smooth: SmoothStage { method: Method::Odt, iterations: 10, gamma: 0.5 },
+        frame: DepthRule { min: 1.5, max: 3.0, span_ratio: 25.0 },
+    }
+}
+
+/// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
+/// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with
+/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides and
+/// geodesic end caps at the four tips.
+pub fn airport() -> Scenario {
+    let w = 60.0; // pier half-width
+    let arm = 740.0; // centre of the tip arc from the crossing (tips at 800 m)
+    let facade_s = 356.0; // where the facade meets the northern piers
+    let fillet = 30.0;
+    let angles = [30.0f64, 150.0, 210.0, 330.0].map(f64::to_radians);
+    let dir = |a: f64| det::from_angle(a);
+    let left = |a: f64, s: f64| dir(a) * s + dir(a).perp() * w;
+    let right = |a: f64, s: f64| dir(a) * s - dir(a).perp() * w;
+
+    // Walk the outline counter-clockwise: each point with the bulge of the segment that
+    // starts at it.
+    let mut pts: Vec<(DVec2, f64)> = Vec::new();
+    let mut end_caps = Vec::new();
+    let quarter = bulge(std::f64::consts::FRAC_PI_2);
+    for k in 0..4 {
+        let (a, b) = (angles[k], angles[(k + 1) % 4]);
+        // Out along the right side of arm a to the tip; the tip is two quarter arcs (the
+        // sides there are geodesic-dome end caps); back along the left side.
+        end_caps.push(pts.len());
+        pts.push((right(a, arm), quarter));
+        end_caps.push(pts.len());
+        pts.push((dir(a) * (arm + w), quarter));
+        pts.push((left(a, arm), 0.0));
+        if k == 0 {
+            // The landside facade between the northern piers.
+            pts.push((left(a, facade_s), 0.0));
+            pts.push((right(b, facade_s), 0.0));
+        } else {
+            // A concave corner between the left side of arm a (coming in, direction d1)
+            // and the right side of arm b (going out, d2), rounded by an arc of radius
+            // `fillet` tangent to both.
+            let (d1, d2) = (-dir(a), dir(b));
+            let (p1, p2) = (left(a, 0.0), right(b, 0.0));
+            // Solve p1 - d1 s = p2 + d2 t for the corner.
+            let st = glam::DMat2::from_cols(-d1, -d2).inverse() * (p2 - p1);
+            let corner = p1 - d1 * st.x;
+            let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
+            let tau = fillet * det::tan(phi.abs() / 2.0);
+            pts.push((corner - d1 * tau, bulge(phi)));
+            pts.push((corner + d2 * tau, 0.0));
+        }
+    }
+    let outline = Outline { points: pts.iter().map(|(p, _)| p.to_array()).collect(), bulges: pts.iter().map(|(_, b)| *b).collect(), columns: vec![] };
+
+    // Funnels: one at the crossing and five along each pier.
+    let mut funnels = vec![Funnel { centre: [0.0, 0.0], roof_radius: 22.0, ground_radius: 4.5, height: 22.0 }];
+    for &a in &angles {
+        for i in 1..=5 {
+            let c = dir(a) * (130.0 * i as f64);
+            funnels.push(Funnel { centre: c.to_array(), roof_radius: 18.0, ground_radius: 3.5, height: 20.0 });
+        }
+    }
+    // Ridges: along each pier between consecutive funnels (x), across it at mid-span (y).
+    let mut ridges = Vec::new();
+    for &a in &angles {
+        for i in 0..5 {
+            // Ending ridge_d_max short of the rims keeps the roof level where it meets them.
+            let rim0 = if i == 0 { 22.0 } else { 18.0 };
+            let (s0, s1) = (130.0 * i as f64 + rim0 + 20.0, 130.0 * (i + 1) as f64 - 18.0 - 20.0);
+            ridges.push(Ridge { points: vec![(dir(a) * s0).to_array(), (dir(a) * s1).to_array()], group: RidgeGroup::X });
+            let s = 130.0 * i as f64 + 65.0;
+            if s > 100.0 {
+                ridges.push(Ridge { points: vec![right(a, s).to_array(), left(a, s).to_array()], group: RidgeGroup::Y });
+            }
+        }
+    }
+    // Gates: six on each pier side, five on the two sides the facade shortens.
+    let mut gates = Vec::new();
+    for (k, &a) in angles.iter().enumerate() {
+        let right_s: Vec<f64> = if k == 1 { (0..5).map(|i| 400.0 + 80.0 * i as f64).collect() } else { (0..6).map(|i| 215.0 + 90.0 * i as f64).collect() };
+        let left_s: Vec<f64> = if k == 0 { (0..5).map(|i| 400.0 + 80.0 * i as f64).collect() } else { (0..6).map(|i| 215.0 + 90.0 * i as f64).collect() };
+        gates.extend(right_s.iter().map(|s| right(a, *s).to_array()));
+        gates.extend(left_s.iter().map(|s| left(a, *s).to_array()));
+    }
+    // The three entry arches: pressure patches along the facade raise the roof there.
+    let facade_a = left(angles[0], facade_s);
+    let facade_b = right(angles[1], facade_s);
+    let patches = (0..3)
+        .map(|i| {
+            let c = facade_a.lerp(facade_b, (i as f64 + 0.5) / 3.0) + DVec2::new(0.0, -40.0);
+            Patch { centre: c.to_array(), radius: 57.5, pressure: 1500.0 }
+        })
+        .collect();
+
+    let perimeter = Perimeter { width: 14.0, ground_angle_deg: 80.0, floor_plates: vec![6.3, 12.3], end_caps };
+    let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
+    Scenario {
+        version: VERSION,
+        name: "airport: X-shaped terminal, 4 piers, 21 funnels, 46 gates".into(),
+        outline,
+        funnels,
+        ridges,
+        gates,
+        perimeter,
+        bridge: Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
+        shape: Shape {
+            z_p: BezierShape { p: [18.0, p1, 30.0, 30.0], d_min: 0.0, d_max: 40.0 },
+            z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 45.0 },
+            ridge_d_min: 0.0,
+            ridge_d_max: 20.0,
+            ridge_z_max_x: -2.5,
+            ridge_z_max_y: -4.0,
+        },
+        loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches },
+        topology: TopologySettings { coarse_edge: 33.0, review_level: 1, full_level: 3 },
+        relax: RelaxSettings { stiffness: 1.0e6, rest_factor: 0.9, max_iterations: 20_000, relative_tolerance: 1e-4 },
+        smooth: SmoothStage { method: Method::Odt, iterations: 5, gamma: 0.5 },
+        frame: DepthRule { min: 2.0, max: 4.5, span_ratio: 25.0 },
+    }
+}

@@ -1,0 +1,177 @@
+//! Step 2: the standardised sides M_s (paper, "Standardised Perimeter Geometry").
+//!
+//! The plan outline is the setting-out (straight segments and arcs). A circular profile arc
+//! in the vertical plane normal to the outline, from the interface (height H = z_p's P0)
+//! out and down to the ground line (plan distance `width`, meeting the ground at
+//! `ground_angle_deg`), is swept along it: along an arc of the outline this gives a torus
+//! patch, along a straight segment a cylinder. Panel rows lie exactly at the floor plates
+//! (+6.30, +12.30) and the ground, with rows in between spaced evenly along the profile, so
+//! panels repeat along each swept segment. End-cap segments (the pier tips) are spherical
+//! instead (geodesic-dome caps): the sphere centred on the tip arc's axis through the
+//! interface circle and the ground circle, which joins the two sides of a pier into one
+//! strip. The top row is a copy of the roof's interface nodes (same positions, same
+//! order), so stitching welds it exactly.
+
+use std::collections::HashSet;
+
+use glam::{DVec2, DVec3};
+
+use super::staggered_strip;
+use crate::geom::det;
+use crate::mesh::{MeshError, VertexId};
+use crate::scenario::Scenario;
+use crate::topology::outline::Boundary;
+use crate::topology::Surface;
+
+/// The profile circle in (u, z), u the outward plan distance from the interface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Profile {
+    /// Centre u.
+    pub cu: f64,
+    /// Centre z.
+    pub cz: f64,
+    /// Radius.
+    pub r: f64,
+}
+
+impl Profile {
+    /// The arc from (0, top) to (width, 0) meeting the ground at `angle` (radians):
+    /// centre G + R n with n = (-sin a, -cos a), R = |T - G|^2 / (2 n . (T - G)).
+    pub fn new(width: f64, top: f64, angle: f64) -> Self {
+        let (g, t) = (DVec2::new(width, 0.0), DVec2::new(0.0, top));
+        let n = DVec2::new(-det::sin(angle), -det::cos(angle));
+        let r = (t - g).length_squared() / (2.0 * n.dot(t - g));
+        let c = g + n * r;
+        Self { cu: c.x, cz: c.y, r }
+    }
+    /// The slope |dz/du| of the profile at the interface (u = 0, z = top): the slope the
+    /// roof must start with for tangent continuity (z_p's P1 = P0 + slope (d_max - d_min) / 3).
+    pub fn top_slope(&self, top: f64) -> f64 {
+        -self.cu / (top - self.cz)
+    }
+    /// Outward distance at height z.
+    pub fn u(&self, z: f64) -> f64 {
+        self.cu + (self.r * self.r - (z - self.cz) * (z - self.cz)).max(0.0).sqrt()
+    }
+    /// Angle parameter at height z (for even spacing along the arc).
+    pub fn psi(&self, z: f64) -> f64 {
+        libm::asin(((z - self.cz) / self.r).clamp(-1.0, 1.0))
+    }
+    /// Height at angle psi.
+    pub fn z(&self, psi: f64) -> f64 {
+        self.cz + self.r * det::sin(psi)
+    }
+}
+
+/// M_s with what the later steps need.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sides {
+    /// The side strip.
+    pub surface: Surface,
+    /// Row heights from the interface (row 0) down to the ground.
+    pub rows_z: Vec<f64>,
+    /// Nodes per row.
+    pub columns: usize,
+    /// The profile of the swept sides.
+    pub profile: Profile,
+    /// Number of distinct panel (triangle) shapes at 5 mm.
+    pub distinct_panels: usize,
+    /// Panels in total.
+    pub panels: usize,
+    /// Side vertices of the ground row.
+    pub ground: Vec<VertexId>,
+    /// Which interface columns lie on end caps.
+    pub cap_columns: Vec<bool>,
+}
+
+/// Builds M_s along the roof's interface loop `interface` (positions `x`, in the roof's
+/// outside order, see `shape::outside_order`), whose outline parameters are `params`.
+pub fn sides(sc: &Scenario, boundary: &Boundary, x: &[DVec3], interface: &[VertexId], params: &[Option<f64>], edge: f64) -> Result<Sides, MeshError> {
+    let top = sc.shape.z_p.p[0];
+    let p = &sc.perimeter;
+    let profile = Profile::new(p.width, top, p.ground_angle_deg.to_radians());
+    // Row heights: bands between the interface, the floor plates and the ground, each
+    // split evenly along the profile arc into rows about 0.87 edge apart.
+    let mut levels = vec![top];
+    levels.extend(p.floor_plates.iter().rev());
+    levels.push(0.0);
+    let mut rows_z = vec![top];
+    for w in levels.windows(2) {
+        let (psi0, psi1) = (profile.psi(w[0]), profile.psi(w[1]));
+        let len = profile.r * (psi0 - psi1).abs();
+        let m = ((len / (0.866 * edge)).round() as usize).max(1);
+        for k in 1..=m {
+            rows_z.push(if k == m { w[1] } else { profile.z(psi0 + (psi1 - psi0) * k as f64 / m as f64) });
+        }
+    }
+
+    let pts: Vec<DVec2> = interface.iter().map(|v| x[v.index()].truncate()).collect();
+    let n = pts.len();
+    // Outward normals: perpendicular to the neighbours' chord, pointing away from the
+    // interior (the loop runs clockwise in outside order when the outline is CCW).
+    let cw = super::signed_area(&pts) < 0.0;
+    let normal = |i: usize| {
+        let t = (pts[(i + 1) % n] - pts[(i + n - 1) % n]).normalize();
+        if cw { t.perp() } else { -t.perp() }
+    };
+    let normals: Vec<DVec2> = (0..n).map(normal).collect();
+    let seg_of = |g: f64| (g.floor() as usize) % boundary.segment_count();
+    let cap_columns: Vec<bool> = interface
+        .iter()
+        .map(|v| params[v.index()].is_some_and(|g| p.end_caps.contains(&seg_of(g)) || (g.fract() == 0.0 && p.end_caps.contains(&seg_of(g + boundary.segment_count() as f64 - 1.0)))))
+        .collect();
+    // Cap spheres: centre on the tip arc's axis (plan centre of the arc) at height z0, through
+    // the interface circle (radius rho, height top) and the ground circle (rho + width, 0).
+    let cap_centre = |g: f64| {
+        let s = seg_of(g) as f64;
+        let (a, b, c) = (boundary.point_at(s), boundary.point_at(s + 0.5), boundary.point_at(s + 1.0));
+        crate::geom::circumcentre(a.extend(0.0), b.extend(0.0), c.extend(0.0)).map(|o| o.truncate())
+    };
+    let place = |q: DVec2, nrm: DVec2, cap: Option<DVec2>, z: f64| -> DVec3 {
+        if let Some(o) = cap {
+            let rho = q.distance(o);
+            let z0 = (top * top - 2.0 * rho * p.width - p.width * p.width) / (2.0 * top);
+            let rs2 = (rho + p.width) * (rho + p.width) + z0 * z0;
+            let r = (rs2 - (z - z0) * (z - z0)).max(0.0).sqrt();
+            (o + (q - o).normalize() * r).extend(z)
+        } else {
+            (q + nrm * profile.u(z)).extend(z)
+        }
+    };
+    let caps: Vec<Option<DVec2>> = (0..n).map(|i| if cap_columns[i] { params[interface[i].index()].and_then(|g| cap_centre(if g.fract() == 0.0 && !p.end_caps.contains(&seg_of(g)) { g - 1.0 } else { g })) } else { None }).collect();
+
+    let mut positions = Vec::new();
+    let mut rows = Vec::new();
+    for (r, &z) in rows_z.iter().enumerate() {
+        let mut row = Vec::with_capacity(n);
+        for j in 0..n {
+            let pos = if r == 0 {
+                x[interface[j].index()]
+            } else if r % 2 == 0 {
+                place(pts[j], normals[j], caps[j], z)
+            } else {
+                let j1 = (j + 1) % n;
+                let q = 0.5 * (pts[j] + pts[j1]);
+                let nrm = (normals[j] + normals[j1]).normalize();
+                let cap = if caps[j].is_some() && caps[j1].is_some() { caps[j] } else { None };
+                place(q, nrm, cap, z)
+            };
+            row.push(positions.len() as u32);
+            positions.push(pos);
+        }
+        rows.push(row);
+    }
+    let tris = staggered_strip(&rows);
+    let ground = rows.last().expect("at least two rows").iter().map(|i| VertexId::new(*i as usize)).collect();
+    let surface = Surface::new(positions, &tris)?;
+
+    // Panel repetition: triangles keyed by their sorted edge lengths at 5 mm.
+    let mut shapes = HashSet::new();
+    for t in &tris {
+        let [a, b, c] = t.map(|i| surface.positions[i as usize]);
+        let mut l = [a.distance(b), b.distance(c), c.distance(a)].map(|v| (v / 0.005).round() as i64);
+        l.sort_unstable();
+        shapes.insert(l);
+    }
+    Ok(Sides { distinct_panels: shapes.len(), panels: tris.len(), surface, rows_z, columns: n, profile, ground, cap_columns })
+}

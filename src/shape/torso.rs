@@ -1,0 +1,233 @@
+//! Step 5 (M_3D: heights of the plan nodes by Eq. 1) and step 4 (M_F: the funnels, joined
+//! to the roof at their rims).
+
+use std::ops::Range;
+
+use glam::{DVec2, DVec3};
+
+use super::functions::{closest_on_polyline, ridge_term};
+use super::{halving_strip, outside_order, pair_strip};
+use crate::mesh::{Mesh, MeshError, VertexId};
+use crate::scenario::{RidgeGroup, Scenario};
+use crate::topology::ptq::Plan;
+use crate::topology::Surface;
+
+/// The distances Eq. 1 uses at a plan point, and the three terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Terms {
+    /// Distance to the edge d_e, m.
+    pub d_edge: f64,
+    /// Distance beyond the nearest funnel's rim, m, and that funnel.
+    pub d_funnel: f64,
+    /// Index of the nearest funnel (by rim distance), if any.
+    pub funnel: Option<usize>,
+    /// z_p(d_e).
+    pub z_p: f64,
+    /// z_r(d_r, p).
+    pub z_r: f64,
+}
+
+/// z_p and z_r at a plan point, with the distances (z_f needs the funnel's amplitude,
+/// which depends on z_p + z_r around its rim, see [`heights`]).
+pub fn terms(sc: &Scenario, boundary: &crate::topology::outline::Boundary, q: DVec2) -> Terms {
+    let d_edge = boundary.closest(q).0;
+    let (mut d_funnel, mut funnel) = (f64::INFINITY, None);
+    for (k, f) in sc.funnels.iter().enumerate() {
+        let d = q.distance(DVec2::from(f.centre)) - f.roof_radius;
+        if d < d_funnel {
+            (d_funnel, funnel) = (d, Some(k));
+        }
+    }
+    let mut z_r = 0.0;
+    let mut best = f64::INFINITY;
+    for r in &sc.ridges {
+        let pts: Vec<DVec2> = r.points.iter().map(|p| DVec2::from(*p)).collect();
+        let (d, p) = closest_on_polyline(&pts, q);
+        if d < best {
+            best = d;
+            let z_max = match r.group {
+                RidgeGroup::X => sc.shape.ridge_z_max_x,
+                RidgeGroup::Y => sc.shape.ridge_z_max_y,
+            };
+            z_r = ridge_term(d, p, sc.shape.ridge_d_min, sc.shape.ridge_d_max, z_max);
+        }
+    }
+    Terms { d_edge, d_funnel, funnel, z_p: sc.shape.z_p.eval(d_edge), z_r }
+}
+
+/// Eq. 1 for every plan vertex: z = z_p(d_e) + z_f(d_f) + z_r(d_r, p). z_f is the scenario's
+/// normalised Bezier (1 at the rim, 0 at d_max) times each funnel's drop A_k = height_k -
+/// mean(z_p + z_r) over its rim, and rim vertices are set to the funnel height exactly (the
+/// parametric part of the funnel modelling). Returns heights and the terms.
+pub fn heights(sc: &Scenario, plan: &Plan) -> (Vec<f64>, Vec<Terms>, Vec<f64>) {
+    let s = plan.surface();
+    let terms: Vec<Terms> = s.positions.iter().map(|p| terms(sc, &plan.boundary, p.truncate())).collect();
+    let mut drop = vec![0.0; sc.funnels.len()];
+    let mut count = vec![0usize; sc.funnels.len()];
+    for (i, h) in plan.hole_of.iter().enumerate() {
+        if let Some(k) = h {
+            drop[*k as usize] += terms[i].z_p + terms[i].z_r;
+            count[*k as usize] += 1;
+        }
+    }
+    for k in 0..drop.len() {
+        drop[k] = sc.funnels[k].height - drop[k] / count[k].max(1) as f64;
+    }
+    let z = terms
+        .iter()
+        .enumerate()
+        .map(|(i, t)| match plan.hole_of[i] {
+            Some(k) => sc.funnels[k as usize].height,
+            None => eq1(sc, t, &drop),
+        })
+        .collect();
+    (z, terms, drop)
+}
+
+/// Eq. 1 from the terms at a point and the funnels' drops A_k.
+pub fn eq1(sc: &Scenario, t: &Terms, drop: &[f64]) -> f64 {
+    t.z_p + t.z_r + t.funnel.map_or(0.0, |k| drop[k] * sc.shape.z_f.eval(t.d_funnel))
+}
+
+/// One funnel in the joined mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FunnelPart {
+    /// Rim vertices (shared with the roof), in outside order.
+    pub rim: Vec<VertexId>,
+    /// Ground ring vertices.
+    pub ground: Vec<VertexId>,
+    /// The funnel's own vertices (below the rim).
+    pub vertices: Range<usize>,
+    /// Its faces.
+    pub faces: Range<usize>,
+    /// Hoop rings including the rim.
+    pub rings: usize,
+    /// Nodes per ring, rim first (halved towards the foot where hoops get short).
+    pub ring_sizes: Vec<usize>,
+}
+
+/// M_3D + M_F: the lifted roof (plan vertex i is vertex i) with the funnels attached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Torso {
+    /// The joined surface.
+    pub surface: Surface,
+    /// Number of roof (plan) vertices.
+    pub roof_vertices: usize,
+    /// Number of roof faces (funnel faces follow).
+    pub roof_faces: usize,
+    /// The outer boundary (the interface with the sides), in outside order.
+    pub interface: Vec<VertexId>,
+    /// Each funnel.
+    pub funnels: Vec<FunnelPart>,
+    /// Eq. 1 terms of the roof vertices.
+    pub terms: Vec<Terms>,
+    /// Each funnel's drop A_k (z_f amplitude), m.
+    pub drop: Vec<f64>,
+}
+
+/// The funnel profile: radius and height at phi in [0, pi/2] (0 at the ground), a quarter
+/// ellipse r = r_g + (r_t - r_g)(1 - cos phi), z = h sin phi: vertical at the ground
+/// (perpendicular to it) and horizontal at the rim (tangent to the roof).
+pub fn funnel_profile(f: &crate::scenario::Funnel, phi: f64) -> (f64, f64) {
+    use crate::geom::det::{cos, sin};
+    (f.ground_radius + (f.roof_radius - f.ground_radius) * (1.0 - cos(phi)), f.height * sin(phi))
+}
+
+/// Builds M_3D from the plan (heights by Eq. 1) and attaches the funnels (step 4): hoop
+/// rings with as many nodes as the rim, staggered so interior nodes have valence 6, ring
+/// spacing close to the roof's mean edge.
+pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
+    let s = plan.surface();
+    let (z, terms, drop) = heights(sc, plan);
+    let mut x: Vec<DVec3> = s.positions.iter().zip(&z).map(|(p, z)| DVec3::new(p.x, p.y, *z)).collect();
+    let mut tris = s.mesh.triangles();
+    let roof_faces = tris.len();
+    let mut v_uid: Vec<_> = s.mesh.vertex_uids().to_vec();
+    let mut f_uid: Vec<_> = s.mesh.face_uids().to_vec();
+    let mut next_v = v_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
+    let mut next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
+    let edge = mean_edge(&s.mesh, &s.positions);
+
+    let loops = s.mesh.boundary_loops();
+    let mut interface = Vec::new();
+    let mut rims = vec![Vec::new(); sc.funnels.len()];
+    for lp in loops {
+        match plan.hole_of[lp[0].index()] {
+            Some(k) => rims[k as usize] = outside_order(&s.mesh, lp),
+            None => interface = outside_order(&s.mesh, lp),
+        }
+    }
+    let mut funnels = Vec::new();
+    for (k, f) in sc.funnels.iter().enumerate() {
+        let rim = rims[k].clone();
+        let c = DVec2::from(f.centre);
+        let angle = |v: VertexId| crate::geom::det::to_angle(s.positions[v.index()].truncate() - c);
+        let theta: Vec<f64> = rim.iter().map(|v| angle(*v)).collect();
+        // Rings about 0.6 of the roof's edge apart along the profile (a quarter ellipse,
+        // Ramanujan's perimeter), at least four.
+        let (a, b) = (f.roof_radius - f.ground_radius, f.height);
+        let h = 3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt();
+        let quarter = std::f64::consts::PI * h / 4.0;
+        let rings = ((quarter / (0.6 * edge)).round() as usize).max(4);
+        let v0 = x.len();
+        // Rings: each either unshifted (nodes at the row's base angles) or shifted half a
+        // step; where the hoop spacing falls below 0.6 of the roof edge the next ring
+        // halves its node count (after an unshifted ring), so triangles near the narrow
+        // foot stay reasonably shaped.
+        let mut base = theta.clone();
+        let mut rows = vec![rim.iter().map(|v| v.0).collect::<Vec<u32>>()];
+        let mut shifted = vec![false];
+        let mut faces = Vec::new();
+        for r in 1..=rings {
+            let phi = std::f64::consts::FRAC_PI_2 * (1.0 - r as f64 / rings as f64);
+            let (rad, zz) = funnel_profile(f, phi);
+            let prev_shifted = *shifted.last().expect("the rim");
+            let m = base.len();
+            let halve = !prev_shifted && m % 2 == 0 && m >= 16 && std::f64::consts::TAU * rad / m as f64 <= 0.6 * edge;
+            if halve {
+                base = base.iter().step_by(2).copied().collect();
+            }
+            let shift = !halve && !prev_shifted;
+            let n = base.len();
+            let mut row = Vec::with_capacity(n);
+            for j in 0..n {
+                let t = if shift {
+                    let d = (base[(j + 1) % n] - base[j] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                    base[j] + 0.5 * d
+                } else {
+                    base[j]
+                };
+                let dir = crate::geom::det::from_angle(t);
+                row.push(x.len() as u32);
+                x.push(DVec3::new(c.x + rad * dir.x, c.y + rad * dir.y, zz));
+                v_uid.push(crate::mesh::StableId(next_v));
+                next_v += 1;
+            }
+            let u = rows.last().expect("the rim");
+            if halve {
+                faces.extend(halving_strip(u, &row));
+            } else {
+                faces.extend(pair_strip(u, &row, prev_shifted));
+            }
+            rows.push(row);
+            shifted.push(shift);
+        }
+        let f0 = tris.len();
+        f_uid.extend((0..faces.len() as u64).map(|i| crate::mesh::StableId(next_f + i)));
+        next_f += faces.len() as u64;
+        tris.extend(faces);
+        let ground = rows.last().expect("rings >= 2").iter().map(|i| VertexId::new(*i as usize)).collect();
+        funnels.push(FunnelPart { rim, ground, vertices: v0..x.len(), faces: f0..tris.len(), rings: rings + 1, ring_sizes: rows.iter().map(Vec::len).collect() });
+    }
+    let mesh = Mesh::from_triangles_with_ids(x.len(), &tris, v_uid, f_uid)?;
+    Ok(Torso { surface: Surface { mesh, positions: x }, roof_vertices: s.positions.len(), roof_faces, interface, funnels, terms, drop })
+}
+
+/// Mean edge length.
+pub fn mean_edge(mesh: &Mesh, x: &[DVec3]) -> f64 {
+    let sum: f64 = mesh.edges().map(|e| {
+        let [a, b] = mesh.edge_vertices(e);
+        x[a.index()].distance(x[b.index()])
+    }).sum();
+    sum / mesh.edge_count().max(1) as f64
+}

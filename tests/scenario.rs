@@ -1,0 +1,165 @@
+//! The scenario pipeline (steps 1-10) on the small scenario, step by step, plus the
+//! default airport's figures and every kind of bad input.
+
+use glam::DVec2;
+use spaceframe::pipeline::{run, Level};
+use spaceframe::scenario::{airport, small, Scenario};
+use spaceframe::shape::bridge::template;
+use spaceframe::shape::torso::terms;
+
+fn small_model() -> spaceframe::pipeline::Model {
+    run(&small(), Level::Review, &mut |_| {}).unwrap()
+}
+
+#[test]
+fn shape_functions_at_known_distances_match_eqs_2_to_5_by_hand() {
+    let sc = small();
+    let boundary = sc.outline.validate().unwrap();
+    // (20, 60): 20 m from the left edge, on the x ridge (0,60)-(26,60) at p = 20/26, 26 m
+    // beyond the funnel's rim (centre (60,60), rim 14).
+    let t = terms(&sc, &boundary, DVec2::new(20.0, 60.0));
+    assert!((t.d_edge - 20.0).abs() < 1e-9 && (t.d_funnel - 26.0).abs() < 1e-9);
+    // Eq. 2 by hand: t = (20 - 0) / 40 = 0.5, Z = sum of Bernstein terms.
+    let [p0, p1, p2, p3] = sc.shape.z_p.p;
+    let (u, s) = (0.5, 0.5);
+    let z_p = s * s * s * p0 + 3.0 * s * s * u * p1 + 3.0 * s * u * u * p2 + u * u * u * p3;
+    assert!((t.z_p - z_p).abs() < 1e-12, "{} vs {z_p}", t.z_p);
+    // Eqs. 4 and 5 by hand: d_r = 0 so t = 0; p = 20/26; R = 4p - 4p^2; Z_max(x) = -2.
+    let p = 20.0 / 26.0;
+    let z_r = -(1.0 - 0.0) * sc.shape.ridge_z_max_x * (4.0 * p - 4.0 * p * p);
+    assert!((t.z_r - z_r).abs() < 1e-12, "{} vs {z_r}", t.z_r);
+    // Halfway across the ridge's range: 10 m off the y ridge (60,94)-(60,120) at its middle.
+    let t = terms(&sc, &boundary, DVec2::new(70.0, 107.0));
+    let z_r = -(1.0 - 10.0 / 20.0) * sc.shape.ridge_z_max_y * 1.0;
+    assert!((t.z_r - z_r).abs() < 1e-12, "{} vs {z_r}", t.z_r);
+    // Beyond d_max the edge function is flat at P3.
+    assert_eq!(terms(&sc, &boundary, DVec2::new(45.0, 45.0)).z_p, p3);
+}
+
+#[test]
+fn steps_on_the_small_scenario() {
+    let sc = small();
+    let m = small_model();
+    let r = &m.report;
+    let detail = |step: &str| r.steps.iter().find(|s| s.step.starts_with(step)).unwrap().details.clone();
+
+    // 2: sides aligned to the floor plates within 1 mm; repeated panels.
+    for plate in &sc.perimeter.floor_plates {
+        let row = m.sides.rows_z.iter().position(|z| (z - plate).abs() < 1e-9).expect("a row on every plate");
+        for j in 0..m.sides.columns {
+            let z = m.sides.surface.positions[row * m.sides.columns + j].z;
+            assert!((z - plate).abs() < 1e-3, "row {row} node {j} at {z}");
+        }
+    }
+    assert!(m.sides.distinct_panels < m.sides.panels / 20, "{} shapes for {} panels", m.sides.distinct_panels, m.sides.panels);
+
+    // 3: every bridge mirror-symmetric, inner end on M_s, cladding offset kept.
+    assert_eq!(m.bridges.len(), sc.gates.len());
+    for b in &m.bridges {
+        assert!(b.mirror_error < 1e-9, "{}", b.mirror_error);
+        assert!(b.gap < 0.05, "{}", b.gap);
+        assert!(b.offset.min_distance >= sc.bridge.cladding_offset * (1.0 - 1e-9));
+    }
+    // The template maps onto itself under the mirror, faces to faces.
+    let t = template(&sc.bridge, 2.0);
+    let mut faces: Vec<[u32; 3]> = t.triangles.iter().map(|f| { let mut f = *f; f.sort(); f }).collect();
+    faces.sort();
+    let mut mirrored: Vec<[u32; 3]> = t.triangles.iter().map(|f| { let mut g = f.map(|i| t.mirror(i as usize) as u32); g.sort(); g }).collect();
+    mirrored.sort();
+    assert_eq!(faces, mirrored);
+
+    // 4: the funnel meets the ground at 90 degrees and the roof tangentially.
+    let rim = detail("4-5")["funnel_rim"].clone();
+    assert!(rim["foot_angle_to_ground_min_deg"].as_f64().unwrap() > 89.0, "{rim}");
+    assert!(rim["wall_slope_at_rim_max_deg"].as_f64().unwrap() < 1.0, "{rim}");
+    assert!(rim["roof_slope_at_rim_max_deg"].as_f64().unwrap() < 1.5, "{rim}");
+
+    // 6: converged, interface and feet did not move.
+    let dr = detail("6");
+    assert_eq!(dr["converged"], true, "{dr}");
+    for v in &m.torso.interface {
+        assert_eq!(m.relaxed.positions[v.index()], m.torso.surface.positions[v.index()]);
+    }
+
+    // 7: no open seams; the only boundaries left are the ground line and the funnel feet.
+    let seam = detail("7");
+    assert_eq!(seam["open_seam_edges"], 0);
+    assert_eq!(seam["seam_edges"], m.torso.interface.len());
+    assert_eq!(m.stitched.mesh.boundary_loops().len(), 1 + sc.funnels.len());
+    m.stitched.mesh.validate().unwrap();
+    // Tangent continuity before form finding (z_p's P1 matches the sides' slope): the seam
+    // is as smooth as the sides' own faceting between rows.
+    let (seam_mean, side_mean) = (seam["mean_seam_kink_before_relaxation_deg"].as_f64().unwrap(), seam["sides_row_mean_kink_deg"].as_f64().unwrap());
+    assert!(seam_mean < 1.5 * side_mean + 1.0, "seam {seam_mean} vs sides {side_mean}");
+
+    // 10: the frame has 6F bars and keeps its minimum depth.
+    assert_eq!(r.bars, 6 * m.smoothed.mesh.face_count());
+    assert!(r.frame.depth.min >= sc.frame.min * (1.0 - 1e-9));
+    assert!(r.frame.offset.min_ratio >= 1.0 - 1e-9);
+    assert_eq!(r.funnels, 1);
+    assert!(r.funnel_report[0].lean_deg < 10.0);
+    // Top chords from the torso carry relaxed forces.
+    assert!(m.frame.force.iter().filter(|f| f.is_some()).count() >= m.torso.surface.mesh.edge_count() - m.torso.interface.len());
+}
+
+#[test]
+fn the_small_scenario_is_deterministic() {
+    let a = small_model();
+    let b = small_model();
+    assert_eq!(a.smoothed.positions, b.smoothed.positions);
+    assert_eq!(a.frame.nodes, b.frame.nodes);
+}
+
+#[test]
+fn the_default_scenario_measures_like_the_terminal() {
+    let sc = airport();
+    sc.validate().unwrap();
+    assert_eq!(sc.funnels.len(), 21);
+    assert_eq!(sc.gates.len(), 46);
+    let b = sc.outline.validate().unwrap();
+    let pts: Vec<DVec2> = b.sample(5.0).into_iter().map(|(p, _)| p).collect();
+    let tip_to_tip = pts.iter().flat_map(|p| pts.iter().map(move |q| p.distance(*q))).fold(0.0, f64::max);
+    assert!((1550.0..1650.0).contains(&tip_to_tip), "{tip_to_tip}");
+    // Spans between neighbouring funnels up to about 130 m.
+    let c: Vec<DVec2> = sc.funnels.iter().map(|f| DVec2::from(f.centre)).collect();
+    let nearest_max = c.iter().enumerate().map(|(i, p)| c.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, q)| p.distance(*q)).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max);
+    assert!((125.0..=135.0).contains(&nearest_max), "{nearest_max}");
+    // Three entry arches of about 115 m.
+    assert_eq!(sc.loads.patches.len(), 3);
+    assert!(sc.loads.patches.iter().all(|p| (2.0 * p.radius - 115.0).abs() < 1.0));
+    // The JSON round trip and the schema.
+    let text = serde_json::to_string(&sc).unwrap();
+    assert_eq!(Scenario::parse(&text).unwrap(), sc);
+    assert!(Scenario::schema()["properties"]["funnels"].is_object());
+}
+
+fn bad(edit: impl Fn(&mut serde_json::Value)) -> String {
+    let mut v = serde_json::to_value(small()).unwrap();
+    edit(&mut v);
+    Scenario::parse(&v.to_string()).unwrap_err().to_string()
+}
+
+#[test]
+fn bad_scenarios_name_the_field() {
+    let e = bad(|v| v["funnels"][0]["centre"] = serde_json::json!([500.0, 60.0]));
+    assert!(e.starts_with("funnels[0].centre:") && e.contains("outside"), "{e}");
+    let e = bad(|v| {
+        let f = v["funnels"][0].clone();
+        let mut g = f.clone();
+        g["centre"] = serde_json::json!([75.0, 60.0]);
+        v["funnels"] = serde_json::json!([f, g]);
+    });
+    assert!(e.starts_with("funnels[1]:") && e.contains("overlaps funnels[0]"), "{e}");
+    let e = bad(|v| v["gates"][1] = serde_json::json!([80.0, 5.0]));
+    assert!(e.starts_with("gates[1]:") && e.contains("off the perimeter"), "{e}");
+    let e = bad(|v| v["shape"]["z_p"]["p"] = serde_json::json!([16.0, 30.0, 10.0, 28.0]));
+    assert!(e.starts_with("shape.z_p.p:") && e.contains("non-monotone"), "{e}");
+    let e = bad(|v| v["loads"]["wind"] = serde_json::json!(3.0));
+    assert!(e.starts_with("loads.wind:") && e.contains("unknown field `wind`"), "{e}");
+    let e = bad(|v| v["version"] = serde_json::json!(2));
+    assert!(e.starts_with("version:") && e.contains("newer"), "{e}");
+    let e = bad(|v| v["funnels"][0]["height"] = serde_json::json!("tall"));
+    assert!(e.starts_with("funnels[0].height:"), "{e}");
+    let e = bad(|v| v["perimeter"]["floor_plates"] = serde_json::json!([12.3, 6.3]));
+    assert!(e.starts_with("perimeter.floor_plates[1]:"), "{e}");
+}
