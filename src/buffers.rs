@@ -39,6 +39,44 @@ impl FlatModel {
     }
 }
 
+/// A double-layer frame flattened for the studio: nodes of both layers, typed bars, the
+/// cladding (its triangles index the top nodes, which come first).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FlatFrame {
+    /// The drawable part (positions, bars, cladding triangles, bar lengths, checksum over the
+    /// f64 nodes of both layers and the cladding triangles).
+    pub model: FlatModel,
+    /// Bar kind per bar: 0 top chord, 1 diagonal, 2 bottom chord.
+    pub kinds: Vec<u8>,
+    /// Known axial force per bar (N), NaN where unknown.
+    pub forces: Vec<f32>,
+    /// Stable uid per node (as f64, exact below 2^53).
+    pub node_uids: Vec<f64>,
+}
+
+impl FlatFrame {
+    /// Flattens a frame and its cladding.
+    pub fn new(frame: &crate::frame::Frame, cladding: &Surface) -> Self {
+        use crate::frame::BarKind;
+        let triangles = cladding.mesh.triangles();
+        let model = FlatModel {
+            positions: frame.nodes.iter().flat_map(|p| p.as_vec3().to_array()).collect(),
+            bars: frame.bars.iter().flat_map(|[a, b]| [a.0, b.0]).collect(),
+            triangles: triangles.iter().flatten().copied().collect(),
+            bar_lengths: (0..frame.bars.len()).map(|b| frame.length(b) as f32).collect(),
+            checksum: geometry_checksum(&frame.nodes, &triangles),
+        };
+        let kinds = frame.kind.iter().map(|k| match k {
+            BarKind::TopChord => 0,
+            BarKind::Diagonal => 1,
+            BarKind::BottomChord => 2,
+        }).collect();
+        let forces = frame.force.iter().map(|f| f.map_or(f32::NAN, |v| v as f32)).collect();
+        let node_uids = frame.node_uid.iter().map(|u| u.0 as f64).collect();
+        Self { model, kinds, forces, node_uids }
+    }
+}
+
 /// FNV-1a (64 bit) over the exact bits of every coordinate and every triangle index: equal
 /// checksums mean bit-for-bit equal geometry (the determinism check between native and wasm).
 pub fn geometry_checksum(positions: &[glam::DVec3], triangles: &[[u32; 3]]) -> u64 {

@@ -285,7 +285,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 let path = format!("{dir}/3-bridges.obj");
                 std::fs::write(&path, bridges).map_err(|source| CliError::File { path, source })?;
             }
-            let mut summary = serde_json::json!({ "scenario": sc.name, "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
+            let checksum = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
+            let mut summary = serde_json::json!({ "scenario": sc.name, "checksum": format!("{checksum:016x}"), "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
             if let Some(o) = &glb {
                 let bytes = crate::export::frame_glb(&model.frame, &model.smoothed, &model.report.frame, crate::export::ColorBy::Type, summary.clone()).map_err(|e| input(o, e))?;
                 summary["glb_bytes"] = bytes.len().into();

@@ -106,6 +106,21 @@ mod tests {
     use super::*;
 
     #[test]
+    fn picking_finds_the_bar_under_the_cursor() {
+        let mut cam = OrbitCamera::default();
+        cam.standard_view("top");
+        cam.fit(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0));
+        let vp = cam.view_proj(1.0);
+        // Two bars: one along x through the centre, one along y at x = 0.8.
+        let pos = [-1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.8, -1.0, 0.0, 0.8, 1.0, 0.0];
+        let bars = [0, 1, 2, 3];
+        let centre = pick_bar(vp, 400.0, 400.0, &pos, &bars, 200.0, 200.0, 6.0);
+        assert_eq!(centre, Some(0));
+        let far = pick_bar(vp, 400.0, 400.0, &pos, &bars, 5.0, 5.0, 6.0);
+        assert_eq!(far, None);
+    }
+
+    #[test]
     fn fit_puts_the_box_in_view() {
         let mut c = OrbitCamera::default();
         c.fit(Vec3::new(-10.0, -5.0, 0.0), Vec3::new(10.0, 5.0, 3.0));
@@ -132,4 +147,41 @@ mod tests {
         c.zoom(f32::NAN);
         assert!((c.distance - d / 2.0).abs() < 1e-6);
     }
+}
+
+/// The bar nearest to pixel (`px`, `py`) (origin top left) within `tolerance` pixels on a
+/// `width x height` viewport, preferring the nearer bar in depth among those within
+/// tolerance; `positions` 3n floats, `bars` index pairs.
+pub fn pick_bar(view_proj: Mat4, width: f32, height: f32, positions: &[f32], bars: &[u32], px: f32, py: f32, tolerance: f32) -> Option<usize> {
+    let screen = |i: u32| {
+        let p = Vec3::from_slice(&positions[3 * i as usize..3 * i as usize + 3]);
+        let c = view_proj * p.extend(1.0);
+        if c.w <= 1e-6 {
+            return None;
+        }
+        let n = c.truncate() / c.w;
+        Some(Vec3::new((n.x + 1.0) * 0.5 * width, (1.0 - n.y) * 0.5 * height, n.z))
+    };
+    let q = glam::Vec2::new(px, py);
+    let mut best: Option<(usize, f32, f32)> = None;
+    for (k, bar) in bars.chunks_exact(2).enumerate() {
+        let (Some(a), Some(b)) = (screen(bar[0]), screen(bar[1])) else { continue };
+        let (a2, b2) = (a.truncate(), b.truncate());
+        let ab = b2 - a2;
+        let t = ((q - a2).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+        let d = (a2 + ab * t).distance(q);
+        if d > tolerance {
+            continue;
+        }
+        let z = a.z + (b.z - a.z) * t;
+        // Within a pixel of the best, the nearer one wins; otherwise the closer on screen.
+        let better = match best {
+            None => true,
+            Some((_, bd, bz)) => d + 1.0 < bd || (d <= bd + 1.0 && z < bz),
+        };
+        if better {
+            best = Some((k, d, z));
+        }
+    }
+    best.map(|(k, _, _)| k)
 }

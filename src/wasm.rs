@@ -201,6 +201,124 @@ impl BenchRelax {
     }
 }
 
+/// The default scenario ("airport") or the small test one ("small") as JSON text.
+#[wasm_bindgen]
+pub fn default_scenario(which: &str) -> Result<String, JsError> {
+    let sc = match which {
+        "airport" => crate::scenario::airport(),
+        "small" => crate::scenario::small(),
+        other => return Err(JsError::new(&format!("no scenario called {other:?} (airport or small)"))),
+    };
+    serde_json::to_string_pretty(&sc).map_err(|e| JsError::new(&e.to_string()))
+}
+
+/// A finished pipeline run, kept in the worker for exports.
+#[wasm_bindgen]
+pub struct ScenarioRun {
+    model: crate::pipeline::Model,
+    flat: crate::buffers::FlatFrame,
+    name: String,
+}
+
+/// Runs the whole pipeline on scenario JSON at `level` ("review", "full" or a number of
+/// PTQ levels), calling `progress(step)` as each step starts. Errors name the field or step.
+#[wasm_bindgen]
+pub fn run_scenario(scenario_json: &str, level: &str, progress: &js_sys::Function) -> Result<ScenarioRun, JsError> {
+    let sc = crate::scenario::Scenario::parse(scenario_json).map_err(|e| JsError::new(&format!("scenario: {e}")))?;
+    let level = match level {
+        "review" => crate::pipeline::Level::Review,
+        "full" => crate::pipeline::Level::Full,
+        k => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| JsError::new(&format!("level must be review, full or 0 to 6, not {k:?}")))?),
+    };
+    let mut report = |step: &str| {
+        let _ = progress.call1(&JsValue::NULL, &JsValue::from_str(step));
+    };
+    let model = crate::pipeline::run(&sc, level, &mut report).map_err(|e| JsError::new(&e.to_string()))?;
+    let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
+    Ok(ScenarioRun { model, flat, name: sc.name })
+}
+
+#[wasm_bindgen]
+impl ScenarioRun {
+    /// Node positions of both layers, 3 floats per node.
+    pub fn take_positions(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.flat.model.positions)
+    }
+    /// Bars as node index pairs.
+    pub fn take_bars(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.flat.model.bars)
+    }
+    /// Cladding triangles (indices of top nodes).
+    pub fn take_triangles(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.flat.model.triangles)
+    }
+    /// Bar lengths (m).
+    pub fn take_lengths(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.flat.model.bar_lengths)
+    }
+    /// Bar kinds (0 top chord, 1 diagonal, 2 bottom chord).
+    pub fn take_kinds(&mut self) -> Vec<u8> {
+        std::mem::take(&mut self.flat.kinds)
+    }
+    /// Relaxed forces (N), NaN where unknown.
+    pub fn take_forces(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.flat.forces)
+    }
+    /// Node uids.
+    pub fn take_node_uids(&mut self) -> Vec<f64> {
+        std::mem::take(&mut self.flat.node_uids)
+    }
+    /// Checksum of the exact frame geometry, 16 hex digits.
+    pub fn checksum(&self) -> String {
+        format!("{:016x}", self.flat.model.checksum)
+    }
+    /// The run's report as JSON.
+    pub fn report_json(&self) -> String {
+        serde_json::to_string(&self.model.report).unwrap_or_default()
+    }
+    /// The frame as GLB bytes, bars coloured by "type", "length" or "force".
+    pub fn glb(&self, color_by: &str) -> Result<Vec<u8>, JsError> {
+        let c = match color_by {
+            "type" => crate::export::ColorBy::Type,
+            "length" => crate::export::ColorBy::Length,
+            "force" => crate::export::ColorBy::Force,
+            other => return Err(JsError::new(&format!("colour by type, length or force, not {other:?}"))),
+        };
+        let summary = serde_json::json!({ "scenario": self.name, "checksum": self.checksum(), "bars": self.model.report.bars, "nodes": self.model.report.nodes });
+        crate::export::frame_glb(&self.model.frame, &self.model.smoothed, &self.model.report.frame, c, summary).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// nodes.csv text.
+    pub fn nodes_csv(&self) -> Result<String, JsError> {
+        let mut out = Vec::new();
+        crate::export::write_nodes_csv(&self.model.frame, &mut out).map_err(|e| JsError::new(&e.to_string()))?;
+        String::from_utf8(out).map_err(|e| JsError::new(&e.to_string()))
+    }
+    /// bars.csv text.
+    pub fn bars_csv(&self) -> Result<String, JsError> {
+        let mut out = Vec::new();
+        crate::export::write_bars_csv(&self.model.frame, &mut out).map_err(|e| JsError::new(&e.to_string()))?;
+        String::from_utf8(out).map_err(|e| JsError::new(&e.to_string()))
+    }
+}
+
+/// Bar colours for "colour by" (`mode`: "type", "length", "force" or "bin"); the last two
+/// entries of the result are the legend range as f32 bits.
+#[wasm_bindgen]
+pub fn bar_colours(mode: &str, lengths: &[f32], kinds: &[u8], forces: &[f32]) -> Result<Vec<u32>, JsError> {
+    use crate::colormap::BarColouring;
+    let m = match mode {
+        "type" => BarColouring::Kind,
+        "length" => BarColouring::Length,
+        "force" => BarColouring::Force,
+        "bin" => BarColouring::LengthBin,
+        other => return Err(JsError::new(&format!("colour by type, length, force or bin, not {other:?}"))),
+    };
+    let (mut c, (lo, hi)) = crate::colormap::bar_colours(m, lengths, kinds, forces);
+    c.push(lo.to_bits());
+    c.push(hi.to_bits());
+    Ok(c)
+}
+
 /// The page's renderer handle.
 #[wasm_bindgen]
 pub struct Viewer(Renderer);
@@ -249,6 +367,14 @@ impl Viewer {
         let (colors, (lo, hi)) = crate::colormap::colour_values(bar_values, None);
         self.0.set_model(positions, bars, triangles, &colors).map_err(|e| JsError::new(&e))?;
         Ok(vec![lo, hi])
+    }
+    /// Replaces the model with explicit RGBA8 bar colours.
+    pub fn set_model_rgba(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], colors: &[u32]) -> Result<(), JsError> {
+        self.0.set_model(positions, bars, triangles, colors).map_err(|e| JsError::new(&e))
+    }
+    /// The bar under physical pixel (x, y), or -1.
+    pub fn pick(&self, x: f32, y: f32) -> i32 {
+        self.0.pick(x, y).map_or(-1, |b| b as i32)
     }
     /// Orbits by pixels dragged.
     pub fn orbit(&mut self, dx: f32, dy: f32) {

@@ -25,3 +25,17 @@ fn smoothed_pier_checksum_is_the_golden_one() {
     let (s, x) = cases::smoothed_pier();
     assert_eq!(cases::checksum(&s, &x), include_str!("golden/smoothed_pier.checksum").trim());
 }
+
+fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> String {
+    let m = spaceframe::pipeline::run(sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
+    format!("{:016x}", spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum)
+}
+
+/// The whole pipeline (PTQ, shape functions, relaxation, stitching, ODT, double layer) on
+/// both scenarios at review level: the worker test and the studio's end-to-end test assert
+/// the same checksums in the browser.
+#[test]
+fn scenario_frames_match_their_golden_checksums() {
+    assert_eq!(scenario_checksum(&spaceframe::scenario::small()), include_str!("golden/small_review.checksum").trim());
+    assert_eq!(scenario_checksum(&spaceframe::scenario::airport()), include_str!("golden/airport_review.checksum").trim());
+}

@@ -53,3 +53,15 @@ fn worker_smooths_the_pier_bit_identical_to_native() {
     let (s, x) = cases::smoothed_pier();
     assert_eq!(cases::checksum(&s, &x), include_str!("golden/smoothed_pier.checksum").trim());
 }
+
+#[wasm_bindgen_test]
+fn worker_runs_both_scenarios_bit_identical_to_native() {
+    for (sc, golden) in [
+        (spaceframe::scenario::small(), include_str!("golden/small_review.checksum")),
+        (spaceframe::scenario::airport(), include_str!("golden/airport_review.checksum")),
+    ] {
+        let m = spaceframe::pipeline::run(&sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
+        let flat = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed);
+        assert_eq!(format!("{:016x}", flat.model.checksum), golden.trim(), "{}", sc.name);
+    }
+}

@@ -1,11 +1,15 @@
 // The studio page: owns the DOM and the renderer; all geometry comes from the worker.
-import init, { create_viewer } from '../pkg/spaceframe.js';
+import init, { create_viewer, bar_colours } from '../pkg/spaceframe.js';
+import { encodeLink, decodeLink } from './share.js';
 
 const $ = (id) => document.getElementById(id);
 const statusEl = $('status');
 
 // What end-to-end tests (and curious users, from the console) can read.
-const studio = (window.studio = { state: 'starting', backend: null, adapter: null, model: null, error: null, frames: 0 });
+const studio = (window.studio = {
+  state: 'starting', backend: null, adapter: null, model: null, error: null, frames: 0,
+  progress: [], picked: null, runs: 0, share: null, linkCheck: null,
+});
 
 function setState(state, text) {
   studio.state = state;
@@ -25,10 +29,22 @@ window.addEventListener('unhandledrejection', (e) => fail(String(e.reason && e.r
 let viewer = null;
 let canvas = $('canvas');
 let framePending = false;
+let current = null; // the model on screen: typed arrays + report
+let scenarioText = null; // the scenario the model on screen came from (with edits applied)
+const undoStack = [];
+const redoStack = [];
 
 function physicalSize(el) {
   const dpr = window.devicePixelRatio || 1;
   return [Math.max(1, Math.round(el.clientWidth * dpr)), Math.max(1, Math.round(el.clientHeight * dpr))];
+}
+
+function drawNow() {
+  const [w, h] = physicalSize(canvas);
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  viewer.resize(w, h);
+  viewer.render();
+  studio.frames += 1;
 }
 
 function requestFrame() {
@@ -36,16 +52,7 @@ function requestFrame() {
   framePending = true;
   requestAnimationFrame(() => {
     framePending = false;
-    try {
-      const [w, h] = physicalSize(canvas);
-      canvas.width = w;
-      canvas.height = h;
-      viewer.resize(w, h);
-      viewer.render();
-      studio.frames += 1;
-    } catch (err) {
-      fail(String(err && err.message || err));
-    }
+    try { drawNow(); } catch (err) { fail(String(err && err.message || err)); }
   });
 }
 
@@ -65,10 +72,244 @@ async function createViewer() {
   }
 }
 
+// ---- the worker -------------------------------------------------------------------------
+
+let worker = null;
+let nextId = 1;
+const pending = new Map(); // id -> {resolve, reject, onProgress}
+
+function startWorker() {
+  worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  worker.onerror = (e) => fail(`worker: ${e.message || 'failed to start'}`);
+  worker.onmessage = ({ data: msg }) => {
+    if (msg.type === 'ready') { studio.solverVersion = msg.version; return; }
+    const p = pending.get(msg.id);
+    if (!p) return;
+    if (msg.type === 'progress') { p.onProgress?.(msg); return; }
+    pending.delete(msg.id);
+    if (msg.type === 'error') p.reject(new Error(msg.message)); else p.resolve(msg);
+  };
+}
+
+function ask(message, onProgress) {
+  const id = nextId++;
+  return new Promise((resolve, reject) => {
+    pending.set(id, { resolve, reject, onProgress });
+    worker.postMessage({ ...message, id });
+  });
+}
+
+function cancel() {
+  // A run is one call inside the worker: cancelling terminates it and starts a fresh one.
+  worker.terminate();
+  for (const p of pending.values()) p.reject(new Error('cancelled'));
+  pending.clear();
+  startWorker();
+  setState(current ? 'ready' : 'error', current ? 'cancelled; the last model stays' : 'cancelled');
+}
+
+// ---- scenario editing -------------------------------------------------------------------
+
+function edited(text) {
+  const sc = JSON.parse(text);
+  const num = (id) => Number($(id).value);
+  sc.loads.gravity = num('gravity') * 1000;
+  sc.loads.side_pressure = num('side-pressure') * 1000;
+  sc.frame.min = num('depth-min');
+  sc.frame.max = Math.max(sc.frame.max, sc.frame.min);
+  const k = num('funnel');
+  if (sc.funnels[k]) {
+    sc.funnels[k].centre = [sc.funnels[k].centre[0] + num('funnel-dx'), sc.funnels[k].centre[1] + num('funnel-dy')];
+  }
+  return JSON.stringify(sc, null, 1);
+}
+
+function fillControls(text) {
+  const sc = JSON.parse(text);
+  $('gravity').value = sc.loads.gravity / 1000;
+  $('side-pressure').value = sc.loads.side_pressure / 1000;
+  $('depth-min').value = sc.frame.min;
+  $('funnel').max = sc.funnels.length - 1;
+  $('funnel-dx').value = 0;
+  $('funnel-dy').value = 0;
+}
+
+const STEPS = ['1 M_2D', '4-5 M_3D + M_F', '2 M_s', '3 M_FLB', '6 M_DR', '7 M', '8 ODT', '9 blend', '10 frame'];
+
+function showProgress(done, active) {
+  $('progress').value = done;
+  $('progress').max = STEPS.length;
+  $('steps').replaceChildren(...STEPS.map((s, i) => Object.assign(document.createElement('li'), {
+    textContent: s, className: i < done ? 'done' : (i === done && active ? 'active' : ''),
+  })));
+}
+
+async function run(text, { push = true, expectChecksum = null } = {}) {
+  const level = $('level').value;
+  setState('solving', `${studio.backend}: solving at level ${level}…`);
+  studio.progress = [];
+  showProgress(0, true);
+  try {
+    const msg = await ask({ type: 'run', scenario: text, level }, (p) => {
+      studio.progress.push(p.step);
+      showProgress(studio.progress.length - 1, true);
+      statusEl.textContent = `${studio.backend}: ${p.step} (${(p.ms / 1000).toFixed(1)} s)`;
+    });
+    showProgress(STEPS.length, false);
+    if (push && scenarioText !== null) { undoStack.push(scenarioText); redoStack.length = 0; }
+    scenarioText = text;
+    fillControls(text);
+    showModel(msg);
+    if (expectChecksum) {
+      studio.linkCheck = { expected: expectChecksum, got: msg.checksum, matches: expectChecksum === msg.checksum };
+      $('share-status').textContent = studio.linkCheck.matches
+        ? `link checksum ${expectChecksum} matches`
+        : `link checksum ${expectChecksum} differs from this result ${msg.checksum}`;
+    }
+  } catch (err) {
+    fail(String(err && err.message || err));
+  }
+}
+
+// ---- the model on screen ----------------------------------------------------------------
+
+function colourBy() { return $('colour-by').value; }
+
+function applyColours() {
+  if (!current) return;
+  const c = bar_colours(colourBy(), current.lengths, current.kinds, current.forces);
+  const n = c.length - 2;
+  const f32 = new Float32Array(new Uint32Array([c[n], c[n + 1]]).buffer);
+  viewer.set_model_rgba(current.positions, current.bars, current.triangles, c.subarray(0, n));
+  const mode = colourBy();
+  const units = { length: ' m', force: ' kN', bin: '', type: '' }[mode];
+  const scale = mode === 'force' ? 1e-3 : 1;
+  studio.legend = { mode, min: f32[0], max: f32[1] };
+  $('legend').dataset.mode = mode;
+  $('legend-title').textContent = { type: 'bar type', length: 'bar length', force: 'relaxed force', bin: 'strut-length bin (5 mm)' }[mode];
+  $('legend-lo').textContent = mode === 'type' ? '' : `${(f32[0] * scale).toFixed(mode === 'bin' ? 0 : 2)}${units}`;
+  $('legend-hi').textContent = mode === 'type' ? '' : `${(f32[1] * scale).toFixed(mode === 'bin' ? 0 : 2)}${units}`;
+  requestFrame();
+}
+
+function showModel(msg) {
+  const first = !current;
+  current = msg;
+  current.reportData = JSON.parse(msg.report);
+  applyColours();
+  if (first) viewer.fit();
+  const r = current.reportData;
+  const f = r.frame;
+  const kink = r.steps.find((s) => s.step.startsWith('7')).details;
+  const dr = r.steps.find((s) => s.step.startsWith('6')).details;
+  studio.runs += 1;
+  studio.model = {
+    counts: { nodes: r.nodes, bars: r.bars, faces: msg.triangles.length / 3 },
+    checksum: msg.checksum, ms: msg.ms, report: r, legend: studio.legend,
+  };
+  const rows = [
+    ['scenario', r.scenario.split(':')[0]], ['PTQ levels', r.levels],
+    ['nodes', r.nodes], ['bars', r.bars], ['funnels', r.funnels], ['bridges', r.bridges],
+    ['strut lengths (5 mm)', f.length_bins], ['min member angle', `${f.member_angle_min_deg.toFixed(1)}°`],
+    ['depth', `${f.depth.min.toFixed(2)}–${f.depth.max.toFixed(2)} m`],
+    ['relaxation', `${dr.iterations} it, ${dr.converged ? 'converged' : 'not converged'}`],
+    ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
+    ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
+    ['seam kink (max)', `${kink.max_seam_kink_deg.toFixed(1)}°`],
+    ['solve time', `${(msg.ms / 1000).toFixed(2)} s`], ['checksum', msg.checksum],
+  ];
+  $('metrics').tBodies[0].replaceChildren(...rows.map(([k, v]) => {
+    const tr = document.createElement('tr');
+    tr.append(Object.assign(document.createElement('td'), { textContent: k }),
+      Object.assign(document.createElement('td'), { textContent: String(v) }));
+    return tr;
+  }));
+  drawHistogram(current.lengths);
+  $('undo').disabled = undoStack.length === 0;
+  $('redo').disabled = redoStack.length === 0;
+  setState('ready', `${studio.backend} · ${r.nodes} nodes · ${r.bars} bars · ${(msg.ms / 1000).toFixed(2)} s`);
+  requestFrame();
+}
+
+function drawHistogram(lengths) {
+  const c = $('histogram');
+  const g = c.getContext('2d');
+  const bins = 40;
+  let lo = Infinity, hi = -Infinity;
+  for (const l of lengths) { if (l < lo) lo = l; if (l > hi) hi = l; }
+  const counts = new Array(bins).fill(0);
+  for (const l of lengths) counts[Math.min(bins - 1, Math.floor((l - lo) / (hi - lo + 1e-9) * bins))]++;
+  const top = Math.max(...counts);
+  g.clearRect(0, 0, c.width, c.height);
+  g.fillStyle = '#3b528b';
+  counts.forEach((n, i) => {
+    const h = (n / top) * (c.height - 14);
+    g.fillRect((i * c.width) / bins, c.height - 14 - h, c.width / bins - 1, h);
+  });
+  g.fillStyle = '#1d2733';
+  g.font = '10px system-ui';
+  g.fillText(`${lo.toFixed(2)} m`, 0, c.height - 2);
+  const t = `${hi.toFixed(2)} m`;
+  g.fillText(t, c.width - g.measureText(t).width, c.height - 2);
+}
+
+const KINDS = ['top chord', 'diagonal', 'bottom chord'];
+
+function pickAt(clientX, clientY) {
+  if (!current) return;
+  const rect = canvas.getBoundingClientRect();
+  const dpr = window.devicePixelRatio || 1;
+  const b = viewer.pick((clientX - rect.left) * dpr, (clientY - rect.top) * dpr);
+  if (b < 0) { studio.picked = null; $('pick').textContent = 'nothing here'; return; }
+  const [i, j] = [current.bars[2 * b], current.bars[2 * b + 1]];
+  const force = current.forces[b];
+  studio.picked = {
+    bar: b, kind: KINDS[current.kinds[b]], length: current.lengths[b],
+    nodes: [current.nodeUids[i], current.nodeUids[j]], force: Number.isNaN(force) ? null : force,
+  };
+  $('pick').textContent = `bar ${b} (${studio.picked.kind}) · nodes ${studio.picked.nodes.join('–')} · ` +
+    `${studio.picked.length.toFixed(3)} m` + (studio.picked.force === null ? '' : ` · ${(force / 1000).toFixed(1)} kN`);
+}
+
+// ---- exports and sharing ----------------------------------------------------------------
+
+function download(name, blob) {
+  const a = Object.assign(document.createElement('a'), { href: URL.createObjectURL(blob), download: name });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
+}
+
+async function exportFile(format) {
+  try {
+    const colour = colourBy() === 'bin' ? 'length' : colourBy();
+    const msg = await ask({ type: 'export', format, colorBy: colour });
+    download(msg.name, new Blob([msg.bytes], { type: msg.mime }));
+    statusEl.textContent = `${msg.name}: ${msg.bytes.length} bytes`;
+  } catch (err) { fail(String(err && err.message || err)); }
+}
+
+function exportPng() {
+  drawNow(); // render and read back in the same task (the drawing buffer is not preserved)
+  canvas.toBlob((blob) => blob ? download('spaceframe.png', blob) : fail('the canvas could not be read back'));
+}
+
+async function makeShareLink() {
+  if (!current || !scenarioText) return;
+  const fragment = await encodeLink(scenarioText, current.checksum);
+  const url = `${location.origin}${location.pathname}${location.search}#${fragment}`;
+  studio.share = url;
+  $('share-link').value = url;
+  $('share-status').textContent = `link: ${url.length} characters, checksum ${current.checksum}`;
+}
+
+// ---- controls ---------------------------------------------------------------------------
+
 function bindControls() {
   let drag = null;
   canvas.addEventListener('pointerdown', (e) => {
-    drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+    drag = { x: e.clientX, y: e.clientY, x0: e.clientX, y0: e.clientY, pan: e.button === 2 || e.shiftKey };
     canvas.setPointerCapture(e.pointerId);
     canvas.focus();
   });
@@ -82,7 +323,10 @@ function bindControls() {
     if (drag.pan) viewer.pan(dx, dy); else viewer.orbit(dx, dy);
     requestFrame();
   });
-  canvas.addEventListener('pointerup', () => { drag = null; });
+  canvas.addEventListener('pointerup', (e) => {
+    if (drag && Math.hypot(e.clientX - drag.x0, e.clientY - drag.y0) < 3) pickAt(e.clientX, e.clientY);
+    drag = null;
+  });
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
   canvas.addEventListener('wheel', (e) => {
     e.preventDefault();
@@ -91,9 +335,13 @@ function bindControls() {
   }, { passive: false });
   const views = { 1: 'iso', 2: 'top', 3: 'front', 4: 'side' };
   window.addEventListener('keydown', (e) => {
-    if (e.target instanceof HTMLInputElement || !viewer) return;
+    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || !viewer) return;
+    if (e.key === '?' || e.key === 'h') { $('help').hidden = !$('help').hidden; return; }
+    if (e.key === 'Escape') { $('help').hidden = true; return; }
     if (e.key === 'f') viewer.fit();
     else if (views[e.key]) viewer.standard_view(views[e.key]);
+    else if (e.key === 'r') { $('run').click(); return; }
+    else if (e.key === 'c') { const s = $('colour-by'); s.selectedIndex = (s.selectedIndex + 1) % s.options.length; applyColours(); return; }
     else return;
     requestFrame();
   });
@@ -103,28 +351,40 @@ function bindControls() {
   const layers = () => { viewer?.set_layers($('show-bars').checked, $('show-cladding').checked); requestFrame(); };
   $('show-bars').addEventListener('change', layers);
   $('show-cladding').addEventListener('change', layers);
+  $('colour-by').addEventListener('change', applyColours);
+  $('scenario').addEventListener('change', async () => {
+    const msg = await ask({ type: 'defaults', which: $('scenario').value });
+    scenarioText = null;
+    fillControls(msg.text);
+    baseText = msg.text;
+    run(msg.text, { push: false });
+  });
+  $('run').addEventListener('click', () => { if (baseText) run(edited(scenarioText ?? baseText)); });
+  $('cancel').addEventListener('click', cancel);
+  $('undo').addEventListener('click', () => {
+    if (!undoStack.length) return;
+    redoStack.push(scenarioText);
+    const text = undoStack.pop();
+    fillControls(text);
+    run(text, { push: false });
+  });
+  $('redo').addEventListener('click', () => {
+    if (!redoStack.length) return;
+    undoStack.push(scenarioText);
+    const text = redoStack.pop();
+    fillControls(text);
+    run(text, { push: false });
+  });
+  $('export-glb').addEventListener('click', () => exportFile('glb'));
+  $('export-nodes').addEventListener('click', () => exportFile('nodes.csv'));
+  $('export-bars').addEventListener('click', () => exportFile('bars.csv'));
+  $('export-png').addEventListener('click', exportPng);
+  $('share').addEventListener('click', () => makeShareLink().catch((e) => fail(e.message)));
+  $('help-close').addEventListener('click', () => { $('help').hidden = true; });
   new ResizeObserver(requestFrame).observe(canvas);
 }
 
-function showModel(msg) {
-  const range = viewer.set_model(msg.positions, msg.bars, msg.triangles, msg.barValues);
-  if (!studio.model) viewer.fit();
-  studio.model = { counts: msg.counts, checksum: msg.checksum, ms: msg.ms, legend: Array.from(range) };
-  $('legend-lo').textContent = `${range[0].toFixed(2)} m`;
-  $('legend-hi').textContent = `${range[1].toFixed(2)} m`;
-  const rows = [
-    ['nodes', msg.counts.nodes], ['bars', msg.counts.bars], ['panels', msg.counts.faces],
-    ['build time', `${msg.ms.toFixed(1)} ms`], ['checksum', msg.checksum],
-  ];
-  $('metrics').tBodies[0].replaceChildren(...rows.map(([k, v]) => {
-    const tr = document.createElement('tr');
-    tr.append(Object.assign(document.createElement('td'), { textContent: k }),
-      Object.assign(document.createElement('td'), { textContent: String(v) }));
-    return tr;
-  }));
-  setState('ready', `${studio.backend} · ${msg.counts.nodes} nodes · ${msg.counts.bars} bars`);
-  requestFrame();
-}
+let baseText = null;
 
 async function main() {
   await init();
@@ -133,21 +393,28 @@ async function main() {
   studio.adapter = viewer.adapter();
   setState('loading', `${studio.backend}: starting the solver…`);
   bindControls();
-
-  const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-  let nextId = 1;
-  worker.onerror = (e) => fail(`worker: ${e.message || 'failed to start'}`);
-  worker.onmessage = ({ data: msg }) => {
-    if (msg.type === 'ready') studio.solverVersion = msg.version;
-    else if (msg.type === 'model') showModel(msg);
-    else if (msg.type === 'error') fail(msg.message);
-  };
-  const build = () => {
-    setState('solving', `${studio.backend}: building…`);
-    worker.postMessage({ type: 'build', id: nextId++, rings: Number($('rings').value), rise: Number($('rise').value) });
-  };
-  $('build').addEventListener('click', build);
-  build();
+  startWorker();
+  const params = new URLSearchParams(location.search);
+  if (params.get('level')) $('level').value = params.get('level');
+  if (location.hash.length > 1) {
+    try {
+      const { scenario, checksum } = await decodeLink(location.hash);
+      baseText = scenario;
+      try { fillControls(scenario); } catch { /* the solver names what is wrong */ }
+      await run(scenario, { push: false, expectChecksum: checksum });
+      return;
+    } catch (err) {
+      $('share-status').textContent = err.message;
+      fail(err.message);
+      // Nothing lost: the studio opens the default scenario instead.
+    }
+  }
+  const which = params.get('scenario') || 'airport';
+  $('scenario').value = which;
+  const msg = await ask({ type: 'defaults', which });
+  baseText = msg.text;
+  fillControls(msg.text);
+  await run(msg.text, { push: false });
 }
 
 main().catch((err) => fail(String(err && err.message || err)));

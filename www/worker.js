@@ -1,31 +1,52 @@
 // The solver worker: loads the wasm package and answers one message at a time, so the page
 // never blocks on geometry. Protocol (mirrored in main.js):
-//   page -> worker  {type: 'build', id, rings, rise}
+//   page -> worker  {type: 'defaults', id, which}                 'airport' | 'small'
+//                   {type: 'run', id, scenario, level}             scenario JSON text
+//                   {type: 'export', id, format, colorBy}          'glb' | 'nodes.csv' | 'bars.csv'
 //   worker -> page  {type: 'ready', version}
-//                   {type: 'model', id, positions, bars, triangles, barValues, checksum, counts, ms}
+//                   {type: 'scenario', id, text}
+//                   {type: 'progress', id, step, ms}
+//                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
+//                    nodeUids, checksum, report, ms}               typed arrays transferred
+//                   {type: 'file', id, name, mime, bytes}
 //                   {type: 'error', id, message}
-import init, { version, build_test_surface } from '../pkg/spaceframe.js';
+// Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
+import init, { version, default_scenario, run_scenario } from '../pkg/spaceframe.js';
 
 const ready = init().then(() => postMessage({ type: 'ready', version: version() }));
+let last = null; // the last successful ScenarioRun, for exports
 
 self.onmessage = async (event) => {
   const msg = event.data;
   try {
     await ready;
-    if (msg.type !== 'build') throw new Error(`unknown message type ${JSON.stringify(msg.type)}`);
-    const t0 = performance.now();
-    const model = build_test_surface(msg.rings, msg.rise);
-    const checksum = model.checksum();
-    const positions = model.take_positions();
-    const bars = model.take_bars();
-    const triangles = model.take_triangles();
-    const barValues = model.take_bar_lengths();
-    model.free();
-    const counts = { nodes: positions.length / 3, bars: bars.length / 2, faces: triangles.length / 3 };
-    postMessage(
-      { type: 'model', id: msg.id, positions, bars, triangles, barValues, checksum, counts, ms: performance.now() - t0 },
-      [positions.buffer, bars.buffer, triangles.buffer, barValues.buffer],
-    );
+    if (msg.type === 'defaults') {
+      postMessage({ type: 'scenario', id: msg.id, text: default_scenario(msg.which) });
+    } else if (msg.type === 'run') {
+      const t0 = performance.now();
+      const run = run_scenario(msg.scenario, String(msg.level), (step) =>
+        postMessage({ type: 'progress', id: msg.id, step, ms: performance.now() - t0 }));
+      const out = {
+        type: 'model', id: msg.id, checksum: run.checksum(), report: run.report_json(),
+        positions: run.take_positions(), bars: run.take_bars(), triangles: run.take_triangles(),
+        lengths: run.take_lengths(), kinds: run.take_kinds(), forces: run.take_forces(), nodeUids: run.take_node_uids(),
+      };
+      out.ms = performance.now() - t0;
+      last?.free();
+      last = run;
+      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
+        out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer]);
+    } else if (msg.type === 'export') {
+      if (!last) throw new Error('nothing to export yet: run a scenario first');
+      let bytes, mime;
+      if (msg.format === 'glb') { bytes = last.glb(msg.colorBy || 'type'); mime = 'model/gltf-binary'; }
+      else if (msg.format === 'nodes.csv') { bytes = new TextEncoder().encode(last.nodes_csv()); mime = 'text/csv'; }
+      else if (msg.format === 'bars.csv') { bytes = new TextEncoder().encode(last.bars_csv()); mime = 'text/csv'; }
+      else throw new Error(`unknown export format ${JSON.stringify(msg.format)}`);
+      postMessage({ type: 'file', id: msg.id, name: `spaceframe-${msg.format === 'glb' ? 'frame.glb' : msg.format}`, mime, bytes }, [bytes.buffer]);
+    } else {
+      throw new Error(`unknown message type ${JSON.stringify(msg.type)}`);
+    }
   } catch (err) {
     postMessage({ type: 'error', id: msg.id, message: String(err && err.message || err) });
   }

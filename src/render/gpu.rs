@@ -46,6 +46,9 @@ pub struct Renderer {
     cladding: Option<(Gpu, Gpu)>,
     bars: Option<Gpu>,
     bounds: Option<(glam::Vec3, glam::Vec3)>,
+    /// CPU copies for picking.
+    pick_positions: Vec<f32>,
+    pick_bars: Vec<u32>,
     /// The camera, moved by the page's pointer handlers.
     pub camera: OrbitCamera,
     /// Bar width in physical pixels.
@@ -243,6 +246,8 @@ impl Renderer {
             cladding: None,
             bars: None,
             bounds: None,
+            pick_positions: Vec::new(),
+            pick_bars: Vec::new(),
             camera: OrbitCamera::default(),
             bar_width: 2.0,
             show_bars: true,
@@ -310,6 +315,8 @@ impl Renderer {
         prep::check_indices("bars", bars, n)?;
         prep::check_indices("triangles", triangles, n)?;
         self.bounds = prep::bounds(positions);
+        self.pick_positions = positions.to_vec();
+        self.pick_bars = bars.to_vec();
         self.bars = (!bars.is_empty()).then(|| Gpu {
             buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("bars"),
@@ -340,6 +347,12 @@ impl Renderer {
             )
         });
         Ok(())
+    }
+
+    /// The bar under physical pixel (x, y), if any within 6 pixels.
+    pub fn pick(&self, x: f32, y: f32) -> Option<usize> {
+        let (w, h) = (self.config.width as f32, self.config.height as f32);
+        crate::view::pick_bar(self.camera.view_proj(w / h.max(1.0)), w, h, &self.pick_positions, &self.pick_bars, x, y, 6.0)
     }
 
     /// Frames the whole model.

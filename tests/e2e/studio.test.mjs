@@ -1,62 +1,139 @@
-// The vertical slice as a user sees it: the page loads, the worker builds the test surface,
-// the renderer draws it, the view reacts to orbit and zoom.
+// The studio as a stakeholder uses it: load the page, the default airport scenario solves at
+// review level in the worker with progress, the frame is drawn, colour by strut length with a
+// legend, pick a bar, move a funnel and see the re-solve, export a GLB that passes the
+// Khronos validator, make a share link and open it in a fresh page with the same checksum;
+// and bad links fail politely.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { writeFileSync } from 'node:fs';
+import { readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
+import validator from 'gltf-validator';
 import { launch, openStudio, pixelStats, artifacts } from './harness.mjs';
 
 let env;
 before(async () => { env = await launch(); });
 after(async () => { await env?.close(); });
 
-test('the studio shows the test surface and reports its backend', { timeout: 120_000 }, async () => {
+const settled = (page) => page.waitForFunction(() => ['ready', 'error'].includes(window.studio?.state) && window.studio.runs > 0,
+  null, { timeout: 120_000 });
+
+test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, async () => {
+  const t0 = Date.now();
   const { page, errors } = await openStudio(env.browser, env.url);
-  await page.waitForFunction(() => window.studio && (window.studio.state === 'ready' || window.studio.state === 'error'),
-    null, { timeout: 60_000 });
-  const studio = await page.evaluate(() => window.studio);
+  // Progress is visible while it solves.
+  await page.waitForFunction(() => window.studio?.progress.length > 0, null, { timeout: 60_000 });
+  await settled(page);
+  const firstFrameMs = Date.now() - t0;
+  let studio = await page.evaluate(() => window.studio);
   assert.equal(studio.state, 'ready', `studio failed: ${studio.error}`);
   assert.match(studio.backend, /^(WebGPU|WebGL2)$/);
-  assert.equal(studio.model.counts.nodes, 331); // 10 rings: 3 r (r + 1) + 1
-  assert.equal(studio.model.counts.bars, 930); // 3 r (3 r + 1)
+  assert.equal(studio.model.report.funnels, 21);
+  assert.equal(studio.model.report.bridges, 46);
+  assert.ok(studio.model.counts.bars > 20_000, `${studio.model.counts.bars} bars`);
+  assert.deepEqual(studio.progress.slice(0, 2), ['1 M_2D', '4-5 M_3D + M_F']);
+  assert.equal(studio.progress.length, 9);
+  // Bit for bit the native result (tests/determinism.rs asserts the same golden checksum).
+  const golden = readFileSync(new URL('../golden/airport_review.checksum', import.meta.url), 'utf8').trim();
+  assert.equal(studio.model.checksum, golden, 'the browser and native geometry differ');
   await page.waitForFunction(() => window.studio.frames > 0);
   await page.waitForTimeout(300);
-  const status = await page.textContent('#status');
-  assert.match(status, new RegExp(studio.backend));
-
-  const shot = await page.locator('canvas').screenshot();
-  writeFileSync(join(artifacts, 'studio.png'), await page.screenshot());
+  const shot = await page.locator('#canvas').screenshot();
+  writeFileSync(join(artifacts, 'studio-airport.png'), await page.screenshot());
   const stats = pixelStats(shot);
-  console.log(`backend ${studio.backend} (${studio.adapter}); canvas ${stats.width}x${stats.height}, ` +
-    `luminance variance ${stats.variance.toFixed(1)}, coverage ${(100 * stats.coverage).toFixed(1)} %`);
-  assert.ok(stats.variance > 50, `canvas looks blank (variance ${stats.variance})`);
-  assert.ok(stats.coverage > 0.05, `the model covers only ${stats.coverage} of the canvas`);
+  console.log(`first frame after ${firstFrameMs} ms: ${studio.model.counts.bars} bars, solve ${studio.model.ms.toFixed(0)} ms in the worker; ` +
+    `backend ${studio.backend}; variance ${stats.variance.toFixed(1)}, coverage ${(100 * stats.coverage).toFixed(1)} %`);
+  assert.ok(stats.variance > 50 && stats.coverage > 0.05, `blank frame: ${JSON.stringify(stats)}`);
 
-  // Orbit and zoom change the picture.
-  const framesBefore = await page.evaluate(() => window.studio.frames);
-  const box = await page.locator('canvas').boundingBox();
-  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
-  await page.mouse.down();
-  await page.mouse.move(box.x + box.width / 2 + 150, box.y + box.height / 2 + 40, { steps: 5 });
-  await page.mouse.up();
-  await page.mouse.wheel(0, -400);
-  await page.waitForFunction((f) => window.studio.frames > f, framesBefore);
+  // Colour by strut length: legend with the range in metres.
+  await page.selectOption('#colour-by', 'length');
+  await page.waitForFunction(() => window.studio.legend?.mode === 'length');
+  const legend = await page.evaluate(() => window.studio.legend);
+  assert.ok(legend.min > 0 && legend.max > legend.min, JSON.stringify(legend));
+  assert.match(await page.textContent('#legend-lo'), /^\d+\.\d\d m$/);
   await page.waitForTimeout(300);
-  const moved = await page.locator('canvas').screenshot();
-  assert.notDeepEqual(moved, shot, 'orbit and zoom did not change the view');
-  assert.ok(pixelStats(moved).variance > 50);
+  const coloured = await page.locator('#canvas').screenshot();
+  assert.notDeepEqual(coloured, shot, 'colouring changed nothing');
+  writeFileSync(join(artifacts, 'studio-length.png'), await page.screenshot());
+
+  // Pick a bar: top view, click where bars are (scan a few points near the centre).
+  await page.keyboard.press('2');
+  await page.waitForTimeout(300);
+  const box = await page.locator('#canvas').boundingBox();
+  let picked = null;
+  for (const [fx, fy] of [[0.5, 0.5], [0.52, 0.5], [0.5, 0.53], [0.45, 0.48], [0.6, 0.4], [0.4, 0.6]]) {
+    await page.mouse.click(box.x + fx * box.width, box.y + fy * box.height);
+    picked = await page.evaluate(() => window.studio.picked);
+    if (picked) break;
+  }
+  assert.ok(picked, 'no bar picked near the centre');
+  assert.match(await page.textContent('#pick'), new RegExp(`bar ${picked.bar} \\((top chord|diagonal|bottom chord)\\)`));
+  assert.ok(picked.length > 0);
+
+  // What-if: move funnel 3 by 10 m and re-solve; the checksum changes, undo brings it back.
+  const before = studio.model.checksum;
+  await page.fill('#funnel', '3');
+  await page.fill('#funnel-dx', '10');
+  const tEdit = Date.now();
+  await page.click('#run');
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, before, { timeout: 120_000 });
+  const editMs = Date.now() - tEdit;
+  const moved = await page.evaluate(() => window.studio.model);
+  console.log(`edit to updated frame: ${editMs} ms; checksum ${before} -> ${moved.checksum}`);
+  await page.click('#undo');
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
+
+  // Export a GLB and validate it.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#export-glb')]);
+  const path = join(artifacts, 'studio-export.glb');
+  await download.saveAs(path);
+  const bytes = new Uint8Array(readFileSync(path));
+  const report = await validator.validateBytes(bytes, { maxIssues: 20 });
+  assert.equal(report.issues.numErrors, 0, JSON.stringify(report.issues.messages));
+  assert.equal(report.issues.numWarnings, 0, JSON.stringify(report.issues.messages));
+  console.log(`exported GLB ${bytes.length} bytes, valid`);
+
+  // Share link: a fresh page re-solves to the same checksum.
+  await page.click('#share');
+  await page.waitForFunction(() => window.studio.share);
+  const link = await page.evaluate(() => window.studio.share);
+  const fresh = await openStudio(env.browser, link);
+  await settled(fresh.page);
+  const check = await fresh.page.evaluate(() => window.studio.linkCheck);
+  assert.ok(check && check.matches, `link checksum: ${JSON.stringify(check)}`);
+  assert.match(await fresh.page.textContent('#share-status'), /matches/);
+  await fresh.page.close();
+
+  // Help overlay and no console errors.
+  await page.keyboard.press('?');
+  assert.equal(await page.isVisible('#help'), true);
+  await page.keyboard.press('Escape');
   assert.deepEqual(errors.filter((e) => !/WebGPU|GPU/.test(e)), [], 'console errors');
+  studio = await page.evaluate(() => window.studio);
+  assert.equal(studio.state, 'ready');
 });
 
-test('a bad parameter shows an error and keeps the last good model', { timeout: 120_000 }, async () => {
-  const { page } = await openStudio(env.browser, env.url);
-  await page.waitForFunction(() => window.studio?.state === 'ready', null, { timeout: 60_000 });
+test('bad links and bad edits fail politely', { timeout: 200_000 }, async () => {
+  const cases = [
+    ['#v=1&s=q1ZKVLIy1FFKUrJSqhgFo2', /truncated or damaged/],
+    ['#v=9&s=q1ZKVLIy1FFKUrJSqhgF', /newer studio/],
+    ['#v=1&s=%%%', /damaged/],
+  ];
+  for (const [hash, want] of cases) {
+    const { page } = await openStudio(env.browser, `${env.url}?scenario=small${hash}`);
+    await page.waitForFunction(() => window.studio?.runs > 0 && window.studio.state === 'ready', null, { timeout: 120_000 });
+    assert.match(await page.textContent('#share-status'), want, hash);
+    await page.close();
+  }
+  // An edit the solver refuses (a funnel pushed out of the plan) reports the field and keeps the model.
+  const { page } = await openStudio(env.browser, `${env.url}?scenario=small`);
+  await settled(page);
   const before = await page.evaluate(() => window.studio.model.checksum);
-  await page.fill('#rings', '5000'); // above the limit: the solver must refuse it
-  await page.click('#build');
+  await page.fill('#funnel', '0');
+  await page.fill('#funnel-dx', '500');
+  await page.click('#run');
   await page.waitForFunction(() => window.studio.state === 'error');
-  assert.match(await page.textContent('#status'), /rings must be between 1 and 200, not 5000/);
+  assert.match(await page.textContent('#status'), /funnels\[0\]\.centre/);
   assert.equal(await page.evaluate(() => window.studio.model.checksum), before);
-  const stats = pixelStats(await page.locator('canvas').screenshot());
-  assert.ok(stats.variance > 50, 'the last good model is still drawn');
+  assert.ok(pixelStats(await page.locator('#canvas').screenshot()).variance > 50, 'the last good model is still drawn');
+  await page.close();
 });
