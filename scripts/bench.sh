@@ -2,12 +2,27 @@
 # Benchmarks (not tests). Prints one JSON object: native and wasm (Node) figures measured
 # in the same run, their ratio, and for `relax` COMPAS's dr_numpy and fd_numpy on the same
 # net (a venv with compas_dr and compas_fd is made in target/bench-venv on first use).
-# Usage: scripts/bench.sh [topology|relax|smooth]
+# `studio` times the page in Chromium (load to first frame, edit to frame, orbit) at review
+# and full level, and `pipeline` the native pipeline on the default scenario at both levels.
+# Usage: scripts/bench.sh [topology|relax|smooth|pipeline|studio]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
 what="${1:-topology}"
 cargo build --release --quiet
+if [ "$what" = pipeline ]; then
+  review=$(./target/release/spaceframe run --level review --quiet)
+  full=$(./target/release/spaceframe run --level full --quiet)
+  printf '{"review": %s, "full": %s}\n' "$review" "$full"
+  exit 0
+fi
+if [ "$what" = studio ]; then
+  if [ ! -f pkg/spaceframe_bg.wasm ] || [ -n "$(find src Cargo.toml -newer pkg/spaceframe_bg.wasm -print -quit)" ]; then
+    bash scripts/build-wasm.sh >&2
+  fi
+  node scripts/bench-studio.mjs
+  exit 0
+fi
 native=$(./target/release/spaceframe bench "$what")
 if [ ! -f pkg/spaceframe_bg.wasm ] || [ -n "$(find src Cargo.toml -newer pkg/spaceframe_bg.wasm -print -quit)" ]; then
   bash scripts/build-wasm.sh >&2

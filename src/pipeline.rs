@@ -160,6 +160,24 @@ impl Clock {
 
 /// Runs the pipeline; `progress` hears each step's name as it starts.
 pub fn run(sc: &Scenario, level: Level, progress: &mut dyn FnMut(&str)) -> Result<Model, PipelineError> {
+    run_from(sc, level, None, progress)
+}
+
+/// A previous run's torso before and after form finding, to warm-start from.
+#[derive(Clone, Copy, Debug)]
+pub struct Warm<'a> {
+    /// M_3D + M_F of the previous run.
+    pub torso: &'a [DVec3],
+    /// M_DR of the previous run.
+    pub relaxed: &'a [DVec3],
+}
+
+/// Like [`run`], but form finding is warm-started from a previous run when the plan is
+/// unchanged (same nodes at the same plan positions, as after an edit of the loads, the
+/// depth or the shape functions): it starts from the new M_3D plus the previous run's
+/// form-finding displacement (relaxed - M_3D), so an edit of the loads alone starts from
+/// the previous form. Otherwise it starts from M_3D.
+pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &mut dyn FnMut(&str)) -> Result<Model, PipelineError> {
     sc.validate().map_err(|e| PipelineError { step: "scenario", message: e.to_string() })?;
     let t0 = web_time::Instant::now();
     let mut clock = Clock { start: t0, step: t0 };
@@ -230,14 +248,29 @@ pub fn run(sc: &Scenario, level: Level, progress: &mut dyn FnMut(&str)) -> Resul
     progress("6 M_DR");
     let net = network(sc, &plan, &torso);
     let settings = crate::relax::Settings { max_iterations: sc.relax.max_iterations, tolerance: 0.0, relative_tolerance: sc.relax.relative_tolerance, ..Default::default() };
-    let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+    let mut r = crate::relax::Relaxation::new(&net, &settings).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+    let same_plan = |w: &Warm<'_>| {
+        w.torso.len() == net.nodes.len() && w.relaxed.len() == net.nodes.len() && w.torso.iter().zip(&net.nodes).all(|(a, b)| a.x == b.x && a.y == b.y)
+    };
+    let warm_started = match warm {
+        Some(w) if same_plan(&w) => {
+            let mut start: Vec<DVec3> = net.nodes.iter().zip(w.torso.iter().zip(w.relaxed)).map(|(new, (old, relaxed))| *new + (*relaxed - *old)).collect();
+            for sup in &net.supports {
+                start[sup.node as usize] = net.nodes[sup.node as usize];
+            }
+            r.set_positions(&start).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+            true
+        }
+        _ => false,
+    };
+    let p = r.step(settings.max_iterations).map_err(|e| fail("6 M_DR")(e.to_string()))?;
     let relaxed = Surface { mesh: torso.surface.mesh.clone(), positions: r.positions().to_vec() };
     let moved = relaxed.positions.iter().zip(&torso.surface.positions).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
     steps.push(StepReport {
         step: "6 M_DR".into(),
         time_ms: clock.lap(),
         metrics: mesh_metrics(&relaxed),
-        details: serde_json::json!({ "iterations": p.iteration, "residual": p.residual, "converged": r.is_converged(), "bars": net.bars.len(), "largest_move_m": moved }),
+        details: serde_json::json!({ "iterations": p.iteration, "residual": p.residual, "converged": r.is_converged(), "bars": net.bars.len(), "largest_move_m": moved, "warm_start": warm_started }),
     });
 
     // 7. Stitching.

@@ -224,6 +224,10 @@ pub struct ScenarioRun {
 /// PTQ levels), calling `progress(step)` as each step starts. Errors name the field or step.
 #[wasm_bindgen]
 pub fn run_scenario(scenario_json: &str, level: &str, progress: &js_sys::Function) -> Result<ScenarioRun, JsError> {
+    run_scenario_from(scenario_json, level, progress, None)
+}
+
+fn run_scenario_from(scenario_json: &str, level: &str, progress: &js_sys::Function, warm: Option<crate::pipeline::Warm<'_>>) -> Result<ScenarioRun, JsError> {
     let sc = crate::scenario::Scenario::parse(scenario_json).map_err(|e| JsError::new(&format!("scenario: {e}")))?;
     let level = match level {
         "review" => crate::pipeline::Level::Review,
@@ -233,13 +237,27 @@ pub fn run_scenario(scenario_json: &str, level: &str, progress: &js_sys::Functio
     let mut report = |step: &str| {
         let _ = progress.call1(&JsValue::NULL, &JsValue::from_str(step));
     };
-    let model = crate::pipeline::run(&sc, level, &mut report).map_err(|e| JsError::new(&e.to_string()))?;
+    let model = crate::pipeline::run_from(&sc, level, warm, &mut report).map_err(|e| JsError::new(&e.to_string()))?;
     let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
     Ok(ScenarioRun { model, flat, name: sc.name })
 }
 
 #[wasm_bindgen]
 impl ScenarioRun {
+    /// Runs an edited scenario, form finding warm-started from this run's relaxed torso
+    /// when the topology allows it (see `pipeline::run_from`).
+    pub fn rerun(&self, scenario_json: &str, level: &str, progress: &js_sys::Function) -> Result<ScenarioRun, JsError> {
+        let warm = crate::pipeline::Warm { torso: &self.model.torso.surface.positions, relaxed: &self.model.relaxed.positions };
+        run_scenario_from(scenario_json, level, progress, Some(warm))
+    }
+    /// Whether this run's form finding was warm-started.
+    pub fn warm_started(&self) -> bool {
+        self.model.report.steps.iter().any(|s| s.details["warm_start"] == true)
+    }
+    /// Relaxation iterations this run took.
+    pub fn relax_iterations(&self) -> u32 {
+        self.model.report.steps.iter().find_map(|s| s.details["iterations"].as_u64()).unwrap_or(0) as u32
+    }
     /// Node positions of both layers, 3 floats per node.
     pub fn take_positions(&mut self) -> Vec<f32> {
         std::mem::take(&mut self.flat.model.positions)

@@ -163,3 +163,30 @@ fn bad_scenarios_name_the_field() {
     let e = bad(|v| v["perimeter"]["floor_plates"] = serde_json::json!([12.3, 6.3]));
     assert!(e.starts_with("perimeter.floor_plates[1]:"), "{e}");
 }
+
+#[test]
+fn a_load_edit_warm_starts_from_the_previous_form() {
+    let sc = small();
+    let cold = small_model();
+    let mut edit = sc.clone();
+    edit.loads.side_pressure *= 1.2;
+    let iterations = |m: &spaceframe::pipeline::Model| m.report.steps.iter().find(|s| s.step.starts_with('6')).unwrap().details.clone();
+    let fresh = run(&edit, Level::Review, &mut |_| {}).unwrap();
+    let prev = spaceframe::pipeline::Warm { torso: &cold.torso.surface.positions, relaxed: &cold.relaxed.positions };
+    let warm = spaceframe::pipeline::run_from(&edit, Level::Review, Some(prev), &mut |_| {}).unwrap();
+    let (f, w) = (iterations(&fresh), iterations(&warm));
+    assert_eq!(w["warm_start"], true);
+    assert_eq!(w["converged"], true);
+    assert!(w["iterations"].as_u64() < f["iterations"].as_u64(), "warm {w} vs cold {f}");
+    // Same equilibrium within the tolerance's reach.
+    let d = warm.relaxed.positions.iter().zip(&fresh.relaxed.positions).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+    assert!(d < 0.05, "warm and cold forms differ by {d} m");
+    eprintln!("side pressure +20 %: cold {} iterations, warm {}; forms within {d:.4} m", f["iterations"], w["iterations"]);
+    // A plan change (the funnel moved) starts cold, and still converges.
+    let mut moved = sc.clone();
+    moved.funnels[0].centre[0] += 7.0;
+    let m = spaceframe::pipeline::run_from(&moved, Level::Review, Some(prev), &mut |_| {}).unwrap();
+    let d = iterations(&m);
+    assert_eq!(d["warm_start"], false);
+    assert_eq!(d["converged"], true);
+}

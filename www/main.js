@@ -144,13 +144,13 @@ function showProgress(done, active) {
   })));
 }
 
-async function run(text, { push = true, expectChecksum = null } = {}) {
+async function run(text, { push = true, expectChecksum = null, warm = false } = {}) {
   const level = $('level').value;
   setState('solving', `${studio.backend}: solving at level ${level}…`);
   studio.progress = [];
   showProgress(0, true);
   try {
-    const msg = await ask({ type: 'run', scenario: text, level }, (p) => {
+    const msg = await ask({ type: 'run', scenario: text, level, warm }, (p) => {
       studio.progress.push(p.step);
       showProgress(studio.progress.length - 1, true);
       statusEl.textContent = `${studio.backend}: ${p.step} (${(p.ms / 1000).toFixed(1)} s)`;
@@ -204,6 +204,7 @@ function showModel(msg) {
   const dr = r.steps.find((s) => s.step.startsWith('6')).details;
   studio.runs += 1;
   studio.model = {
+    warm: msg.warm, relaxIterations: msg.relaxIterations,
     counts: { nodes: r.nodes, bars: r.bars, faces: msg.triangles.length / 3 },
     checksum: msg.checksum, ms: msg.ms, report: r, legend: studio.legend,
   };
@@ -212,7 +213,7 @@ function showModel(msg) {
     ['nodes', r.nodes], ['bars', r.bars], ['funnels', r.funnels], ['bridges', r.bridges],
     ['strut lengths (5 mm)', f.length_bins], ['min member angle', `${f.member_angle_min_deg.toFixed(1)}°`],
     ['depth', `${f.depth.min.toFixed(2)}–${f.depth.max.toFixed(2)} m`],
-    ['relaxation', `${dr.iterations} it, ${dr.converged ? 'converged' : 'not converged'}`],
+    ['relaxation', `${dr.iterations} it${dr.warm_start ? ' (warm)' : ''}, ${dr.converged ? 'converged' : 'not converged'}`],
     ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
     ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
     ['seam kink (max)', `${kink.max_seam_kink_deg.toFixed(1)}°`],
@@ -359,7 +360,7 @@ function bindControls() {
     baseText = msg.text;
     run(msg.text, { push: false });
   });
-  $('run').addEventListener('click', () => { if (baseText) run(edited(scenarioText ?? baseText)); });
+  $('run').addEventListener('click', () => { if (baseText) run(edited(scenarioText ?? baseText), { warm: true }); });
   $('cancel').addEventListener('click', cancel);
   $('undo').addEventListener('click', () => {
     if (!undoStack.length) return;

@@ -1,13 +1,14 @@
 // The solver worker: loads the wasm package and answers one message at a time, so the page
 // never blocks on geometry. Protocol (mirrored in main.js):
 //   page -> worker  {type: 'defaults', id, which}                 'airport' | 'small'
-//                   {type: 'run', id, scenario, level}             scenario JSON text
+//                   {type: 'run', id, scenario, level, warm}       scenario JSON text; warm: start
+//                                                                  form finding from the last result
 //                   {type: 'export', id, format, colorBy}          'glb' | 'nodes.csv' | 'bars.csv'
 //   worker -> page  {type: 'ready', version}
 //                   {type: 'scenario', id, text}
 //                   {type: 'progress', id, step, ms}
 //                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
-//                    nodeUids, checksum, report, ms}               typed arrays transferred
+//                    nodeUids, checksum, report, warm, relaxIterations, ms}  (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
 //                   {type: 'error', id, message}
 // Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
@@ -24,10 +25,13 @@ self.onmessage = async (event) => {
       postMessage({ type: 'scenario', id: msg.id, text: default_scenario(msg.which) });
     } else if (msg.type === 'run') {
       const t0 = performance.now();
-      const run = run_scenario(msg.scenario, String(msg.level), (step) =>
-        postMessage({ type: 'progress', id: msg.id, step, ms: performance.now() - t0 }));
+      const onStep = (step) => postMessage({ type: 'progress', id: msg.id, step, ms: performance.now() - t0 });
+      // What-if edits warm-start form finding from the last result (same topology only).
+      const run = msg.warm && last ? last.rerun(msg.scenario, String(msg.level), onStep)
+        : run_scenario(msg.scenario, String(msg.level), onStep);
       const out = {
         type: 'model', id: msg.id, checksum: run.checksum(), report: run.report_json(),
+        warm: run.warm_started(), relaxIterations: run.relax_iterations(),
         positions: run.take_positions(), bars: run.take_bars(), triangles: run.take_triangles(),
         lengths: run.take_lengths(), kinds: run.take_kinds(), forces: run.take_forces(), nodeUids: run.take_node_uids(),
       };

@@ -122,8 +122,11 @@ mod tests {
         assert!(z.turning_point().is_none());
         let bad = BezierShape { p: [0.0, 5.0, -5.0, 1.0], d_min: 0.0, d_max: 1.0 };
         assert!(bad.turning_point().is_some());
-        // Monotone although a control value overshoots? P = 0, 3, 0, 3: derivative 9, -9, 9 changes sign.
-        assert!(BezierShape { p: [0.0, 3.0, 0.0, 3.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_some());
+        // Both ends rising but the derivative dips below zero between them: P = 0, 4, -1, 3
+        // (derivative controls 12, -15, 12, value -1.5 at t = 0.5).
+        assert!(BezierShape { p: [0.0, 4.0, -1.0, 3.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_some());
+        // It only touches zero for P = 0, 3, 0, 3 (controls 9, -9, 9): still monotone.
+        assert!(BezierShape { p: [0.0, 3.0, 0.0, 3.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_none());
         // Flat start and end (P1 = P0, P2 = P3) is monotone.
         assert!(BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_none());
     }

@@ -79,6 +79,19 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   const editMs = Date.now() - tEdit;
   const moved = await page.evaluate(() => window.studio.model);
   console.log(`edit to updated frame: ${editMs} ms; checksum ${before} -> ${moved.checksum}`);
+  assert.equal(moved.warm, false, 'a moved funnel changes the plan: no warm start');
+  await page.click('#undo');
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
+  // A load edit keeps the plan: form finding warm-starts from the form on screen.
+  const coldIterations = (await page.evaluate(() => window.studio.model)).relaxIterations;
+  await page.fill('#side-pressure', '1.8');
+  const tLoad = Date.now();
+  await page.click('#run');
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, before, { timeout: 120_000 });
+  const loaded = await page.evaluate(() => window.studio.model);
+  console.log(`load edit to updated frame: ${Date.now() - tLoad} ms; relaxation ${coldIterations} -> ${loaded.relaxIterations} iterations (warm)`);
+  assert.equal(loaded.warm, true);
+  assert.ok(loaded.relaxIterations < coldIterations, `${loaded.relaxIterations} vs ${coldIterations}`);
   await page.click('#undo');
   await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
 

@@ -1,0 +1,44 @@
+// Studio benchmark (not a test): page load to first frame, and an edit (side pressure +10 %)
+// to the updated frame, at review and full level, in the system Chromium. Prints JSON.
+// usage: node scripts/bench-studio.mjs [level ...]   (default: review full)
+import { launch, openStudio } from '../tests/e2e/harness.mjs';
+
+const levels = process.argv.slice(2).length ? process.argv.slice(2) : ['review', 'full'];
+const env = await launch();
+const out = { backend: null, levels: {} };
+try {
+  for (const level of levels) {
+    const t0 = Date.now();
+    const { page } = await openStudio(env.browser, `${env.url}?level=${level}`);
+    await page.waitForFunction(() => window.studio?.runs > 0 && window.studio.frames > 0, null, { timeout: 900_000 });
+    const first = Date.now() - t0;
+    const s = await page.evaluate(() => ({ backend: window.studio.backend, bars: window.studio.model.counts.bars, solve: window.studio.model.ms, checksum: window.studio.model.checksum,
+      heap: performance.memory ? performance.memory.usedJSHeapSize : null }));
+    out.backend = s.backend;
+    const frames = await page.evaluate(() => window.studio.frames);
+    const p = Number(await page.inputValue('#side-pressure'));
+    await page.fill('#side-pressure', String((p * 1.1).toFixed(3)));
+    const t1 = Date.now();
+    await page.click('#run');
+    await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, s.checksum, { timeout: 900_000 });
+    await page.waitForFunction((f) => window.studio.frames > f, frames + 1);
+    const edit = Date.now() - t1;
+    // Interaction: time 20 orbit frames.
+    const box = await page.locator('#canvas').boundingBox();
+    const f0 = await page.evaluate(() => window.studio.frames);
+    const t2 = Date.now();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.down();
+    for (let i = 0; i < 20; i++) {
+      await page.mouse.move(box.x + box.width / 2 + 10 * (i + 1), box.y + box.height / 2);
+      await page.waitForFunction((f) => window.studio.frames > f, f0 + i);
+    }
+    await page.mouse.up();
+    const orbitMs = (Date.now() - t2) / 20;
+    out.levels[level] = { bars: s.bars, load_to_first_frame_ms: first, worker_solve_ms: Math.round(s.solve), edit_to_frame_ms: edit, orbit_frame_ms: Math.round(orbitMs) };
+    await page.close();
+  }
+} finally {
+  await env.close();
+}
+console.log(JSON.stringify(out, null, 2));
