@@ -39,6 +39,20 @@ impl FlatModel {
     }
 }
 
+impl FlatModel {
+    /// Flattens a model read from glTF (bars and cladding as they came).
+    pub fn from_imported(m: &crate::export::Imported) -> Self {
+        let bar_lengths = m.bars.iter().map(|[a, b]| m.positions[*a as usize].distance(m.positions[*b as usize]) as f32).collect();
+        Self {
+            positions: m.positions.iter().flat_map(|p| p.as_vec3().to_array()).collect(),
+            bars: m.bars.iter().flatten().copied().collect(),
+            triangles: m.triangles.iter().flatten().copied().collect(),
+            bar_lengths,
+            checksum: geometry_checksum(&m.positions, &m.triangles),
+        }
+    }
+}
+
 /// A double-layer frame flattened for the studio: nodes of both layers, typed bars, the
 /// cladding (its triangles index the top nodes, which come first).
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -319,6 +319,14 @@ impl ScenarioRun {
     }
 }
 
+/// Opens a glTF 2.0 file from any tool (GLB, or .gltf with embedded buffers; at most
+/// 512 MiB): triangles as cladding, lines as bars, in model (z-up) coordinates.
+#[wasm_bindgen]
+pub fn open_gltf(bytes: &[u8]) -> Result<ModelBuffers, JsError> {
+    let m = crate::export::read_gltf(bytes, 512 << 20).map_err(|e| JsError::new(&e.to_string()))?;
+    Ok(ModelBuffers(FlatModel::from_imported(&m)))
+}
+
 /// Bar colours for "colour by" (`mode`: "type", "length", "force" or "bin"); the last two
 /// entries of the result are the legend range as f32 bits.
 #[wasm_bindgen]

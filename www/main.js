@@ -259,6 +259,12 @@ const KINDS = ['top chord', 'diagonal', 'bottom chord'];
 function pickAt(clientX, clientY) {
   if (!current) return;
   const rect = canvas.getBoundingClientRect();
+  if (current.imported) {
+    const b = viewer.pick((clientX - rect.left) * (window.devicePixelRatio || 1), (clientY - rect.top) * (window.devicePixelRatio || 1));
+    studio.picked = b < 0 ? null : { bar: b, length: current.lengths[b], nodes: [current.bars[2 * b], current.bars[2 * b + 1]] };
+    $('pick').textContent = b < 0 ? 'nothing here' : `bar ${b} · nodes ${studio.picked.nodes.join('–')} · ${studio.picked.length.toFixed(3)} m`;
+    return;
+  }
   const dpr = window.devicePixelRatio || 1;
   const b = viewer.pick((clientX - rect.left) * dpr, (clientY - rect.top) * dpr);
   if (b < 0) { studio.picked = null; $('pick').textContent = 'nothing here'; return; }
@@ -270,6 +276,50 @@ function pickAt(clientX, clientY) {
   };
   $('pick').textContent = `bar ${b} (${studio.picked.kind}) · nodes ${studio.picked.nodes.join('–')} · ` +
     `${studio.picked.length.toFixed(3)} m` + (studio.picked.force === null ? '' : ` · ${(force / 1000).toFixed(1)} kN`);
+}
+
+// ---- opening other models --------------------------------------------------------------
+
+const MAX_MODEL_BYTES = 512 << 20;
+
+async function openModel(bytes, name) {
+  if (bytes.byteLength > MAX_MODEL_BYTES) { fail(`${name} is ${bytes.byteLength} bytes, more than the ${MAX_MODEL_BYTES} the studio opens`); return; }
+  setState('solving', `opening ${name}…`);
+  try {
+    const msg = await ask({ type: 'open', bytes, name });
+    const n = msg.bars.length / 2;
+    current = {
+      ...msg, imported: true, kinds: new Uint8Array(n), forces: new Float32Array(n).fill(NaN),
+      nodeUids: Float64Array.from({ length: msg.positions.length / 3 }, (_, i) => i),
+    };
+    if (colourBy() === 'force') $('colour-by').value = 'length';
+    applyColours();
+    viewer.fit();
+    studio.runs += 1;
+    studio.model = { imported: name, counts: { nodes: msg.positions.length / 3, bars: n, faces: msg.triangles.length / 3 }, checksum: msg.checksum, ms: msg.ms, legend: studio.legend };
+    $('metrics').tBodies[0].replaceChildren(...[['opened', name], ['nodes', msg.positions.length / 3], ['bars', n], ['triangles', msg.triangles.length / 3], ['checksum', msg.checksum]].map(([k, v]) => {
+      const tr = document.createElement('tr');
+      tr.append(Object.assign(document.createElement('td'), { textContent: k }), Object.assign(document.createElement('td'), { textContent: String(v) }));
+      return tr;
+    }));
+    if (n) drawHistogram(current.lengths);
+    setState('ready', `${studio.backend} · ${name}: ${msg.positions.length / 3} nodes · ${n} bars · ${msg.triangles.length / 3} triangles`);
+    requestFrame();
+  } catch (err) {
+    fail(`${name}: ${err.message}`);
+  }
+}
+
+async function openUrl(url) {
+  try {
+    const res = await fetch(url);
+    if (!res.ok) throw new Error(`HTTP ${res.status}`);
+    const size = Number(res.headers.get('content-length') || 0);
+    if (size > MAX_MODEL_BYTES) throw new Error(`${size} bytes, more than the ${MAX_MODEL_BYTES} the studio opens`);
+    await openModel(await res.arrayBuffer(), url.startsWith('data:') ? 'model from a data URL' : url.split('/').pop());
+  } catch (err) {
+    fail(`could not open ${url.slice(0, 60)}: ${err.message}`);
+  }
 }
 
 // ---- exports and sharing ----------------------------------------------------------------
@@ -383,6 +433,15 @@ function bindControls() {
   $('share').addEventListener('click', () => makeShareLink().catch((e) => fail(e.message)));
   $('help-close').addEventListener('click', () => { $('help').hidden = true; });
   new ResizeObserver(requestFrame).observe(canvas);
+  const view = $('view');
+  view.addEventListener('dragover', (e) => { e.preventDefault(); view.classList.add('drop'); });
+  view.addEventListener('dragleave', () => view.classList.remove('drop'));
+  view.addEventListener('drop', async (e) => {
+    e.preventDefault();
+    view.classList.remove('drop');
+    const file = e.dataTransfer.files[0];
+    if (file) await openModel(await file.arrayBuffer(), file.name);
+  });
 }
 
 let baseText = null;
@@ -397,6 +456,7 @@ async function main() {
   startWorker();
   const params = new URLSearchParams(location.search);
   if (params.get('level')) $('level').value = params.get('level');
+  if (params.get('model')) { await openUrl(params.get('model')); return; }
   if (location.hash.length > 1) {
     try {
       const { scenario, checksum } = await decodeLink(location.hash);

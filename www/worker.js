@@ -4,15 +4,17 @@
 //                   {type: 'run', id, scenario, level, warm}       scenario JSON text; warm: start
 //                                                                  form finding from the last result
 //                   {type: 'export', id, format, colorBy}          'glb' | 'nodes.csv' | 'bars.csv'
+//                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
 //   worker -> page  {type: 'ready', version}
 //                   {type: 'scenario', id, text}
 //                   {type: 'progress', id, step, ms}
 //                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
 //                    nodeUids, checksum, report, warm, relaxIterations, ms}  (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
+//                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms}
 //                   {type: 'error', id, message}
 // Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
-import init, { version, default_scenario, run_scenario } from '../pkg/spaceframe.js';
+import init, { version, default_scenario, run_scenario, open_gltf } from '../pkg/spaceframe.js';
 
 const ready = init().then(() => postMessage({ type: 'ready', version: version() }));
 let last = null; // the last successful ScenarioRun, for exports
@@ -40,6 +42,14 @@ self.onmessage = async (event) => {
       last = run;
       postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
         out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer]);
+    } else if (msg.type === 'open') {
+      const t0 = performance.now();
+      const m = open_gltf(new Uint8Array(msg.bytes));
+      const out = { type: 'imported', id: msg.id, name: msg.name, checksum: m.checksum(),
+        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths() };
+      m.free();
+      out.ms = performance.now() - t0;
+      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer]);
     } else if (msg.type === 'export') {
       if (!last) throw new Error('nothing to export yet: run a scenario first');
       let bytes, mime;

@@ -150,3 +150,45 @@ test('bad links and bad edits fail politely', { timeout: 200_000 }, async () => 
   assert.ok(pixelStats(await page.locator('#canvas').screenshot()).variance > 50, 'the last good model is still drawn');
   await page.close();
 });
+
+test('open glTF from a URL and by drag and drop; a bad file is refused', { timeout: 200_000 }, async () => {
+  const { execFileSync } = await import('node:child_process');
+  const root = new URL('../..', import.meta.url).pathname;
+  execFileSync('cargo', ['build', '--quiet', '--bin', 'spaceframe'], { cwd: root, stdio: 'inherit' });
+  const exe = join(root, 'target', 'debug', 'spaceframe');
+  const obj = join(artifacts, 'open-dome.obj');
+  const glb = join(artifacts, 'open-dome.glb');
+  execFileSync(exe, ['demo', '6', '4', '--obj', obj]);
+  const metrics = JSON.parse(execFileSync(exe, ['frame', obj, '--depth', '1.5', '--out', glb], { encoding: 'utf8' }));
+  const bytes = readFileSync(glb);
+  // By URL: the page fetches it (served here by Playwright's router).
+  const page = await env.browser.newPage({ viewport: { width: 1280, height: 720 } });
+  const errors = [];
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.route('**/models/dome.glb', (route) => route.fulfill({ body: bytes, contentType: 'model/gltf-binary' }));
+  await page.goto(`${env.url}?model=${encodeURIComponent(`${env.url}models/dome.glb`)}`);
+  await settled(page);
+  let s = await page.evaluate(() => window.studio);
+  assert.equal(s.state, 'ready', s.error);
+  assert.equal(s.model.counts.bars, metrics.bars);
+  assert.equal(s.model.counts.faces, 216);
+  assert.ok(pixelStats(await page.locator('#canvas').screenshot()).variance > 50);
+  // By drag and drop: the same file, then junk.
+  const drop = async (data, name) => page.evaluate(([arr, n]) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([new Uint8Array(arr)], n));
+    document.getElementById('view').dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+  }, [Array.from(data), name]);
+  const runs = s.runs;
+  await drop(bytes, 'dome.glb');
+  await page.waitForFunction((r) => window.studio.runs > r && window.studio.state === 'ready', runs);
+  assert.equal((await page.evaluate(() => window.studio.model)).imported, 'dome.glb');
+  await drop(Buffer.from('this is not a glTF file'), 'junk.glb');
+  await page.waitForFunction(() => window.studio.state === 'error');
+  assert.match(await page.textContent('#status'), /junk\.glb: not a valid glTF 2\.0 file/);
+  assert.equal((await page.evaluate(() => window.studio.model)).imported, 'dome.glb', 'the last model stays');
+  writeFileSync(join(artifacts, 'studio-opened.png'), await page.screenshot());
+  assert.deepEqual(errors.filter((e) => !/WebGPU|GPU/.test(e)), [], 'console errors');
+  await page.close();
+});
