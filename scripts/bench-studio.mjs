@@ -21,7 +21,7 @@ try {
     const t1 = Date.now();
     await page.click('#run');
     await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, s.checksum, { timeout: 900_000 });
-    await page.waitForFunction((f) => window.studio.frames > f, frames + 1);
+    await page.waitForFunction((f) => window.studio.frames > f, frames);
     const edit = Date.now() - t1;
     // Interaction: time 20 orbit frames.
     const box = await page.locator('#canvas').boundingBox();
