@@ -66,6 +66,11 @@ pub struct FlatFrame {
     pub forces: Vec<f32>,
     /// Stable uid per node (as f64, exact below 2^53).
     pub node_uids: Vec<f64>,
+    /// Per bar: for top chords the largest |corner angle - 60 degrees| of the cladding
+    /// triangles beside it (degrees), NaN for other bars.
+    pub angle_dev: Vec<f32>,
+    /// Per bar: the larger valence of its two end nodes in the frame.
+    pub valence: Vec<f32>,
 }
 
 impl FlatFrame {
@@ -87,7 +92,28 @@ impl FlatFrame {
         }).collect();
         let forces = frame.force.iter().map(|f| f.map_or(f32::NAN, |v| v as f32)).collect();
         let node_uids = frame.node_uid.iter().map(|u| u.0 as f64).collect();
-        Self { model, kinds, forces, node_uids }
+        // Top chord e is cladding edge e (frame invariant).
+        let (mesh, x) = (&cladding.mesh, &cladding.positions);
+        let corner_dev = |f: crate::mesh::FaceId| {
+            let [a, b, c] = mesh.face_vertices(f).map(|v| x[v.index()]);
+            [(a, b, c), (b, c, a), (c, a, b)]
+                .iter()
+                .map(|(p, q, r)| (crate::geom::det::angle_between(*q - *p, *r - *p).to_degrees() - 60.0).abs())
+                .fold(0.0, f64::max)
+        };
+        let mut angle_dev = vec![f32::NAN; frame.bars.len()];
+        for e in mesh.edges() {
+            let h = e.halfedge();
+            let d = [mesh.face(h), mesh.face(h.twin())].into_iter().flatten().map(corner_dev).fold(0.0, f64::max);
+            angle_dev[e.index()] = d as f32;
+        }
+        let mut node_valence = vec![0u32; frame.nodes.len()];
+        for [a, b] in &frame.bars {
+            node_valence[a.index()] += 1;
+            node_valence[b.index()] += 1;
+        }
+        let valence = frame.bars.iter().map(|[a, b]| node_valence[a.index()].max(node_valence[b.index()]) as f32).collect();
+        Self { model, kinds, forces, node_uids, angle_dev, valence }
     }
 }
 
@@ -113,4 +139,15 @@ pub fn geometry_checksum(positions: &[glam::DVec3], triangles: &[[u32; 3]]) -> u
         }
     }
     h
+}
+
+/// Per bar, how far its midpoint moved between two states of the same frame (m): the
+/// studio's colour-by-displacement comparison of two variants. `None` when the node counts
+/// differ (the variants do not share a topology).
+pub fn bar_displacement(before: &[f32], after: &[f32], bars: &[u32]) -> Option<Vec<f32>> {
+    if before.len() != after.len() || bars.iter().any(|i| 3 * *i as usize + 2 >= after.len()) {
+        return None;
+    }
+    let p = |x: &[f32], i: u32| glam::Vec3::from_slice(&x[3 * i as usize..3 * i as usize + 3]);
+    Some(bars.chunks_exact(2).map(|b| ((p(after, b[0]) + p(after, b[1])) - (p(before, b[0]) + p(before, b[1]))).length() * 0.5).collect())
 }

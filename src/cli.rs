@@ -259,8 +259,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
                 None => crate::scenario::airport(),
             };
-            let mut log = |step: &str| {
-                if !quiet {
+            let mut log = |e: crate::pipeline::Event<'_>| {
+                if let (false, crate::pipeline::Event::Step(step)) = (quiet, e) {
                     eprintln!("spaceframe run: {step}");
                 }
             };

@@ -50,12 +50,11 @@ pub fn colour_values(values: &[f32], range: Option<(f32, f32)>) -> (Vec<u32>, (f
 pub enum BarColouring {
     /// A fixed colour per bar kind (0 top chord, 1 diagonal, 2 bottom chord).
     Kind,
-    /// Viridis over the bar lengths.
-    Length,
-    /// Viridis over the known forces (grey where unknown).
-    Force,
-    /// Length bins at 5 mm: each bin its own colour from a cycling palette, so equal
-    /// struts look equal.
+    /// Viridis over the values' finite range (length, force, angle deviation, valence,
+    /// displacement; grey where NaN).
+    Values,
+    /// Bins of the values at 5 mm (strut lengths): each bin its own colour, so equal struts
+    /// look equal.
     LengthBin,
 }
 
@@ -64,24 +63,29 @@ pub const KIND_COLOURS: [u32; 3] = [0xd6dbe6ff, 0xf0963cff, 0x3c82dcff];
 
 /// Colours the bars of a frame; returns colours and the legend range (min, max) of the
 /// shown quantity (kinds: 0..2; bins: 0..number of bins - 1).
-pub fn bar_colours(mode: BarColouring, lengths: &[f32], kinds: &[u8], forces: &[f32]) -> (Vec<u32>, (f32, f32)) {
+///
+/// ```
+/// use spaceframe::colormap::{bar_colours, BarColouring};
+/// let (c, range) = bar_colours(BarColouring::LengthBin, &[1.0, 1.004, 2.0], &[0, 0, 1]);
+/// assert_eq!((c[0] == c[1], c[0] == c[2], range), (true, false, (0.0, 1.0)));
+/// ```
+pub fn bar_colours(mode: BarColouring, values: &[f32], kinds: &[u8]) -> (Vec<u32>, (f32, f32)) {
     match mode {
         BarColouring::Kind => (kinds.iter().map(|k| KIND_COLOURS[(*k as usize).min(2)]).collect(), (0.0, 2.0)),
-        BarColouring::Length => colour_values(lengths, None),
-        BarColouring::Force => colour_values(forces, None),
+        BarColouring::Values => colour_values(values, None),
         BarColouring::LengthBin => {
-            let mut order: Vec<usize> = (0..lengths.len()).collect();
-            order.sort_by(|a, b| lengths[*a].total_cmp(&lengths[*b]));
-            let mut bin = vec![0u32; lengths.len()];
+            let mut order: Vec<usize> = (0..values.len()).collect();
+            order.sort_by(|a, b| values[*a].total_cmp(&values[*b]));
+            let mut bin = vec![0u32; values.len()];
             let (mut count, mut start) = (0u32, f32::NEG_INFINITY);
             for i in order {
-                if lengths[i] > start + 0.005 {
+                if values[i] > start + 0.005 {
                     count += 1;
-                    start = lengths[i];
+                    start = values[i];
                 }
                 bin[i] = count - 1;
             }
-            // Golden-ratio hue steps keep neighbouring bins apart.
+            // Golden-ratio steps through the map keep neighbouring bins apart.
             let colours = bin.iter().map(|b| viridis((*b as f32 * 0.618_034).fract())).collect();
             (colours, (0.0, count.saturating_sub(1) as f32))
         }

@@ -26,6 +26,26 @@ use crate::smooth::{Constraints, Kind};
 use crate::topology::ptq::{ptq_with_holes, Plan, PlanSettings};
 use crate::topology::Surface;
 
+/// What a run reports as it goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event<'a> {
+    /// A step starts (its number and name, e.g. "6 M_DR").
+    Step(&'a str),
+    /// Form finding has done `iteration` iterations; `residual` is the largest out-of-balance
+    /// force (N) and `relative` that over the largest applied load.
+    Relax {
+        /// Iterations so far.
+        iteration: usize,
+        /// Residual, N.
+        residual: f64,
+        /// Residual relative to the applied load.
+        relative: f64,
+    },
+}
+
+/// Form-finding iterations between [`Event::Relax`] reports.
+pub const RELAX_REPORT_EVERY: usize = 50;
+
 /// Which PTQ level to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -159,7 +179,7 @@ impl Clock {
 }
 
 /// Runs the pipeline; `progress` hears each step's name as it starts.
-pub fn run(sc: &Scenario, level: Level, progress: &mut dyn FnMut(&str)) -> Result<Model, PipelineError> {
+pub fn run(sc: &Scenario, level: Level, progress: &mut dyn FnMut(Event<'_>)) -> Result<Model, PipelineError> {
     run_from(sc, level, None, progress)
 }
 
@@ -177,7 +197,7 @@ pub struct Warm<'a> {
 /// depth or the shape functions): it starts from the new M_3D plus the previous run's
 /// form-finding displacement (relaxed - M_3D), so an edit of the loads alone starts from
 /// the previous form. Otherwise it starts from M_3D.
-pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &mut dyn FnMut(&str)) -> Result<Model, PipelineError> {
+pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &mut dyn FnMut(Event<'_>)) -> Result<Model, PipelineError> {
     sc.validate().map_err(|e| PipelineError { step: "scenario", message: e.to_string() })?;
     let t0 = web_time::Instant::now();
     let mut clock = Clock { start: t0, step: t0 };
@@ -186,7 +206,7 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     let mesh_metrics = |s: &Surface| Some(metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE));
 
     // 1. M_2D.
-    progress("1 M_2D");
+    progress(Event::Step("1 M_2D"));
     let holes: Vec<(DVec2, f64)> = sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
     let plan_settings = PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
     let plan = ptq_with_holes(&sc.outline, &holes, &plan_settings).map_err(|e| fail("1 M_2D")(e.to_string()))?;
@@ -194,7 +214,7 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     steps.push(StepReport { step: "1 M_2D".into(), time_ms: clock.lap(), metrics: mesh_metrics(plan.surface()), details: serde_json::json!({ "ptq_levels": levels, "mean_edge_m": edge }) });
 
     // 4-5. M_3D + M_F (needed before the sides: the interface loop and its heights).
-    progress("4-5 M_3D + M_F");
+    progress(Event::Step("4-5 M_3D + M_F"));
     let torso = torso(sc, &plan).map_err(|e| fail("4-5 M_3D + M_F")(e.to_string()))?;
     let rim_slope = funnel_rim_check(sc, &plan, &torso);
     steps.push(StepReport {
@@ -205,7 +225,7 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     });
 
     // 2. M_s.
-    progress("2 M_s");
+    progress(Event::Step("2 M_s"));
     let s = sides(sc, &plan.boundary, &torso.surface.positions, &torso.interface, &plan.boundary_param, edge).map_err(|e| fail("2 M_s")(e.to_string()))?;
     let plate_error = plate_alignment(sc, &s);
     steps.push(StepReport {
@@ -216,7 +236,7 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     });
 
     // 3. M_FLB.
-    progress("3 M_FLB");
+    progress(Event::Step("3 M_FLB"));
     let tpl = template(&sc.bridge, edge.min(2.0 * sc.bridge.width / 3.0));
     let side_tris: Vec<[DVec3; 3]> = s.surface.mesh.faces().map(|f| s.surface.mesh.face_vertices(f).map(|v| s.surface.positions[v.index()])).collect();
     let mut bridges = Vec::new();
@@ -245,7 +265,7 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     });
 
     // 6. M_DR.
-    progress("6 M_DR");
+    progress(Event::Step("6 M_DR"));
     let net = network(sc, &plan, &torso);
     let settings = crate::relax::Settings { max_iterations: sc.relax.max_iterations, tolerance: 0.0, relative_tolerance: sc.relax.relative_tolerance, ..Default::default() };
     let mut r = crate::relax::Relaxation::new(&net, &settings).map_err(|e| fail("6 M_DR")(e.to_string()))?;
@@ -263,7 +283,12 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
         }
         _ => false,
     };
-    let p = r.step(settings.max_iterations).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+    // Stepped in chunks (the same iterations as one call) so the page can draw the residual.
+    let mut p = r.step(0).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+    while !r.is_converged() && r.iterations() < settings.max_iterations {
+        p = r.step(RELAX_REPORT_EVERY).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+        progress(Event::Relax { iteration: p.iteration, residual: p.residual, relative: p.relative_residual });
+    }
     let relaxed = Surface { mesh: torso.surface.mesh.clone(), positions: r.positions().to_vec() };
     let moved = relaxed.positions.iter().zip(&torso.surface.positions).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
     steps.push(StepReport {
@@ -274,12 +299,12 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     });
 
     // 7. Stitching.
-    progress("7 M");
+    progress(Event::Step("7 M"));
     let (stitched, torso_vertices, seam) = stitch(&relaxed, &s, &torso).map_err(fail("7 M"))?;
     steps.push(StepReport { step: "7 M = M_s + M_DR".into(), time_ms: clock.lap(), metrics: mesh_metrics(&stitched), details: seam });
 
     // 8. ODT smoothing: sides, interface and funnel feet fixed; the rest slides on M.
-    progress("8 ODT");
+    progress(Event::Step("8 ODT"));
     let mut constraints = Constraints::free(stitched.positions.len());
     for v in torso_vertices..stitched.positions.len() {
         constraints.kind[v] = Kind::Fixed;
@@ -292,14 +317,14 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     steps.push(StepReport { step: "8 ODT".into(), time_ms: clock.lap(), metrics: mesh_metrics(&smoothed), details: serde_json::to_value(&sp).unwrap_or_default() });
 
     // 9. Blending the bridges into M: their inner ends against the final sides.
-    progress("9 blend");
+    progress(Event::Step("9 blend"));
     let reference = crate::smooth::ReferenceSurface::new(&smoothed.mesh, &smoothed.positions);
     let m = tpl.arch + 1;
     let gap = bridges.iter().map(|b| (0..m).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max)).fold(0.0, f64::max);
     steps.push(StepReport { step: "9 blend M_FLB".into(), time_ms: clock.lap(), metrics: None, details: serde_json::json!({ "bridges": bridges.len(), "max_gap_to_envelope_m": gap, "note": "bridges are separate parts whose inner ends lie on M_s; M_s is not cut open" }) });
 
     // 10. The double layer.
-    progress("10 frame");
+    progress(Event::Step("10 frame"));
     let depth: Vec<f64> = smoothed.positions.iter().map(|q| sc.frame.depth_at(support_distance(sc, &plan, q.truncate()))).collect();
     let mut frame = double_layer(&smoothed, &depth).map_err(|e| fail("10 frame")(e.to_string()))?;
     // Relaxed forces on the top chords that come from the torso (matched by end nodes; the

@@ -234,8 +234,14 @@ fn run_scenario_from(scenario_json: &str, level: &str, progress: &js_sys::Functi
         "full" => crate::pipeline::Level::Full,
         k => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| JsError::new(&format!("level must be review, full or 0 to 6, not {k:?}")))?),
     };
-    let mut report = |step: &str| {
-        let _ = progress.call1(&JsValue::NULL, &JsValue::from_str(step));
+    // progress(step) as a step starts; progress(iteration, residual, relative) while relaxing.
+    let mut report = |e: crate::pipeline::Event<'_>| {
+        let _ = match e {
+            crate::pipeline::Event::Step(step) => progress.call1(&JsValue::NULL, &JsValue::from_str(step)),
+            crate::pipeline::Event::Relax { iteration, residual, relative } => {
+                progress.call3(&JsValue::NULL, &JsValue::from_f64(iteration as f64), &JsValue::from_f64(residual), &JsValue::from_f64(relative))
+            }
+        };
     };
     let model = crate::pipeline::run_from(&sc, level, warm, &mut report).map_err(|e| JsError::new(&e.to_string()))?;
     let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
@@ -286,6 +292,15 @@ impl ScenarioRun {
     pub fn take_node_uids(&mut self) -> Vec<f64> {
         std::mem::take(&mut self.flat.node_uids)
     }
+    /// Per bar: deviation from 60 degrees of the cladding angles beside top chords (NaN
+    /// for other bars).
+    pub fn take_angle_dev(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.flat.angle_dev)
+    }
+    /// Per bar: the larger end-node valence.
+    pub fn take_valence(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.flat.valence)
+    }
     /// Checksum of the exact frame geometry, 16 hex digits.
     pub fn checksum(&self) -> String {
         format!("{:016x}", self.flat.model.checksum)
@@ -327,22 +342,29 @@ pub fn open_gltf(bytes: &[u8]) -> Result<ModelBuffers, JsError> {
     Ok(ModelBuffers(FlatModel::from_imported(&m)))
 }
 
-/// Bar colours for "colour by" (`mode`: "type", "length", "force" or "bin"); the last two
-/// entries of the result are the legend range as f32 bits.
+/// Bar colours for "colour by": `mode` "type" (by `kinds`), "bin" (5 mm bins of
+/// `values`) or "values" (viridis over `values`); the last two entries of the result are
+/// the legend range as f32 bits.
 #[wasm_bindgen]
-pub fn bar_colours(mode: &str, lengths: &[f32], kinds: &[u8], forces: &[f32]) -> Result<Vec<u32>, JsError> {
+pub fn bar_colours(mode: &str, values: &[f32], kinds: &[u8]) -> Result<Vec<u32>, JsError> {
     use crate::colormap::BarColouring;
     let m = match mode {
         "type" => BarColouring::Kind,
-        "length" => BarColouring::Length,
-        "force" => BarColouring::Force,
+        "values" => BarColouring::Values,
         "bin" => BarColouring::LengthBin,
-        other => return Err(JsError::new(&format!("colour by type, length, force or bin, not {other:?}"))),
+        other => return Err(JsError::new(&format!("colour by type, values or bin, not {other:?}"))),
     };
-    let (mut c, (lo, hi)) = crate::colormap::bar_colours(m, lengths, kinds, forces);
+    let (mut c, (lo, hi)) = crate::colormap::bar_colours(m, values, kinds);
     c.push(lo.to_bits());
     c.push(hi.to_bits());
     Ok(c)
+}
+
+/// Per-bar midpoint displacement between two variants with the same nodes (m); an error
+/// when they do not share a topology.
+#[wasm_bindgen]
+pub fn bar_displacement(before: &[f32], after: &[f32], bars: &[u32]) -> Result<Vec<f32>, JsError> {
+    crate::buffers::bar_displacement(before, after, bars).ok_or_else(|| JsError::new("the previous variant has different nodes, so there is no displacement to show"))
 }
 
 /// The page's renderer handle.

@@ -1,5 +1,5 @@
 // The studio page: owns the DOM and the renderer; all geometry comes from the worker.
-import init, { create_viewer, bar_colours } from '../pkg/spaceframe.js';
+import init, { create_viewer, bar_colours, bar_displacement } from '../pkg/spaceframe.js';
 import { encodeLink, decodeLink } from './share.js';
 
 const $ = (id) => document.getElementById(id);
@@ -30,6 +30,7 @@ let viewer = null;
 let canvas = $('canvas');
 let framePending = false;
 let current = null; // the model on screen: typed arrays + report
+let previous = null; // the variant before it, for the displacement comparison
 let scenarioText = null; // the scenario the model on screen came from (with edits applied)
 const undoStack = [];
 const redoStack = [];
@@ -150,7 +151,14 @@ async function run(text, { push = true, expectChecksum = null, warm = false } = 
   studio.progress = [];
   showProgress(0, true);
   try {
+    studio.residuals = [];
     const msg = await ask({ type: 'run', scenario: text, level, warm }, (p) => {
+      if (p.step === undefined) {
+        studio.residuals.push([p.iteration, p.residual]);
+        drawResiduals();
+        statusEl.textContent = `${studio.backend}: 6 M_DR iteration ${p.iteration}, residual ${p.residual.toExponential(2)} N`;
+        return;
+      }
       studio.progress.push(p.step);
       showProgress(studio.progress.length - 1, true);
       statusEl.textContent = `${studio.backend}: ${p.step} (${(p.ms / 1000).toFixed(1)} s)`;
@@ -175,25 +183,83 @@ async function run(text, { push = true, expectChecksum = null, warm = false } = 
 
 function colourBy() { return $('colour-by').value; }
 
+const LEGEND = {
+  type: ['bar type', '', 1, 0], length: ['bar length', ' m', 1, 2], bin: ['strut-length bin (5 mm)', '', 1, 0],
+  force: ['relaxed force', ' kN', 1e-3, 1], angle: ['deviation from 60° (top chords)', '°', 1, 1],
+  valence: ['node valence (larger end)', '', 1, 0], displacement: ['displacement from the previous variant', ' m', 1, 3],
+};
+
+/** The per-bar values a colouring shows (null when it is not available). */
+function valuesFor(mode) {
+  if (mode === 'length' || mode === 'bin' || mode === 'type') return current.lengths;
+  if (mode === 'force') return current.forces;
+  if (mode === 'angle') return current.angleDev || null;
+  if (mode === 'valence') return current.valence || null;
+  if (mode === 'displacement') {
+    if (!previous) return null;
+    try { return bar_displacement(previous.positions, current.positions, current.bars); } catch { return null; }
+  }
+  return null;
+}
+
 function applyColours() {
   if (!current) return;
-  const c = bar_colours(colourBy(), current.lengths, current.kinds, current.forces);
+  let mode = colourBy();
+  let values = valuesFor(mode);
+  if (!values) {
+    $('share-status').textContent = mode === 'displacement' ? 'no previous variant with the same nodes to compare with' : `${mode} is not available for this model`;
+    $('colour-by').value = mode = 'length';
+    values = current.lengths;
+  }
+  const c = bar_colours(mode === 'type' ? 'type' : mode === 'bin' ? 'bin' : 'values', values, current.kinds);
   const n = c.length - 2;
   const f32 = new Float32Array(new Uint32Array([c[n], c[n + 1]]).buffer);
-  viewer.set_model_rgba(current.positions, current.bars, current.triangles, c.subarray(0, n));
-  const mode = colourBy();
-  const units = { length: ' m', force: ' kN', bin: '', type: '' }[mode];
-  const scale = mode === 'force' ? 1e-3 : 1;
+  // Layer visibility per bar type: pass only the shown bars.
+  const show = [$('show-top').checked, $('show-diagonal').checked, $('show-bottom').checked];
+  let bars = current.bars, colours = c.subarray(0, n);
+  if (!show.every(Boolean)) {
+    const keep = [];
+    for (let b = 0; b < n; b++) if (show[current.kinds[b]]) keep.push(b);
+    bars = new Uint32Array(2 * keep.length);
+    colours = new Uint32Array(keep.length);
+    keep.forEach((b, k) => { bars[2 * k] = current.bars[2 * b]; bars[2 * k + 1] = current.bars[2 * b + 1]; colours[k] = c[b]; });
+  }
+  current.shownBars = bars === current.bars ? null : bars;
+  viewer.set_model_rgba(current.positions, bars, current.triangles, colours);
+  const [title, units, scale, digits] = LEGEND[mode];
   studio.legend = { mode, min: f32[0], max: f32[1] };
   $('legend').dataset.mode = mode;
-  $('legend-title').textContent = { type: 'bar type', length: 'bar length', force: 'relaxed force', bin: 'strut-length bin (5 mm)' }[mode];
-  $('legend-lo').textContent = mode === 'type' ? '' : `${(f32[0] * scale).toFixed(mode === 'bin' ? 0 : 2)}${units}`;
-  $('legend-hi').textContent = mode === 'type' ? '' : `${(f32[1] * scale).toFixed(mode === 'bin' ? 0 : 2)}${units}`;
+  $('legend-title').textContent = title;
+  $('legend-lo').textContent = mode === 'type' ? '' : `${(f32[0] * scale).toFixed(digits)}${units}`;
+  $('legend-hi').textContent = mode === 'type' ? '' : `${(f32[1] * scale).toFixed(digits)}${units}`;
   requestFrame();
+}
+
+function drawResiduals() {
+  const c = $('residuals');
+  const g = c.getContext('2d');
+  const pts = studio.residuals || [];
+  g.clearRect(0, 0, c.width, c.height);
+  if (pts.length < 2) return;
+  const logs = pts.map(([, r]) => Math.log10(Math.max(r, 1e-12)));
+  const [lo, hi] = [Math.min(...logs), Math.max(...logs)];
+  const last = pts[pts.length - 1][0];
+  g.strokeStyle = '#c05a00';
+  g.beginPath();
+  pts.forEach(([it], k) => {
+    const x = (it / last) * (c.width - 2) + 1;
+    const y = 2 + (1 - (logs[k] - lo) / (hi - lo || 1)) * (c.height - 16);
+    if (k) g.lineTo(x, y); else g.moveTo(x, y);
+  });
+  g.stroke();
+  g.fillStyle = '#1d2733';
+  g.font = '10px system-ui';
+  g.fillText(`residual 1e${hi.toFixed(1)} → 1e${lo.toFixed(1)} N over ${last} iterations`, 2, c.height - 2);
 }
 
 function showModel(msg) {
   const first = !current;
+  if (current && !current.imported) previous = current;
   current = msg;
   current.reportData = JSON.parse(msg.report);
   applyColours();
@@ -266,8 +332,13 @@ function pickAt(clientX, clientY) {
     return;
   }
   const dpr = window.devicePixelRatio || 1;
-  const b = viewer.pick((clientX - rect.left) * dpr, (clientY - rect.top) * dpr);
+  let b = viewer.pick((clientX - rect.left) * dpr, (clientY - rect.top) * dpr);
   if (b < 0) { studio.picked = null; $('pick').textContent = 'nothing here'; return; }
+  if (current.shownBars) {
+    // Map the index among the shown bars back to the frame's bar.
+    const [i0, j0] = [current.shownBars[2 * b], current.shownBars[2 * b + 1]];
+    for (let k = 0; k < current.bars.length / 2; k++) if (current.bars[2 * k] === i0 && current.bars[2 * k + 1] === j0) { b = k; break; }
+  }
   const [i, j] = [current.bars[2 * b], current.bars[2 * b + 1]];
   const force = current.forces[b];
   studio.picked = {
@@ -402,6 +473,7 @@ function bindControls() {
   const layers = () => { viewer?.set_layers($('show-bars').checked, $('show-cladding').checked); requestFrame(); };
   $('show-bars').addEventListener('change', layers);
   $('show-cladding').addEventListener('change', layers);
+  for (const id of ['show-top', 'show-diagonal', 'show-bottom']) $(id).addEventListener('change', applyColours);
   $('colour-by').addEventListener('change', applyColours);
   $('scenario').addEventListener('change', async () => {
     const msg = await ask({ type: 'defaults', which: $('scenario').value });

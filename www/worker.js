@@ -7,9 +7,11 @@
 //                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
 //   worker -> page  {type: 'ready', version}
 //                   {type: 'scenario', id, text}
-//                   {type: 'progress', id, step, ms}
+//                   {type: 'progress', id, step, ms}                 a step starts
+//                   {type: 'progress', id, iteration, residual, relative, ms}  form finding
 //                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
-//                    nodeUids, checksum, report, warm, relaxIterations, ms}  (arrays transferred)
+//                    nodeUids, angleDev, valence, checksum, report, warm, relaxIterations, ms}
+//                    (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
 //                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms}
 //                   {type: 'error', id, message}
@@ -27,7 +29,10 @@ self.onmessage = async (event) => {
       postMessage({ type: 'scenario', id: msg.id, text: default_scenario(msg.which) });
     } else if (msg.type === 'run') {
       const t0 = performance.now();
-      const onStep = (step) => postMessage({ type: 'progress', id: msg.id, step, ms: performance.now() - t0 });
+      // The pipeline calls back with a step name, or (iteration, residual, relative) while relaxing.
+      const onStep = (step, residual, relative) => postMessage(typeof step === 'string'
+        ? { type: 'progress', id: msg.id, step, ms: performance.now() - t0 }
+        : { type: 'progress', id: msg.id, iteration: step, residual, relative, ms: performance.now() - t0 });
       // What-if edits warm-start form finding from the last result (same topology only).
       const run = msg.warm && last ? last.rerun(msg.scenario, String(msg.level), onStep)
         : run_scenario(msg.scenario, String(msg.level), onStep);
@@ -36,12 +41,13 @@ self.onmessage = async (event) => {
         warm: run.warm_started(), relaxIterations: run.relax_iterations(),
         positions: run.take_positions(), bars: run.take_bars(), triangles: run.take_triangles(),
         lengths: run.take_lengths(), kinds: run.take_kinds(), forces: run.take_forces(), nodeUids: run.take_node_uids(),
+        angleDev: run.take_angle_dev(), valence: run.take_valence(),
       };
       out.ms = performance.now() - t0;
       last?.free();
       last = run;
       postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
-        out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer]);
+        out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer, out.angleDev.buffer, out.valence.buffer]);
     } else if (msg.type === 'open') {
       const t0 = performance.now();
       const m = open_gltf(new Uint8Array(msg.bytes));

@@ -92,6 +92,25 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   console.log(`load edit to updated frame: ${Date.now() - tLoad} ms; relaxation ${coldIterations} -> ${loaded.relaxIterations} iterations (warm)`);
   assert.equal(loaded.warm, true);
   assert.ok(loaded.relaxIterations < coldIterations, `${loaded.relaxIterations} vs ${coldIterations}`);
+  // The residual curve was drawn while relaxing; compare the variants by displacement.
+  assert.ok((await page.evaluate(() => window.studio.residuals.length)) > 0, 'no residual curve');
+  await page.selectOption('#colour-by', 'displacement');
+  await page.waitForFunction(() => window.studio.legend?.mode === 'displacement');
+  const disp = await page.evaluate(() => window.studio.legend);
+  assert.ok(disp.max > 0 && disp.max < 5, `displacement range ${JSON.stringify(disp)}`);
+  writeFileSync(join(artifacts, 'studio-displacement.png'), await page.screenshot());
+  for (const mode of ['angle', 'valence', 'bin', 'force']) {
+    await page.selectOption('#colour-by', mode);
+    await page.waitForFunction((m) => window.studio.legend?.mode === m, mode);
+  }
+  assert.ok((await page.evaluate(() => window.studio.legend)).max > 0, 'forces are known');
+  // Hiding the diagonals changes the picture.
+  const withDiagonals = await page.locator('#canvas').screenshot();
+  await page.uncheck('#show-diagonal');
+  await page.waitForTimeout(300);
+  assert.notDeepEqual(await page.locator('#canvas').screenshot(), withDiagonals, 'hiding diagonals changed nothing');
+  await page.check('#show-diagonal');
+  await page.selectOption('#colour-by', 'length');
   await page.click('#undo');
   await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
 
