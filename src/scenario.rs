@@ -419,9 +419,16 @@ pub fn airport() -> Scenario {
         pts.push((dir(a) * (arm + w), quarter));
         pts.push((left(a, arm), 0.0));
         if k == 0 {
-            // The landside facade between the northern piers.
-            pts.push((left(a, facade_s), 0.0));
-            pts.push((right(b, facade_s), 0.0));
+            // The landside facade between the northern piers; its two concave corners are
+            // rounded like the others (a sharp one pinches the sides into slivers).
+            let (p, q) = (left(a, facade_s), right(b, facade_s));
+            let along = (q - p).normalize();
+            for (corner, d1, d2) in [(p, -dir(a), along), (q, along, dir(b))] {
+                let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
+                let tau = fillet * det::tan(phi.abs() / 2.0);
+                pts.push((corner - d1 * tau, bulge(phi)));
+                pts.push((corner + d2 * tau, 0.0));
+            }
         } else {
             // A concave corner between the left side of arm a (coming in, direction d1)
             // and the right side of arm b (going out, d2), rounded by an arc of radius
