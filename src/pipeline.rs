@@ -125,6 +125,8 @@ pub struct Report {
     pub funnels: usize,
     /// Number of bridges.
     pub bridges: usize,
+    /// Number of canopies.
+    pub canopies: usize,
     /// Nodes of the double-layer frame.
     pub nodes: usize,
     /// Bars of the double-layer frame.
@@ -303,6 +305,14 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     let (stitched, torso_vertices, seam) = stitch(&relaxed, &s, &torso).map_err(fail("7 M"))?;
     steps.push(StepReport { step: "7 M = M_s + M_DR".into(), time_ms: clock.lap(), metrics: mesh_metrics(&stitched), details: seam });
 
+    // Canopies: each its own PTQ plan at its edge height, form found with its edge fixed,
+    // appended to M as separate components (framed and exported with the rest).
+    let (stitched, canopy_ranges, canopy_details) = add_canopies(sc, levels, stitched).map_err(fail("7 M"))?;
+    if let Some(step) = steps.last_mut() {
+        step.details["canopies"] = canopy_details;
+        step.metrics = mesh_metrics(&stitched);
+    }
+
     // 8. ODT smoothing: sides, interface and funnel feet fixed; the rest slides on M.
     progress(Event::Step("8 ODT"));
     let mut constraints = Constraints::free(stitched.positions.len());
@@ -311,6 +321,17 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     }
     for v in torso.interface.iter().chain(torso.funnels.iter().flat_map(|f| f.ground.iter())) {
         constraints.kind[v.index()] = Kind::Fixed;
+    }
+    // Canopies: their edges stay; their vertices are free like the roof's.
+    for r in &canopy_ranges {
+        for v in r.clone() {
+            constraints.kind[v] = Kind::Free;
+        }
+        for lp in stitched.mesh.boundary_loops() {
+            for v in lp.iter().filter(|v| r.contains(&v.index())) {
+                constraints.kind[v.index()] = Kind::Fixed;
+            }
+        }
     }
     let (x, sp) = crate::smooth::smooth(&stitched.mesh, &stitched.positions, constraints, &sc.smooth_settings()).map_err(|e| fail("8 ODT")(e.to_string()))?;
     let smoothed = Surface { mesh: stitched.mesh.clone(), positions: x };
@@ -325,7 +346,20 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
 
     // 10. The double layer.
     progress(Event::Step("10 frame"));
-    let depth: Vec<f64> = smoothed.positions.iter().map(|q| sc.frame.depth_at(support_distance(sc, &plan, q.truncate()))).collect();
+    let canopy_bounds: Vec<_> = sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
+    let depth: Vec<f64> = smoothed
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            // Canopy nodes: the distance to their own edge.
+            let d = match canopy_bounds.iter().zip(&canopy_ranges).find(|(_, r)| r.contains(&i)) {
+                Some((b, _)) => b.closest(q.truncate()).0,
+                None => support_distance(sc, &plan, q.truncate()),
+            };
+            sc.frame.depth_at(d)
+        })
+        .collect();
     let mut frame = double_layer(&smoothed, &depth).map_err(|e| fail("10 frame")(e.to_string()))?;
     // Relaxed forces on the top chords that come from the torso (matched by end nodes; the
     // torso keeps its vertex indices in M).
@@ -348,6 +382,7 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
         steps,
         funnels: torso.funnels.len(),
         bridges: bridges.len(),
+        canopies: canopy_ranges.len(),
         nodes: frame.nodes.len(),
         bars: frame.bars.len(),
         funnel_report,
@@ -356,6 +391,63 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };
     Ok(Model { plan, sides: s, bridges, torso, relaxed, stitched, torso_vertices, smoothed, frame, report })
+}
+
+/// Builds, relaxes and appends the scenario's canopies to `m`; returns the grown surface,
+/// each canopy's vertex range and a report.
+fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, Vec<std::ops::Range<usize>>, serde_json::Value), String> {
+    if sc.canopies.is_empty() {
+        return Ok((m, vec![], serde_json::json!([])));
+    }
+    let mut positions = m.positions.clone();
+    let mut tris = m.mesh.triangles();
+    let mut v_uid = m.mesh.vertex_uids().to_vec();
+    let mut f_uid = m.mesh.face_uids().to_vec();
+    let mut ranges = Vec::new();
+    let mut details = Vec::new();
+    for (i, c) in sc.canopies.iter().enumerate() {
+        let settings = PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+        let plan = crate::topology::ptq::ptq(&c.outline, &settings).map_err(|e| format!("canopies[{i}]: {e}"))?;
+        let s = plan.surface();
+        let x: Vec<DVec3> = s.positions.iter().map(|p| DVec3::new(p.x, p.y, c.height)).collect();
+        let bars = s.mesh.edge_list();
+        let faces = s.mesh.triangles();
+        // The span is the short side of the canopy's plan box.
+        let (lo, hi) = s.positions.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(a, b), p| (a.min(p.truncate()), b.max(p.truncate())));
+        let span = (hi - lo).min_element();
+        let supports = s.mesh.boundary_loops().into_iter().flatten().map(|v| Support { node: v.0, axes: [true; 3] }).collect();
+        // A flat start has no rest-length memory to keep: force density chosen so the
+        // membrane tension (about q sqrt 3 on a triangulated net) lifts the canopy by about
+        // span / 10 under the load: T = p span^2 / (8 f).
+        let net = Network {
+            nodes: x.clone(),
+            rest_length: vec![0.0; bars.len()],
+            stiffness: vec![0.0; bars.len()],
+            force_density: vec![sc.loads.gravity * span * span / (8.0 * (span / 10.0) * 3f64.sqrt()); bars.len()],
+            prestress: vec![0.0; bars.len()],
+            bars,
+            supports,
+            anchors: vec![],
+            sliding: vec![],
+            constraint_geometry: vec![],
+            loads: vec![DVec3::ZERO; x.len()],
+            area_loads: Some(AreaLoads { faces, gravity: [0.0, 0.0, sc.loads.gravity], pressure: 0.0, patches: vec![] }),
+        };
+        let settings = crate::relax::Settings { max_iterations: sc.relax.max_iterations, tolerance: 0.0, relative_tolerance: sc.relax.relative_tolerance, ..Default::default() };
+        let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| format!("canopies[{i}]: {e}"))?;
+        let base = positions.len() as u32;
+        positions.extend_from_slice(r.positions());
+        tris.extend(s.mesh.triangles().iter().map(|t| t.map(|k| k + base)));
+        let next_v = v_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
+        v_uid.extend((0..x.len() as u64).map(|k| StableId(next_v + k)));
+        let next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
+        f_uid.extend((0..s.mesh.face_count() as u64).map(|k| StableId(next_f + k)));
+        ranges.push(base as usize..positions.len());
+        let rise = r.positions().iter().map(|q| q.z - c.height).fold(0.0, f64::max);
+        details.push(serde_json::json!({ "nodes": x.len(), "faces": s.mesh.face_count(), "rise_m": rise, "iterations": p.iteration, "converged": r.is_converged() }));
+    }
+    let mesh = crate::mesh::Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid).map_err(|e| e.to_string())?;
+    Ok((Surface { mesh, positions }, ranges, serde_json::Value::Array(details)))
 }
 
 /// The plan distance from q to the nearest support: the edge or a funnel rim.

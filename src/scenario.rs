@@ -83,6 +83,18 @@ pub struct Bridge {
     pub cladding_offset: f64,
 }
 
+/// A free-standing canopy (the one over the road): its own plan outline, an edge beam at
+/// `height` carried on its perimeter, form found under the same reversed gravity, framed
+/// with the rest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Canopy {
+    /// Plan outline, m (outside the terminal's outline).
+    pub outline: Outline,
+    /// Height of its edge, m.
+    pub height: f64,
+}
+
 /// Shape functions (Eqs. 2-5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -191,6 +203,9 @@ pub struct Scenario {
     pub perimeter: Perimeter,
     /// Bridge template.
     pub bridge: Bridge,
+    /// Free-standing canopies.
+    #[serde(default)]
+    pub canopies: Vec<Canopy>,
     /// Shape functions.
     pub shape: Shape,
     /// Load case.
@@ -301,6 +316,19 @@ impl Scenario {
         if p.width * det::sin(a) - top * det::cos(a) <= 0.0 {
             return Err(err("perimeter.ground_angle_deg", "too shallow for the side's width and height (no arc profile rises inwards)"));
         }
+        for (i, c) in self.canopies.iter().enumerate() {
+            let cb = c.outline.validate().map_err(|e| err(format!("canopies[{i}].outline"), e.to_string()))?;
+            if !(c.height > 0.0) {
+                return Err(err(format!("canopies[{i}].height"), "must be positive"));
+            }
+            let clear = self.perimeter.width + self.topology.coarse_edge * 0.5;
+            for (q, _) in cb.sample(self.topology.coarse_edge) {
+                let (d, _) = boundary.closest(q);
+                if inside(&boundary, q) || d < clear {
+                    return Err(err(format!("canopies[{i}].outline"), format!("({:.1}, {:.1}) is inside the terminal or within {clear:.1} m of it", q.x, q.y)));
+                }
+            }
+        }
         let b = &self.bridge;
         if !(b.length > 0.0 && b.width > 0.0 && b.height > 0.0 && b.cladding_offset > 0.0 && b.floor >= 0.0 && b.floor + b.height < top) {
             return Err(err("bridge", "length, width, height and cladding_offset must be positive, and floor + height below the interface height"));
@@ -374,6 +402,7 @@ pub fn small() -> Scenario {
         gates: vec![[40.0, 0.0], [80.0, 0.0]],
         perimeter,
         bridge: Bridge { length: 12.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
+        canopies: vec![],
         shape: Shape {
             z_p: BezierShape { p: [16.0, p1, 28.0, 28.0], d_min: 0.0, d_max: 40.0 },
             z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 30.0 },
@@ -392,8 +421,8 @@ pub fn small() -> Scenario {
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
 /// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with
-/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides and
-/// geodesic end caps at the four tips.
+/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides,
+/// geodesic end caps at the four tips and a canopy over the road in front of the facade.
 pub fn airport() -> Scenario {
     let w = 60.0; // pier half-width
     let arm = 740.0; // centre of the tip arc from the crossing (tips at 800 m)
@@ -497,6 +526,8 @@ pub fn airport() -> Scenario {
         gates,
         perimeter,
         bridge: Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
+        // The canopy over the road in front of the landside facade.
+        canopies: vec![Canopy { outline: Outline { points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]], bulges: vec![0.0, 0.25, 0.0, 0.25], columns: vec![] }, height: 9.0 }],
         shape: Shape {
             z_p: BezierShape { p: [18.0, p1, 30.0, 30.0], d_min: 0.0, d_max: 40.0 },
             z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 45.0 },

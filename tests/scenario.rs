@@ -127,6 +127,14 @@ fn the_default_scenario_measures_like_the_terminal() {
     // Three entry arches of about 115 m.
     assert_eq!(sc.loads.patches.len(), 3);
     assert!(sc.loads.patches.iter().all(|p| (2.0 * p.radius - 115.0).abs() < 1.0));
+    // The canopy over the road: outside the terminal, form found, framed with the rest.
+    assert_eq!(sc.canopies.len(), 1);
+    let m = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
+    assert_eq!(m.report.canopies, 1);
+    assert_eq!(m.report.funnels, 21);
+    assert_eq!(m.smoothed.mesh.boundary_loops().len(), 1 + 21 + 1, "ground line, funnel feet, canopy edge");
+    let canopy = m.report.steps.iter().find(|s| s.step.starts_with('7')).unwrap().details["canopies"][0].clone();
+    assert!(canopy["rise_m"].as_f64().unwrap() > 1.0 && canopy["converged"] == true, "{canopy}");
     // The JSON round trip and the schema.
     let text = serde_json::to_string(&sc).unwrap();
     assert_eq!(Scenario::parse(&text).unwrap(), sc);
@@ -160,6 +168,8 @@ fn bad_scenarios_name_the_field() {
     assert!(e.starts_with("version:") && e.contains("newer"), "{e}");
     let e = bad(|v| v["funnels"][0]["height"] = serde_json::json!("tall"));
     assert!(e.starts_with("funnels[0].height:"), "{e}");
+    let e = bad(|v| v["canopies"] = serde_json::json!([{"outline": {"points": [[50.0, 50.0], [70.0, 50.0], [70.0, 70.0]]}, "height": 9.0}]));
+    assert!(e.starts_with("canopies[0].outline:") && e.contains("inside the terminal"), "{e}");
     let e = bad(|v| v["perimeter"]["floor_plates"] = serde_json::json!([12.3, 6.3]));
     assert!(e.starts_with("perimeter.floor_plates[1]:"), "{e}");
 }
