@@ -114,12 +114,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
             }
             if let Some(prefix) = &csv {
-                for (suffix, nodes) in [("nodes", true), ("bars", false)] {
-                    let name = format!("{prefix}{suffix}.csv");
-                    let file = std::fs::File::create(&name).map_err(|source| CliError::File { path: name.clone(), source })?;
-                    let w = std::io::BufWriter::new(file);
-                    if nodes { crate::export::write_nodes_csv(&frame, w) } else { crate::export::write_bars_csv(&frame, w) }.map_err(|e| input(&name, e))?;
-                }
+                write_csv(&frame, prefix)?;
             }
             writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
         }
@@ -293,12 +288,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
             }
             if let Some(prefix) = &csv {
-                for (suffix, nodes) in [("nodes", true), ("bars", false)] {
-                    let name = format!("{prefix}{suffix}.csv");
-                    let f = std::fs::File::create(&name).map_err(|source| CliError::File { path: name.clone(), source })?;
-                    let w = std::io::BufWriter::new(f);
-                    if nodes { crate::export::write_nodes_csv(&model.frame, w) } else { crate::export::write_bars_csv(&model.frame, w) }.map_err(|e| input(&name, e))?;
-                }
+                write_csv(&model.frame, prefix)?;
             }
             summary["total_ms"] = model.report.total_ms.into();
             summary["steps_ms"] = model.report.steps.iter().map(|s| (s.step.clone(), serde_json::Value::from(s.time_ms))).collect::<serde_json::Map<_, _>>().into();
@@ -331,6 +321,17 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         Some("help") | Some("--help") | Some("-h") => writeln!(out, "{USAGE}")?,
         Some(other) => return Err(CliError::Usage(format!("unknown command {other:?}"))),
         None => return Err(CliError::Usage("no command given".into())),
+    }
+    Ok(())
+}
+
+/// Writes PREFIXnodes.csv and PREFIXbars.csv.
+fn write_csv(frame: &crate::frame::Frame, prefix: &str) -> Result<(), CliError> {
+    for (suffix, nodes) in [("nodes", true), ("bars", false)] {
+        let name = format!("{prefix}{suffix}.csv");
+        let file = std::fs::File::create(&name).map_err(|source| CliError::File { path: name.clone(), source })?;
+        let w = std::io::BufWriter::new(file);
+        if nodes { crate::export::write_nodes_csv(frame, w) } else { crate::export::write_bars_csv(frame, w) }.map_err(|e| input(&name, e))?;
     }
     Ok(())
 }

@@ -254,9 +254,11 @@ impl Scenario {
             return Err(err("version", format!("{} is not supported ({why}); this build reads version {VERSION}", self.version)));
         }
         let boundary = self.outline.validate().map_err(|e| err("outline", e.to_string()))?;
+        let region = crate::topology::region::Region::new(&boundary);
+
         let region_ok = |p: DVec2, clearance: f64| {
             let (d, _) = boundary.closest(p);
-            inside(&boundary, p) && d >= clearance
+            region.inside(p) && d >= clearance
         };
         for (i, f) in self.funnels.iter().enumerate() {
             let c = DVec2::from(f.centre);
@@ -324,7 +326,7 @@ impl Scenario {
             let clear = self.perimeter.width + self.topology.coarse_edge * 0.5;
             for (q, _) in cb.sample(self.topology.coarse_edge) {
                 let (d, _) = boundary.closest(q);
-                if inside(&boundary, q) || d < clear {
+                if region.inside(q) || d < clear {
                     return Err(err(format!("canopies[{i}].outline"), format!("({:.1}, {:.1}) is inside the terminal or within {clear:.1} m of it", q.x, q.y)));
                 }
             }
@@ -354,23 +356,6 @@ impl Scenario {
     pub fn schema() -> serde_json::Value {
         serde_json::to_value(schemars::schema_for!(Scenario)).expect("schemas serialise")
     }
-}
-
-fn inside(b: &crate::topology::outline::Boundary, p: DVec2) -> bool {
-    let poly: Vec<DVec2> = b.sample(1.0).into_iter().map(|(q, _)| q).collect();
-    let mut wn = 0i32;
-    for i in 0..poly.len() {
-        let (a, c) = (poly[i], poly[(i + 1) % poly.len()]);
-        let side = (c.x - a.x) * (p.y - a.y) - (p.x - a.x) * (c.y - a.y);
-        if a.y <= p.y {
-            if c.y > p.y && side > 0.0 {
-                wn += 1;
-            }
-        } else if c.y <= p.y && side < 0.0 {
-            wn -= 1;
-        }
-    }
-    wn != 0
 }
 
 /// The arc through the sweep angle `phi` (signed, radians) has bulge tan(phi / 4).

@@ -256,6 +256,22 @@ impl ScenarioRun {
         let warm = crate::pipeline::Warm { torso: &self.model.torso.surface.positions, relaxed: &self.model.relaxed.positions };
         run_scenario_from(scenario_json, level, progress, Some(warm))
     }
+    /// One stage of the run as drawable buffers: "plan" (M_2D), "torso" (M_3D + M_F),
+    /// "relaxed" (M_DR), "sides" (M_s), "stitched" (M), "smoothed" or "bridges" (M_FLB).
+    pub fn stage(&self, name: &str) -> Result<ModelBuffers, JsError> {
+        let m = &self.model;
+        let s = match name {
+            "plan" => m.plan.surface().clone(),
+            "torso" => m.torso.surface.clone(),
+            "relaxed" => m.relaxed.clone(),
+            "sides" => m.sides.surface.clone(),
+            "stitched" => m.stitched.clone(),
+            "smoothed" => m.smoothed.clone(),
+            "bridges" => crate::shape::bridge::union(&m.bridges).map_err(|e| JsError::new(&e.to_string()))?,
+            other => return Err(JsError::new(&format!("no stage called {other:?}"))),
+        };
+        Ok(ModelBuffers(FlatModel::from_surface(&s)))
+    }
     /// Whether this run's form finding was warm-started.
     pub fn warm_started(&self) -> bool {
         self.model.report.steps.iter().any(|s| s.details["warm_start"] == true)
@@ -423,6 +439,10 @@ impl Viewer {
     /// The bar under physical pixel (x, y), or -1.
     pub fn pick(&self, x: f32, y: f32) -> i32 {
         self.0.pick(x, y).map_or(-1, |b| b as i32)
+    }
+    /// Section plane along "x", "y" or "z" at `fraction` of the bounds ("none" removes it).
+    pub fn set_section(&mut self, axis: &str, fraction: f32) {
+        self.0.set_section(axis, fraction)
     }
     /// Orbits by pixels dragged.
     pub fn orbit(&mut self, dx: f32, dy: f32) {

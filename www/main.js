@@ -202,8 +202,30 @@ function valuesFor(mode) {
   return null;
 }
 
+let stageView = null; // another stage on screen instead of the frame (its buffers)
+
+async function showStage(name) {
+  if (name === 'frame' || !current || current.imported) {
+    stageView = null;
+    studio.stage = 'frame';
+    applyColours();
+    if (studio.model?.counts) statusEl.textContent = `${studio.backend} · ${studio.model.counts.nodes} nodes · ${studio.model.counts.bars} bars`;
+    return;
+  }
+  try {
+    const msg = await ask({ type: 'stage', name });
+    stageView = msg;
+    const c = bar_colours('values', msg.lengths, new Uint8Array(msg.lengths.length));
+    viewer.set_model_rgba(msg.positions, msg.bars, msg.triangles, c.subarray(0, c.length - 2));
+    studio.stage = name;
+    statusEl.textContent = `${studio.backend} · stage ${name}: ${msg.positions.length / 3} nodes · ${msg.bars.length / 2} bars · ${msg.triangles.length / 3} triangles`;
+    requestFrame();
+  } catch (err) { fail(err.message); }
+}
+
 function applyColours() {
   if (!current) return;
+  if (stageView) { $('stage').value = 'frame'; stageView = null; studio.stage = 'frame'; }
   let mode = colourBy();
   let values = valuesFor(mode);
   if (!values) {
@@ -292,10 +314,27 @@ function showModel(msg) {
     return tr;
   }));
   drawHistogram(current.lengths);
+  drawValence(f.valence_top, f.valence_bottom);
   $('undo').disabled = undoStack.length === 0;
   $('redo').disabled = redoStack.length === 0;
   setState('ready', `${studio.backend} · ${r.nodes} nodes · ${r.bars} bars · ${(msg.ms / 1000).toFixed(2)} s`);
   requestFrame();
+}
+
+function drawValence(top, bottom) {
+  const c = $('valence-chart');
+  const g = c.getContext('2d');
+  const keys = [...new Set([...Object.keys(top), ...Object.keys(bottom)].map(Number))].sort((a, b) => a - b);
+  const max = Math.max(...keys.map((k) => (top[k] || 0) + (bottom[k] || 0)));
+  g.clearRect(0, 0, c.width, c.height);
+  const w = c.width / keys.length;
+  keys.forEach((k, i) => {
+    const ht = ((top[k] || 0) / max) * (c.height - 14);
+    const hb = ((bottom[k] || 0) / max) * (c.height - 14);
+    g.fillStyle = '#9aa6b2'; g.fillRect(i * w + 1, c.height - 14 - ht, w - 2, ht);
+    g.fillStyle = '#3c82dc'; g.fillRect(i * w + 1, c.height - 14 - ht - hb, w - 2, hb);
+    g.fillStyle = '#1d2733'; g.font = '10px system-ui'; g.fillText(String(k), i * w + w / 2 - 4, c.height - 2);
+  });
 }
 
 function drawHistogram(lengths) {
@@ -325,6 +364,7 @@ const KINDS = ['top chord', 'diagonal', 'bottom chord'];
 function pickAt(clientX, clientY) {
   if (!current) return;
   const rect = canvas.getBoundingClientRect();
+  if (stageView) { $('pick').textContent = 'picking works on the frame (Show: frame)'; return; }
   if (current.imported) {
     const b = viewer.pick((clientX - rect.left) * (window.devicePixelRatio || 1), (clientY - rect.top) * (window.devicePixelRatio || 1));
     studio.picked = b < 0 ? null : { bar: b, length: current.lengths[b], nodes: [current.bars[2 * b], current.bars[2 * b + 1]] };
@@ -474,6 +514,10 @@ function bindControls() {
   $('show-bars').addEventListener('change', layers);
   $('show-cladding').addEventListener('change', layers);
   for (const id of ['show-top', 'show-diagonal', 'show-bottom']) $(id).addEventListener('change', applyColours);
+  $('stage').addEventListener('change', () => showStage($('stage').value));
+  const section = () => { viewer?.set_section($('section').value, Number($('section-at').value) / 100); studio.section = $('section').value; requestFrame(); };
+  $('section').addEventListener('change', section);
+  $('section-at').addEventListener('input', section);
   $('colour-by').addEventListener('change', applyColours);
   $('scenario').addEventListener('change', async () => {
     const msg = await ask({ type: 'defaults', which: $('scenario').value });

@@ -5,6 +5,7 @@
 //                                                                  form finding from the last result
 //                   {type: 'export', id, format, colorBy}          'glb' | 'nodes.csv' | 'bars.csv'
 //                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
+//                   {type: 'stage', id, name}                      one stage of the last run
 //   worker -> page  {type: 'ready', version}
 //                   {type: 'scenario', id, text}
 //                   {type: 'progress', id, step, ms}                 a step starts
@@ -55,6 +56,13 @@ self.onmessage = async (event) => {
         positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths() };
       m.free();
       out.ms = performance.now() - t0;
+      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer]);
+    } else if (msg.type === 'stage') {
+      if (!last) throw new Error('run a scenario first');
+      const m = last.stage(msg.name);
+      const out = { type: 'imported', id: msg.id, name: msg.name, checksum: m.checksum(),
+        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths() };
+      m.free();
       postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer]);
     } else if (msg.type === 'export') {
       if (!last) throw new Error('nothing to export yet: run a scenario first');

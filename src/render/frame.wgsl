@@ -9,13 +9,20 @@ struct Globals {
     light_dir: vec4<f32>,
     // rgb + alpha of the cladding.
     cladding: vec4<f32>,
+    // Section plane: fragments with dot(xyz, p) > w are cut away; xyz = 0 turns it off.
+    section: vec4<f32>,
 };
+
+fn cut(p: vec3<f32>) -> bool {
+    return dot(g.section.xyz, g.section.xyz) > 0.0 && dot(g.section.xyz, p) > g.section.w;
+}
 
 @group(0) @binding(0) var<uniform> g: Globals;
 
 struct MeshOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) normal: vec3<f32>,
+    @location(1) world: vec3<f32>,
 };
 
 @vertex
@@ -23,11 +30,15 @@ fn vs_mesh(@location(0) pos: vec3<f32>, @location(1) normal: vec3<f32>) -> MeshO
     var out: MeshOut;
     out.clip = g.view_proj * vec4<f32>(pos, 1.0);
     out.normal = normal;
+    out.world = pos;
     return out;
 }
 
 @fragment
 fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+    if (cut(in.world)) {
+        discard;
+    }
     // Two-sided Lambert with an ambient term: the roof is seen from above and below.
     let n = normalize(in.normal);
     let diffuse = abs(dot(n, g.light_dir.xyz));
@@ -38,6 +49,7 @@ fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
 struct BarOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) color: vec4<f32>,
+    @location(1) world: vec3<f32>,
 };
 
 @vertex
@@ -49,6 +61,7 @@ fn vs_bar(
 ) -> BarOut {
     var out: BarOut;
     out.color = color;
+    out.world = a;
     var ca = g.view_proj * vec4<f32>(a, 1.0);
     var cb = g.view_proj * vec4<f32>(b, 1.0);
     // Clip the segment against the near plane (z >= 0 in wgpu clip space) so that bars
@@ -76,6 +89,7 @@ fn vs_bar(
     let t = select(0.0, 1.0, vi == 1u || vi == 2u || vi == 4u);
     let s = select(-1.0, 1.0, vi == 2u || vi == 4u || vi == 5u);
     var c = select(ca, cb, t > 0.5);
+    out.world = select(a, b, t > 0.5);
     let px = (nrm * s + dir * (2.0 * t - 1.0)) * (0.5 * g.viewport.z);
     c = vec4<f32>(c.xy + px / half_vp * c.w, c.z, c.w);
     out.clip = c;
@@ -84,5 +98,8 @@ fn vs_bar(
 
 @fragment
 fn fs_bar(in: BarOut) -> @location(0) vec4<f32> {
+    if (cut(in.world)) {
+        discard;
+    }
     return in.color;
 }

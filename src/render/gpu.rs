@@ -25,6 +25,7 @@ struct Globals {
     viewport: [f32; 4],
     light_dir: [f32; 4],
     cladding: [f32; 4],
+    section: [f32; 4],
 }
 
 struct Gpu {
@@ -59,6 +60,8 @@ pub struct Renderer {
     pub show_cladding: bool,
     /// Cladding opacity, 0..1.
     pub cladding_alpha: f32,
+    /// Section plane (normal xyz, offset w): what lies beyond it is not drawn.
+    pub section: Option<[f32; 4]>,
     backend: &'static str,
     adapter: String,
 }
@@ -246,6 +249,7 @@ impl Renderer {
             cladding: None,
             bars: None,
             bounds: None,
+            section: None,
             pick_positions: Vec::new(),
             pick_bars: Vec::new(),
             camera: OrbitCamera::default(),
@@ -349,6 +353,24 @@ impl Renderer {
         Ok(())
     }
 
+    /// Sets a section plane across the model's bounds: `axis` "x", "y" or "z" (anything else
+    /// removes it), at `fraction` (0..1) of the bounds along that axis; keeps what is below.
+    pub fn set_section(&mut self, axis: &str, fraction: f32) {
+        let n = match axis {
+            "x" => glam::Vec3::X,
+            "y" => glam::Vec3::Y,
+            "z" => glam::Vec3::Z,
+            _ => {
+                self.section = None;
+                return;
+            }
+        };
+        if let Some((lo, hi)) = self.bounds {
+            let at = lo.dot(n) + (hi - lo).dot(n) * fraction.clamp(0.0, 1.0);
+            self.section = Some([n.x, n.y, n.z, at]);
+        }
+    }
+
     /// The bar under physical pixel (x, y), if any within 6 pixels.
     pub fn pick(&self, x: f32, y: f32) -> Option<usize> {
         let (w, h) = (self.config.width as f32, self.config.height as f32);
@@ -380,6 +402,7 @@ impl Renderer {
             viewport: [self.config.width as f32, self.config.height as f32, self.bar_width, 0.0],
             light_dir: [light.x, light.y, light.z, 0.0],
             cladding: [0.72, 0.80, 0.88, self.cladding_alpha],
+            section: self.section.unwrap_or([0.0; 4]),
         };
         self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let view = frame.texture.create_view(&Default::default());

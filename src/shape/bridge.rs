@@ -158,3 +158,15 @@ pub fn ray_triangle(o: DVec3, d: DVec3, [a, b, c]: [DVec3; 3]) -> Option<f64> {
     let t = inv * e2.dot(q);
     (t > 0.0).then_some(t)
 }
+
+/// All placed bridges as one surface (for drawing and export).
+pub fn union(bridges: &[PlacedBridge]) -> Result<Surface, crate::mesh::MeshError> {
+    let mut positions = Vec::new();
+    let mut tris = Vec::new();
+    for b in bridges {
+        let base = positions.len() as u32;
+        positions.extend_from_slice(&b.surface.positions);
+        tris.extend(b.surface.mesh.triangles().iter().map(|t| t.map(|i| i + base)));
+    }
+    Surface::new(positions, &tris)
+}

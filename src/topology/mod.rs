@@ -3,7 +3,7 @@
 
 pub mod outline;
 pub mod ptq;
-mod region;
+pub(crate) mod region;
 pub mod voronoi;
 
 use glam::DVec3;

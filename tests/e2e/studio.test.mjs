@@ -135,6 +135,23 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   assert.match(await fresh.page.textContent('#share-status'), /matches/);
   await fresh.page.close();
 
+  // Other stages and a section plane change the picture; back to the frame.
+  const frameShot = await page.locator('#canvas').screenshot();
+  await page.selectOption('#stage', 'torso');
+  await page.waitForFunction(() => window.studio.stage === 'torso');
+  await page.waitForTimeout(300);
+  writeFileSync(join(artifacts, 'studio-stage-torso.png'), await page.screenshot());
+  assert.notDeepEqual(await page.locator('#canvas').screenshot(), frameShot, 'the torso stage looks like the frame');
+  await page.selectOption('#stage', 'frame');
+  await page.waitForFunction(() => window.studio.stage === 'frame');
+  await page.selectOption('#section', 'x');
+  await page.waitForTimeout(300);
+  const cut = await page.locator('#canvas').screenshot();
+  writeFileSync(join(artifacts, 'studio-section.png'), await page.screenshot());
+  assert.notDeepEqual(cut, frameShot, 'the section plane changed nothing');
+  assert.ok(pixelStats(cut).variance > 20, 'half the model is still drawn');
+  await page.selectOption('#section', 'none');
+
   // Help overlay and no console errors.
   await page.keyboard.press('?');
   assert.equal(await page.isVisible('#help'), true);
