@@ -1,7 +1,12 @@
 // Studio benchmark (not a test): page load to first frame, and an edit (side pressure +10 %)
-// to the updated frame, at review and full level, in the system Chromium. Prints JSON.
+// to the updated frame, at review and full level, in the system Chromium; and, in the same
+// run, the native pipeline on the same scenario as the baseline (worker solve / native).
+// Prints JSON.
 // usage: node scripts/bench-studio.mjs [level ...]   (default: review full)
-import { launch, openStudio } from '../tests/e2e/harness.mjs';
+import { execFileSync } from 'node:child_process';
+import { launch, openStudio, root } from '../tests/e2e/harness.mjs';
+
+const native = (level) => JSON.parse(execFileSync(`${root}/target/release/spaceframe`, ['run', '--level', level, '--quiet'], { encoding: 'utf8' }));
 
 const levels = process.argv.slice(2).length ? process.argv.slice(2) : ['review', 'full'];
 const env = await launch();
@@ -35,7 +40,11 @@ try {
     }
     await page.mouse.up();
     const orbitMs = (Date.now() - t2) / 20;
-    out.levels[level] = { bars: s.bars, load_to_first_frame_ms: first, worker_solve_ms: Math.round(s.solve), edit_to_frame_ms: edit, orbit_frame_ms: Math.round(orbitMs) };
+    const base = native(level);
+    out.levels[level] = {
+      bars: s.bars, load_to_first_frame_ms: first, worker_solve_ms: Math.round(s.solve), edit_to_frame_ms: edit, orbit_frame_ms: Math.round(orbitMs),
+      native_solve_ms: Math.round(base.total_ms), worker_over_native: +(s.solve / base.total_ms).toFixed(2), same_checksum: base.checksum === s.checksum,
+    };
     await page.close();
   }
 } finally {
