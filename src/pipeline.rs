@@ -419,20 +419,9 @@ fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, Vec<
         // A flat start has no rest-length memory to keep: force density chosen so the
         // membrane tension (about q sqrt 3 on a triangulated net) lifts the canopy by about
         // span / 10 under the load: T = p span^2 / (8 f).
-        let net = Network {
-            nodes: x.clone(),
-            rest_length: vec![0.0; bars.len()],
-            stiffness: vec![0.0; bars.len()],
-            force_density: vec![sc.loads.gravity * span * span / (8.0 * (span / 10.0) * 3f64.sqrt()); bars.len()],
-            prestress: vec![0.0; bars.len()],
-            bars,
-            supports,
-            anchors: vec![],
-            sliding: vec![],
-            constraint_geometry: vec![],
-            loads: vec![DVec3::ZERO; x.len()],
-            area_loads: Some(AreaLoads { faces, gravity: [0.0, 0.0, sc.loads.gravity], pressure: 0.0, patches: vec![] }),
-        };
+        let q = sc.loads.gravity * span * span / (8.0 * (span / 10.0) * 3f64.sqrt());
+        let rest = vec![0.0; bars.len()];
+        let net = surface_network(x.clone(), bars, rest, 0.0, q, supports, faces, sc.loads.gravity, vec![]);
         let settings = crate::relax::Settings { max_iterations: sc.relax.max_iterations, tolerance: 0.0, relative_tolerance: sc.relax.relative_tolerance, ..Default::default() };
         let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| format!("canopies[{i}]: {e}"))?;
         let base = positions.len() as u32;
@@ -456,6 +445,27 @@ fn support_distance(sc: &Scenario, plan: &Plan, q: DVec2) -> f64 {
     sc.funnels.iter().map(|f| (q.distance(DVec2::from(f.centre)) - f.roof_radius).max(0.0)).fold(edge, f64::min)
 }
 
+/// A bar network over a surface's edges with one stiffness model for all bars, supports,
+/// and area loads (reversed gravity plus pressure patches) on `faces`.
+#[allow(clippy::too_many_arguments)]
+fn surface_network(nodes: Vec<DVec3>, bars: Vec<[u32; 2]>, rest_length: Vec<f64>, stiffness: f64, force_density: f64, supports: Vec<Support>, faces: Vec<[u32; 3]>, gravity: f64, patches: Vec<PressurePatch>) -> Network {
+    let (m, n) = (bars.len(), nodes.len());
+    Network {
+        nodes,
+        rest_length,
+        stiffness: vec![stiffness; m],
+        force_density: vec![force_density; m],
+        prestress: vec![0.0; m],
+        bars,
+        supports,
+        anchors: vec![],
+        sliding: vec![],
+        constraint_geometry: vec![],
+        loads: vec![DVec3::ZERO; n],
+        area_loads: Some(AreaLoads { faces, gravity: [0.0, 0.0, gravity], pressure: 0.0, patches }),
+    }
+}
+
 /// The relaxation model of M_3D + M_F: springs with rest length rest_factor * L_3D,
 /// interface and funnel feet fixed, reversed gravity, side pressure on the band next to the
 /// edge and the scenario's pressure patches (roof faces by centroid).
@@ -475,21 +485,7 @@ pub fn network(sc: &Scenario, plan: &Plan, torso: &Torso) -> Network {
         let c = DVec2::from(p.centre);
         patches.push(PressurePatch { faces: (0..torso.roof_faces as u32).filter(|f| centroid(&faces[*f as usize]).distance(c) < p.radius).collect(), pressure: p.pressure });
     }
-    let n = s.positions.len();
-    Network {
-        nodes: s.positions.clone(),
-        rest_length,
-        stiffness: vec![sc.relax.stiffness; bars.len()],
-        force_density: vec![0.0; bars.len()],
-        prestress: vec![0.0; bars.len()],
-        bars,
-        supports,
-        anchors: vec![],
-        sliding: vec![],
-        constraint_geometry: vec![],
-        loads: vec![DVec3::ZERO; n],
-        area_loads: Some(AreaLoads { faces, gravity: [0.0, 0.0, sc.loads.gravity], pressure: 0.0, patches }),
-    }
+    surface_network(s.positions.clone(), bars, rest_length, sc.relax.stiffness, 0.0, supports, faces, sc.loads.gravity, patches)
 }
 
 /// Welds M_s onto M_DR and checks the seams: every interface edge must have a face on each

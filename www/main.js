@@ -528,20 +528,16 @@ function bindControls() {
   });
   $('run').addEventListener('click', () => { if (baseText) run(edited(scenarioText ?? baseText), { warm: true }); });
   $('cancel').addEventListener('click', cancel);
-  $('undo').addEventListener('click', () => {
-    if (!undoStack.length) return;
-    redoStack.push(scenarioText);
-    const text = undoStack.pop();
+  // Undo and redo move the scenario on screen from one stack to the other and re-solve.
+  const travel = (from, to) => {
+    if (!from.length) return;
+    to.push(scenarioText);
+    const text = from.pop();
     fillControls(text);
     run(text, { push: false });
-  });
-  $('redo').addEventListener('click', () => {
-    if (!redoStack.length) return;
-    undoStack.push(scenarioText);
-    const text = redoStack.pop();
-    fillControls(text);
-    run(text, { push: false });
-  });
+  };
+  $('undo').addEventListener('click', () => travel(undoStack, redoStack));
+  $('redo').addEventListener('click', () => travel(redoStack, undoStack));
   $('export-glb').addEventListener('click', () => exportFile('glb'));
   $('export-nodes').addEventListener('click', () => exportFile('nodes.csv'));
   $('export-bars').addEventListener('click', () => exportFile('bars.csv'));
