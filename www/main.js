@@ -246,6 +246,21 @@ function applyColours() {
     colours = new Uint32Array(keep.length);
     keep.forEach((b, k) => { bars[2 * k] = current.bars[2 * b]; bars[2 * k + 1] = current.bars[2 * b + 1]; colours[k] = c[b]; });
   }
+  // Nodes as glyphs: zero-length bars draw as squares of the bar width.
+  if ($('show-nodes').checked) {
+    const nodes = current.positions.length / 3;
+    const withNodes = new Uint32Array(bars.length + 2 * nodes);
+    withNodes.set(bars);
+    const nodeColours = new Uint32Array(colours.length + nodes);
+    nodeColours.set(colours);
+    for (let i = 0; i < nodes; i++) {
+      withNodes[bars.length + 2 * i] = i;
+      withNodes[bars.length + 2 * i + 1] = i;
+      nodeColours[colours.length + i] = 0x1d2733ff;
+    }
+    bars = withNodes;
+    colours = nodeColours;
+  }
   current.shownBars = bars === current.bars ? null : bars;
   viewer.set_model_rgba(current.positions, bars, current.triangles, colours);
   const [title, units, scale, digits] = LEGEND[mode];
@@ -283,6 +298,8 @@ function showModel(msg) {
   const first = !current;
   if (current && !current.imported) previous = current;
   current = msg;
+  // Top nodes come first and are the cladding's vertices.
+  current.topCount = msg.triangles.reduce((m, v) => Math.max(m, v + 1), 0);
   current.reportData = JSON.parse(msg.report);
   applyColours();
   if (first) viewer.fit();
@@ -377,6 +394,13 @@ function pickAt(clientX, clientY) {
   if (current.shownBars) {
     // Map the index among the shown bars back to the frame's bar.
     const [i0, j0] = [current.shownBars[2 * b], current.shownBars[2 * b + 1]];
+    if (i0 === j0) {
+      const p = current.positions.subarray(3 * i0, 3 * i0 + 3);
+      studio.picked = { node: current.nodeUids[i0], position: Array.from(p) };
+      $('pick').textContent = `node ${current.nodeUids[i0]} (${i0 < current.topCount ? 'top' : 'bottom'} layer) · ` +
+        `(${p[0].toFixed(2)}, ${p[1].toFixed(2)}, ${p[2].toFixed(2)}) m`;
+      return;
+    }
     for (let k = 0; k < current.bars.length / 2; k++) if (current.bars[2 * k] === i0 && current.bars[2 * k + 1] === j0) { b = k; break; }
   }
   const [i, j] = [current.bars[2 * b], current.bars[2 * b + 1]];
@@ -513,7 +537,7 @@ function bindControls() {
   const layers = () => { viewer?.set_layers($('show-bars').checked, $('show-cladding').checked); requestFrame(); };
   $('show-bars').addEventListener('change', layers);
   $('show-cladding').addEventListener('change', layers);
-  for (const id of ['show-top', 'show-diagonal', 'show-bottom']) $(id).addEventListener('change', applyColours);
+  for (const id of ['show-top', 'show-diagonal', 'show-bottom', 'show-nodes']) $(id).addEventListener('change', applyColours);
   $('stage').addEventListener('change', () => showStage($('stage').value));
   const section = () => { viewer?.set_section($('section').value, Number($('section-at').value) / 100); studio.section = $('section').value; requestFrame(); };
   $('section').addEventListener('change', section);

@@ -110,6 +110,12 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   await page.waitForTimeout(300);
   assert.notDeepEqual(await page.locator('#canvas').screenshot(), withDiagonals, 'hiding diagonals changed nothing');
   await page.check('#show-diagonal');
+  // Node glyphs: the picture changes and a click can pick a node.
+  const noNodes = await page.locator('#canvas').screenshot();
+  await page.check('#show-nodes');
+  await page.waitForTimeout(300);
+  assert.notDeepEqual(await page.locator('#canvas').screenshot(), noNodes, 'node glyphs changed nothing');
+  await page.uncheck('#show-nodes');
   await page.selectOption('#colour-by', 'length');
   await page.click('#undo');
   await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
