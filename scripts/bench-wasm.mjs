@@ -24,9 +24,16 @@ if (what === 'topology') {
   const target = 1e-5 * span;
   const iters = 1000;
   b.single_step(50); // warm-up: lets the engine tier up, as the native run warms its caches
-  let t0 = performance.now();
-  b.single_step(iters);
-  const msPerIter = (performance.now() - t0) / iters;
+  // Median and best of 9 runs, as natively (the machine is shared; single runs are noisy).
+  const runs = [];
+  for (let k = 0; k < 9; k++) {
+    const t = performance.now();
+    b.single_step(Math.floor(iters / 9));
+    runs.push((performance.now() - t) / Math.floor(iters / 9));
+  }
+  const bestPerIter = Math.min(...runs);
+  const msPerIter = median(runs);
+  let t0;
   b.single_reset();
   t0 = performance.now();
   let dev = b.single_deviation();
@@ -45,13 +52,14 @@ if (what === 'topology') {
   const [cycles, fineIterations] = b.multigrid_counts();
   const multigrid = { cycles, fine_iterations: fineIterations, ms: performance.now() - t0, max_deviation_over_span: mdev / span, reached: mdev < target };
   const wasm = {
-    bars: b.bars(), ns_per_bar_iteration: msPerIter * 1e6 / b.bars(), ms_per_iteration: msPerIter,
+    bars: b.bars(), ns_per_bar_iteration: msPerIter * 1e6 / b.bars(), ns_per_bar_iteration_best: bestPerIter * 1e6 / b.bars(), ms_per_iteration: msPerIter,
     single_level: single, multigrid, engine: `node ${process.version}`,
   };
   const report = {
     benchmark: 'relax', native, wasm,
     wasm_over_native: {
       per_iteration: wasm.ms_per_iteration / native.ms_per_iteration,
+      per_iteration_best: wasm.ns_per_bar_iteration_best / native.ns_per_bar_iteration_best,
       single_level: wasm.single_level.ms / native.single_level.ms,
       multigrid: wasm.multigrid.ms / native.multigrid.ms,
     },

@@ -180,7 +180,9 @@ pub fn coarse_settings() -> crate::relax::Settings {
 }
 
 /// Native relaxation benchmark on the 289 x 289 net (9 coarse cells, 5 levels):
-/// - ns per bar-iteration over `iters` fine iterations after 50 warm-up iterations;
+/// - ns per bar-iteration: the median and the best of 9 runs of `iters / 9` fine
+///   iterations, after 50 warm-up iterations (the machine is shared, so single runs are
+///   noisy; the best run is the hardware's figure, the median the typical one);
 /// - single level: iterations and time until the deviation from the force-density solution
 ///   is below 1e-5 of the span (checked every 50 iterations, up to `cap`);
 /// - coarse to fine: the same, after relaxing the coarse levels (their time included).
@@ -192,9 +194,16 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     let unbounded = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
     let mut r = crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
     r.step(50).expect("no divergence"); // warm-up, as for the JIT in wasm
-    let t0 = Instant::now();
-    r.step(iters).expect("no divergence");
-    let per_iter = t0.elapsed().as_secs_f64() / iters as f64;
+    let chunk = (iters / 9).max(1);
+    let runs: Vec<f64> = (0..9)
+        .map(|_| {
+            let t0 = Instant::now();
+            r.step(chunk).expect("no divergence");
+            t0.elapsed().as_secs_f64() / chunk as f64
+        })
+        .collect();
+    let best = runs.iter().copied().fold(f64::INFINITY, f64::min);
+    let per_iter = median(runs);
     let bars = fine.bars.len();
 
     let until = |r: &mut crate::relax::Relaxation| {
@@ -232,6 +241,7 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
                       "max_deviation_over_span": dev_mg / span, "reached": dev_mg < 1e-5 * span},
         "nodes": fine.nodes.len(), "bars": bars, "coarse_cells": coarse_cells, "levels": levels,
         "ns_per_bar_iteration": per_iter * 1e9 / bars as f64,
+        "ns_per_bar_iteration_best": best * 1e9 / bars as f64,
         "ms_per_iteration": per_iter * 1e3,
         "single_level": {"iterations": single.iterations(), "ms": ms_single, "max_deviation_over_span": dev_single / span, "reached": dev_single < 1e-5 * span},
         "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms, "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,

@@ -66,7 +66,7 @@ pub fn relax_levels(
     unreachable!("the loop returns at the last level")
 }
 
-/// Settings of [`multigrid`].
+/// Settings of [`Multigrid`].
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MultigridSettings {

@@ -213,6 +213,92 @@ impl Network {
         self.supports.push(Support { node, axes: [true; 3] });
     }
 
+    /// The same network with node `order[k]` renumbered to k (`order` a permutation);
+    /// bars keep their order.
+    pub(crate) fn renumbered(&self, order: &[u32]) -> Network {
+        let mut rank = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            rank[o as usize] = k as u32;
+        }
+        let re = |i: u32| rank[i as usize];
+        let mut m = self.clone();
+        m.nodes = order.iter().map(|&o| self.nodes[o as usize]).collect();
+        m.bars = self.bars.iter().map(|b| b.map(re)).collect();
+        m.supports.iter_mut().for_each(|s| s.node = re(s.node));
+        m.anchors.iter_mut().for_each(|a| a.node = re(a.node));
+        m.sliding.iter_mut().for_each(|s| s.0 = re(s.0));
+        if !self.loads.is_empty() {
+            m.loads = order.iter().map(|&o| self.loads[o as usize]).collect();
+        }
+        if let Some(al) = &mut m.area_loads {
+            al.faces.iter_mut().for_each(|t| *t = t.map(re));
+        }
+        m
+    }
+
+    /// A node order with good locality for the solver's gathers (Cuthill and McKee 1969):
+    /// breadth-first from a pseudo-peripheral node (the last node reached from the
+    /// lowest-degree one), neighbours by ascending degree, each connected part in turn.
+    /// Neighbours end up within one BFS front of each other, so the positions a node
+    /// gathers are mostly in cache. Purely topological, so deterministic everywhere.
+    pub(crate) fn locality_order(&self) -> Vec<u32> {
+        let n = self.nodes.len();
+        let mut offset = vec![0usize; n + 1];
+        for &[a, b] in &self.bars {
+            offset[a as usize + 1] += 1;
+            offset[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            offset[i + 1] += offset[i];
+        }
+        let mut adj = vec![0u32; offset[n]];
+        let mut fill = offset.clone();
+        for &[a, b] in &self.bars {
+            adj[fill[a as usize]] = b;
+            fill[a as usize] += 1;
+            adj[fill[b as usize]] = a;
+            fill[b as usize] += 1;
+        }
+        let degree = |i: u32| offset[i as usize + 1] - offset[i as usize];
+        for i in 0..n {
+            adj[offset[i]..offset[i + 1]].sort_unstable_by_key(|&j| (degree(j), j));
+        }
+        let mut mark = vec![u32::MAX; n];
+        let bfs = |start: u32, tag: u32, mark: &mut [u32], out: &mut Vec<u32>| {
+            let first = out.len();
+            mark[start as usize] = tag;
+            out.push(start);
+            let mut head = first;
+            while head < out.len() {
+                let i = out[head] as usize;
+                head += 1;
+                for &j in &adj[offset[i]..offset[i + 1]] {
+                    if mark[j as usize] != tag {
+                        mark[j as usize] = tag;
+                        out.push(j);
+                    }
+                }
+            }
+        };
+        let mut order = Vec::with_capacity(n);
+        let mut scratch = Vec::new();
+        let mut by_degree: Vec<u32> = (0..n as u32).collect();
+        by_degree.sort_by_key(|&i| (degree(i), i));
+        let mut tag = 0;
+        for &seed in &by_degree {
+            if mark[seed as usize] != u32::MAX {
+                continue; // its part is placed
+            }
+            // A trial sweep finds the far end of this part; the real sweep starts there.
+            scratch.clear();
+            bfs(seed, tag, &mut mark, &mut scratch);
+            let far = *scratch.last().expect("the seed itself");
+            bfs(far, tag + 1, &mut mark, &mut order);
+            tag += 2;
+        }
+        order
+    }
+
     /// Checks everything a solve relies on, before any work.
     pub fn validate(&self) -> Result<(), NetworkError> {
         let n = self.nodes.len();
