@@ -40,9 +40,26 @@ try {
     }
     await page.mouse.up();
     const orbitMs = (Date.now() - t2) / 20;
+    const thinned = await page.evaluate(() => window.studio.lastFrame);
+    // The same orbit drawing every bar (level of detail off), 5 frames.
+    await page.evaluate(() => { window.studio.lod.mode = 'off'; });
+    await page.waitForTimeout(300);
+    const g0 = await page.evaluate(() => window.studio.frames);
+    const t3 = Date.now();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.down();
+    for (let i = 0; i < 5; i++) {
+      await page.mouse.move(box.x + box.width / 2 - 10 * (i + 1), box.y + box.height / 2);
+      await page.waitForFunction((f) => window.studio.frames > f, g0 + i, { timeout: 600_000 });
+    }
+    await page.mouse.up();
+    const orbitFullMs = (Date.now() - t3) / 5;
+    const fullFrameMs = await page.evaluate(() => window.studio.lod.fullFrameMs);
     const base = native(level);
     out.levels[level] = {
       bars: s.bars, load_to_first_frame_ms: first, worker_solve_ms: Math.round(s.solve), edit_to_frame_ms: edit, orbit_frame_ms: Math.round(orbitMs),
+      orbit_thinned: thinned.thinned, orbit_bars_drawn: thinned.thinned ? thinned.interactiveBars : s.bars,
+      orbit_frame_all_bars_ms: Math.round(orbitFullMs), full_frame_ms: Math.round(fullFrameMs),
       native_solve_ms: Math.round(base.total_ms), worker_over_native: +(s.solve / base.total_ms).toFixed(2), same_checksum: base.checksum === s.checksum,
     };
     await page.close();

@@ -477,6 +477,15 @@ impl Viewer {
         self.0.show_bars = bars;
         self.0.show_cladding = cladding;
     }
+    /// While the view moves, a frame of more than 100,000 bars draws an evenly thinned
+    /// 100,000 of them (the full frame again once `false`).
+    pub fn set_interactive(&mut self, moving: bool) {
+        self.0.interactive = moving;
+    }
+    /// Bars drawn per frame while the view moves.
+    pub fn interactive_bars(&self) -> u32 {
+        self.0.interactive_bar_count()
+    }
     /// Draws one frame.
     pub fn render(&mut self) -> Result<(), JsError> {
         self.0.render().map_err(|e| JsError::new(&e))

@@ -1,6 +1,7 @@
 // The studio page: owns the DOM and the renderer; all geometry comes from the worker.
 import init, { create_viewer, bar_colours, bar_displacement } from '../pkg/spaceframe.js';
 import { encodeLink, decodeLink } from './share.js';
+import { createPlanEditor } from './plan.js';
 
 const $ = (id) => document.getElementById(id);
 const statusEl = $('status');
@@ -40,12 +41,36 @@ function physicalSize(el) {
   return [Math.max(1, Math.round(el.clientWidth * dpr)), Math.max(1, Math.round(el.clientHeight * dpr))];
 }
 
+// Level of detail while the view moves: when a full frame took longer than 50 ms to show
+// (a big frame on a slow GPU), orbiting, panning and zooming draw an evenly thinned
+// 100,000 bars, and the full frame comes back 200 ms after the last movement. `?lod=off`
+// always draws everything, `?lod=on` always thins while moving.
+const lod = (studio.lod = { mode: new URLSearchParams(location.search).get('lod') || 'auto', fullFrameMs: 0, thinned: false, timer: 0 });
+
+function moving() {
+  if (!viewer) return;
+  clearTimeout(lod.timer);
+  const thin = lod.mode === 'on' || (lod.mode === 'auto' && lod.fullFrameMs > 50);
+  if (thin !== lod.thinned) { viewer.set_interactive(thin); lod.thinned = thin; }
+  lod.timer = setTimeout(() => {
+    if (!lod.thinned) return;
+    viewer.set_interactive(false);
+    lod.thinned = false;
+    requestFrame();
+  }, 200);
+}
+
 function drawNow() {
   const [w, h] = physicalSize(canvas);
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   viewer.resize(w, h);
+  const t = performance.now();
+  const full = !lod.thinned;
   viewer.render();
   studio.frames += 1;
+  studio.lastFrame = { thinned: !full, interactiveBars: viewer.interactive_bars() };
+  // The next animation frame comes once this one is shown: its cost, GPU included.
+  if (full) requestAnimationFrame(() => { lod.fullFrameMs = performance.now() - t; });
 }
 
 function requestFrame() {
@@ -133,6 +158,16 @@ function fillControls(text) {
   $('funnel').max = sc.funnels.length - 1;
   $('funnel-dx').value = 0;
   $('funnel-dy').value = 0;
+  plan.setScenario(sc);
+}
+
+// Dragging a funnel on the plan fills the numeric fields; letting go re-solves.
+const plan = (studio.plan = createPlanEditor($('plan'), {
+  onMove: (k, dx, dy) => { $('funnel').value = k; $('funnel-dx').value = dx; $('funnel-dy').value = dy; },
+  onCommit: () => $('run').click(),
+}));
+for (const id of ['funnel', 'funnel-dx', 'funnel-dy']) {
+  $(id).addEventListener('input', () => plan.select(Number($('funnel').value), Number($('funnel-dx').value), Number($('funnel-dy').value)));
 }
 
 const STEPS = ['1 M_2D', '4-5 M_3D + M_F', '2 M_s', '3 M_FLB', '6 M_DR', '7 M', '8 ODT', '9 blend', '10 frame'];
@@ -507,6 +542,7 @@ function bindControls() {
     drag.x = e.clientX;
     drag.y = e.clientY;
     if (drag.pan) viewer.pan(dx, dy); else viewer.orbit(dx, dy);
+    moving();
     requestFrame();
   });
   canvas.addEventListener('pointerup', (e) => {
@@ -517,6 +553,7 @@ function bindControls() {
   canvas.addEventListener('wheel', (e) => {
     e.preventDefault();
     viewer?.zoom(Math.exp(-e.deltaY * 0.001));
+    moving();
     requestFrame();
   }, { passive: false });
   const views = { 1: 'iso', 2: 'top', 3: 'front', 4: 'side' };

@@ -46,6 +46,8 @@ pub struct Renderer {
     bar_pipeline: wgpu::RenderPipeline,
     cladding: Option<(Gpu, Gpu)>,
     bars: Option<Gpu>,
+    /// A thinned copy of `bars` for big frames (see [`prep::decimated_instances`]).
+    coarse_bars: Option<Gpu>,
     bounds: Option<(glam::Vec3, glam::Vec3)>,
     /// CPU copies for picking.
     pick_positions: Vec<f32>,
@@ -56,6 +58,8 @@ pub struct Renderer {
     pub bar_width: f32,
     /// Whether bars are drawn.
     pub show_bars: bool,
+    /// While the view is moving: draw the thinned bars of a big frame.
+    pub interactive: bool,
     /// Whether the cladding is drawn.
     pub show_cladding: bool,
     /// Cladding opacity, 0..1.
@@ -248,6 +252,8 @@ impl Renderer {
             bar_pipeline,
             cladding: None,
             bars: None,
+            coarse_bars: None,
+            interactive: false,
             bounds: None,
             section: None,
             pick_positions: Vec::new(),
@@ -321,10 +327,15 @@ impl Renderer {
         self.bounds = prep::bounds(positions);
         self.pick_positions = positions.to_vec();
         self.pick_bars = bars.to_vec();
+        let instances = prep::bar_instances(positions, bars, bar_colors);
+        self.coarse_bars = prep::decimated_instances(&instances, prep::INTERACTIVE_BARS).map(|(coarse, count)| Gpu {
+            buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("bars while moving"), contents: &coarse, usage: wgpu::BufferUsages::VERTEX }),
+            count,
+        });
         self.bars = (!bars.is_empty()).then(|| Gpu {
             buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("bars"),
-                contents: &prep::bar_instances(positions, bars, bar_colors),
+                contents: &instances,
                 usage: wgpu::BufferUsages::VERTEX,
             }),
             count: (bars.len() / 2) as u32,
@@ -375,6 +386,11 @@ impl Renderer {
     pub fn pick(&self, x: f32, y: f32) -> Option<usize> {
         let (w, h) = (self.config.width as f32, self.config.height as f32);
         crate::view::pick_bar(self.camera.view_proj(w / h.max(1.0)), w, h, &self.pick_positions, &self.pick_bars, x, y, 6.0)
+    }
+
+    /// How many bars a frame draws while the view moves (all of them for small models).
+    pub fn interactive_bar_count(&self) -> u32 {
+        self.coarse_bars.as_ref().or(self.bars.as_ref()).map_or(0, |b| b.count)
     }
 
     /// Frames the whole model.
@@ -430,7 +446,8 @@ impl Renderer {
             });
             pass.set_bind_group(0, &self.bind_group, &[]);
             // Opaque bars first, then the translucent cladding over them.
-            if let (true, Some(bars)) = (self.show_bars, &self.bars) {
+            let bars = if self.interactive { self.coarse_bars.as_ref().or(self.bars.as_ref()) } else { self.bars.as_ref() };
+            if let (true, Some(bars)) = (self.show_bars, bars) {
                 pass.set_pipeline(&self.bar_pipeline);
                 pass.set_vertex_buffer(0, bars.buffer.slice(..));
                 pass.draw(0..6, 0..bars.count);

@@ -42,6 +42,25 @@ pub fn bar_instances(positions: &[f32], bars: &[u32], colors: &[u32]) -> Vec<u8>
     out
 }
 
+/// Bars drawn while the view moves, for frames too big to redraw at interactive rates.
+pub const INTERACTIVE_BARS: usize = 100_000;
+
+/// Every k-th instance of a packed bar buffer (k the smallest stride that brings the count
+/// to at most `budget`), or `None` when it already fits: what the view draws while it is
+/// being orbited, so a 750,000-bar frame follows the pointer on a slow GPU and is drawn in
+/// full when the pointer stops. Bars come in model order (by type, then mesh order), so a
+/// stride thins every layer evenly.
+pub fn decimated_instances(instances: &[u8], budget: usize) -> Option<(Vec<u8>, u32)> {
+    let m = instances.len() / BAR_STRIDE;
+    if m <= budget || budget == 0 {
+        return None;
+    }
+    let k = m.div_ceil(budget);
+    let out: Vec<u8> = instances.chunks_exact(BAR_STRIDE).step_by(k).flatten().copied().collect();
+    let count = (out.len() / BAR_STRIDE) as u32;
+    Some((out, count))
+}
+
 /// Checks that every index of `indices` is below `vertex_count`, naming the first bad one.
 pub fn check_indices(what: &'static str, indices: &[u32], vertex_count: usize) -> Result<(), String> {
     match indices.iter().position(|&i| i as usize >= vertex_count) {
@@ -72,5 +91,17 @@ mod tests {
         assert_eq!(&b[24..28], &[0xff, 0, 0, 0xff]);
         assert!(check_indices("bars", &[0, 3], 3).unwrap_err().contains("bars[1] = 3"));
         assert_eq!(bounds(&pos), Some((glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0))));
+    }
+
+    #[test]
+    fn decimation_keeps_every_kth_bar_within_the_budget() {
+        let pos: Vec<f32> = (0..30).map(|i| i as f32).collect();
+        let bars: Vec<u32> = (0..9).flat_map(|i| [i, i + 1]).collect();
+        let full = bar_instances(&pos, &bars, &[]);
+        assert!(decimated_instances(&full, 9).is_none());
+        let (coarse, n) = decimated_instances(&full, 4).unwrap();
+        assert_eq!(n, 3); // stride 3: bars 0, 3, 6
+        assert_eq!(&coarse[BAR_STRIDE..2 * BAR_STRIDE], &full[3 * BAR_STRIDE..4 * BAR_STRIDE]);
+        assert_eq!(decimated_instances(&full, 2).unwrap().1, 2); // stride 5: bars 0, 5
     }
 }

@@ -69,12 +69,21 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   assert.match(await page.textContent('#pick'), new RegExp(`bar ${picked.bar} \\((top chord|diagonal|bottom chord)\\)`));
   assert.ok(picked.length > 0);
 
-  // What-if: move funnel 3 by 10 m and re-solve; the checksum changes, undo brings it back.
+  // What-if: drag funnel 3 on the plan and let go; it re-solves, the checksum changes,
+  // undo brings it back.
   const before = studio.model.checksum;
-  await page.fill('#funnel', '3');
-  await page.fill('#funnel-dx', '10');
+  const [fx3, fy3] = await page.evaluate(() => window.studio.plan.clientPoint(3));
+  const mpp = await page.evaluate(() => window.studio.plan.metresPerPixel());
+  await page.mouse.move(fx3, fy3);
+  await page.mouse.down();
+  await page.mouse.move(fx3 + 1, fy3);
+  await page.mouse.move(fx3 + 2, fy3);
+  assert.equal(await page.inputValue('#funnel'), '3', 'the dragged funnel is selected');
+  const dx = Number(await page.inputValue('#funnel-dx'));
+  assert.ok(Math.abs(dx - 2 * mpp) <= 0.26, `dragged 2 px = ${2 * mpp} m, field says ${dx}`);
+  assert.equal(Number(await page.inputValue('#funnel-dy')), 0);
   const tEdit = Date.now();
-  await page.click('#run');
+  await page.mouse.up();
   await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, before, { timeout: 120_000 });
   const editMs = Date.now() - tEdit;
   const moved = await page.evaluate(() => window.studio.model);
