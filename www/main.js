@@ -43,21 +43,24 @@ function physicalSize(el) {
 
 // Level of detail while the view moves: when a full frame took longer than 50 ms to show
 // (a big frame on a slow GPU), orbiting, panning and zooming draw an evenly thinned
-// 100,000 bars, and the full frame comes back 200 ms after the last movement. `?lod=off`
-// always draws everything, `?lod=on` always thins while moving.
+// 100,000 bars; the full frame comes back when the pointer is released (or 250 ms after
+// the last wheel step). `?lod=off` always draws everything, `?lod=on` always thins.
 const lod = (studio.lod = { mode: new URLSearchParams(location.search).get('lod') || 'auto', fullFrameMs: 0, thinned: false, timer: 0 });
 
-function moving() {
+function moving(held) {
   if (!viewer) return;
   clearTimeout(lod.timer);
   const thin = lod.mode === 'on' || (lod.mode === 'auto' && lod.fullFrameMs > 50);
   if (thin !== lod.thinned) { viewer.set_interactive(thin); lod.thinned = thin; }
-  lod.timer = setTimeout(() => {
-    if (!lod.thinned) return;
-    viewer.set_interactive(false);
-    lod.thinned = false;
-    requestFrame();
-  }, 200);
+  if (!held) lod.timer = setTimeout(stopped, 250);
+}
+
+function stopped() {
+  clearTimeout(lod.timer);
+  if (!lod.thinned || !viewer) return;
+  viewer.set_interactive(false);
+  lod.thinned = false;
+  requestFrame();
 }
 
 function drawNow() {
@@ -542,18 +545,20 @@ function bindControls() {
     drag.x = e.clientX;
     drag.y = e.clientY;
     if (drag.pan) viewer.pan(dx, dy); else viewer.orbit(dx, dy);
-    moving();
+    moving(true);
     requestFrame();
   });
   canvas.addEventListener('pointerup', (e) => {
     if (drag && Math.hypot(e.clientX - drag.x0, e.clientY - drag.y0) < 3) pickAt(e.clientX, e.clientY);
     drag = null;
+    stopped();
   });
+  canvas.addEventListener('pointercancel', () => { drag = null; stopped(); });
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
   canvas.addEventListener('wheel', (e) => {
     e.preventDefault();
     viewer?.zoom(Math.exp(-e.deltaY * 0.001));
-    moving();
+    moving(false);
     requestFrame();
   }, { passive: false });
   const views = { 1: 'iso', 2: 'top', 3: 'front', 4: 'side' };
