@@ -42,15 +42,22 @@ if (what === 'topology') {
     dev = b.single_deviation();
   }
   const single = { iterations: b.single_iterations(), ms: performance.now() - t0, max_deviation_over_span: dev / span, reached: dev < target };
-  t0 = performance.now();
-  b.multigrid_start();
-  let mdev = b.multigrid_deviation();
-  while (mdev >= target && b.multigrid_counts()[0] < 200) {
-    b.multigrid_cycle();
+  // Multigrid to equilibrium, 3 times: the first run also compiles the multigrid code
+  // (the engine tiers up on first use), so the median is reported and the first as `cold_ms`.
+  const mgRuns = [];
+  let mdev;
+  for (let k = 0; k < 3; k++) {
+    t0 = performance.now();
+    b.multigrid_start();
     mdev = b.multigrid_deviation();
+    while (mdev >= target && b.multigrid_counts()[0] < 200) {
+      b.multigrid_cycle();
+      mdev = b.multigrid_deviation();
+    }
+    mgRuns.push(performance.now() - t0);
   }
   const [cycles, fineIterations] = b.multigrid_counts();
-  const multigrid = { cycles, fine_iterations: fineIterations, ms: performance.now() - t0, max_deviation_over_span: mdev / span, reached: mdev < target };
+  const multigrid = { cycles, fine_iterations: fineIterations, ms: median([...mgRuns]), cold_ms: mgRuns[0], max_deviation_over_span: mdev / span, reached: mdev < target };
   const wasm = {
     bars: b.bars(), ns_per_bar_iteration: msPerIter * 1e6 / b.bars(), ns_per_bar_iteration_best: bestPerIter * 1e6 / b.bars(), ms_per_iteration: msPerIter,
     single_level: single, multigrid, engine: `node ${process.version}`,

@@ -227,15 +227,24 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     lv.relaxation.set_max_iterations(usize::MAX);
     let dev_c2f = until(&mut lv.relaxation);
     let ms_c2f = t0.elapsed().as_secs_f64() * 1e3;
-    let t0 = Instant::now();
+    // Multigrid to equilibrium, 3 times (the median; the wasm side does the same).
     let mg_settings = crate::relax::MultigridSettings::default();
-    let mut mg = crate::relax::Multigrid::new(&nets, &records, &coarse_settings(), &unbounded, &mg_settings).expect("the benchmark nets are valid");
-    let mut dev_mg = max_deviation(mg.finest().positions(), &reference);
-    while dev_mg >= 1e-5 * span && mg.cycles() < 200 {
-        mg.cycle().expect("no divergence");
+    let mut mg_runs = Vec::new();
+    let (mut mg, mut dev_mg);
+    loop {
+        let t0 = Instant::now();
+        mg = crate::relax::Multigrid::new(&nets, &records, &coarse_settings(), &unbounded, &mg_settings).expect("the benchmark nets are valid");
         dev_mg = max_deviation(mg.finest().positions(), &reference);
+        while dev_mg >= 1e-5 * span && mg.cycles() < 200 {
+            mg.cycle().expect("no divergence");
+            dev_mg = max_deviation(mg.finest().positions(), &reference);
+        }
+        mg_runs.push(t0.elapsed().as_secs_f64() * 1e3);
+        if mg_runs.len() == 3 {
+            break;
+        }
     }
-    let ms_mg = t0.elapsed().as_secs_f64() * 1e3;
+    let ms_mg = median(mg_runs);
     serde_json::json!({
         "multigrid": {"cycles": mg.cycles(), "fine_iterations": mg.finest().iterations(), "ms": ms_mg, "settings": mg_settings,
                       "max_deviation_over_span": dev_mg / span, "reached": dev_mg < 1e-5 * span},
