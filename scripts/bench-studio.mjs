@@ -38,9 +38,9 @@ try {
       await page.mouse.move(box.x + box.width / 2 + 10 * (i + 1), box.y + box.height / 2);
       await page.waitForFunction((f) => window.studio.frames > f, f0 + i);
     }
-    await page.mouse.up();
     const orbitMs = (Date.now() - t2) / 20;
-    const thinned = await page.evaluate(() => window.studio.lastFrame);
+    const thinned = await page.evaluate(() => window.studio.lastFrame); // before the release redraws in full
+    await page.mouse.up();
     // The same orbit drawing every bar (level of detail off), 5 frames.
     await page.evaluate(() => { window.studio.lod.mode = 'off'; });
     await page.waitForTimeout(300);
