@@ -436,6 +436,15 @@ impl Viewer {
     pub fn set_model_rgba(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], colors: &[u32]) -> Result<(), JsError> {
         self.0.set_model(positions, bars, triangles, colors).map_err(|e| JsError::new(&e))
     }
+    /// Shows another model (explicit RGBA8 bar colours) in the left half of the view, with
+    /// the same camera: the side-by-side comparison.
+    pub fn set_compare_rgba(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], colors: &[u32]) -> Result<(), JsError> {
+        self.0.set_compare(positions, bars, triangles, colors).map_err(|e| JsError::new(&e))
+    }
+    /// One model filling the view again.
+    pub fn clear_compare(&mut self) {
+        self.0.clear_compare()
+    }
     /// The bar under physical pixel (x, y), or -1.
     pub fn pick(&self, x: f32, y: f32) -> i32 {
         self.0.pick(x, y).map_or(-1, |b| b as i32)

@@ -261,32 +261,30 @@ async function showStage(name) {
   } catch (err) { fail(err.message); }
 }
 
-function applyColours() {
-  if (!current) return;
-  if (stageView) { $('stage').value = 'frame'; stageView = null; studio.stage = 'frame'; }
-  let mode = colourBy();
-  let values = valuesFor(mode);
-  if (!values) {
-    $('share-status').textContent = mode === 'displacement' ? 'no previous variant with the same nodes to compare with' : `${mode} is not available for this model`;
-    $('colour-by').value = mode = 'length';
-    values = current.lengths;
-  }
-  const c = bar_colours(mode === 'type' ? 'type' : mode === 'bin' ? 'bin' : 'values', values, current.kinds);
-  const n = c.length - 2;
-  const f32 = new Float32Array(new Uint32Array([c[n], c[n + 1]]).buffer);
-  // Layer visibility per bar type: pass only the shown bars.
+/** The per-bar values of `mode` for another model on screen (null when it has none). */
+function valuesOf(model, mode) {
+  if (mode === 'force') return model.forces || null;
+  if (mode === 'angle') return model.angleDev || null;
+  if (mode === 'valence') return model.valence || null;
+  if (mode === 'displacement') return null;
+  return model.lengths;
+}
+
+/** The bars and colours of `model` to draw: only the shown bar types, plus node glyphs
+ *  (zero-length bars draw as squares of the bar width). */
+function shownBars(model, c) {
+  const n = model.bars.length / 2;
   const show = [$('show-top').checked, $('show-diagonal').checked, $('show-bottom').checked];
-  let bars = current.bars, colours = c.subarray(0, n);
+  let bars = model.bars, colours = c;
   if (!show.every(Boolean)) {
     const keep = [];
-    for (let b = 0; b < n; b++) if (show[current.kinds[b]]) keep.push(b);
+    for (let b = 0; b < n; b++) if (show[model.kinds[b]]) keep.push(b);
     bars = new Uint32Array(2 * keep.length);
     colours = new Uint32Array(keep.length);
-    keep.forEach((b, k) => { bars[2 * k] = current.bars[2 * b]; bars[2 * k + 1] = current.bars[2 * b + 1]; colours[k] = c[b]; });
+    keep.forEach((b, k) => { bars[2 * k] = model.bars[2 * b]; bars[2 * k + 1] = model.bars[2 * b + 1]; colours[k] = c[b]; });
   }
-  // Nodes as glyphs: zero-length bars draw as squares of the bar width.
   if ($('show-nodes').checked) {
-    const nodes = current.positions.length / 3;
+    const nodes = model.positions.length / 3;
     const withNodes = new Uint32Array(bars.length + 2 * nodes);
     withNodes.set(bars);
     const nodeColours = new Uint32Array(colours.length + nodes);
@@ -299,8 +297,52 @@ function applyColours() {
     bars = withNodes;
     colours = nodeColours;
   }
+  return [bars, colours];
+}
+
+function applyColours() {
+  if (!current) return;
+  if (stageView) { $('stage').value = 'frame'; stageView = null; studio.stage = 'frame'; }
+  let mode = colourBy();
+  let values = valuesFor(mode);
+  if (!values) {
+    $('share-status').textContent = mode === 'displacement' ? 'no previous variant with the same nodes to compare with' : `${mode} is not available for this model`;
+    $('colour-by').value = mode = 'length';
+    values = current.lengths;
+  }
+  const kind = mode === 'type' ? 'type' : mode === 'bin' ? 'bin' : 'values';
+  // Side by side: the previous variant on the left, coloured over the same range (both
+  // value arrays go through one colour map).
+  const other = $('compare').checked && previous && !previous.imported ? previous : null;
+  const otherValues = other && valuesOf(other, mode);
+  const n = current.bars.length / 2;
+  let c, otherColours = null;
+  if (otherValues) {
+    const all = new Float32Array(n + otherValues.length);
+    all.set(values);
+    all.set(otherValues, n);
+    const kinds = new Uint8Array(all.length);
+    kinds.set(current.kinds);
+    kinds.set(other.kinds, n);
+    c = bar_colours(kind, all, kinds);
+    otherColours = c.subarray(n, c.length - 2);
+  } else {
+    c = bar_colours(kind, values, current.kinds);
+    if (other) otherColours = bar_colours('values', other.lengths, other.kinds).subarray(0, other.bars.length / 2);
+  }
+  const f32 = new Float32Array(new Uint32Array([c[c.length - 2], c[c.length - 1]]).buffer);
+  const [bars, colours] = shownBars(current, c.subarray(0, n));
   current.shownBars = bars === current.bars ? null : bars;
   viewer.set_model_rgba(current.positions, bars, current.triangles, colours);
+  if (other) {
+    const [ob, oc] = shownBars(other, otherColours);
+    viewer.set_compare_rgba(other.positions, ob, other.triangles, oc);
+  } else {
+    viewer.clear_compare();
+  }
+  studio.compare = Boolean(other);
+  $('compare-labels').hidden = !other;
+  if ($('compare').checked && !other) $('share-status').textContent = 'no previous variant to show beside this one yet';
   const [title, units, scale, digits] = LEGEND[mode];
   studio.legend = { mode, min: f32[0], max: f32[1] };
   $('legend').dataset.mode = mode;
@@ -570,6 +612,7 @@ function bindControls() {
     else if (views[e.key]) viewer.standard_view(views[e.key]);
     else if (e.key === 'r') { $('run').click(); return; }
     else if (e.key === 'c') { const s = $('colour-by'); s.selectedIndex = (s.selectedIndex + 1) % s.options.length; applyColours(); return; }
+    else if (e.key === 'v') { $('compare').checked = !$('compare').checked; applyColours(); return; }
     else return;
     requestFrame();
   });
@@ -585,6 +628,7 @@ function bindControls() {
   $('section').addEventListener('change', section);
   $('section-at').addEventListener('input', section);
   $('colour-by').addEventListener('change', applyColours);
+  $('compare').addEventListener('change', applyColours);
   $('scenario').addEventListener('change', async () => {
     const msg = await ask({ type: 'defaults', which: $('scenario').value });
     scenarioText = null;

@@ -33,6 +33,31 @@ struct Gpu {
     count: u32,
 }
 
+/// One model's GPU buffers.
+#[derive(Default)]
+struct GpuModel {
+    bars: Option<Gpu>,
+    /// A thinned copy of `bars` for big frames (see [`prep::decimated_instances`]).
+    coarse_bars: Option<Gpu>,
+    cladding: Option<(Gpu, Gpu)>,
+}
+
+/// Checks a model's arrays before upload, naming what is wrong.
+fn check_model(positions: &[f32], bars: &[u32], triangles: &[u32]) -> Result<(), String> {
+    if positions.len() % 3 != 0 {
+        return Err(format!("positions has {} floats, not a multiple of 3", positions.len()));
+    }
+    if bars.len() % 2 != 0 || triangles.len() % 3 != 0 {
+        return Err("bars must hold pairs and triangles triples of node indices".into());
+    }
+    if let Some(i) = positions.iter().position(|x| !x.is_finite()) {
+        return Err(format!("node {} has a non-finite coordinate", i / 3));
+    }
+    let n = positions.len() / 3;
+    prep::check_indices("bars", bars, n)?;
+    prep::check_indices("triangles", triangles, n)
+}
+
 /// Everything the page draws.
 pub struct Renderer {
     surface: wgpu::Surface<'static>,
@@ -44,10 +69,10 @@ pub struct Renderer {
     bind_group: wgpu::BindGroup,
     mesh_pipeline: wgpu::RenderPipeline,
     bar_pipeline: wgpu::RenderPipeline,
-    cladding: Option<(Gpu, Gpu)>,
-    bars: Option<Gpu>,
-    /// A thinned copy of `bars` for big frames (see [`prep::decimated_instances`]).
-    coarse_bars: Option<Gpu>,
+    /// The model on screen.
+    model: GpuModel,
+    /// Another model drawn beside it, in the left half (the comparison view).
+    other: Option<GpuModel>,
     bounds: Option<(glam::Vec3, glam::Vec3)>,
     /// CPU copies for picking.
     pick_positions: Vec<f32>,
@@ -250,9 +275,8 @@ impl Renderer {
             bind_group,
             mesh_pipeline,
             bar_pipeline,
-            cladding: None,
-            bars: None,
-            coarse_bars: None,
+            model: GpuModel::default(),
+            other: None,
             interactive: false,
             bounds: None,
             section: None,
@@ -312,27 +336,40 @@ impl Renderer {
     /// Replaces the model: `positions` 3n floats, `bars` 2m indices, `triangles` 3k indices,
     /// `bar_colors` one RGBA8 (0xRRGGBBAA) per bar (missing ones are dark grey).
     pub fn set_model(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> Result<(), String> {
-        if positions.len() % 3 != 0 {
-            return Err(format!("positions has {} floats, not a multiple of 3", positions.len()));
-        }
-        if bars.len() % 2 != 0 || triangles.len() % 3 != 0 {
-            return Err("bars must hold pairs and triangles triples of node indices".into());
-        }
-        if let Some(i) = positions.iter().position(|x| !x.is_finite()) {
-            return Err(format!("node {} has a non-finite coordinate", i / 3));
-        }
-        let n = positions.len() / 3;
-        prep::check_indices("bars", bars, n)?;
-        prep::check_indices("triangles", triangles, n)?;
+        check_model(positions, bars, triangles)?;
         self.bounds = prep::bounds(positions);
         self.pick_positions = positions.to_vec();
         self.pick_bars = bars.to_vec();
+        self.model = self.upload(positions, bars, triangles, bar_colors);
+        Ok(())
+    }
+
+    /// Shows `positions`, `bars`, `triangles` (as for [`Renderer::set_model`]) beside the
+    /// model, in the left half of the view with the same camera: the side-by-side
+    /// comparison with a previous variant. Picking stays on the model (right half).
+    pub fn set_compare(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> Result<(), String> {
+        check_model(positions, bars, triangles)?;
+        self.other = Some(self.upload(positions, bars, triangles, bar_colors));
+        Ok(())
+    }
+
+    /// Back to one model filling the view.
+    pub fn clear_compare(&mut self) {
+        self.other = None;
+    }
+
+    /// The width of one model's viewport: half the view when comparing.
+    fn model_width(&self) -> u32 {
+        if self.other.is_some() { (self.config.width / 2).max(1) } else { self.config.width }
+    }
+
+    fn upload(&self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> GpuModel {
         let instances = prep::bar_instances(positions, bars, bar_colors);
-        self.coarse_bars = prep::decimated_instances(&instances, prep::INTERACTIVE_BARS).map(|(coarse, count)| Gpu {
+        let coarse_bars = prep::decimated_instances(&instances, prep::INTERACTIVE_BARS).map(|(coarse, count)| Gpu {
             buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("bars while moving"), contents: &coarse, usage: wgpu::BufferUsages::VERTEX }),
             count,
         });
-        self.bars = (!bars.is_empty()).then(|| Gpu {
+        let bars = (!bars.is_empty()).then(|| Gpu {
             buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("bars"),
                 contents: &instances,
@@ -340,7 +377,7 @@ impl Renderer {
             }),
             count: (bars.len() / 2) as u32,
         });
-        self.cladding = (!triangles.is_empty()).then(|| {
+        let cladding = (!triangles.is_empty()).then(|| {
             let vertices = prep::cladding_vertices(positions, triangles);
             (
                 Gpu {
@@ -349,7 +386,7 @@ impl Renderer {
                         contents: bytemuck::cast_slice(&vertices),
                         usage: wgpu::BufferUsages::VERTEX,
                     }),
-                    count: n as u32,
+                    count: (positions.len() / 3) as u32,
                 },
                 Gpu {
                     buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -361,7 +398,7 @@ impl Renderer {
                 },
             )
         });
-        Ok(())
+        GpuModel { bars, coarse_bars, cladding }
     }
 
     /// Sets a section plane across the model's bounds: `axis` "x", "y" or "z" (anything else
@@ -384,19 +421,40 @@ impl Renderer {
 
     /// The bar under physical pixel (x, y), if any within 6 pixels.
     pub fn pick(&self, x: f32, y: f32) -> Option<usize> {
-        let (w, h) = (self.config.width as f32, self.config.height as f32);
+        let (w, h) = (self.model_width() as f32, self.config.height as f32);
+        // When comparing, the model is the right half.
+        let x = x - (self.config.width as f32 - w);
+        if x < 0.0 {
+            return None;
+        }
         crate::view::pick_bar(self.camera.view_proj(w / h.max(1.0)), w, h, &self.pick_positions, &self.pick_bars, x, y, 6.0)
     }
 
     /// How many bars a frame draws while the view moves (all of them for small models).
     pub fn interactive_bar_count(&self) -> u32 {
-        self.coarse_bars.as_ref().or(self.bars.as_ref()).map_or(0, |b| b.count)
+        self.model.coarse_bars.as_ref().or(self.model.bars.as_ref()).map_or(0, |b| b.count)
     }
 
     /// Frames the whole model.
     pub fn fit(&mut self) {
         if let Some((lo, hi)) = self.bounds {
             self.camera.fit(lo, hi);
+        }
+    }
+
+    /// Opaque bars first, then the translucent cladding over them.
+    fn draw_model(&self, pass: &mut wgpu::RenderPass<'_>, m: &GpuModel) {
+        let bars = if self.interactive { m.coarse_bars.as_ref().or(m.bars.as_ref()) } else { m.bars.as_ref() };
+        if let (true, Some(bars)) = (self.show_bars, bars) {
+            pass.set_pipeline(&self.bar_pipeline);
+            pass.set_vertex_buffer(0, bars.buffer.slice(..));
+            pass.draw(0..6, 0..bars.count);
+        }
+        if let (true, Some((vb, ib))) = (self.show_cladding, &m.cladding) {
+            pass.set_pipeline(&self.mesh_pipeline);
+            pass.set_vertex_buffer(0, vb.buffer.slice(..));
+            pass.set_index_buffer(ib.buffer.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..ib.count, 0, 0..1);
         }
     }
 
@@ -411,11 +469,12 @@ impl Renderer {
             }
             wgpu::CurrentSurfaceTexture::Validation => return Err("the surface texture failed validation".into()),
         };
-        let aspect = self.config.width as f32 / self.config.height as f32;
+        let width = self.model_width();
+        let aspect = width as f32 / self.config.height as f32;
         let light = glam::Vec3::new(0.3, -0.5, 0.8).normalize();
         let globals = Globals {
             view_proj: self.camera.view_proj(aspect).to_cols_array_2d(),
-            viewport: [self.config.width as f32, self.config.height as f32, self.bar_width, 0.0],
+            viewport: [width as f32, self.config.height as f32, self.bar_width, 0.0],
             light_dir: [light.x, light.y, light.z, 0.0],
             cladding: [0.72, 0.80, 0.88, self.cladding_alpha],
             section: self.section.unwrap_or([0.0; 4]),
@@ -445,19 +504,13 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.bind_group, &[]);
-            // Opaque bars first, then the translucent cladding over them.
-            let bars = if self.interactive { self.coarse_bars.as_ref().or(self.bars.as_ref()) } else { self.bars.as_ref() };
-            if let (true, Some(bars)) = (self.show_bars, bars) {
-                pass.set_pipeline(&self.bar_pipeline);
-                pass.set_vertex_buffer(0, bars.buffer.slice(..));
-                pass.draw(0..6, 0..bars.count);
+            let (w, h) = (width as f32, self.config.height as f32);
+            if let Some(other) = &self.other {
+                pass.set_viewport(0.0, 0.0, w, h, 0.0, 1.0);
+                self.draw_model(&mut pass, other);
+                pass.set_viewport(self.config.width as f32 - w, 0.0, w, h, 0.0, 1.0);
             }
-            if let (true, Some((vb, ib))) = (self.show_cladding, &self.cladding) {
-                pass.set_pipeline(&self.mesh_pipeline);
-                pass.set_vertex_buffer(0, vb.buffer.slice(..));
-                pass.set_index_buffer(ib.buffer.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..ib.count, 0, 0..1);
-            }
+            self.draw_model(&mut pass, &self.model);
         }
         self.queue.submit([encoder.finish()]);
         self.queue.present(frame);

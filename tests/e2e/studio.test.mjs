@@ -113,6 +113,20 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
     await page.waitForFunction((m) => window.studio.legend?.mode === m, mode);
   }
   assert.ok((await page.evaluate(() => window.studio.legend)).max > 0, 'forces are known');
+  // Side by side: the previous variant on the left, the same camera and colour range.
+  const single = await page.locator('#canvas').screenshot();
+  const forceRange = await page.evaluate(() => window.studio.legend);
+  await page.check('#compare');
+  await page.waitForFunction(() => window.studio.compare === true);
+  await page.waitForTimeout(300);
+  const sideBySide = await page.locator('#canvas').screenshot();
+  assert.notDeepEqual(sideBySide, single, 'the comparison view changed nothing');
+  assert.ok(await page.isVisible('#compare-labels'));
+  const both = await page.evaluate(() => window.studio.legend);
+  assert.ok(both.min <= forceRange.min && both.max >= forceRange.max, 'the shared range covers the current variant');
+  writeFileSync(join(artifacts, 'studio-compare.png'), await page.screenshot());
+  await page.uncheck('#compare');
+  await page.waitForFunction(() => window.studio.compare === false);
   // Hiding the diagonals changes the picture.
   const withDiagonals = await page.locator('#canvas').screenshot();
   await page.uncheck('#show-diagonal');
