@@ -116,6 +116,7 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   // Side by side: the previous variant on the left, the same camera and colour range.
   const single = await page.locator('#canvas').screenshot();
   const forceRange = await page.evaluate(() => window.studio.legend);
+  assert.ok(!(await page.isVisible('#compare-labels')), 'comparison labels without a comparison');
   await page.check('#compare');
   await page.waitForFunction(() => window.studio.compare === true);
   await page.waitForTimeout(300);
@@ -127,6 +128,7 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   writeFileSync(join(artifacts, 'studio-compare.png'), await page.screenshot());
   await page.uncheck('#compare');
   await page.waitForFunction(() => window.studio.compare === false);
+  assert.ok(!(await page.isVisible('#compare-labels')));
   // Hiding the diagonals changes the picture.
   const withDiagonals = await page.locator('#canvas').screenshot();
   await page.uncheck('#show-diagonal');
