@@ -211,11 +211,25 @@ impl Relaxation {
             }
         }
         let nodal = if net.loads.is_empty() { vec![DVec3::ZERO; n] } else { net.loads.clone() };
-        let mut bar_order: Vec<u32> = (0..net.bars.len() as u32).collect();
-        bar_order.sort_by_key(|&e| {
-            let [a, b] = net.bars[e as usize];
-            (a.min(b), a.max(b))
-        });
+        // Bars by (lower end, upper end, index): a counting sort by the lower end, then the
+        // few bars of each lower end by their upper end.
+        let mut start = vec![0u32; n + 1];
+        for &[a, b] in &net.bars {
+            start[a.min(b) as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut bar_order = vec![0u32; net.bars.len()];
+        let mut fill = start.clone();
+        for (e, &[a, b]) in net.bars.iter().enumerate() {
+            let lo = a.min(b) as usize;
+            bar_order[fill[lo] as usize] = e as u32;
+            fill[lo] += 1;
+        }
+        for w in start.windows(2) {
+            bar_order[w[0] as usize..w[1] as usize].sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
+        }
         let e = |e: &u32| *e as usize;
         let kq: Vec<f64> = bar_order.iter().map(e).map(|e| net.stiffness[e] + net.force_density[e]).collect();
         let c: Vec<f64> = bar_order.iter().map(e).map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]).collect();
