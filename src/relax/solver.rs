@@ -124,9 +124,8 @@ pub struct Relaxation {
     /// Positions and the residual in the network's order, refreshed after each call.
     out: Vec<DVec3>,
     r_out: Vec<DVec3>,
-    /// Internal node k is network node `order[k]`; network node i is internal `rank[i]`.
+    /// Internal node k is network node `order[k]`.
     order: Vec<u32>,
-    rank: Vec<u32>,
     v: Vec<DVec3>,
     /// The other half of the double buffers: a step reads x(t), v(t - 1/2) and writes
     /// x(t + 1), v(t + 1/2) here, then the two swap, so after a step these hold the
@@ -141,7 +140,6 @@ pub struct Relaxation {
     /// (1 / m, m) per node, side by side so the node pass loads both at once and needs
     /// no division for the kinetic energy.
     inv_mass: Vec<[f64; 2]>,
-    free: Vec<DVec3>,
     /// Bars in the internal order (by their lower end's internal index, for locality);
     /// internal bar e is the network's bar `bar_order[e]`.
     bar_a: Vec<u32>,
@@ -196,20 +194,7 @@ impl Relaxation {
         // them in the network's order.
         let order = net.locality_order();
         let net = &net.renumbered(&order);
-        let mut rank = vec![0u32; order.len()];
-        for (k, &o) in order.iter().enumerate() {
-            rank[o as usize] = k as u32;
-        }
         let n = net.nodes.len();
-        let mut free = vec![DVec3::ONE; n];
-        for s in &net.supports {
-            let f = &mut free[s.node as usize];
-            for (axis, &fixed) in s.axes.iter().enumerate() {
-                if fixed {
-                    f[axis] = 0.0;
-                }
-            }
-        }
         let nodal = if net.loads.is_empty() { vec![DVec3::ZERO; n] } else { net.loads.clone() };
         // Bars by (lower end, upper end, index): a counting sort by the lower end, then the
         // few bars of each lower end by their upper end.
@@ -240,14 +225,12 @@ impl Relaxation {
             out: Vec::new(),
             r_out: Vec::new(),
             order,
-            rank,
             v: vec![DVec3::ZERO; n],
             x_back: net.nodes.clone(),
             v_back: vec![DVec3::ZERO; n],
             special: Special::collect(net),
             r: vec![DVec3::ZERO; n],
             inv_mass: vec![[0.0; 2]; n],
-            free,
             bar_a: bar_order.iter().map(|&e| net.bars[e as usize][0]).collect(),
             bar_b: bar_order.iter().map(|&e| net.bars[e as usize][1]).collect(),
             star: Star::new(n, &bar_order.iter().map(|&e| net.bars[e as usize]).collect::<Vec<_>>(), &kq),
@@ -374,8 +357,10 @@ impl Relaxation {
 
     /// Zeroes the supported axes of a per-node vector (corrections must not move supports).
     pub fn mask_supported(&self, v: &mut [DVec3]) {
-        for (x, &k) in v.iter_mut().zip(&self.rank) {
-            *x *= self.free[k as usize];
+        for s in &self.special {
+            if let Some(x) = v.get_mut(self.order[s.node as usize] as usize) {
+                *x *= s.free;
+            }
         }
     }
 
