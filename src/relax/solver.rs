@@ -165,7 +165,6 @@ pub struct Relaxation {
     network_area: Option<super::network::AreaLoads>,
     /// Normal pressure per area-load face over 6: the uniform pressure plus its patches.
     face_pressure: Vec<f64>,
-    anchors: Vec<(u32, DVec3, f64)>,
     sliding: Vec<(u32, u32)>,
     geometry: Vec<Constraint>,
     load_norm: f64,
@@ -252,7 +251,6 @@ impl Relaxation {
                 }
                 p
             }),
-            anchors: net.anchors.iter().map(|a| (a.node, DVec3::from(a.target), a.stiffness)).collect(),
             sliding: net.sliding.clone(),
             geometry: net.constraint_geometry.clone(),
             load_norm: 0.0,
@@ -461,8 +459,8 @@ impl Relaxation {
             s[a as usize] += stiff;
             s[b as usize] += stiff;
         }
-        for &(i, _, kappa) in &self.anchors {
-            s[i as usize] += kappa;
+        for sp in &self.special {
+            s[sp.node as usize] += sp.kappa;
         }
         let lambda = self.settings.mass_factor;
         for (m, &stiff) in self.inv_mass.iter_mut().zip(&s) {
