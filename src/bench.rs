@@ -5,7 +5,8 @@ use web_time::Instant;
 
 /// The topology benchmark's outline: a 1,000 m x 500 m plan, about 250,000 bars at
 /// coarse edge 25 m and 3 PTQ levels.
-pub const TOPOLOGY_OUTLINE: &str = r#"{"points": [[0, 0], [1000, 0], [1000, 500], [0, 500]], "bulges": [0, 0.2, 0, 0.2]}"#;
+pub const TOPOLOGY_OUTLINE: &str =
+    r#"{"points": [[0, 0], [1000, 0], [1000, 500], [0, 500]], "bulges": [0, 0.2, 0, 0.2]}"#;
 /// PTQ levels of the topology benchmark.
 pub const TOPOLOGY_LEVELS: u32 = 3;
 /// Coarse edge of the topology benchmark (m).
@@ -22,10 +23,16 @@ pub fn topology(runs: usize) -> serde_json::Value {
     let mut counts = (0, 0);
     for _ in 0..runs.max(1) {
         let t0 = Instant::now();
-        let s = crate::topology::plan_from_json(TOPOLOGY_OUTLINE, TOPOLOGY_LEVELS, TOPOLOGY_COARSE_EDGE, false)
-            .expect("the benchmark outline is valid");
+        let s = crate::topology::plan_from_json(
+            TOPOLOGY_OUTLINE,
+            TOPOLOGY_LEVELS,
+            TOPOLOGY_COARSE_EDGE,
+            false,
+        )
+        .expect("the benchmark outline is valid");
         let t1 = Instant::now();
-        let m = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+        let m =
+            crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
         let t2 = Instant::now();
         build.push((t1 - t0).as_secs_f64() * 1e3);
         metrics.push((t2 - t1).as_secs_f64() * 1e3);
@@ -44,13 +51,17 @@ pub fn topology(runs: usize) -> serde_json::Value {
 /// 289 x 289 net: 83,521 nodes and 249,408 bars. Boundary fixed; at every level stiffness
 /// k = 1 N/m with zero rest length (force density 1) and a load of 1 N/m^2 as nodal loads
 /// (the cell area at that level) pointing down, so every level models the same membrane.
-pub fn square_levels(coarse_cells: usize, levels: u32) -> (Vec<crate::relax::Network>, Vec<crate::topology::ptq::LevelRecord>) {
+pub fn square_levels(
+    coarse_cells: usize,
+    levels: u32,
+) -> (Vec<crate::relax::Network>, Vec<crate::topology::ptq::LevelRecord>) {
     use glam::DVec3;
     let spacing = (1u64 << levels) as f64;
     let n = coarse_cells + 1;
     let id = |i: usize, j: usize| (i * n + j) as u32;
-    let positions: Vec<DVec3> =
-        (0..n).flat_map(|i| (0..n).map(move |j| DVec3::new(i as f64 * spacing, j as f64 * spacing, 0.0))).collect();
+    let positions: Vec<DVec3> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| DVec3::new(i as f64 * spacing, j as f64 * spacing, 0.0)))
+        .collect();
     let mut tris = Vec::new();
     for i in 0..coarse_cells {
         for j in 0..coarse_cells {
@@ -59,13 +70,18 @@ pub fn square_levels(coarse_cells: usize, levels: u32) -> (Vec<crate::relax::Net
         }
     }
     let side = coarse_cells as f64 * spacing;
-    let boundary = crate::topology::outline::Outline::rectangle(side, side).validate().expect("a square is a valid outline");
-    let mut surface = crate::topology::Surface::new(positions, &tris).expect("a triangulated grid is a valid mesh");
+    let boundary = crate::topology::outline::Outline::rectangle(side, side)
+        .validate()
+        .expect("a square is a valid outline");
+    let mut surface = crate::topology::Surface::new(positions, &tris)
+        .expect("a triangulated grid is a valid mesh");
     let mut params = vec![None; surface.positions.len()];
     let mut surfaces = vec![surface.clone()];
     let mut records = Vec::new();
     for _ in 0..levels {
-        let (fine, fine_params, rec) = crate::topology::ptq::subdivide(&surface, &params, &boundary).expect("PTQ of a valid mesh");
+        let (fine, fine_params, rec) =
+            crate::topology::ptq::subdivide(&surface, &params, &boundary)
+                .expect("PTQ of a valid mesh");
         surfaces.push(fine.clone());
         records.push(rec);
         surface = fine;
@@ -81,7 +97,13 @@ pub fn square_levels(coarse_cells: usize, levels: u32) -> (Vec<crate::relax::Net
             net.loads = s
                 .mesh
                 .vertices()
-                .map(|v| if s.mesh.is_boundary_vertex(v) { DVec3::ZERO } else { DVec3::new(0.0, 0.0, -h * h) })
+                .map(|v| {
+                    if s.mesh.is_boundary_vertex(v) {
+                        DVec3::ZERO
+                    } else {
+                        DVec3::new(0.0, 0.0, -h * h)
+                    }
+                })
                 .collect();
             for v in s.mesh.vertices() {
                 if s.mesh.is_boundary_vertex(v) {
@@ -136,7 +158,8 @@ pub fn force_density_solution(net: &crate::relax::Network) -> Vec<glam::DVec3> {
             }
         };
         let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
-        let mut x: Vec<f64> = (0..n).map(|i| if fixed[i] { 0.0 } else { net.nodes[i][axis] }).collect();
+        let mut x: Vec<f64> =
+            (0..n).map(|i| if fixed[i] { 0.0 } else { net.nodes[i][axis] }).collect();
         let mut ax = vec![0.0; n];
         apply(&x, &mut ax);
         let mut r: Vec<f64> = (0..n).map(|i| b[i] - ax[i]).collect();
@@ -176,7 +199,12 @@ pub fn max_deviation(x: &[glam::DVec3], reference: &[glam::DVec3]) -> f64 {
 
 /// Settings of the benchmark's coarse levels: relaxed to 1e-8 of the load norm.
 pub fn coarse_settings() -> crate::relax::Settings {
-    crate::relax::Settings { max_iterations: 20_000, tolerance: 0.0, relative_tolerance: 1e-8, ..Default::default() }
+    crate::relax::Settings {
+        max_iterations: 20_000,
+        tolerance: 0.0,
+        relative_tolerance: 1e-8,
+        ..Default::default()
+    }
 }
 
 /// Native relaxation benchmark on the 289 x 289 net (9 coarse cells, 5 levels):
@@ -191,8 +219,14 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     let fine = nets.last().expect("at least one level");
     let reference = force_density_solution(fine);
     let span = fine.nodes.iter().map(|p| p.x).fold(0.0, f64::max);
-    let unbounded = crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
-    let mut r = crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
+    let unbounded = crate::relax::Settings {
+        max_iterations: usize::MAX,
+        tolerance: 0.0,
+        relative_tolerance: 0.0,
+        ..Default::default()
+    };
+    let mut r =
+        crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
     r.step(50).expect("no divergence"); // warm-up, as for the JIT in wasm
     let chunk = (iters / 9).max(1);
     let runs: Vec<f64> = (0..9)
@@ -215,15 +249,18 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
         dev
     };
     let t0 = Instant::now();
-    let mut single = crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
+    let mut single =
+        crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
     let dev_single = until(&mut single);
     let ms_single = t0.elapsed().as_secs_f64() * 1e3;
 
     let t0 = Instant::now();
     let fine_start = crate::relax::Settings { max_iterations: 0, ..unbounded.clone() };
-    let mut lv = crate::relax::relax_levels(&nets, &records, &coarse_settings(), &fine_start).expect("the benchmark nets are valid");
+    let mut lv = crate::relax::relax_levels(&nets, &records, &coarse_settings(), &fine_start)
+        .expect("the benchmark nets are valid");
     let coarse_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let coarse_iterations: Vec<usize> = lv.per_level[..lv.per_level.len() - 1].iter().map(|p| p.iteration).collect();
+    let coarse_iterations: Vec<usize> =
+        lv.per_level[..lv.per_level.len() - 1].iter().map(|p| p.iteration).collect();
     lv.relaxation.set_max_iterations(usize::MAX);
     let dev_c2f = until(&mut lv.relaxation);
     let ms_c2f = t0.elapsed().as_secs_f64() * 1e3;
@@ -233,7 +270,14 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     let (mut mg, mut dev_mg);
     loop {
         let t0 = Instant::now();
-        mg = crate::relax::Multigrid::new(&nets, &records, &coarse_settings(), &unbounded, &mg_settings).expect("the benchmark nets are valid");
+        mg = crate::relax::Multigrid::new(
+            &nets,
+            &records,
+            &coarse_settings(),
+            &unbounded,
+            &mg_settings,
+        )
+        .expect("the benchmark nets are valid");
         dev_mg = max_deviation(mg.finest().positions(), &reference);
         while dev_mg >= 1e-5 * span && mg.cycles() < 200 {
             mg.cycle().expect("no divergence");
@@ -262,22 +306,37 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
 /// the reference-form projection does real work, and `sweeps` ODT sweeps with the boundary
 /// sliding on its curve; milliseconds per sweep and the edge-length CV before and after.
 pub fn smooth(sweeps: usize) -> serde_json::Value {
-    let mut s = crate::topology::plan_from_json(TOPOLOGY_OUTLINE, TOPOLOGY_LEVELS, TOPOLOGY_COARSE_EDGE, false)
-        .expect("the benchmark outline is valid");
+    let mut s = crate::topology::plan_from_json(
+        TOPOLOGY_OUTLINE,
+        TOPOLOGY_LEVELS,
+        TOPOLOGY_COARSE_EDGE,
+        false,
+    )
+    .expect("the benchmark outline is valid");
     for p in &mut s.positions {
         let (u, v) = (p.x / 1000.0 - 0.5, p.y / 500.0 - 0.5);
         p.z = 40.0 * (1.0 - 4.0 * u * u) * (1.0 - 4.0 * v * v);
     }
-    let before = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+    let before =
+        crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
     let t0 = Instant::now();
     let constraints = crate::smooth::Constraints::boundary(&s.mesh, &s.positions, false, 30.0);
-    let settings = crate::smooth::SmoothSettings { tolerance: 0.0, max_iterations: sweeps, ..Default::default() };
-    let mut smoother = crate::smooth::Smoother::new(&s.mesh, &s.positions, constraints, &settings).expect("valid input");
+    let settings = crate::smooth::SmoothSettings {
+        tolerance: 0.0,
+        max_iterations: sweeps,
+        ..Default::default()
+    };
+    let mut smoother = crate::smooth::Smoother::new(&s.mesh, &s.positions, constraints, &settings)
+        .expect("valid input");
     let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t0 = Instant::now();
     let p = smoother.step(sweeps);
     let per_sweep = t0.elapsed().as_secs_f64() * 1e3 / sweeps.max(1) as f64;
-    let after = crate::metrics::metrics(&s.mesh, smoother.positions(), crate::metrics::DEFAULT_BIN_TOLERANCE);
+    let after = crate::metrics::metrics(
+        &s.mesh,
+        smoother.positions(),
+        crate::metrics::DEFAULT_BIN_TOLERANCE,
+    );
     serde_json::json!({
         "bars": before.bars, "vertices": before.vertices, "sweeps": sweeps,
         "setup_ms": setup_ms, "ms_per_sweep": per_sweep,

@@ -42,7 +42,11 @@ impl FlatModel {
 impl FlatModel {
     /// Flattens a model read from glTF (bars and cladding as they came).
     pub fn from_imported(m: &crate::export::Imported) -> Self {
-        let bar_lengths = m.bars.iter().map(|[a, b]| m.positions[*a as usize].distance(m.positions[*b as usize]) as f32).collect();
+        let bar_lengths = m
+            .bars
+            .iter()
+            .map(|[a, b]| m.positions[*a as usize].distance(m.positions[*b as usize]) as f32)
+            .collect();
         Self {
             positions: m.positions.iter().flat_map(|p| p.as_vec3().to_array()).collect(),
             bars: m.bars.iter().flatten().copied().collect(),
@@ -85,11 +89,15 @@ impl FlatFrame {
             bar_lengths: (0..frame.bars.len()).map(|b| frame.length(b) as f32).collect(),
             checksum: geometry_checksum(&frame.nodes, &triangles),
         };
-        let kinds = frame.kind.iter().map(|k| match k {
-            BarKind::TopChord => 0,
-            BarKind::Diagonal => 1,
-            BarKind::BottomChord => 2,
-        }).collect();
+        let kinds = frame
+            .kind
+            .iter()
+            .map(|k| match k {
+                BarKind::TopChord => 0,
+                BarKind::Diagonal => 1,
+                BarKind::BottomChord => 2,
+            })
+            .collect();
         let forces = frame.force.iter().map(|f| f.map_or(f32::NAN, |v| v as f32)).collect();
         let node_uids = frame.node_uid.iter().map(|u| u.0 as f64).collect();
         // Top chord e is cladding edge e (frame invariant).
@@ -98,13 +106,19 @@ impl FlatFrame {
             let [a, b, c] = mesh.face_vertices(f).map(|v| x[v.index()]);
             [(a, b, c), (b, c, a), (c, a, b)]
                 .iter()
-                .map(|(p, q, r)| (crate::geom::det::angle_between(*q - *p, *r - *p).to_degrees() - 60.0).abs())
+                .map(|(p, q, r)| {
+                    (crate::geom::det::angle_between(*q - *p, *r - *p).to_degrees() - 60.0).abs()
+                })
                 .fold(0.0, f64::max)
         };
         let mut angle_dev = vec![f32::NAN; frame.bars.len()];
         for e in mesh.edges() {
             let h = e.halfedge();
-            let d = [mesh.face(h), mesh.face(h.twin())].into_iter().flatten().map(corner_dev).fold(0.0, f64::max);
+            let d = [mesh.face(h), mesh.face(h.twin())]
+                .into_iter()
+                .flatten()
+                .map(corner_dev)
+                .fold(0.0, f64::max);
             angle_dev[e.index()] = d as f32;
         }
         let mut node_valence = vec![0u32; frame.nodes.len()];
@@ -112,7 +126,11 @@ impl FlatFrame {
             node_valence[a.index()] += 1;
             node_valence[b.index()] += 1;
         }
-        let valence = frame.bars.iter().map(|[a, b]| node_valence[a.index()].max(node_valence[b.index()]) as f32).collect();
+        let valence = frame
+            .bars
+            .iter()
+            .map(|[a, b]| node_valence[a.index()].max(node_valence[b.index()]) as f32)
+            .collect();
         Self { model, kinds, forces, node_uids, angle_dev, valence }
     }
 }
@@ -149,5 +167,12 @@ pub fn bar_displacement(before: &[f32], after: &[f32], bars: &[u32]) -> Option<V
         return None;
     }
     let p = |x: &[f32], i: u32| glam::Vec3::from_slice(&x[3 * i as usize..3 * i as usize + 3]);
-    Some(bars.chunks_exact(2).map(|b| ((p(after, b[0]) + p(after, b[1])) - (p(before, b[0]) + p(before, b[1]))).length() * 0.5).collect())
+    Some(
+        bars.chunks_exact(2)
+            .map(|b| {
+                ((p(after, b[0]) + p(after, b[1])) - (p(before, b[0]) + p(before, b[1]))).length()
+                    * 0.5
+            })
+            .collect(),
+    )
 }

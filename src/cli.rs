@@ -60,17 +60,23 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let obj = a.value("--obj")?;
             let rings = match a.optional_positional() {
                 None => 10,
-                Some(s) => s.parse().map_err(|_| CliError::Usage(format!("RINGS must be a whole number, not {s:?}")))?,
+                Some(s) => s.parse().map_err(|_| {
+                    CliError::Usage(format!("RINGS must be a whole number, not {s:?}"))
+                })?,
             };
             let rise = match a.optional_positional() {
                 None => 8.0,
-                Some(s) => s.parse().map_err(|_| CliError::Usage(format!("RISE must be a number of metres, not {s:?}")))?,
+                Some(s) => s.parse().map_err(|_| {
+                    CliError::Usage(format!("RISE must be a number of metres, not {s:?}"))
+                })?,
             };
             a.finish()?;
-            let s = crate::demo::test_surface(rings, rise).map_err(|e| CliError::Usage(e.to_string()))?;
+            let s = crate::demo::test_surface(rings, rise)
+                .map_err(|e| CliError::Usage(e.to_string()))?;
             let flat = crate::buffers::FlatModel::from_surface(&s);
             if let Some(o) = obj {
-                std::fs::write(&o, crate::obj::write_obj(&s)).map_err(|source| CliError::File { path: o.clone(), source })?;
+                std::fs::write(&o, crate::obj::write_obj(&s))
+                    .map_err(|source| CliError::File { path: o.clone(), source })?;
             }
             let summary = serde_json::json!({
                 "nodes": s.mesh.vertex_count(),
@@ -91,7 +97,11 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 None | Some("type") => crate::export::ColorBy::Type,
                 Some("length") => crate::export::ColorBy::Length,
                 Some("force") => crate::export::ColorBy::Force,
-                Some(other) => return Err(CliError::Usage(format!("--color must be type, length or force, not {other:?}"))),
+                Some(other) => {
+                    return Err(CliError::Usage(format!(
+                        "--color must be type, length or force, not {other:?}"
+                    )))
+                }
             };
             let glb = a.value("--out")?;
             let csv = a.value("--csv")?;
@@ -110,8 +120,10 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let m = crate::frame::frame_metrics(&frame, &s, tol);
             if let Some(o) = &glb {
                 let summary = serde_json::json!({ "source": path, "depth_rule": rule });
-                let bytes = crate::export::frame_glb(&frame, &s, &m, color_by, summary).map_err(|e| input(o, e))?;
-                std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
+                let bytes = crate::export::frame_glb(&frame, &s, &m, color_by, summary)
+                    .map_err(|e| input(o, e))?;
+                std::fs::write(o, bytes)
+                    .map_err(|source| CliError::File { path: o.clone(), source })?;
             }
             if let Some(prefix) = &csv {
                 write_csv(&frame, prefix)?;
@@ -129,15 +141,20 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             if let Some(w) = weld {
                 let tris = s.mesh.triangles();
                 let welded = crate::mesh::weld::weld(&s.positions, &tris, w);
-                s = crate::topology::Surface::new(welded.positions, &welded.triangles).map_err(|e| input(&path, e))?;
+                s = crate::topology::Surface::new(welded.positions, &welded.triangles)
+                    .map_err(|e| input(&path, e))?;
             }
             let m = crate::metrics::metrics(&s.mesh, &s.positions, tol);
             writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
         }
         Some("topology") => {
             let mut a = Args::new(&args[1..]);
-            let outline_path = a.value("--outline")?.ok_or_else(|| CliError::Usage("--outline OUTLINE.json is required".into()))?;
-            let out_path = a.value("--out")?.ok_or_else(|| CliError::Usage("--out PLAN.obj is required".into()))?;
+            let outline_path = a
+                .value("--outline")?
+                .ok_or_else(|| CliError::Usage("--outline OUTLINE.json is required".into()))?;
+            let out_path = a
+                .value("--out")?
+                .ok_or_else(|| CliError::Usage("--out PLAN.obj is required".into()))?;
             let mut settings = crate::topology::ptq::PlanSettings::default();
             if let Some(k) = a.whole("--levels")? {
                 settings.levels = k.min(u32::MAX as usize) as u32;
@@ -157,8 +174,13 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             }
             .map_err(|e| input(&outline_path, e))?;
             let s = plan.surface();
-            std::fs::write(&out_path, crate::obj::write_obj(s)).map_err(|source| CliError::File { path: out_path.clone(), source })?;
-            let m = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+            std::fs::write(&out_path, crate::obj::write_obj(s))
+                .map_err(|source| CliError::File { path: out_path.clone(), source })?;
+            let m = crate::metrics::metrics(
+                &s.mesh,
+                &s.positions,
+                crate::metrics::DEFAULT_BIN_TOLERANCE,
+            );
             writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
         }
         Some("relax") => {
@@ -174,7 +196,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let path = a.positional("NETWORK.json")?;
             a.finish()?;
             let text = read(&path)?;
-            let file: crate::relax::NetworkFile = serde_json::from_str(&text).map_err(|e| input(&path, e))?;
+            let file: crate::relax::NetworkFile =
+                serde_json::from_str(&text).map_err(|e| input(&path, e))?;
             let net = file.to_network().map_err(|e| input(&path, e))?;
             let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| input(&path, e))?;
             let result = crate::relax::NetworkResult {
@@ -187,20 +210,32 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let json = serde_json::to_string_pretty(&result).expect("results serialise");
             match out_path {
                 Some(o) => {
-                    std::fs::write(&o, json).map_err(|source| CliError::File { path: o.clone(), source })?;
-                    writeln!(out, "{}", serde_json::json!({"iterations": p.iteration, "residual": p.residual, "converged": r.is_converged(), "out": o}))?;
+                    std::fs::write(&o, json)
+                        .map_err(|source| CliError::File { path: o.clone(), source })?;
+                    writeln!(
+                        out,
+                        "{}",
+                        serde_json::json!({"iterations": p.iteration, "residual": p.residual, "converged": r.is_converged(), "out": o})
+                    )?;
                 }
                 None => writeln!(out, "{json}")?,
             }
         }
         Some("smooth") => {
             let mut a = Args::new(&args[1..]);
-            let out_path = a.value("--out")?.ok_or_else(|| CliError::Usage("--out OUT.obj is required".into()))?;
-            let mut settings = crate::smooth::SmoothSettings { tolerance: 0.0, ..Default::default() };
+            let out_path = a
+                .value("--out")?
+                .ok_or_else(|| CliError::Usage("--out OUT.obj is required".into()))?;
+            let mut settings =
+                crate::smooth::SmoothSettings { tolerance: 0.0, ..Default::default() };
             settings.method = match a.value("--method")?.as_deref() {
                 None | Some("odt") => crate::smooth::Method::Odt,
                 Some("laplacian") => crate::smooth::Method::Laplacian,
-                Some(other) => return Err(CliError::Usage(format!("--method must be odt or laplacian, not {other:?}"))),
+                Some(other) => {
+                    return Err(CliError::Usage(format!(
+                        "--method must be odt or laplacian, not {other:?}"
+                    )))
+                }
             };
             if let Some(n) = a.whole("--iterations")? {
                 settings.max_iterations = n;
@@ -215,12 +250,20 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let path = a.positional("MESH.obj")?;
             a.finish()?;
             let s = crate::obj::read_obj(&read(&path)?).map_err(|e| input(&path, e))?;
-            let before = crate::metrics::metrics(&s.mesh, &s.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
-            let constraints = crate::smooth::Constraints::boundary(&s.mesh, &s.positions, fix_boundary, 30.0);
-            let (x, progress) = crate::smooth::smooth(&s.mesh, &s.positions, constraints, &settings).map_err(|e| input(&path, e))?;
+            let before = crate::metrics::metrics(
+                &s.mesh,
+                &s.positions,
+                crate::metrics::DEFAULT_BIN_TOLERANCE,
+            );
+            let constraints =
+                crate::smooth::Constraints::boundary(&s.mesh, &s.positions, fix_boundary, 30.0);
+            let (x, progress) =
+                crate::smooth::smooth(&s.mesh, &s.positions, constraints, &settings)
+                    .map_err(|e| input(&path, e))?;
             let after = crate::metrics::metrics(&s.mesh, &x, crate::metrics::DEFAULT_BIN_TOLERANCE);
             let smoothed = crate::topology::Surface { mesh: s.mesh, positions: x };
-            std::fs::write(&out_path, crate::obj::write_obj(&smoothed)).map_err(|source| CliError::File { path: out_path.clone(), source })?;
+            std::fs::write(&out_path, crate::obj::write_obj(&smoothed))
+                .map_err(|source| CliError::File { path: out_path.clone(), source })?;
             let report = serde_json::json!({"before": before, "after": after, "progress": progress, "settings": settings});
             writeln!(out, "{}", serde_json::to_string_pretty(&report).expect("reports serialise"))?;
         }
@@ -232,7 +275,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let sc = if small { crate::scenario::small() } else { crate::scenario::airport() };
             let json = serde_json::to_string_pretty(&sc).expect("scenarios serialise");
             match file {
-                Some(f) => std::fs::write(&f, json + "\n").map_err(|source| CliError::File { path: f.clone(), source })?,
+                Some(f) => std::fs::write(&f, json + "\n")
+                    .map_err(|source| CliError::File { path: f.clone(), source })?,
                 None => writeln!(out, "{json}")?,
             }
         }
@@ -241,7 +285,13 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let level = match a.value("--level")?.as_deref() {
                 None | Some("review") => crate::pipeline::Level::Review,
                 Some("full") => crate::pipeline::Level::Full,
-                Some(k) => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| CliError::Usage(format!("--level must be review, full or 0 to 6, not {k:?}")))?),
+                Some(k) => crate::pipeline::Level::Levels(
+                    k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| {
+                        CliError::Usage(format!(
+                            "--level must be review, full or 0 to 6, not {k:?}"
+                        ))
+                    })?,
+                ),
             };
             let glb = a.value("--out")?;
             let report_path = a.value("--report")?;
@@ -259,12 +309,22 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                     eprintln!("spaceframe run: {step}");
                 }
             };
-            let model = crate::pipeline::run(&sc, level, &mut log).map_err(|e| input(file.as_deref().unwrap_or("(default scenario)"), e))?;
+            let model = crate::pipeline::run(&sc, level, &mut log)
+                .map_err(|e| input(file.as_deref().unwrap_or("(default scenario)"), e))?;
             if let Some(dir) = &stages {
-                std::fs::create_dir_all(dir).map_err(|source| CliError::File { path: dir.clone(), source })?;
-                for (name, s) in [("1-plan", model.plan.surface()), ("2-sides", &model.sides.surface), ("45-torso", &model.torso.surface), ("6-relaxed", &model.relaxed), ("7-stitched", &model.stitched), ("8-smoothed", &model.smoothed)] {
+                std::fs::create_dir_all(dir)
+                    .map_err(|source| CliError::File { path: dir.clone(), source })?;
+                for (name, s) in [
+                    ("1-plan", model.plan.surface()),
+                    ("2-sides", &model.sides.surface),
+                    ("45-torso", &model.torso.surface),
+                    ("6-relaxed", &model.relaxed),
+                    ("7-stitched", &model.stitched),
+                    ("8-smoothed", &model.smoothed),
+                ] {
                     let path = format!("{dir}/{name}.obj");
-                    std::fs::write(&path, crate::obj::write_obj(s)).map_err(|source| CliError::File { path, source })?;
+                    std::fs::write(&path, crate::obj::write_obj(s))
+                        .map_err(|source| CliError::File { path, source })?;
                 }
                 let mut bridges = String::new();
                 let mut offset = 0;
@@ -273,27 +333,51 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                         bridges.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
                     }
                     for t in b.surface.mesh.triangles() {
-                        bridges.push_str(&format!("f {} {} {}\n", t[0] as usize + offset + 1, t[1] as usize + offset + 1, t[2] as usize + offset + 1));
+                        bridges.push_str(&format!(
+                            "f {} {} {}\n",
+                            t[0] as usize + offset + 1,
+                            t[1] as usize + offset + 1,
+                            t[2] as usize + offset + 1
+                        ));
                     }
                     offset += b.surface.positions.len();
                 }
                 let path = format!("{dir}/3-bridges.obj");
                 std::fs::write(&path, bridges).map_err(|source| CliError::File { path, source })?;
             }
-            let checksum = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
+            let checksum =
+                crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
             let mut summary = serde_json::json!({ "scenario": sc.name, "checksum": format!("{checksum:016x}"), "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
             if let Some(o) = &glb {
-                let bytes = crate::export::frame_glb(&model.frame, &model.smoothed, &model.report.frame, crate::export::ColorBy::Type, summary.clone()).map_err(|e| input(o, e))?;
+                let bytes = crate::export::frame_glb(
+                    &model.frame,
+                    &model.smoothed,
+                    &model.report.frame,
+                    crate::export::ColorBy::Type,
+                    summary.clone(),
+                )
+                .map_err(|e| input(o, e))?;
                 summary["glb_bytes"] = bytes.len().into();
-                std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
+                std::fs::write(o, bytes)
+                    .map_err(|source| CliError::File { path: o.clone(), source })?;
             }
             if let Some(prefix) = &csv {
                 write_csv(&model.frame, prefix)?;
             }
             summary["total_ms"] = model.report.total_ms.into();
-            summary["steps_ms"] = model.report.steps.iter().map(|s| (s.step.clone(), serde_json::Value::from(s.time_ms))).collect::<serde_json::Map<_, _>>().into();
+            summary["steps_ms"] = model
+                .report
+                .steps
+                .iter()
+                .map(|s| (s.step.clone(), serde_json::Value::from(s.time_ms)))
+                .collect::<serde_json::Map<_, _>>()
+                .into();
             if let Some(r) = &report_path {
-                std::fs::write(r, serde_json::to_string_pretty(&model.report).expect("reports serialise")).map_err(|source| CliError::File { path: r.clone(), source })?;
+                std::fs::write(
+                    r,
+                    serde_json::to_string_pretty(&model.report).expect("reports serialise"),
+                )
+                .map_err(|source| CliError::File { path: r.clone(), source })?;
             }
             writeln!(out, "{summary:#}")?;
         }
@@ -302,7 +386,11 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 Some("network") => schemars::schema_for!(crate::relax::NetworkFile),
                 Some("result") => schemars::schema_for!(crate::relax::NetworkResult),
                 Some("scenario") => schemars::schema_for!(crate::scenario::Scenario),
-                other => return Err(CliError::Usage(format!("schema needs scenario, network or result, not {other:?}"))),
+                other => {
+                    return Err(CliError::Usage(format!(
+                        "schema needs scenario, network or result, not {other:?}"
+                    )))
+                }
             };
             writeln!(out, "{}", serde_json::to_string_pretty(&schema).expect("schemas serialise"))?;
         }
@@ -311,12 +399,18 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             Some("smooth") => writeln!(out, "{}", crate::bench::smooth(5))?,
             Some("relax") => {
                 let levels = match args.get(2) {
-                    Some(c) => c.parse().ok().filter(|&l: &u32| l <= 8).ok_or_else(|| CliError::Usage(format!("LEVELS must be 0 to 8, not {c:?}")))?,
+                    Some(c) => c.parse().ok().filter(|&l: &u32| l <= 8).ok_or_else(|| {
+                        CliError::Usage(format!("LEVELS must be 0 to 8, not {c:?}"))
+                    })?,
                     None => 5,
                 };
                 writeln!(out, "{}", crate::bench::relax(9, levels, 1000, 20_000))?
             }
-            other => return Err(CliError::Usage(format!("bench needs a workload (topology, relax, smooth), not {other:?}"))),
+            other => {
+                return Err(CliError::Usage(format!(
+                    "bench needs a workload (topology, relax, smooth), not {other:?}"
+                )))
+            }
         },
         Some("help") | Some("--help") | Some("-h") => writeln!(out, "{USAGE}")?,
         Some(other) => return Err(CliError::Usage(format!("unknown command {other:?}"))),
@@ -329,9 +423,15 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
 fn write_csv(frame: &crate::frame::Frame, prefix: &str) -> Result<(), CliError> {
     for (suffix, nodes) in [("nodes", true), ("bars", false)] {
         let name = format!("{prefix}{suffix}.csv");
-        let file = std::fs::File::create(&name).map_err(|source| CliError::File { path: name.clone(), source })?;
+        let file = std::fs::File::create(&name)
+            .map_err(|source| CliError::File { path: name.clone(), source })?;
         let w = std::io::BufWriter::new(file);
-        if nodes { crate::export::write_nodes_csv(frame, w) } else { crate::export::write_bars_csv(frame, w) }.map_err(|e| input(&name, e))?;
+        if nodes {
+            crate::export::write_nodes_csv(frame, w)
+        } else {
+            crate::export::write_bars_csv(frame, w)
+        }
+        .map_err(|e| input(&name, e))?;
     }
     Ok(())
 }
@@ -341,7 +441,11 @@ fn parse_points(s: &str) -> Result<Vec<glam::DVec3>, CliError> {
     s.split(';')
         .filter(|p| !p.trim().is_empty())
         .map(|p| {
-            let c: Vec<f64> = p.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| CliError::Usage(format!("--supports: {p:?} is not x,y")))?;
+            let c: Vec<f64> = p
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| CliError::Usage(format!("--supports: {p:?} is not x,y")))?;
             match c.as_slice() {
                 [x, y] => Ok(glam::DVec3::new(*x, *y, 0.0)),
                 _ => Err(CliError::Usage(format!("--supports: {p:?} is not x,y"))),
@@ -351,7 +455,8 @@ fn parse_points(s: &str) -> Result<Vec<glam::DVec3>, CliError> {
 }
 
 fn read(path: &str) -> Result<String, CliError> {
-    std::fs::read_to_string(path).map_err(|source| CliError::File { path: path.to_string(), source })
+    std::fs::read_to_string(path)
+        .map_err(|source| CliError::File { path: path.to_string(), source })
 }
 
 fn input(path: &str, e: impl std::fmt::Display) -> CliError {
@@ -385,12 +490,21 @@ impl<'a> Args<'a> {
     }
     fn number(&mut self, name: &str) -> Result<Option<f64>, CliError> {
         self.value(name)?
-            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| CliError::Usage(format!("{name} must be a number, not {v:?}"))))
+            .map(|v| {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| CliError::Usage(format!("{name} must be a number, not {v:?}")))
+            })
             .transpose()
     }
     fn whole(&mut self, name: &str) -> Result<Option<usize>, CliError> {
         self.value(name)?
-            .map(|v| v.parse::<usize>().map_err(|_| CliError::Usage(format!("{name} must be a whole number, not {v:?}"))))
+            .map(|v| {
+                v.parse::<usize>().map_err(|_| {
+                    CliError::Usage(format!("{name} must be a whole number, not {v:?}"))
+                })
+            })
             .transpose()
     }
     fn positional(&mut self, what: &str) -> Result<String, CliError> {

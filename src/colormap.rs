@@ -71,7 +71,9 @@ pub const KIND_COLOURS: [u32; 3] = [0xd6dbe6ff, 0xf0963cff, 0x3c82dcff];
 /// ```
 pub fn bar_colours(mode: BarColouring, values: &[f32], kinds: &[u8]) -> (Vec<u32>, (f32, f32)) {
     match mode {
-        BarColouring::Kind => (kinds.iter().map(|k| KIND_COLOURS[(*k as usize).min(2)]).collect(), (0.0, 2.0)),
+        BarColouring::Kind => {
+            (kinds.iter().map(|k| KIND_COLOURS[(*k as usize).min(2)]).collect(), (0.0, 2.0))
+        }
         BarColouring::Values => colour_values(values, None),
         BarColouring::LengthBin => {
             let mut order: Vec<usize> = (0..values.len()).collect();

@@ -184,14 +184,21 @@ mod tests {
 
     #[test]
     fn circumcentre_is_equidistant() {
-        let (a, b, c) = (DVec3::new(0.0, 0.0, 1.0), DVec3::new(3.0, 0.5, 1.0), DVec3::new(1.0, 2.0, 2.0));
+        let (a, b, c) =
+            (DVec3::new(0.0, 0.0, 1.0), DVec3::new(3.0, 0.5, 1.0), DVec3::new(1.0, 2.0, 2.0));
         let o = circumcentre(a, b, c).unwrap();
-        assert!((o.distance(a) - o.distance(b)).abs() < 1e-12 && (o.distance(a) - o.distance(c)).abs() < 1e-12);
+        assert!(
+            (o.distance(a) - o.distance(b)).abs() < 1e-12
+                && (o.distance(a) - o.distance(c)).abs() < 1e-12
+        );
         assert!((o - a).dot((b - a).cross(c - a)).abs() < 1e-12, "in the plane");
         assert!(circumcentre(a, a, c).is_none());
         let q = closest_on_triangle(DVec3::new(0.2, 0.2, 5.0), [DVec3::ZERO, DVec3::X, DVec3::Y]);
         assert!(q.distance(DVec3::new(0.2, 0.2, 0.0)) < 1e-15, "{q}");
-        assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), [DVec3::ZERO, DVec3::X, DVec3::Y]), DVec3::ZERO);
+        assert_eq!(
+            closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), [DVec3::ZERO, DVec3::X, DVec3::Y]),
+            DVec3::ZERO
+        );
     }
 
     #[test]
@@ -207,6 +214,9 @@ mod tests {
         let w = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 0.0, -3.0)];
         assert!((triangle_distance(v, w) - 2.0).abs() < 1e-15, "{}", triangle_distance(v, w));
         let (a, b) = closest_segment_segment(v[0], v[1], w[0], w[1]);
-        assert!(a.distance(DVec3::new(0.5, 0.0, 2.0)) < 1e-15 && b.distance(DVec3::new(0.5, 0.0, 0.0)) < 1e-15);
+        assert!(
+            a.distance(DVec3::new(0.5, 0.0, 2.0)) < 1e-15
+                && b.distance(DVec3::new(0.5, 0.0, 0.0)) < 1e-15
+        );
     }
 }

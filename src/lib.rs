@@ -15,15 +15,15 @@ pub mod demo;
 pub mod export;
 pub mod frame;
 pub mod geom;
-pub mod metrics;
 pub mod mesh;
+pub mod metrics;
 pub mod obj;
 pub mod pipeline;
 pub mod relax;
-pub mod smooth;
 pub mod render;
 pub mod scenario;
 pub mod shape;
+pub mod smooth;
 pub mod topology;
 pub mod view;
 

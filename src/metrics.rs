@@ -93,7 +93,10 @@ pub fn stats(values: &[f64]) -> Stats {
     if values.is_empty() {
         return Stats { min: 0.0, max: 0.0, mean: 0.0 };
     }
-    let (min, max, sum) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), v| (a.min(*v), b.max(*v), s + v));
+    let (min, max, sum) =
+        values.iter().fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), v| {
+            (a.min(*v), b.max(*v), s + v)
+        });
     Stats { min, max, mean: sum / values.len() as f64 }
 }
 

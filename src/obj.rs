@@ -50,7 +50,13 @@ pub enum ObjError {
 /// Coordinates use the shortest representation that reads back to the same f64.
 pub fn write_obj(s: &Surface) -> String {
     let mut out = String::with_capacity(s.positions.len() * 48 + s.mesh.face_count() * 24);
-    let _ = writeln!(out, "# spaceframe {}: {} vertices, {} faces", env!("CARGO_PKG_VERSION"), s.positions.len(), s.mesh.face_count());
+    let _ = writeln!(
+        out,
+        "# spaceframe {}: {} vertices, {} faces",
+        env!("CARGO_PKG_VERSION"),
+        s.positions.len(),
+        s.mesh.face_count()
+    );
     for p in &s.positions {
         let _ = writeln!(out, "v {} {} {}", p.x, p.y, p.z);
     }
@@ -82,10 +88,16 @@ pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
             Some("v") => {
                 let mut c = [0.0; 3];
                 for (i, slot) in c.iter_mut().enumerate() {
-                    let tok = it.next().ok_or_else(|| syntax(format!("vertex needs 3 coordinates, found {i}")))?;
-                    let x: f64 = tok.parse().map_err(|_| syntax(format!("{tok:?} is not a number")))?;
+                    let tok = it
+                        .next()
+                        .ok_or_else(|| syntax(format!("vertex needs 3 coordinates, found {i}")))?;
+                    let x: f64 =
+                        tok.parse().map_err(|_| syntax(format!("{tok:?} is not a number")))?;
                     if !x.is_finite() {
-                        return Err(syntax(format!("vertex {} has a non-finite coordinate {tok}", positions.len())));
+                        return Err(syntax(format!(
+                            "vertex {} has a non-finite coordinate {tok}",
+                            positions.len()
+                        )));
                     }
                     *slot = x;
                 }
@@ -94,16 +106,23 @@ pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
             Some("f") => {
                 let corners: Vec<&str> = it.collect();
                 if corners.len() != 3 {
-                    return Err(syntax(format!("face has {} corners; only triangles are supported", corners.len())));
+                    return Err(syntax(format!(
+                        "face has {} corners; only triangles are supported",
+                        corners.len()
+                    )));
                 }
                 let mut t = [0u32; 3];
                 for (slot, tok) in t.iter_mut().zip(&corners) {
                     let idx = tok.split('/').next().unwrap_or("");
-                    let i: i64 = idx.parse().map_err(|_| syntax(format!("{tok:?} is not a vertex index")))?;
+                    let i: i64 = idx
+                        .parse()
+                        .map_err(|_| syntax(format!("{tok:?} is not a vertex index")))?;
                     let n = positions.len() as i64;
                     let z = if i > 0 { i - 1 } else { n + i };
                     if i == 0 || z < 0 || z >= n {
-                        return Err(syntax(format!("vertex index {i} is out of range (1..={n} defined so far)")));
+                        return Err(syntax(format!(
+                            "vertex index {i} is out of range (1..={n} defined so far)"
+                        )));
                     }
                     *slot = z as u32;
                 }
@@ -113,7 +132,10 @@ pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
             Some("#sf-v") | Some("#sf-f") => {
                 let is_v = raw.starts_with("#sf-v");
                 let tok = it.next().unwrap_or("");
-                let u: u64 = tok.parse().map_err(|_| ObjError::Ids { line, what: format!("{tok:?} is not a stable id") })?;
+                let u: u64 = tok.parse().map_err(|_| ObjError::Ids {
+                    line,
+                    what: format!("{tok:?} is not a stable id"),
+                })?;
                 if is_v { &mut vids } else { &mut fids }.push(StableId(u));
                 id_line = line;
             }
@@ -126,7 +148,8 @@ pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
     for (f, t) in tris.iter().enumerate() {
         let [a, b, c] = t.map(|i| positions[i as usize]);
         let area2 = (b - a).cross(c - a).length();
-        let scale = (b - a).length_squared().max((c - a).length_squared()).max((c - b).length_squared());
+        let scale =
+            (b - a).length_squared().max((c - a).length_squared()).max((c - b).length_squared());
         if area2 <= 1e-12 * scale && t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
             return Err(ObjError::ZeroArea { face: f, line: face_lines[f] });
         }
@@ -159,7 +182,11 @@ mod tests {
     fn round_trip_keeps_geometry_and_ids_exactly() {
         let plan = crate::topology::ptq::ptq(
             &crate::topology::outline::Outline::disc(20.0),
-            &crate::topology::ptq::PlanSettings { coarse_edge: 8.0, levels: 2, ..Default::default() },
+            &crate::topology::ptq::PlanSettings {
+                coarse_edge: 8.0,
+                levels: 2,
+                ..Default::default()
+            },
         )
         .unwrap();
         let s = plan.surface();
@@ -182,7 +209,8 @@ mod tests {
         let e = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nf 1 2 3\nf 1 2 4\n").unwrap_err();
         assert!(e.to_string().contains("inconsistent orientation"), "{e}");
         // A bow tie: non-manifold vertex.
-        let e = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\n").unwrap_err();
+        let e = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\n")
+            .unwrap_err();
         assert!(e.to_string().contains("vertex 0 is non-manifold"), "{e}");
         // Slash forms and negative indices are accepted.
         let s = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 -1//1\n").unwrap();

@@ -181,7 +181,11 @@ impl Clock {
 }
 
 /// Runs the pipeline; `progress` hears each step's name as it starts.
-pub fn run(sc: &Scenario, level: Level, progress: &mut dyn FnMut(Event<'_>)) -> Result<Model, PipelineError> {
+pub fn run(
+    sc: &Scenario,
+    level: Level,
+    progress: &mut dyn FnMut(Event<'_>),
+) -> Result<Model, PipelineError> {
     run_from(sc, level, None, progress)
 }
 
@@ -199,7 +203,12 @@ pub struct Warm<'a> {
 /// depth or the shape functions): it starts from the new M_3D plus the previous run's
 /// form-finding displacement (relaxed - M_3D), so an edit of the loads alone starts from
 /// the previous form. Otherwise it starts from M_3D.
-pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &mut dyn FnMut(Event<'_>)) -> Result<Model, PipelineError> {
+pub fn run_from(
+    sc: &Scenario,
+    level: Level,
+    warm: Option<Warm<'_>>,
+    progress: &mut dyn FnMut(Event<'_>),
+) -> Result<Model, PipelineError> {
     sc.validate().map_err(|e| PipelineError { step: "scenario", message: e.to_string() })?;
     let t0 = web_time::Instant::now();
     let mut clock = Clock { start: t0, step: t0 };
@@ -209,11 +218,19 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
 
     // 1. M_2D.
     progress(Event::Step("1 M_2D"));
-    let holes: Vec<(DVec2, f64)> = sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
-    let plan_settings = PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
-    let plan = ptq_with_holes(&sc.outline, &holes, &plan_settings).map_err(|e| fail("1 M_2D")(e.to_string()))?;
+    let holes: Vec<(DVec2, f64)> =
+        sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
+    let plan_settings =
+        PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+    let plan = ptq_with_holes(&sc.outline, &holes, &plan_settings)
+        .map_err(|e| fail("1 M_2D")(e.to_string()))?;
     let edge = mean_edge(&plan.surface().mesh, &plan.surface().positions);
-    steps.push(StepReport { step: "1 M_2D".into(), time_ms: clock.lap(), metrics: mesh_metrics(plan.surface()), details: serde_json::json!({ "ptq_levels": levels, "mean_edge_m": edge }) });
+    steps.push(StepReport {
+        step: "1 M_2D".into(),
+        time_ms: clock.lap(),
+        metrics: mesh_metrics(plan.surface()),
+        details: serde_json::json!({ "ptq_levels": levels, "mean_edge_m": edge }),
+    });
 
     // 4-5. M_3D + M_F (needed before the sides: the interface loop and its heights).
     progress(Event::Step("4-5 M_3D + M_F"));
@@ -228,7 +245,15 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
 
     // 2. M_s.
     progress(Event::Step("2 M_s"));
-    let s = sides(sc, &plan.boundary, &torso.surface.positions, &torso.interface, &plan.boundary_param, edge).map_err(|e| fail("2 M_s")(e.to_string()))?;
+    let s = sides(
+        sc,
+        &plan.boundary,
+        &torso.surface.positions,
+        &torso.interface,
+        &plan.boundary_param,
+        edge,
+    )
+    .map_err(|e| fail("2 M_s")(e.to_string()))?;
     let plate_error = plate_alignment(sc, &s);
     steps.push(StepReport {
         step: "2 M_s".into(),
@@ -240,16 +265,29 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     // 3. M_FLB.
     progress(Event::Step("3 M_FLB"));
     let tpl = template(&sc.bridge, edge.min(2.0 * sc.bridge.width / 3.0));
-    let side_tris: Vec<[DVec3; 3]> = s.surface.mesh.faces().map(|f| s.surface.mesh.face_vertices(f).map(|v| s.surface.positions[v.index()])).collect();
+    let side_tris: Vec<[DVec3; 3]> = s
+        .surface
+        .mesh
+        .faces()
+        .map(|f| s.surface.mesh.face_vertices(f).map(|v| s.surface.positions[v.index()]))
+        .collect();
     let mut bridges = Vec::new();
     for (i, g) in sc.gates.iter().enumerate() {
         let (_, param) = plan.boundary.closest(DVec2::from(*g));
         let at = plan.boundary.point_at(param);
-        let t = (plan.boundary.point_at(param + 1e-4) - plan.boundary.point_at(param - 1e-4)).normalize();
+        let t = (plan.boundary.point_at(param + 1e-4) - plan.boundary.point_at(param - 1e-4))
+            .normalize();
         let axis = DVec2::new(t.y, -t.x);
         let reach = sc.bridge.length + sc.bridge.width + sc.perimeter.width + 10.0;
-        let near: Vec<[DVec3; 3]> = side_tris.iter().filter(|tri| tri[0].truncate().distance(at) < reach).copied().collect();
-        bridges.push(place(&tpl, &sc.bridge, at, axis, &near).map_err(|e| fail("3 M_FLB")(format!("gates[{i}]: {e}")))?);
+        let near: Vec<[DVec3; 3]> = side_tris
+            .iter()
+            .filter(|tri| tri[0].truncate().distance(at) < reach)
+            .copied()
+            .collect();
+        bridges.push(
+            place(&tpl, &sc.bridge, at, axis, &near)
+                .map_err(|e| fail("3 M_FLB")(format!("gates[{i}]: {e}")))?,
+        );
     }
     steps.push(StepReport {
         step: "3 M_FLB".into(),
@@ -269,14 +307,27 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     // 6. M_DR.
     progress(Event::Step("6 M_DR"));
     let net = network(sc, &plan, &torso);
-    let settings = crate::relax::Settings { max_iterations: sc.relax.max_iterations, tolerance: 0.0, relative_tolerance: sc.relax.relative_tolerance, ..Default::default() };
-    let mut r = crate::relax::Relaxation::new(&net, &settings).map_err(|e| fail("6 M_DR")(e.to_string()))?;
+    let settings = crate::relax::Settings {
+        max_iterations: sc.relax.max_iterations,
+        tolerance: 0.0,
+        relative_tolerance: sc.relax.relative_tolerance,
+        ..Default::default()
+    };
+    let mut r = crate::relax::Relaxation::new(&net, &settings)
+        .map_err(|e| fail("6 M_DR")(e.to_string()))?;
     let same_plan = |w: &Warm<'_>| {
-        w.torso.len() == net.nodes.len() && w.relaxed.len() == net.nodes.len() && w.torso.iter().zip(&net.nodes).all(|(a, b)| a.x == b.x && a.y == b.y)
+        w.torso.len() == net.nodes.len()
+            && w.relaxed.len() == net.nodes.len()
+            && w.torso.iter().zip(&net.nodes).all(|(a, b)| a.x == b.x && a.y == b.y)
     };
     let warm_started = match warm {
         Some(w) if same_plan(&w) => {
-            let mut start: Vec<DVec3> = net.nodes.iter().zip(w.torso.iter().zip(w.relaxed)).map(|(new, (old, relaxed))| *new + (*relaxed - *old)).collect();
+            let mut start: Vec<DVec3> = net
+                .nodes
+                .iter()
+                .zip(w.torso.iter().zip(w.relaxed))
+                .map(|(new, (old, relaxed))| *new + (*relaxed - *old))
+                .collect();
             for sup in &net.supports {
                 start[sup.node as usize] = net.nodes[sup.node as usize];
             }
@@ -289,10 +340,19 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     let mut p = r.step(0).map_err(|e| fail("6 M_DR")(e.to_string()))?;
     while !r.is_converged() && r.iterations() < settings.max_iterations {
         p = r.step(RELAX_REPORT_EVERY).map_err(|e| fail("6 M_DR")(e.to_string()))?;
-        progress(Event::Relax { iteration: p.iteration, residual: p.residual, relative: p.relative_residual });
+        progress(Event::Relax {
+            iteration: p.iteration,
+            residual: p.residual,
+            relative: p.relative_residual,
+        });
     }
     let relaxed = Surface { mesh: torso.surface.mesh.clone(), positions: r.positions().to_vec() };
-    let moved = relaxed.positions.iter().zip(&torso.surface.positions).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+    let moved = relaxed
+        .positions
+        .iter()
+        .zip(&torso.surface.positions)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f64::max);
     steps.push(StepReport {
         step: "6 M_DR".into(),
         time_ms: clock.lap(),
@@ -303,11 +363,17 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     // 7. Stitching.
     progress(Event::Step("7 M"));
     let (stitched, torso_vertices, seam) = stitch(&relaxed, &s, &torso).map_err(fail("7 M"))?;
-    steps.push(StepReport { step: "7 M = M_s + M_DR".into(), time_ms: clock.lap(), metrics: mesh_metrics(&stitched), details: seam });
+    steps.push(StepReport {
+        step: "7 M = M_s + M_DR".into(),
+        time_ms: clock.lap(),
+        metrics: mesh_metrics(&stitched),
+        details: seam,
+    });
 
     // Canopies: each its own PTQ plan at its edge height, form found with its edge fixed,
     // appended to M as separate components (framed and exported with the rest).
-    let (stitched, canopy_ranges, canopy_details) = add_canopies(sc, levels, stitched).map_err(fail("7 M"))?;
+    let (stitched, canopy_ranges, canopy_details) =
+        add_canopies(sc, levels, stitched).map_err(fail("7 M"))?;
     if let Some(step) = steps.last_mut() {
         step.details["canopies"] = canopy_details;
         step.metrics = mesh_metrics(&stitched);
@@ -333,20 +399,35 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
             }
         }
     }
-    let (x, sp) = crate::smooth::smooth(&stitched.mesh, &stitched.positions, constraints, &sc.smooth_settings()).map_err(|e| fail("8 ODT")(e.to_string()))?;
+    let (x, sp) = crate::smooth::smooth(
+        &stitched.mesh,
+        &stitched.positions,
+        constraints,
+        &sc.smooth_settings(),
+    )
+    .map_err(|e| fail("8 ODT")(e.to_string()))?;
     let smoothed = Surface { mesh: stitched.mesh.clone(), positions: x };
-    steps.push(StepReport { step: "8 ODT".into(), time_ms: clock.lap(), metrics: mesh_metrics(&smoothed), details: serde_json::to_value(&sp).unwrap_or_default() });
+    steps.push(StepReport {
+        step: "8 ODT".into(),
+        time_ms: clock.lap(),
+        metrics: mesh_metrics(&smoothed),
+        details: serde_json::to_value(&sp).unwrap_or_default(),
+    });
 
     // 9. Blending the bridges into M: their inner ends against the final sides.
     progress(Event::Step("9 blend"));
     let reference = crate::smooth::ReferenceSurface::new(&smoothed.mesh, &smoothed.positions);
     let m = tpl.arch + 1;
-    let gap = bridges.iter().map(|b| (0..m).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max)).fold(0.0, f64::max);
+    let gap = bridges
+        .iter()
+        .map(|b| (0..m).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
     steps.push(StepReport { step: "9 blend M_FLB".into(), time_ms: clock.lap(), metrics: None, details: serde_json::json!({ "bridges": bridges.len(), "max_gap_to_envelope_m": gap, "note": "bridges are separate parts whose inner ends lie on M_s; M_s is not cut open" }) });
 
     // 10. The double layer.
     progress(Event::Step("10 frame"));
-    let canopy_bounds: Vec<_> = sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
+    let canopy_bounds: Vec<_> =
+        sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
     let depth: Vec<f64> = smoothed
         .positions
         .iter()
@@ -364,7 +445,8 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
     // Relaxed forces on the top chords that come from the torso (matched by end nodes; the
     // torso keeps its vertex indices in M).
     let forces = r.bar_forces();
-    let by_ends: std::collections::HashMap<[u32; 2], f64> = net.bars.iter().zip(&forces).map(|([a, b], f)| ([*a.min(b), *a.max(b)], *f)).collect();
+    let by_ends: std::collections::HashMap<[u32; 2], f64> =
+        net.bars.iter().zip(&forces).map(|([a, b], f)| ([*a.min(b), *a.max(b)], *f)).collect();
     for (slot, ([i, j], kind)) in frame.force.iter_mut().zip(frame.bars.iter().zip(&frame.kind)) {
         if *kind == crate::frame::BarKind::TopChord {
             let key = [i.0.min(j.0), i.0.max(j.0)];
@@ -372,7 +454,12 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
         }
     }
     let fm = frame_metrics(&frame, &smoothed, DEFAULT_BIN_TOLERANCE);
-    steps.push(StepReport { step: "10 frame".into(), time_ms: clock.lap(), metrics: None, details: serde_json::json!({ "bars": frame.bars.len(), "nodes": frame.nodes.len() }) });
+    steps.push(StepReport {
+        step: "10 frame".into(),
+        time_ms: clock.lap(),
+        metrics: None,
+        details: serde_json::json!({ "bars": frame.bars.len(), "nodes": frame.nodes.len() }),
+    });
 
     let funnel_report = funnel_report(sc, &torso, &relaxed);
     let negative_slope_area = negative_area(&torso.surface, &relaxed, 0..relaxed.mesh.face_count());
@@ -390,12 +477,27 @@ pub fn run_from(sc: &Scenario, level: Level, warm: Option<Warm<'_>>, progress: &
         frame: fm,
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };
-    Ok(Model { plan, sides: s, bridges, torso, relaxed, stitched, torso_vertices, smoothed, frame, report })
+    Ok(Model {
+        plan,
+        sides: s,
+        bridges,
+        torso,
+        relaxed,
+        stitched,
+        torso_vertices,
+        smoothed,
+        frame,
+        report,
+    })
 }
 
 /// Builds, relaxes and appends the scenario's canopies to `m`; returns the grown surface,
 /// each canopy's vertex range and a report.
-fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, Vec<std::ops::Range<usize>>, serde_json::Value), String> {
+fn add_canopies(
+    sc: &Scenario,
+    levels: u32,
+    m: Surface,
+) -> Result<(Surface, Vec<std::ops::Range<usize>>, serde_json::Value), String> {
     if sc.canopies.is_empty() {
         return Ok((m, vec![], serde_json::json!([])));
     }
@@ -406,24 +508,52 @@ fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, Vec<
     let mut ranges = Vec::new();
     let mut details = Vec::new();
     for (i, c) in sc.canopies.iter().enumerate() {
-        let settings = PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
-        let plan = crate::topology::ptq::ptq(&c.outline, &settings).map_err(|e| format!("canopies[{i}]: {e}"))?;
+        let settings =
+            PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+        let plan = crate::topology::ptq::ptq(&c.outline, &settings)
+            .map_err(|e| format!("canopies[{i}]: {e}"))?;
         let s = plan.surface();
         let x: Vec<DVec3> = s.positions.iter().map(|p| DVec3::new(p.x, p.y, c.height)).collect();
         let bars = s.mesh.edge_list();
         let faces = s.mesh.triangles();
         // The span is the short side of the canopy's plan box.
-        let (lo, hi) = s.positions.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(a, b), p| (a.min(p.truncate()), b.max(p.truncate())));
+        let (lo, hi) =
+            s.positions.iter().fold(
+                (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+                |(a, b), p| (a.min(p.truncate()), b.max(p.truncate())),
+            );
         let span = (hi - lo).min_element();
-        let supports = s.mesh.boundary_loops().into_iter().flatten().map(|v| Support { node: v.0, axes: [true; 3] }).collect();
+        let supports = s
+            .mesh
+            .boundary_loops()
+            .into_iter()
+            .flatten()
+            .map(|v| Support { node: v.0, axes: [true; 3] })
+            .collect();
         // A flat start has no rest-length memory to keep: force density chosen so the
         // membrane tension (about q sqrt 3 on a triangulated net) lifts the canopy by about
         // span / 10 under the load: T = p span^2 / (8 f).
         let q = sc.loads.gravity * span * span / (8.0 * (span / 10.0) * 3f64.sqrt());
         let rest = vec![0.0; bars.len()];
-        let net = surface_network(x.clone(), bars, rest, 0.0, q, supports, faces, sc.loads.gravity, vec![]);
-        let settings = crate::relax::Settings { max_iterations: sc.relax.max_iterations, tolerance: 0.0, relative_tolerance: sc.relax.relative_tolerance, ..Default::default() };
-        let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| format!("canopies[{i}]: {e}"))?;
+        let net = surface_network(
+            x.clone(),
+            bars,
+            rest,
+            0.0,
+            q,
+            supports,
+            faces,
+            sc.loads.gravity,
+            vec![],
+        );
+        let settings = crate::relax::Settings {
+            max_iterations: sc.relax.max_iterations,
+            tolerance: 0.0,
+            relative_tolerance: sc.relax.relative_tolerance,
+            ..Default::default()
+        };
+        let (r, p) =
+            crate::relax::relax(&net, &settings).map_err(|e| format!("canopies[{i}]: {e}"))?;
         let base = positions.len() as u32;
         positions.extend_from_slice(r.positions());
         tris.extend(s.mesh.triangles().iter().map(|t| t.map(|k| k + base)));
@@ -435,20 +565,34 @@ fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, Vec<
         let rise = r.positions().iter().map(|q| q.z - c.height).fold(0.0, f64::max);
         details.push(serde_json::json!({ "nodes": x.len(), "faces": s.mesh.face_count(), "rise_m": rise, "iterations": p.iteration, "converged": r.is_converged() }));
     }
-    let mesh = crate::mesh::Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid).map_err(|e| e.to_string())?;
+    let mesh = crate::mesh::Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid)
+        .map_err(|e| e.to_string())?;
     Ok((Surface { mesh, positions }, ranges, serde_json::Value::Array(details)))
 }
 
 /// The plan distance from q to the nearest support: the edge or a funnel rim.
 fn support_distance(sc: &Scenario, plan: &Plan, q: DVec2) -> f64 {
     let edge = plan.boundary.closest(q).0;
-    sc.funnels.iter().map(|f| (q.distance(DVec2::from(f.centre)) - f.roof_radius).max(0.0)).fold(edge, f64::min)
+    sc.funnels
+        .iter()
+        .map(|f| (q.distance(DVec2::from(f.centre)) - f.roof_radius).max(0.0))
+        .fold(edge, f64::min)
 }
 
 /// A bar network over a surface's edges with one stiffness model for all bars, supports,
 /// and area loads (reversed gravity plus pressure patches) on `faces`.
 #[allow(clippy::too_many_arguments)]
-fn surface_network(nodes: Vec<DVec3>, bars: Vec<[u32; 2]>, rest_length: Vec<f64>, stiffness: f64, force_density: f64, supports: Vec<Support>, faces: Vec<[u32; 3]>, gravity: f64, patches: Vec<PressurePatch>) -> Network {
+fn surface_network(
+    nodes: Vec<DVec3>,
+    bars: Vec<[u32; 2]>,
+    rest_length: Vec<f64>,
+    stiffness: f64,
+    force_density: f64,
+    supports: Vec<Support>,
+    faces: Vec<[u32; 3]>,
+    gravity: f64,
+    patches: Vec<PressurePatch>,
+) -> Network {
     let (m, n) = (bars.len(), nodes.len());
     Network {
         nodes,
@@ -472,20 +616,44 @@ fn surface_network(nodes: Vec<DVec3>, bars: Vec<[u32; 2]>, rest_length: Vec<f64>
 pub fn network(sc: &Scenario, plan: &Plan, torso: &Torso) -> Network {
     let s = &torso.surface;
     let bars: Vec<[u32; 2]> = s.mesh.edge_list();
-    let rest_length = bars.iter().map(|[a, b]| sc.relax.rest_factor * s.positions[*a as usize].distance(s.positions[*b as usize])).collect();
-    let mut supports: Vec<Support> = torso.interface.iter().map(|v| Support { node: v.0, axes: [true; 3] }).collect();
+    let rest_length = bars
+        .iter()
+        .map(|[a, b]| {
+            sc.relax.rest_factor * s.positions[*a as usize].distance(s.positions[*b as usize])
+        })
+        .collect();
+    let mut supports: Vec<Support> =
+        torso.interface.iter().map(|v| Support { node: v.0, axes: [true; 3] }).collect();
     for f in &torso.funnels {
         supports.extend(f.ground.iter().map(|v| Support { node: v.0, axes: [true; 3] }));
     }
     let faces = s.mesh.triangles();
-    let centroid = |t: &[u32; 3]| t.iter().map(|i| s.positions[*i as usize].truncate()).sum::<DVec2>() / 3.0;
-    let band: Vec<u32> = (0..torso.roof_faces as u32).filter(|f| plan.boundary.closest(centroid(&faces[*f as usize])).0 < sc.loads.side_band).collect();
+    let centroid =
+        |t: &[u32; 3]| t.iter().map(|i| s.positions[*i as usize].truncate()).sum::<DVec2>() / 3.0;
+    let band: Vec<u32> = (0..torso.roof_faces as u32)
+        .filter(|f| plan.boundary.closest(centroid(&faces[*f as usize])).0 < sc.loads.side_band)
+        .collect();
     let mut patches = vec![PressurePatch { faces: band, pressure: sc.loads.side_pressure }];
     for p in &sc.loads.patches {
         let c = DVec2::from(p.centre);
-        patches.push(PressurePatch { faces: (0..torso.roof_faces as u32).filter(|f| centroid(&faces[*f as usize]).distance(c) < p.radius).collect(), pressure: p.pressure });
+        patches.push(PressurePatch {
+            faces: (0..torso.roof_faces as u32)
+                .filter(|f| centroid(&faces[*f as usize]).distance(c) < p.radius)
+                .collect(),
+            pressure: p.pressure,
+        });
     }
-    surface_network(s.positions.clone(), bars, rest_length, sc.relax.stiffness, 0.0, supports, faces, sc.loads.gravity, patches)
+    surface_network(
+        s.positions.clone(),
+        bars,
+        rest_length,
+        sc.relax.stiffness,
+        0.0,
+        supports,
+        faces,
+        sc.loads.gravity,
+        patches,
+    )
 }
 
 /// Welds M_s onto M_DR and checks the seams: every interface edge must have a face on each
@@ -507,7 +675,13 @@ fn weld_parts(dr: &Surface, s: &Sides) -> Result<Surface, String> {
     let mut f_uid: Vec<StableId> = dr.mesh.face_uids().to_vec();
     let next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
     f_uid.extend((0..s.surface.mesh.face_count() as u64).map(|k| StableId(next_f + k)));
-    let mesh = crate::mesh::Mesh::from_triangles_with_ids(welded.positions.len(), &welded.triangles, v_uid, f_uid).map_err(|e| e.to_string())?;
+    let mesh = crate::mesh::Mesh::from_triangles_with_ids(
+        welded.positions.len(),
+        &welded.triangles,
+        v_uid,
+        f_uid,
+    )
+    .map_err(|e| e.to_string())?;
     let m = Surface { mesh, positions: welded.positions };
     Ok(m)
 }
@@ -525,14 +699,20 @@ fn seam_kinks(m: &Surface, torso: &Torso) -> (usize, Vec<f64>) {
             continue;
         };
         match (m.mesh.face(h), m.mesh.face(h.twin())) {
-            (Some(f), Some(g)) => kinks.push(det::angle_between(face_normal(m, f), face_normal(m, g)).to_degrees()),
+            (Some(f), Some(g)) => {
+                kinks.push(det::angle_between(face_normal(m, f), face_normal(m, g)).to_degrees())
+            }
             _ => open += 1,
         }
     }
     (open, kinks)
 }
 
-fn stitch(dr: &Surface, s: &Sides, torso: &Torso) -> Result<(Surface, usize, serde_json::Value), String> {
+fn stitch(
+    dr: &Surface,
+    s: &Sides,
+    torso: &Torso,
+) -> Result<(Surface, usize, serde_json::Value), String> {
     let n = dr.positions.len();
     let m = weld_parts(dr, s)?;
     let merged = dr.positions.len() + s.surface.positions.len() - m.positions.len();
@@ -554,11 +734,13 @@ fn stitch(dr: &Surface, s: &Sides, torso: &Torso) -> Result<(Surface, usize, ser
         .edges()
         .filter(|e| {
             let [a, b] = sm.mesh.edge_vertices(*e);
-            !sm.mesh.is_boundary_edge(*e) && (sm.positions[a.index()].z - sm.positions[b.index()].z).abs() < 1e-9
+            !sm.mesh.is_boundary_edge(*e)
+                && (sm.positions[a.index()].z - sm.positions[b.index()].z).abs() < 1e-9
         })
         .map(|e| {
             let h = e.halfedge();
-            let (f, g) = (sm.mesh.face(h).expect("interior"), sm.mesh.face(h.twin()).expect("interior"));
+            let (f, g) =
+                (sm.mesh.face(h).expect("interior"), sm.mesh.face(h.twin()).expect("interior"));
             det::angle_between(face_normal(sm, f), face_normal(sm, g)).to_degrees()
         })
         .collect();
@@ -567,7 +749,11 @@ fn stitch(dr: &Surface, s: &Sides, torso: &Torso) -> Result<(Surface, usize, ser
     let loops = m.mesh.boundary_loops().len();
     let max = kinks.iter().copied().fold(0.0, f64::max);
     let mean = kinks.iter().sum::<f64>() / kinks.len().max(1) as f64;
-    Ok((m, n, serde_json::json!({ "welded_nodes": merged, "seam_edges": kinks.len(), "open_seam_edges": open, "boundary_loops": loops, "max_seam_kink_deg": max, "mean_seam_kink_deg": mean, "sides_row_max_kink_deg": side_max, "sides_row_mean_kink_deg": side_mean, "mean_seam_kink_before_relaxation_deg": before_mean, "max_seam_kink_before_relaxation_deg": before_max })))
+    Ok((
+        m,
+        n,
+        serde_json::json!({ "welded_nodes": merged, "seam_edges": kinks.len(), "open_seam_edges": open, "boundary_loops": loops, "max_seam_kink_deg": max, "mean_seam_kink_deg": mean, "sides_row_max_kink_deg": side_max, "sides_row_mean_kink_deg": side_mean, "mean_seam_kink_before_relaxation_deg": before_mean, "max_seam_kink_before_relaxation_deg": before_max }),
+    ))
 }
 
 fn face_normal(s: &Surface, f: crate::mesh::FaceId) -> DVec3 {
@@ -611,7 +797,9 @@ pub fn funnel_rim_check(sc: &Scenario, plan: &Plan, t: &Torso) -> serde_json::Va
         let slope_at = |pts: [(f64, f64); 3], at: f64| {
             let [(x0, y0), (x1, y1), (x2, y2)] = pts;
             // Derivative of the Lagrange interpolant at `at`.
-            y0 * ((at - x1) + (at - x2)) / ((x0 - x1) * (x0 - x2)) + y1 * ((at - x0) + (at - x2)) / ((x1 - x0) * (x1 - x2)) + y2 * ((at - x0) + (at - x1)) / ((x2 - x0) * (x2 - x1))
+            y0 * ((at - x1) + (at - x2)) / ((x0 - x1) * (x0 - x2))
+                + y1 * ((at - x0) + (at - x2)) / ((x1 - x0) * (x1 - x2))
+                + y2 * ((at - x0) + (at - x1)) / ((x2 - x0) * (x2 - x1))
         };
         let foot = [rings[m - 1], rings[m - 2], rings[m - 3]].map(|(r, z)| (z, r));
         let drho_dz = slope_at(foot, rings[m - 1].1);
@@ -625,8 +813,16 @@ pub fn funnel_rim_check(sc: &Scenario, plan: &Plan, t: &Torso) -> serde_json::Va
             let d = det::from_angle(std::f64::consts::TAU * i as f64 / 16.0);
             let q0 = c + d * (r_t + 0.25);
             let q1 = c + d * (r_t + 0.5);
-            let z0 = crate::shape::torso::eq1(sc, &crate::shape::torso::terms(sc, &plan.boundary, q0), &t.drop);
-            let z1 = crate::shape::torso::eq1(sc, &crate::shape::torso::terms(sc, &plan.boundary, q1), &t.drop);
+            let z0 = crate::shape::torso::eq1(
+                sc,
+                &crate::shape::torso::terms(sc, &plan.boundary, q0),
+                &t.drop,
+            );
+            let z1 = crate::shape::torso::eq1(
+                sc,
+                &crate::shape::torso::terms(sc, &plan.boundary, q1),
+                &t.drop,
+            );
             roof_max = roof_max.max(libm::atan(((z1 - z0) / 0.25).abs()).to_degrees());
         }
     }
@@ -639,11 +835,17 @@ fn funnel_report(sc: &Scenario, t: &Torso, relaxed: &Surface) -> Vec<FunnelRepor
         .iter()
         .enumerate()
         .map(|(k, f)| {
-            let mean = |vs: &[VertexId]| vs.iter().map(|v| x[v.index()]).sum::<DVec3>() / vs.len() as f64;
+            let mean =
+                |vs: &[VertexId]| vs.iter().map(|v| x[v.index()]).sum::<DVec3>() / vs.len() as f64;
             let axis = mean(&f.rim) - mean(&f.ground);
             let lean = libm::atan2(axis.truncate().length(), axis.z).to_degrees();
             let dir = det::to_angle(axis.truncate()).to_degrees();
-            FunnelReport { centre: sc.funnels[k].centre, lean_deg: lean, lean_direction_deg: dir, negative_slope_area: negative_area(&t.surface, relaxed, f.faces.clone()) }
+            FunnelReport {
+                centre: sc.funnels[k].centre,
+                lean_deg: lean,
+                lean_direction_deg: dir,
+                negative_slope_area: negative_area(&t.surface, relaxed, f.faces.clone()),
+            }
         })
         .collect()
 }
@@ -653,7 +855,8 @@ fn funnel_report(sc: &Scenario, t: &Torso, relaxed: &Surface) -> Vec<FunnelRepor
 /// funnels' lean creates.
 fn negative_area(before: &Surface, after: &Surface, faces: std::ops::Range<usize>) -> f64 {
     let normal = |s: &Surface, f: usize| {
-        let [a, b, c] = s.mesh.face_vertices(crate::mesh::FaceId::new(f)).map(|v| s.positions[v.index()]);
+        let [a, b, c] =
+            s.mesh.face_vertices(crate::mesh::FaceId::new(f)).map(|v| s.positions[v.index()]);
         (b - a).cross(c - a)
     };
     faces

@@ -250,8 +250,18 @@ impl Scenario {
     /// (funnels inside and apart, gates on the perimeter) and monotone shape functions.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if self.version != VERSION {
-            let why = if self.version > VERSION { "written by a newer spaceframe" } else { "unknown version" };
-            return Err(err("version", format!("{} is not supported ({why}); this build reads version {VERSION}", self.version)));
+            let why = if self.version > VERSION {
+                "written by a newer spaceframe"
+            } else {
+                "unknown version"
+            };
+            return Err(err(
+                "version",
+                format!(
+                    "{} is not supported ({why}); this build reads version {VERSION}",
+                    self.version
+                ),
+            ));
         }
         let boundary = self.outline.validate().map_err(|e| err("outline", e.to_string()))?;
         let region = crate::topology::region::Region::new(&boundary);
@@ -263,7 +273,10 @@ impl Scenario {
         for (i, f) in self.funnels.iter().enumerate() {
             let c = DVec2::from(f.centre);
             if !(f.roof_radius > f.ground_radius && f.ground_radius > 0.0 && f.height > 0.0) {
-                return Err(err(format!("funnels[{i}]"), "needs roof_radius > ground_radius > 0 and height > 0"));
+                return Err(err(
+                    format!("funnels[{i}]"),
+                    "needs roof_radius > ground_radius > 0 and height > 0",
+                ));
             }
             if !region_ok(c, f.roof_radius + self.topology.coarse_edge) {
                 return Err(err(format!("funnels[{i}].centre"), format!("({}, {}) lies outside the outline or within roof_radius + coarse_edge of it", c.x, c.y)));
@@ -278,7 +291,10 @@ impl Scenario {
         for (i, g) in self.gates.iter().enumerate() {
             let (d, _) = boundary.closest(DVec2::from(*g));
             if d > 0.5 {
-                return Err(err(format!("gates[{i}]"), format!("({}, {}) is {d:.2} m off the perimeter (at most 0.5 m)", g[0], g[1])));
+                return Err(err(
+                    format!("gates[{i}]"),
+                    format!("({}, {}) is {d:.2} m off the perimeter (at most 0.5 m)", g[0], g[1]),
+                ));
             }
         }
         for (i, r) in self.ridges.iter().enumerate() {
@@ -311,15 +327,27 @@ impl Scenario {
         }
         for (i, s) in p.end_caps.iter().enumerate() {
             if *s >= self.outline.points.len() {
-                return Err(err(format!("perimeter.end_caps[{i}]"), format!("segment {s} does not exist (the outline has {})", self.outline.points.len())));
+                return Err(err(
+                    format!("perimeter.end_caps[{i}]"),
+                    format!(
+                        "segment {s} does not exist (the outline has {})",
+                        self.outline.points.len()
+                    ),
+                ));
             }
         }
         let a = p.ground_angle_deg.to_radians();
         if p.width * det::sin(a) - top * det::cos(a) <= 0.0 {
-            return Err(err("perimeter.ground_angle_deg", "too shallow for the side's width and height (no arc profile rises inwards)"));
+            return Err(err(
+                "perimeter.ground_angle_deg",
+                "too shallow for the side's width and height (no arc profile rises inwards)",
+            ));
         }
         for (i, c) in self.canopies.iter().enumerate() {
-            let cb = c.outline.validate().map_err(|e| err(format!("canopies[{i}].outline"), e.to_string()))?;
+            let cb = c
+                .outline
+                .validate()
+                .map_err(|e| err(format!("canopies[{i}].outline"), e.to_string()))?;
             if !(c.height > 0.0) {
                 return Err(err(format!("canopies[{i}].height"), "must be positive"));
             }
@@ -327,21 +355,42 @@ impl Scenario {
             for (q, _) in cb.sample(self.topology.coarse_edge) {
                 let (d, _) = boundary.closest(q);
                 if region.inside(q) || d < clear {
-                    return Err(err(format!("canopies[{i}].outline"), format!("({:.1}, {:.1}) is inside the terminal or within {clear:.1} m of it", q.x, q.y)));
+                    return Err(err(
+                        format!("canopies[{i}].outline"),
+                        format!(
+                            "({:.1}, {:.1}) is inside the terminal or within {clear:.1} m of it",
+                            q.x, q.y
+                        ),
+                    ));
                 }
             }
         }
         let b = &self.bridge;
-        if !(b.length > 0.0 && b.width > 0.0 && b.height > 0.0 && b.cladding_offset > 0.0 && b.floor >= 0.0 && b.floor + b.height < top) {
+        if !(b.length > 0.0
+            && b.width > 0.0
+            && b.height > 0.0
+            && b.cladding_offset > 0.0
+            && b.floor >= 0.0
+            && b.floor + b.height < top)
+        {
             return Err(err("bridge", "length, width, height and cladding_offset must be positive, and floor + height below the interface height"));
         }
-        if !(self.topology.coarse_edge > 0.0) || self.topology.full_level > 6 || self.topology.review_level > self.topology.full_level {
-            return Err(err("topology", "coarse_edge must be positive and review_level <= full_level <= 6"));
+        if !(self.topology.coarse_edge > 0.0)
+            || self.topology.full_level > 6
+            || self.topology.review_level > self.topology.full_level
+        {
+            return Err(err(
+                "topology",
+                "coarse_edge must be positive and review_level <= full_level <= 6",
+            ));
         }
         if !(self.relax.stiffness > 0.0 && (0.0..=1.0).contains(&self.relax.rest_factor)) {
             return Err(err("relax", "stiffness must be positive and rest_factor in [0, 1]"));
         }
-        if !(self.frame.min > 0.0 && self.frame.max >= self.frame.min && self.frame.span_ratio > 0.0) {
+        if !(self.frame.min > 0.0
+            && self.frame.max >= self.frame.min
+            && self.frame.span_ratio > 0.0)
+        {
             return Err(err("frame", "needs 0 < min <= max and span_ratio > 0"));
         }
         Ok(())
@@ -349,7 +398,12 @@ impl Scenario {
 
     /// Smoothing settings for `smooth`.
     pub fn smooth_settings(&self) -> SmoothSettings {
-        SmoothSettings { method: self.smooth.method, gamma: self.smooth.gamma, tolerance: 0.0, max_iterations: self.smooth.iterations }
+        SmoothSettings {
+            method: self.smooth.method,
+            gamma: self.smooth.gamma,
+            tolerance: 0.0,
+            max_iterations: self.smooth.iterations,
+        }
     }
 
     /// The JSON Schema of the file.
@@ -366,20 +420,38 @@ fn bulge(phi: f64) -> f64 {
 /// z_p's P1 for a roof that leaves the sides tangentially: P0 + slope (d_max - d_min) / 3,
 /// the slope being the side profile's at the interface.
 pub fn tangent_p1(perimeter: &Perimeter, top: f64, d_min: f64, d_max: f64) -> f64 {
-    let profile = crate::shape::sides::Profile::new(perimeter.width, top, perimeter.ground_angle_deg.to_radians());
+    let profile = crate::shape::sides::Profile::new(
+        perimeter.width,
+        top,
+        perimeter.ground_angle_deg.to_radians(),
+    );
     top + profile.top_slope(top) * (d_max - d_min) / 3.0
 }
 
 /// The small test scenario: a 120 m square plan with one funnel in the middle, one ridge
 /// each way, two gates, two end caps.
 pub fn small() -> Scenario {
-    let perimeter = Perimeter { width: 10.0, ground_angle_deg: 80.0, floor_plates: vec![6.3, 12.3], end_caps: vec![] };
+    let perimeter = Perimeter {
+        width: 10.0,
+        ground_angle_deg: 80.0,
+        floor_plates: vec![6.3, 12.3],
+        end_caps: vec![],
+    };
     let p1 = tangent_p1(&perimeter, 16.0, 0.0, 40.0);
     Scenario {
         version: VERSION,
         name: "small: one funnel on a square plan".into(),
-        outline: Outline { points: vec![[0.0, 0.0], [120.0, 0.0], [120.0, 120.0], [0.0, 120.0]], bulges: vec![], columns: vec![] },
-        funnels: vec![Funnel { centre: [60.0, 60.0], roof_radius: 14.0, ground_radius: 3.0, height: 20.0 }],
+        outline: Outline {
+            points: vec![[0.0, 0.0], [120.0, 0.0], [120.0, 120.0], [0.0, 120.0]],
+            bulges: vec![],
+            columns: vec![],
+        },
+        funnels: vec![Funnel {
+            centre: [60.0, 60.0],
+            roof_radius: 14.0,
+            ground_radius: 3.0,
+            height: 20.0,
+        }],
         ridges: vec![
             Ridge { points: vec![[0.0, 60.0], [26.0, 60.0]], group: RidgeGroup::X },
             Ridge { points: vec![[60.0, 94.0], [60.0, 120.0]], group: RidgeGroup::Y },
@@ -398,7 +470,12 @@ pub fn small() -> Scenario {
         },
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 12.0, patches: vec![] },
         topology: TopologySettings { coarse_edge: 16.0, review_level: 2, full_level: 3 },
-        relax: RelaxSettings { stiffness: 2.0e5, rest_factor: 0.9, max_iterations: 20_000, relative_tolerance: 1e-4 },
+        relax: RelaxSettings {
+            stiffness: 2.0e5,
+            rest_factor: 0.9,
+            max_iterations: 20_000,
+            relative_tolerance: 1e-4,
+        },
         smooth: SmoothStage { method: Method::Odt, iterations: 10, gamma: 0.5 },
         frame: DepthRule { min: 1.5, max: 3.0, span_ratio: 25.0 },
     }
@@ -458,14 +535,24 @@ pub fn airport() -> Scenario {
             pts.push((corner + d2 * tau, 0.0));
         }
     }
-    let outline = Outline { points: pts.iter().map(|(p, _)| p.to_array()).collect(), bulges: pts.iter().map(|(_, b)| *b).collect(), columns: vec![] };
+    let outline = Outline {
+        points: pts.iter().map(|(p, _)| p.to_array()).collect(),
+        bulges: pts.iter().map(|(_, b)| *b).collect(),
+        columns: vec![],
+    };
 
     // Funnels: one at the crossing and five along each pier.
-    let mut funnels = vec![Funnel { centre: [0.0, 0.0], roof_radius: 22.0, ground_radius: 4.5, height: 22.0 }];
+    let mut funnels =
+        vec![Funnel { centre: [0.0, 0.0], roof_radius: 22.0, ground_radius: 4.5, height: 22.0 }];
     for &a in &angles {
         for i in 1..=5 {
             let c = dir(a) * (130.0 * i as f64);
-            funnels.push(Funnel { centre: c.to_array(), roof_radius: 18.0, ground_radius: 3.5, height: 20.0 });
+            funnels.push(Funnel {
+                centre: c.to_array(),
+                roof_radius: 18.0,
+                ground_radius: 3.5,
+                height: 20.0,
+            });
         }
     }
     // Ridges: along each pier between consecutive funnels (x), across it at mid-span (y).
@@ -475,18 +562,32 @@ pub fn airport() -> Scenario {
             // Ending ridge_d_max short of the rims keeps the roof level where it meets them.
             let rim0 = if i == 0 { 22.0 } else { 18.0 };
             let (s0, s1) = (130.0 * i as f64 + rim0 + 20.0, 130.0 * (i + 1) as f64 - 18.0 - 20.0);
-            ridges.push(Ridge { points: vec![(dir(a) * s0).to_array(), (dir(a) * s1).to_array()], group: RidgeGroup::X });
+            ridges.push(Ridge {
+                points: vec![(dir(a) * s0).to_array(), (dir(a) * s1).to_array()],
+                group: RidgeGroup::X,
+            });
             let s = 130.0 * i as f64 + 65.0;
             if s > 100.0 {
-                ridges.push(Ridge { points: vec![right(a, s).to_array(), left(a, s).to_array()], group: RidgeGroup::Y });
+                ridges.push(Ridge {
+                    points: vec![right(a, s).to_array(), left(a, s).to_array()],
+                    group: RidgeGroup::Y,
+                });
             }
         }
     }
     // Gates: six on each pier side, five on the two sides the facade shortens.
     let mut gates = Vec::new();
     for (k, &a) in angles.iter().enumerate() {
-        let right_s: Vec<f64> = if k == 1 { (0..5).map(|i| 400.0 + 80.0 * i as f64).collect() } else { (0..6).map(|i| 215.0 + 90.0 * i as f64).collect() };
-        let left_s: Vec<f64> = if k == 0 { (0..5).map(|i| 400.0 + 80.0 * i as f64).collect() } else { (0..6).map(|i| 215.0 + 90.0 * i as f64).collect() };
+        let right_s: Vec<f64> = if k == 1 {
+            (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+        } else {
+            (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+        };
+        let left_s: Vec<f64> = if k == 0 {
+            (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+        } else {
+            (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+        };
         gates.extend(right_s.iter().map(|s| right(a, *s).to_array()));
         gates.extend(left_s.iter().map(|s| left(a, *s).to_array()));
     }
@@ -500,7 +601,8 @@ pub fn airport() -> Scenario {
         })
         .collect();
 
-    let perimeter = Perimeter { width: 14.0, ground_angle_deg: 80.0, floor_plates: vec![6.3, 12.3], end_caps };
+    let perimeter =
+        Perimeter { width: 14.0, ground_angle_deg: 80.0, floor_plates: vec![6.3, 12.3], end_caps };
     let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
     Scenario {
         version: VERSION,
@@ -512,7 +614,14 @@ pub fn airport() -> Scenario {
         perimeter,
         bridge: Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
         // The canopy over the road in front of the landside facade.
-        canopies: vec![Canopy { outline: Outline { points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]], bulges: vec![0.0, 0.25, 0.0, 0.25], columns: vec![] }, height: 9.0 }],
+        canopies: vec![Canopy {
+            outline: Outline {
+                points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]],
+                bulges: vec![0.0, 0.25, 0.0, 0.25],
+                columns: vec![],
+            },
+            height: 9.0,
+        }],
         shape: Shape {
             z_p: BezierShape { p: [18.0, p1, 30.0, 30.0], d_min: 0.0, d_max: 40.0 },
             z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 45.0 },
@@ -523,7 +632,12 @@ pub fn airport() -> Scenario {
         },
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches },
         topology: TopologySettings { coarse_edge: 33.0, review_level: 1, full_level: 3 },
-        relax: RelaxSettings { stiffness: 1.0e6, rest_factor: 0.9, max_iterations: 20_000, relative_tolerance: 1e-4 },
+        relax: RelaxSettings {
+            stiffness: 1.0e6,
+            rest_factor: 0.9,
+            max_iterations: 20_000,
+            relative_tolerance: 1e-4,
+        },
         smooth: SmoothStage { method: Method::Odt, iterations: 5, gamma: 0.5 },
         frame: DepthRule { min: 2.0, max: 4.5, span_ratio: 25.0 },
     }

@@ -20,7 +20,13 @@ pub struct OrbitCamera {
 
 impl Default for OrbitCamera {
     fn default() -> Self {
-        Self { target: Vec3::ZERO, distance: 10.0, yaw: -0.9, pitch: 0.55, fov_y: 45f32.to_radians() }
+        Self {
+            target: Vec3::ZERO,
+            distance: 10.0,
+            yaw: -0.9,
+            pitch: 0.55,
+            fov_y: 45f32.to_radians(),
+        }
     }
 }
 
@@ -125,7 +131,9 @@ mod tests {
         let mut c = OrbitCamera::default();
         c.fit(Vec3::new(-10.0, -5.0, 0.0), Vec3::new(10.0, 5.0, 3.0));
         let vp = c.view_proj(16.0 / 9.0);
-        for corner in [Vec3::new(-10.0, -5.0, 0.0), Vec3::new(10.0, 5.0, 3.0), Vec3::new(10.0, -5.0, 0.0)] {
+        for corner in
+            [Vec3::new(-10.0, -5.0, 0.0), Vec3::new(10.0, 5.0, 3.0), Vec3::new(10.0, -5.0, 0.0)]
+        {
             let p = vp.project_point3(corner);
             assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z), "{p}");
         }
@@ -152,7 +160,16 @@ mod tests {
 /// The bar nearest to pixel (`px`, `py`) (origin top left) within `tolerance` pixels on a
 /// `width x height` viewport, preferring the nearer bar in depth among those within
 /// tolerance; `positions` 3n floats, `bars` index pairs.
-pub fn pick_bar(view_proj: Mat4, width: f32, height: f32, positions: &[f32], bars: &[u32], px: f32, py: f32, tolerance: f32) -> Option<usize> {
+pub fn pick_bar(
+    view_proj: Mat4,
+    width: f32,
+    height: f32,
+    positions: &[f32],
+    bars: &[u32],
+    px: f32,
+    py: f32,
+    tolerance: f32,
+) -> Option<usize> {
     let screen = |i: u32| {
         let p = Vec3::from_slice(&positions[3 * i as usize..3 * i as usize + 3]);
         let c = view_proj * p.extend(1.0);

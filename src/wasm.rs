@@ -52,7 +52,8 @@ impl ModelBuffers {
 /// Builds the vertical slice's test surface (a dome of `rings` rings of triangles).
 #[wasm_bindgen]
 pub fn build_test_surface(rings: u32, rise: f64) -> Result<ModelBuffers, JsError> {
-    let surface = crate::demo::test_surface(rings, rise).map_err(|e| JsError::new(&e.to_string()))?;
+    let surface =
+        crate::demo::test_surface(rings, rise).map_err(|e| JsError::new(&e.to_string()))?;
     Ok(ModelBuffers(FlatModel::from_surface(&surface)))
 }
 
@@ -60,8 +61,14 @@ pub fn build_test_surface(rings: u32, rise: f64) -> Result<ModelBuffers, JsError
 /// `levels` levels at coarse edge `coarse_edge` (m), or by Voronoi seeds around the
 /// outline's columns when `voronoi` is true.
 #[wasm_bindgen]
-pub fn build_plan(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bool) -> Result<ModelBuffers, JsError> {
-    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, voronoi).map_err(|e| JsError::new(&e))?;
+pub fn build_plan(
+    outline_json: &str,
+    levels: u32,
+    coarse_edge: f64,
+    voronoi: bool,
+) -> Result<ModelBuffers, JsError> {
+    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, voronoi)
+        .map_err(|e| JsError::new(&e))?;
     Ok(ModelBuffers(FlatModel::from_surface(&surface)))
 }
 
@@ -71,9 +78,14 @@ pub fn build_plan(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bo
 pub fn bench_plan(outline_json: &str, levels: u32, coarse_edge: f64) -> Result<Vec<f64>, JsError> {
     let now = || js_sys::Date::now();
     let t0 = now();
-    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, false).map_err(|e| JsError::new(&e))?;
+    let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, false)
+        .map_err(|e| JsError::new(&e))?;
     let t1 = now();
-    let m = crate::metrics::metrics(&surface.mesh, &surface.positions, crate::metrics::DEFAULT_BIN_TOLERANCE);
+    let m = crate::metrics::metrics(
+        &surface.mesh,
+        &surface.positions,
+        crate::metrics::DEFAULT_BIN_TOLERANCE,
+    );
     let t2 = now();
     Ok(vec![t1 - t0, t2 - t1, m.bars as f64, m.vertices as f64])
 }
@@ -99,13 +111,18 @@ impl Relaxer {
     /// Parses and validates the network; errors name the field and element.
     #[wasm_bindgen(constructor)]
     pub fn new(network_json: &str, settings_json: Option<String>) -> Result<Relaxer, JsError> {
-        let file: crate::relax::NetworkFile = serde_json::from_str(network_json).map_err(|e| JsError::new(&format!("network: {e}")))?;
+        let file: crate::relax::NetworkFile = serde_json::from_str(network_json)
+            .map_err(|e| JsError::new(&format!("network: {e}")))?;
         let net = file.to_network().map_err(|e| JsError::new(&format!("network: {e}")))?;
         let settings: crate::relax::Settings = match settings_json {
-            Some(s) => serde_json::from_str(&s).map_err(|e| JsError::new(&format!("settings: {e}")))?,
+            Some(s) => {
+                serde_json::from_str(&s).map_err(|e| JsError::new(&format!("settings: {e}")))?
+            }
             None => Default::default(),
         };
-        crate::relax::Relaxation::new(&net, &settings).map(Relaxer).map_err(|e| JsError::new(&e.to_string()))
+        crate::relax::Relaxation::new(&net, &settings)
+            .map(Relaxer)
+            .map_err(|e| JsError::new(&e.to_string()))
     }
     /// Runs up to `n` iterations; returns the progress record (iteration, residual,
     /// relative_residual, kinetic_energy, resets, elapsed_ms, status).
@@ -139,7 +156,12 @@ pub struct BenchRelax {
 }
 
 fn unbounded() -> crate::relax::Settings {
-    crate::relax::Settings { max_iterations: usize::MAX, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() }
+    crate::relax::Settings {
+        max_iterations: usize::MAX,
+        tolerance: 0.0,
+        relative_tolerance: 0.0,
+        ..Default::default()
+    }
 }
 
 #[wasm_bindgen]
@@ -150,7 +172,8 @@ impl BenchRelax {
         let (nets, records) = crate::bench::square_levels(9, levels.min(7));
         let fine = nets.last().ok_or_else(|| JsError::new("no levels"))?;
         let reference = crate::bench::force_density_solution(fine);
-        let single = crate::relax::Relaxation::new(fine, &unbounded()).map_err(|e| JsError::new(&e.to_string()))?;
+        let single = crate::relax::Relaxation::new(fine, &unbounded())
+            .map_err(|e| JsError::new(&e.to_string()))?;
         Ok(BenchRelax { nets, records, reference, single, multigrid: None })
     }
     /// Number of bars of the finest net.
@@ -164,7 +187,8 @@ impl BenchRelax {
     /// Restarts the single-level solver.
     pub fn single_reset(&mut self) -> Result<(), JsError> {
         let fine = self.nets.last().ok_or_else(|| JsError::new("no levels"))?;
-        self.single = crate::relax::Relaxation::new(fine, &unbounded()).map_err(|e| JsError::new(&e.to_string()))?;
+        self.single = crate::relax::Relaxation::new(fine, &unbounded())
+            .map_err(|e| JsError::new(&e.to_string()))?;
         Ok(())
     }
     /// Runs `n` single-level iterations.
@@ -181,23 +205,34 @@ impl BenchRelax {
     }
     /// Starts multigrid (runs nested iteration).
     pub fn multigrid_start(&mut self) -> Result<(), JsError> {
-        let mg = crate::relax::Multigrid::new(&self.nets, &self.records, &crate::bench::coarse_settings(), &unbounded(), &Default::default())
-            .map_err(|e| JsError::new(&e.to_string()))?;
+        let mg = crate::relax::Multigrid::new(
+            &self.nets,
+            &self.records,
+            &crate::bench::coarse_settings(),
+            &unbounded(),
+            &Default::default(),
+        )
+        .map_err(|e| JsError::new(&e.to_string()))?;
         self.multigrid = Some(mg);
         Ok(())
     }
     /// One V-cycle.
     pub fn multigrid_cycle(&mut self) -> Result<(), JsError> {
-        let mg = self.multigrid.as_mut().ok_or_else(|| JsError::new("call multigrid_start first"))?;
+        let mg =
+            self.multigrid.as_mut().ok_or_else(|| JsError::new("call multigrid_start first"))?;
         mg.cycle().map(|_| ()).map_err(|e| JsError::new(&e.to_string()))
     }
     /// Multigrid deviation from the force-density solution (m), infinite before the start.
     pub fn multigrid_deviation(&self) -> f64 {
-        self.multigrid.as_ref().map_or(f64::INFINITY, |mg| crate::bench::max_deviation(mg.finest().positions(), &self.reference))
+        self.multigrid.as_ref().map_or(f64::INFINITY, |mg| {
+            crate::bench::max_deviation(mg.finest().positions(), &self.reference)
+        })
     }
     /// [cycles, fine iterations] of multigrid.
     pub fn multigrid_counts(&self) -> Vec<u32> {
-        self.multigrid.as_ref().map_or(vec![0, 0], |mg| vec![mg.cycles() as u32, mg.finest().iterations() as u32])
+        self.multigrid
+            .as_ref()
+            .map_or(vec![0, 0], |mg| vec![mg.cycles() as u32, mg.finest().iterations() as u32])
     }
 }
 
@@ -207,7 +242,9 @@ pub fn default_scenario(which: &str) -> Result<String, JsError> {
     let sc = match which {
         "airport" => crate::scenario::airport(),
         "small" => crate::scenario::small(),
-        other => return Err(JsError::new(&format!("no scenario called {other:?} (airport or small)"))),
+        other => {
+            return Err(JsError::new(&format!("no scenario called {other:?} (airport or small)")))
+        }
     };
     serde_json::to_string_pretty(&sc).map_err(|e| JsError::new(&e.to_string()))
 }
@@ -223,27 +260,45 @@ pub struct ScenarioRun {
 /// Runs the whole pipeline on scenario JSON at `level` ("review", "full" or a number of
 /// PTQ levels), calling `progress(step)` as each step starts. Errors name the field or step.
 #[wasm_bindgen]
-pub fn run_scenario(scenario_json: &str, level: &str, progress: &js_sys::Function) -> Result<ScenarioRun, JsError> {
+pub fn run_scenario(
+    scenario_json: &str,
+    level: &str,
+    progress: &js_sys::Function,
+) -> Result<ScenarioRun, JsError> {
     run_scenario_from(scenario_json, level, progress, None)
 }
 
-fn run_scenario_from(scenario_json: &str, level: &str, progress: &js_sys::Function, warm: Option<crate::pipeline::Warm<'_>>) -> Result<ScenarioRun, JsError> {
-    let sc = crate::scenario::Scenario::parse(scenario_json).map_err(|e| JsError::new(&format!("scenario: {e}")))?;
+fn run_scenario_from(
+    scenario_json: &str,
+    level: &str,
+    progress: &js_sys::Function,
+    warm: Option<crate::pipeline::Warm<'_>>,
+) -> Result<ScenarioRun, JsError> {
+    let sc = crate::scenario::Scenario::parse(scenario_json)
+        .map_err(|e| JsError::new(&format!("scenario: {e}")))?;
     let level = match level {
         "review" => crate::pipeline::Level::Review,
         "full" => crate::pipeline::Level::Full,
-        k => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| JsError::new(&format!("level must be review, full or 0 to 6, not {k:?}")))?),
+        k => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(
+            || JsError::new(&format!("level must be review, full or 0 to 6, not {k:?}")),
+        )?),
     };
     // progress(step) as a step starts; progress(iteration, residual, relative) while relaxing.
     let mut report = |e: crate::pipeline::Event<'_>| {
         let _ = match e {
-            crate::pipeline::Event::Step(step) => progress.call1(&JsValue::NULL, &JsValue::from_str(step)),
-            crate::pipeline::Event::Relax { iteration, residual, relative } => {
-                progress.call3(&JsValue::NULL, &JsValue::from_f64(iteration as f64), &JsValue::from_f64(residual), &JsValue::from_f64(relative))
+            crate::pipeline::Event::Step(step) => {
+                progress.call1(&JsValue::NULL, &JsValue::from_str(step))
             }
+            crate::pipeline::Event::Relax { iteration, residual, relative } => progress.call3(
+                &JsValue::NULL,
+                &JsValue::from_f64(iteration as f64),
+                &JsValue::from_f64(residual),
+                &JsValue::from_f64(relative),
+            ),
         };
     };
-    let model = crate::pipeline::run_from(&sc, level, warm, &mut report).map_err(|e| JsError::new(&e.to_string()))?;
+    let model = crate::pipeline::run_from(&sc, level, warm, &mut report)
+        .map_err(|e| JsError::new(&e.to_string()))?;
     let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
     Ok(ScenarioRun { model, flat, name: sc.name })
 }
@@ -252,8 +307,16 @@ fn run_scenario_from(scenario_json: &str, level: &str, progress: &js_sys::Functi
 impl ScenarioRun {
     /// Runs an edited scenario, form finding warm-started from this run's relaxed torso
     /// when the topology allows it (see `pipeline::run_from`).
-    pub fn rerun(&self, scenario_json: &str, level: &str, progress: &js_sys::Function) -> Result<ScenarioRun, JsError> {
-        let warm = crate::pipeline::Warm { torso: &self.model.torso.surface.positions, relaxed: &self.model.relaxed.positions };
+    pub fn rerun(
+        &self,
+        scenario_json: &str,
+        level: &str,
+        progress: &js_sys::Function,
+    ) -> Result<ScenarioRun, JsError> {
+        let warm = crate::pipeline::Warm {
+            torso: &self.model.torso.surface.positions,
+            relaxed: &self.model.relaxed.positions,
+        };
         run_scenario_from(scenario_json, level, progress, Some(warm))
     }
     /// One stage of the run as drawable buffers: "plan" (M_2D), "torso" (M_3D + M_F),
@@ -267,7 +330,9 @@ impl ScenarioRun {
             "sides" => m.sides.surface.clone(),
             "stitched" => m.stitched.clone(),
             "smoothed" => m.smoothed.clone(),
-            "bridges" => crate::shape::bridge::union(&m.bridges).map_err(|e| JsError::new(&e.to_string()))?,
+            "bridges" => {
+                crate::shape::bridge::union(&m.bridges).map_err(|e| JsError::new(&e.to_string()))?
+            }
             other => return Err(JsError::new(&format!("no stage called {other:?}"))),
         };
         Ok(ModelBuffers(FlatModel::from_surface(&s)))
@@ -278,7 +343,8 @@ impl ScenarioRun {
     }
     /// Relaxation iterations this run took.
     pub fn relax_iterations(&self) -> u32 {
-        self.model.report.steps.iter().find_map(|s| s.details["iterations"].as_u64()).unwrap_or(0) as u32
+        self.model.report.steps.iter().find_map(|s| s.details["iterations"].as_u64()).unwrap_or(0)
+            as u32
     }
     /// Node positions of both layers, 3 floats per node.
     pub fn take_positions(&mut self) -> Vec<f32> {
@@ -331,21 +397,34 @@ impl ScenarioRun {
             "type" => crate::export::ColorBy::Type,
             "length" => crate::export::ColorBy::Length,
             "force" => crate::export::ColorBy::Force,
-            other => return Err(JsError::new(&format!("colour by type, length or force, not {other:?}"))),
+            other => {
+                return Err(JsError::new(&format!(
+                    "colour by type, length or force, not {other:?}"
+                )))
+            }
         };
         let summary = serde_json::json!({ "scenario": self.name, "checksum": self.checksum(), "bars": self.model.report.bars, "nodes": self.model.report.nodes });
-        crate::export::frame_glb(&self.model.frame, &self.model.smoothed, &self.model.report.frame, c, summary).map_err(|e| JsError::new(&e.to_string()))
+        crate::export::frame_glb(
+            &self.model.frame,
+            &self.model.smoothed,
+            &self.model.report.frame,
+            c,
+            summary,
+        )
+        .map_err(|e| JsError::new(&e.to_string()))
     }
     /// nodes.csv text.
     pub fn nodes_csv(&self) -> Result<String, JsError> {
         let mut out = Vec::new();
-        crate::export::write_nodes_csv(&self.model.frame, &mut out).map_err(|e| JsError::new(&e.to_string()))?;
+        crate::export::write_nodes_csv(&self.model.frame, &mut out)
+            .map_err(|e| JsError::new(&e.to_string()))?;
         String::from_utf8(out).map_err(|e| JsError::new(&e.to_string()))
     }
     /// bars.csv text.
     pub fn bars_csv(&self) -> Result<String, JsError> {
         let mut out = Vec::new();
-        crate::export::write_bars_csv(&self.model.frame, &mut out).map_err(|e| JsError::new(&e.to_string()))?;
+        crate::export::write_bars_csv(&self.model.frame, &mut out)
+            .map_err(|e| JsError::new(&e.to_string()))?;
         String::from_utf8(out).map_err(|e| JsError::new(&e.to_string()))
     }
 }
@@ -368,7 +447,9 @@ pub fn bar_colours(mode: &str, values: &[f32], kinds: &[u8]) -> Result<Vec<u32>,
         "type" => BarColouring::Kind,
         "values" => BarColouring::Values,
         "bin" => BarColouring::LengthBin,
-        other => return Err(JsError::new(&format!("colour by type, values or bin, not {other:?}"))),
+        other => {
+            return Err(JsError::new(&format!("colour by type, values or bin, not {other:?}")))
+        }
     };
     let (mut c, (lo, hi)) = crate::colormap::bar_colours(m, values, kinds);
     c.push(lo.to_bits());
@@ -380,7 +461,11 @@ pub fn bar_colours(mode: &str, values: &[f32], kinds: &[u8]) -> Result<Vec<u32>,
 /// when they do not share a topology.
 #[wasm_bindgen]
 pub fn bar_displacement(before: &[f32], after: &[f32], bars: &[u32]) -> Result<Vec<f32>, JsError> {
-    crate::buffers::bar_displacement(before, after, bars).ok_or_else(|| JsError::new("the previous variant has different nodes, so there is no displacement to show"))
+    crate::buffers::bar_displacement(before, after, bars).ok_or_else(|| {
+        JsError::new(
+            "the previous variant has different nodes, so there is no displacement to show",
+        )
+    })
 }
 
 /// The page's renderer handle.
@@ -400,7 +485,11 @@ pub async fn create_viewer(
         "auto" => BackendChoice::Auto,
         "webgpu" => BackendChoice::WebGpu,
         "webgl" => BackendChoice::WebGl,
-        other => return Err(JsError::new(&format!("backend must be auto, webgpu or webgl, not {other:?}"))),
+        other => {
+            return Err(JsError::new(&format!(
+                "backend must be auto, webgpu or webgl, not {other:?}"
+            )))
+        }
     };
     Renderer::new(canvas, choice, width, height).await.map(Viewer).map_err(|e| JsError::new(&e))
 }
@@ -433,12 +522,24 @@ impl Viewer {
         Ok(vec![lo, hi])
     }
     /// Replaces the model with explicit RGBA8 bar colours.
-    pub fn set_model_rgba(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], colors: &[u32]) -> Result<(), JsError> {
+    pub fn set_model_rgba(
+        &mut self,
+        positions: &[f32],
+        bars: &[u32],
+        triangles: &[u32],
+        colors: &[u32],
+    ) -> Result<(), JsError> {
         self.0.set_model(positions, bars, triangles, colors).map_err(|e| JsError::new(&e))
     }
     /// Shows another model (explicit RGBA8 bar colours) in the left half of the view, with
     /// the same camera: the side-by-side comparison.
-    pub fn set_compare_rgba(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], colors: &[u32]) -> Result<(), JsError> {
+    pub fn set_compare_rgba(
+        &mut self,
+        positions: &[f32],
+        bars: &[u32],
+        triangles: &[u32],
+        colors: &[u32],
+    ) -> Result<(), JsError> {
         self.0.set_compare(positions, bars, triangles, colors).map_err(|e| JsError::new(&e))
     }
     /// One model filling the view again.

@@ -6,13 +6,23 @@ use glam::DVec3;
 /// The pier plan at one PTQ level, lifted into a dome, then 5 ODT sweeps with the boundary
 /// sliding on its arcs: spade, PTQ on arcs, the R*-tree projection and ODT in one checksum.
 pub fn smoothed_pier() -> (spaceframe::topology::Surface, Vec<DVec3>) {
-    let mut s = spaceframe::topology::plan_from_json(include_str!("../examples/outline-pier.json"), 1, 12.0, false).unwrap();
+    let mut s = spaceframe::topology::plan_from_json(
+        include_str!("../examples/outline-pier.json"),
+        1,
+        12.0,
+        false,
+    )
+    .unwrap();
     for p in &mut s.positions {
         let (u, v) = (p.x / 180.0 - 0.5, p.y / 60.0 - 0.5);
         p.z = 12.0 * (1.0 - 4.0 * u * u) * (1.0 - 4.0 * v * v);
     }
     let c = spaceframe::smooth::Constraints::boundary(&s.mesh, &s.positions, false, 30.0);
-    let settings = spaceframe::smooth::SmoothSettings { tolerance: 0.0, max_iterations: 5, ..Default::default() };
+    let settings = spaceframe::smooth::SmoothSettings {
+        tolerance: 0.0,
+        max_iterations: 5,
+        ..Default::default()
+    };
     let (x, _) = spaceframe::smooth::smooth(&s.mesh, &s.positions, c, &settings).unwrap();
     (s, x)
 }

@@ -19,27 +19,45 @@ fn topology_then_mesh_metrics_round_trip() {
     let dir = std::env::temp_dir().join(format!("sf-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let outline = dir.join("outline.json");
-    std::fs::write(&outline, r#"{"points": [[0,0],[60,0],[60,40],[0,40]], "bulges": [0, 0.3, 0, 0]}"#).unwrap();
+    std::fs::write(
+        &outline,
+        r#"{"points": [[0,0],[60,0],[60,40],[0,40]], "bulges": [0, 0.3, 0, 0]}"#,
+    )
+    .unwrap();
     let plan = dir.join("plan.obj");
-    let printed = run_ok(&["topology", "--outline", outline.to_str().unwrap(), "--levels", "2", "--coarse-edge", "8", "--out", plan.to_str().unwrap()]);
+    let printed = run_ok(&[
+        "topology",
+        "--outline",
+        outline.to_str().unwrap(),
+        "--levels",
+        "2",
+        "--coarse-edge",
+        "8",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
     let from_topology: serde_json::Value = serde_json::from_str(&printed).unwrap();
-    let from_file: serde_json::Value = serde_json::from_str(&run_ok(&["mesh-metrics", plan.to_str().unwrap()])).unwrap();
+    let from_file: serde_json::Value =
+        serde_json::from_str(&run_ok(&["mesh-metrics", plan.to_str().unwrap()])).unwrap();
     assert_eq!(from_topology, from_file, "metrics of the written OBJ equal those printed");
     assert!(from_file["bars"].as_u64().unwrap() > 1000);
 
     let bad = dir.join("bad.json");
     std::fs::write(&bad, r#"{"points": [[0,0],[1,1],[1,0],[0,1]]}"#).unwrap();
-    let e = run_err(&["topology", "--outline", bad.to_str().unwrap(), "--out", plan.to_str().unwrap()]);
+    let e =
+        run_err(&["topology", "--outline", bad.to_str().unwrap(), "--out", plan.to_str().unwrap()]);
     assert!(e.contains("bad.json") && e.contains("intersect"), "{e}");
     std::fs::write(&bad, r#"{"points": [[0,0],[1,0],[0,1]], "colour": 3}"#).unwrap();
-    let e = run_err(&["topology", "--outline", bad.to_str().unwrap(), "--out", plan.to_str().unwrap()]);
+    let e =
+        run_err(&["topology", "--outline", bad.to_str().unwrap(), "--out", plan.to_str().unwrap()]);
     assert!(e.contains("unknown field `colour`"), "{e}");
     let empty = dir.join("empty.obj");
     std::fs::write(&empty, "").unwrap();
     assert!(run_err(&["mesh-metrics", empty.to_str().unwrap()]).contains("no faces"));
     assert!(run_err(&["mesh-metrics", "/nonexistent.obj"]).contains("/nonexistent.obj"));
     assert!(run_err(&["frobnicate"]).contains("unknown command"));
-    assert!(run_err(&["mesh-metrics", "x.obj", "--tolerance", "abc"]).contains("--tolerance must be a number"));
+    assert!(run_err(&["mesh-metrics", "x.obj", "--tolerance", "abc"])
+        .contains("--tolerance must be a number"));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -49,10 +67,17 @@ fn welding_repairs_a_face_soup() {
     let dir = std::env::temp_dir().join(format!("sf-weld-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let soup = dir.join("soup.obj");
-    std::fs::write(&soup, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 0 0.0000001\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 4 5 6\n").unwrap();
-    let m: serde_json::Value = serde_json::from_str(&run_ok(&["mesh-metrics", soup.to_str().unwrap(), "--weld", "1e-6"])).unwrap();
+    std::fs::write(
+        &soup,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 0 0.0000001\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 4 5 6\n",
+    )
+    .unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&run_ok(&["mesh-metrics", soup.to_str().unwrap(), "--weld", "1e-6"]))
+            .unwrap();
     assert_eq!((m["vertices"].as_u64(), m["bars"].as_u64()), (Some(4), Some(5)));
-    let m: serde_json::Value = serde_json::from_str(&run_ok(&["mesh-metrics", soup.to_str().unwrap()])).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&run_ok(&["mesh-metrics", soup.to_str().unwrap()])).unwrap();
     assert_eq!(m["vertices"].as_u64(), Some(6));
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -62,9 +87,17 @@ fn relax_writes_the_result_file_and_the_schema_lists_every_key() {
     let dir = std::env::temp_dir().join(format!("sf-relax-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("result.json");
-    let printed = run_ok(&["relax", concat!(env!("CARGO_MANIFEST_DIR"), "/examples/chain.json"), "--out", out.to_str().unwrap(), "--tolerance", "1e-12"]);
+    let printed = run_ok(&[
+        "relax",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/examples/chain.json"),
+        "--out",
+        out.to_str().unwrap(),
+        "--tolerance",
+        "1e-12",
+    ]);
     assert!(printed.contains("\"converged\":true"), "{printed}");
-    let result: spaceframe::relax::NetworkResult = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let result: spaceframe::relax::NetworkResult =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     // The chain's closed form: z_i = (P / 2q) i (i - n), P = 1, q = 2, n = 4.
     for (i, p) in result.nodes.iter().enumerate() {
         let z = 0.25 * i as f64 * (i as f64 - 4.0);
@@ -72,13 +105,19 @@ fn relax_writes_the_result_file_and_the_schema_lists_every_key() {
     }
     assert_eq!(result.bar_forces.len(), 4);
     let schema: serde_json::Value = serde_json::from_str(&run_ok(&["schema", "network"])).unwrap();
-    for key in ["nodes", "bars", "rest_length", "stiffness", "force_density", "fixed", "anchors", "loads"] {
+    for key in
+        ["nodes", "bars", "rest_length", "stiffness", "force_density", "fixed", "anchors", "loads"]
+    {
         assert!(schema["properties"].get(key).is_some(), "schema lacks {key}");
     }
     let bad = dir.join("bad.json");
-    std::fs::write(&bad, r#"{"nodes": [[0,0,0],[1,0,0]], "bars": [[0,1]], "stiffness": [1, 2]}"#).unwrap();
-    assert!(run_err(&["relax", bad.to_str().unwrap()]).contains("stiffness has 2 entries, expected 1"));
-    std::fs::write(&bad, r#"{"nodes": [[0,0,0],[1,0,0]], "bars": [[0,1]], "stiffness": 1}"#).unwrap();
+    std::fs::write(&bad, r#"{"nodes": [[0,0,0],[1,0,0]], "bars": [[0,1]], "stiffness": [1, 2]}"#)
+        .unwrap();
+    assert!(
+        run_err(&["relax", bad.to_str().unwrap()]).contains("stiffness has 2 entries, expected 1")
+    );
+    std::fs::write(&bad, r#"{"nodes": [[0,0,0],[1,0,0]], "bars": [[0,1]], "stiffness": 1}"#)
+        .unwrap();
     assert!(run_err(&["relax", bad.to_str().unwrap()]).contains("no support"));
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -90,19 +129,41 @@ fn smooth_prints_metrics_before_and_after_and_keeps_ids() {
     let plan = dir.join("plan.obj");
     let outline = dir.join("outline.json");
     std::fs::write(&outline, r#"{"points": [[0,0],[50,0],[50,30],[0,30]]}"#).unwrap();
-    run_ok(&["topology", "--outline", outline.to_str().unwrap(), "--levels", "1", "--coarse-edge", "6", "--out", plan.to_str().unwrap()]);
+    run_ok(&[
+        "topology",
+        "--outline",
+        outline.to_str().unwrap(),
+        "--levels",
+        "1",
+        "--coarse-edge",
+        "6",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
     let out = dir.join("smooth.obj");
     let r: serde_json::Value = serde_json::from_str(&run_ok(&[
-        "smooth", plan.to_str().unwrap(), "--method", "odt", "--iterations", "20", "--fix-boundary", "--out", out.to_str().unwrap(),
+        "smooth",
+        plan.to_str().unwrap(),
+        "--method",
+        "odt",
+        "--iterations",
+        "20",
+        "--fix-boundary",
+        "--out",
+        out.to_str().unwrap(),
     ]))
     .unwrap();
-    let (cv0, cv1) = (r["before"]["edge_length_cv"].as_f64().unwrap(), r["after"]["edge_length_cv"].as_f64().unwrap());
+    let (cv0, cv1) = (
+        r["before"]["edge_length_cv"].as_f64().unwrap(),
+        r["after"]["edge_length_cv"].as_f64().unwrap(),
+    );
     assert!(cv1 < cv0, "ODT lowers the edge-length CV: {cv0} -> {cv1}");
     assert_eq!(r["progress"]["iteration"], 20);
     let a = spaceframe::obj::read_obj(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     let b = spaceframe::obj::read_obj(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(a.mesh, b.mesh, "same topology and stable ids");
-    assert!(run_err(&["smooth", plan.to_str().unwrap(), "--method", "taubin", "--out", "x.obj"]).contains("odt or laplacian"));
+    assert!(run_err(&["smooth", plan.to_str().unwrap(), "--method", "taubin", "--out", "x.obj"])
+        .contains("odt or laplacian"));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -115,7 +176,20 @@ fn frame_writes_glb_and_csv_and_deepens_with_span() {
     let glb = dir.join("frame.glb");
     let prefix = format!("{}/f-", dir.display());
     let m: serde_json::Value = serde_json::from_str(&run_ok(&[
-        "frame", obj.to_str().unwrap(), "--depth", "1.5", "--depth-max", "3", "--span-ratio", "10", "--supports", "0,0", "--out", glb.to_str().unwrap(), "--csv", &prefix,
+        "frame",
+        obj.to_str().unwrap(),
+        "--depth",
+        "1.5",
+        "--depth-max",
+        "3",
+        "--span-ratio",
+        "10",
+        "--supports",
+        "0,0",
+        "--out",
+        glb.to_str().unwrap(),
+        "--csv",
+        &prefix,
     ]))
     .unwrap();
     let faces = 216;
@@ -128,7 +202,9 @@ fn frame_writes_glb_and_csv_and_deepens_with_span() {
     assert_eq!(&bytes[..4], b"glTF");
     let bars = std::fs::read_to_string(format!("{prefix}bars.csv")).unwrap();
     assert_eq!(bars.lines().count(), 1 + 6 * faces);
-    assert!(std::fs::read_to_string(format!("{prefix}nodes.csv")).unwrap().starts_with("uid,layer,source_uid,x,y,z\n0,top,0,"));
+    assert!(std::fs::read_to_string(format!("{prefix}nodes.csv"))
+        .unwrap()
+        .starts_with("uid,layer,source_uid,x,y,z\n0,top,0,"));
 
     assert!(run_err(&["frame", obj.to_str().unwrap(), "--depth", "-1"]).contains("positive"));
     assert!(run_err(&["frame", obj.to_str().unwrap(), "--supports", "1;2"]).contains("not x,y"));

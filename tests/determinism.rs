@@ -5,16 +5,28 @@
 fn test_surface_checksum_is_the_golden_one() {
     let s = spaceframe::demo::test_surface(10, 8.0).unwrap();
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
-    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/test_surface_10_8.checksum").trim());
+    assert_eq!(
+        format!("{:016x}", flat.checksum),
+        include_str!("golden/test_surface_10_8.checksum").trim()
+    );
 }
 
 /// The pier outline of `examples/outline-pier.json` at 2 PTQ levels (spade CDT, lattice
 /// seeds, refinement, arcs): its checksum is also asserted in the wasm worker test.
 #[test]
 fn pier_plan_checksum_is_the_golden_one() {
-    let s = spaceframe::topology::plan_from_json(include_str!("../examples/outline-pier.json"), 2, 12.0, false).unwrap();
+    let s = spaceframe::topology::plan_from_json(
+        include_str!("../examples/outline-pier.json"),
+        2,
+        12.0,
+        false,
+    )
+    .unwrap();
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
-    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/plan_pier_k2.checksum").trim());
+    assert_eq!(
+        format!("{:016x}", flat.checksum),
+        include_str!("golden/plan_pier_k2.checksum").trim()
+    );
 }
 
 #[path = "cases.rs"]
@@ -27,7 +39,8 @@ fn smoothed_pier_checksum_is_the_golden_one() {
 }
 
 fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> String {
-    let m = spaceframe::pipeline::run(sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
+    let m =
+        spaceframe::pipeline::run(sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
     format!("{:016x}", spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum)
 }
 
@@ -36,6 +49,12 @@ fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> String {
 /// the same checksums in the browser.
 #[test]
 fn scenario_frames_match_their_golden_checksums() {
-    assert_eq!(scenario_checksum(&spaceframe::scenario::small()), include_str!("golden/small_review.checksum").trim());
-    assert_eq!(scenario_checksum(&spaceframe::scenario::airport()), include_str!("golden/airport_review.checksum").trim());
+    assert_eq!(
+        scenario_checksum(&spaceframe::scenario::small()),
+        include_str!("golden/small_review.checksum").trim()
+    );
+    assert_eq!(
+        scenario_checksum(&spaceframe::scenario::airport()),
+        include_str!("golden/airport_review.checksum").trim()
+    );
 }

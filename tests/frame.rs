@@ -3,7 +3,9 @@
 //! read back with the same counts and ids.
 
 use glam::DVec3;
-use spaceframe::export::{frame_glb, read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, ColorBy};
+use spaceframe::export::{
+    frame_glb, read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, ColorBy,
+};
 use spaceframe::frame::offset::{constant_offset, triangle_tree, variable_offset, verify};
 use spaceframe::frame::{double_layer, frame_metrics, BarKind, FrameError, Layer};
 use spaceframe::geom::closest_on_triangle;
@@ -19,7 +21,8 @@ fn equilateral_patch_gives_regular_tetrahedra() {
     let a = 3.0;
     let h = a * (2.0f64 / 3.0).sqrt();
     let s = hex_patch(4, a).unwrap();
-    let (v, e, f, eb) = (s.mesh.vertex_count(), s.mesh.edge_count(), s.mesh.face_count(), boundary_edges(&s));
+    let (v, e, f, eb) =
+        (s.mesh.vertex_count(), s.mesh.edge_count(), s.mesh.face_count(), boundary_edges(&s));
     let frame = double_layer(&s, &vec![h; v]).unwrap();
 
     // Counts from V, E, F: nodes V + F, top chords E, diagonals 3F, bottom chords E - E_b,
@@ -34,8 +37,12 @@ fn equilateral_patch_gives_regular_tetrahedra() {
     for (i, k) in frame.kind.iter().enumerate() {
         let l = frame.length(i);
         match k {
-            BarKind::TopChord | BarKind::Diagonal => assert!((l - a).abs() < 1e-12 * a, "bar {i} {k:?} length {l}"),
-            BarKind::BottomChord => assert!((l - a / 3f64.sqrt()).abs() < 1e-12 * a, "bar {i} length {l}"),
+            BarKind::TopChord | BarKind::Diagonal => {
+                assert!((l - a).abs() < 1e-12 * a, "bar {i} {k:?} length {l}")
+            }
+            BarKind::BottomChord => {
+                assert!((l - a / 3f64.sqrt()).abs() < 1e-12 * a, "bar {i} length {l}")
+            }
         }
     }
     // The three diagonals at every bottom node are 60 degrees apart.
@@ -49,8 +56,17 @@ fn equilateral_patch_gives_regular_tetrahedra() {
     }
 
     let m = frame_metrics(&frame, &s, 0.005);
-    assert_eq!(m.valence_top.get(&12), Some(&(v - s.mesh.vertices().filter(|u| s.mesh.is_boundary_vertex(*u)).count())));
-    let interior_faces = s.mesh.faces().filter(|f| s.mesh.face_halfedges(*f).iter().all(|h| !s.mesh.is_boundary_halfedge(h.twin()))).count();
+    assert_eq!(
+        m.valence_top.get(&12),
+        Some(&(v - s.mesh.vertices().filter(|u| s.mesh.is_boundary_vertex(*u)).count()))
+    );
+    let interior_faces = s
+        .mesh
+        .faces()
+        .filter(|f| {
+            s.mesh.face_halfedges(*f).iter().all(|h| !s.mesh.is_boundary_halfedge(h.twin()))
+        })
+        .count();
     assert_eq!(m.valence_bottom.get(&6), Some(&interior_faces));
     assert_eq!(m.by_kind[&BarKind::Diagonal].length_bins, 1);
     assert_eq!(m.length_bins, 2, "a and a/sqrt 3");
@@ -58,8 +74,16 @@ fn equilateral_patch_gives_regular_tetrahedra() {
     // The smallest member angle is between the diagonals of two adjacent faces at a top
     // node: unit vectors with plan parts a/sqrt 3 at 60 degrees and vertical parts h give
     // cos = (a^2/3 cos 60 + 2a^2/3) / a^2 = 5/6. Every other pair is 60 degrees or more.
-    assert!((m.member_angle_min_deg - (5.0f64 / 6.0).acos().to_degrees()).abs() < 1e-9, "{}", m.member_angle_min_deg);
-    assert!(m.node_min_angle_histogram.keys().all(|k| *k == 30 || *k == 60), "{:?}", m.node_min_angle_histogram);
+    assert!(
+        (m.member_angle_min_deg - (5.0f64 / 6.0).acos().to_degrees()).abs() < 1e-9,
+        "{}",
+        m.member_angle_min_deg
+    );
+    assert!(
+        m.node_min_angle_histogram.keys().all(|k| *k == 30 || *k == 60),
+        "{:?}",
+        m.node_min_angle_histogram
+    );
     assert_eq!(frame.layer(NodeId::new(0)), Layer::Top);
     assert_eq!(frame.layer(frame.bottom_node(spaceframe::mesh::FaceId::new(0))), Layer::Bottom);
 }
@@ -108,7 +132,8 @@ fn cylinder() -> Surface {
 /// Brute force, independent of the library's triangle-triangle distance: sample each
 /// offset face densely and take the closest point on every original face.
 fn sampled_min_distance(s: &Surface, y: &[DVec3]) -> f64 {
-    let originals: Vec<[DVec3; 3]> = s.mesh.faces().map(|f| s.mesh.face_vertices(f).map(|v| s.positions[v.index()])).collect();
+    let originals: Vec<[DVec3; 3]> =
+        s.mesh.faces().map(|f| s.mesh.face_vertices(f).map(|v| s.positions[v.index()])).collect();
     let mut best = f64::INFINITY;
     let k = 12;
     for f in s.mesh.faces() {
@@ -135,7 +160,11 @@ fn variable_offset_keeps_the_distance_where_a_constant_offset_fails() {
         let constant = constant_offset(&s.mesh, &s.positions, d, -1.0);
         let c = verify(&s.mesh, &tree, &constant, &face_req);
         let c_sampled = sampled_min_distance(&s, &constant);
-        assert!(c.min_distance < 0.99 * d && c_sampled < 0.99 * d, "{name}: a constant offset should fall short: {} / {c_sampled}", c.min_distance);
+        assert!(
+            c.min_distance < 0.99 * d && c_sampled < 0.99 * d,
+            "{name}: a constant offset should fall short: {} / {c_sampled}",
+            c.min_distance
+        );
 
         let (y, report) = variable_offset(&s.mesh, &s.positions, &want, -1.0).unwrap();
         let sampled = sampled_min_distance(&s, &y);
@@ -143,12 +172,17 @@ fn variable_offset_keeps_the_distance_where_a_constant_offset_fails() {
         assert!(report.min_distance >= d * (1.0 - 1e-9), "{name}: {report:?}");
         assert!(sampled >= d * (1.0 - 1e-9), "{name}: sampled {sampled}");
         // The sampled distance can only be larger than the exact one.
-        assert!(sampled >= report.min_distance - 1e-12, "{name}: {sampled} < {}", report.min_distance);
+        assert!(
+            sampled >= report.min_distance - 1e-12,
+            "{name}: {sampled} < {}",
+            report.min_distance
+        );
         eprintln!("{name}: constant {:.4} (sampled {c_sampled:.4}), variable {:.6}, offsets {:.4}..{:.4}, corrections {}", c.min_distance, report.min_distance, report.min_offset, report.max_offset, report.corrections);
     }
     // On the ridge the crease vertices go down by d / cos 45 exactly.
     let s = ridge(8);
-    let (y, _) = variable_offset(&s.mesh, &s.positions, &vec![0.3; s.positions.len()], -1.0).unwrap();
+    let (y, _) =
+        variable_offset(&s.mesh, &s.positions, &vec![0.3; s.positions.len()], -1.0).unwrap();
     let crease = 4 * 9 + 3; // j = 4 (y = 0), i = 3
     assert!((s.positions[crease].z - y[crease].z - 0.3 * 2f64.sqrt()).abs() < 1e-12);
 }
@@ -158,8 +192,13 @@ fn bad_depths_are_named() {
     let s = hex_patch(1, 1.0).unwrap();
     let mut depth = vec![0.5; 7];
     depth[3] = f64::NAN;
-    assert!(matches!(double_layer(&s, &depth), Err(FrameError::BadDepth { vertex, value }) if vertex == VertexId::new(3) && value.is_nan()));
-    assert!(matches!(double_layer(&s, &[0.5; 3]), Err(FrameError::DepthCount { expected: 7, found: 3 })));
+    assert!(
+        matches!(double_layer(&s, &depth), Err(FrameError::BadDepth { vertex, value }) if vertex == VertexId::new(3) && value.is_nan())
+    );
+    assert!(matches!(
+        double_layer(&s, &[0.5; 3]),
+        Err(FrameError::DepthCount { expected: 7, found: 3 })
+    ));
     assert!(double_layer(&s, &[-1.0; 7]).unwrap_err().to_string().contains("vertex 0"));
 }
 
@@ -174,29 +213,48 @@ fn glb_reads_back_with_the_same_counts_and_ids() {
     let forces: Vec<f64> = (0..s.mesh.edge_count()).map(|e| e as f64 - 10.0).collect();
     frame.set_top_chord_forces(&forces).unwrap();
     let m = frame_metrics(&frame, &s, 0.005);
-    let bytes = frame_glb(&frame, &s, &m, ColorBy::Force, serde_json::json!({"scenario": "test"})).unwrap();
+    let bytes =
+        frame_glb(&frame, &s, &m, ColorBy::Force, serde_json::json!({"scenario": "test"})).unwrap();
 
     let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
     let blob = gltf.blob.as_deref().unwrap();
-    let extras: serde_json::Value = serde_json::from_str(gltf.document.as_json().asset.extras.as_ref().unwrap().get()).unwrap();
+    let extras: serde_json::Value =
+        serde_json::from_str(gltf.document.as_json().asset.extras.as_ref().unwrap().get()).unwrap();
     assert_eq!(extras["metrics"]["bars"], frame.bars.len());
     assert_eq!(extras["summary"]["scenario"], "test");
-    let centre = gltf.document.nodes().find(|n| n.name() == Some("spaceframe")).unwrap().transform().decomposed().0;
+    let centre = gltf
+        .document
+        .nodes()
+        .find(|n| n.name() == Some("spaceframe"))
+        .unwrap()
+        .transform()
+        .decomposed()
+        .0;
 
     let mut seen = 0;
     for mesh in gltf.document.meshes() {
         let prim = mesh.primitives().next().unwrap();
         let reader = prim.reader(|_| Some(blob));
         let pos: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
-        let ex: serde_json::Value = serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();
+        let ex: serde_json::Value =
+            serde_json::from_str(mesh.extras().as_ref().unwrap().get()).unwrap();
         let name = mesh.name().unwrap();
         // Back to z-up model coordinates: x = X, y = -Z, z = Y.
-        let model = |p: [f32; 3]| DVec3::new((p[0] + centre[0]) as f64, -(p[2] + centre[2]) as f64, (p[1] + centre[1]) as f64);
+        let model = |p: [f32; 3]| {
+            DVec3::new(
+                (p[0] + centre[0]) as f64,
+                -(p[2] + centre[2]) as f64,
+                (p[1] + centre[1]) as f64,
+            )
+        };
         match name {
             "cladding" => {
                 assert_eq!(prim.mode(), gltf::mesh::Mode::Triangles);
                 assert_eq!(pos.len(), s.positions.len());
-                assert_eq!(reader.read_indices().unwrap().into_u32().count(), 3 * s.mesh.face_count());
+                assert_eq!(
+                    reader.read_indices().unwrap().into_u32().count(),
+                    3 * s.mesh.face_count()
+                );
                 let uids: Vec<u64> = serde_json::from_value(ex["face_uids"].clone()).unwrap();
                 assert_eq!(uids, s.mesh.face_uids().iter().map(|u| u.0).collect::<Vec<_>>());
                 for n in reader.read_normals().unwrap() {
@@ -210,7 +268,8 @@ fn glb_reads_back_with_the_same_counts_and_ids() {
                     "diagonals" => BarKind::Diagonal,
                     _ => BarKind::BottomChord,
                 };
-                let bars: Vec<usize> = (0..frame.bars.len()).filter(|b| frame.kind[*b] == kind).collect();
+                let bars: Vec<usize> =
+                    (0..frame.bars.len()).filter(|b| frame.kind[*b] == kind).collect();
                 assert_eq!(pos.len(), 2 * bars.len(), "{name}");
                 assert_eq!(reader.read_colors(0).unwrap().into_rgba_u8().count(), pos.len());
                 let uids: Vec<u64> = serde_json::from_value(ex["bar_node_uids"].clone()).unwrap();
@@ -218,7 +277,10 @@ fn glb_reads_back_with_the_same_counts_and_ids() {
                     for end in 0..2 {
                         let node = frame.bars[*b][end];
                         assert_eq!(uids[2 * k + end], frame.node_uid[node.index()].0);
-                        assert!(model(pos[2 * k + end]).distance(frame.nodes[node.index()]) < 1e-5, "{name} bar {b}");
+                        assert!(
+                            model(pos[2 * k + end]).distance(frame.nodes[node.index()]) < 1e-5,
+                            "{name} bar {b}"
+                        );
                     }
                 }
                 seen += bars.len();

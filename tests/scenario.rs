@@ -41,17 +41,28 @@ fn steps_on_the_small_scenario() {
     let sc = small();
     let m = small_model();
     let r = &m.report;
-    let detail = |step: &str| r.steps.iter().find(|s| s.step.starts_with(step)).unwrap().details.clone();
+    let detail =
+        |step: &str| r.steps.iter().find(|s| s.step.starts_with(step)).unwrap().details.clone();
 
     // 2: sides aligned to the floor plates within 1 mm; repeated panels.
     for plate in &sc.perimeter.floor_plates {
-        let row = m.sides.rows_z.iter().position(|z| (z - plate).abs() < 1e-9).expect("a row on every plate");
+        let row = m
+            .sides
+            .rows_z
+            .iter()
+            .position(|z| (z - plate).abs() < 1e-9)
+            .expect("a row on every plate");
         for j in 0..m.sides.columns {
             let z = m.sides.surface.positions[row * m.sides.columns + j].z;
             assert!((z - plate).abs() < 1e-3, "row {row} node {j} at {z}");
         }
     }
-    assert!(m.sides.distinct_panels < m.sides.panels / 20, "{} shapes for {} panels", m.sides.distinct_panels, m.sides.panels);
+    assert!(
+        m.sides.distinct_panels < m.sides.panels / 20,
+        "{} shapes for {} panels",
+        m.sides.distinct_panels,
+        m.sides.panels
+    );
 
     // 3: every bridge mirror-symmetric, inner end on M_s, cladding offset kept.
     assert_eq!(m.bridges.len(), sc.gates.len());
@@ -62,9 +73,25 @@ fn steps_on_the_small_scenario() {
     }
     // The template maps onto itself under the mirror, faces to faces.
     let t = template(&sc.bridge, 2.0);
-    let mut faces: Vec<[u32; 3]> = t.triangles.iter().map(|f| { let mut f = *f; f.sort(); f }).collect();
+    let mut faces: Vec<[u32; 3]> = t
+        .triangles
+        .iter()
+        .map(|f| {
+            let mut f = *f;
+            f.sort();
+            f
+        })
+        .collect();
     faces.sort();
-    let mut mirrored: Vec<[u32; 3]> = t.triangles.iter().map(|f| { let mut g = f.map(|i| t.mirror(i as usize) as u32); g.sort(); g }).collect();
+    let mut mirrored: Vec<[u32; 3]> = t
+        .triangles
+        .iter()
+        .map(|f| {
+            let mut g = f.map(|i| t.mirror(i as usize) as u32);
+            g.sort();
+            g
+        })
+        .collect();
     mirrored.sort();
     assert_eq!(faces, mirrored);
 
@@ -89,7 +116,10 @@ fn steps_on_the_small_scenario() {
     m.stitched.mesh.validate().unwrap();
     // Tangent continuity before form finding (z_p's P1 matches the sides' slope): the seam
     // is as smooth as the sides' own faceting between rows.
-    let (seam_mean, side_mean) = (seam["mean_seam_kink_before_relaxation_deg"].as_f64().unwrap(), seam["sides_row_mean_kink_deg"].as_f64().unwrap());
+    let (seam_mean, side_mean) = (
+        seam["mean_seam_kink_before_relaxation_deg"].as_f64().unwrap(),
+        seam["sides_row_mean_kink_deg"].as_f64().unwrap(),
+    );
     assert!(seam_mean < 1.5 * side_mean + 1.0, "seam {seam_mean} vs sides {side_mean}");
 
     // 10: the frame has 6F bars and keeps its minimum depth.
@@ -99,7 +129,10 @@ fn steps_on_the_small_scenario() {
     assert_eq!(r.funnels, 1);
     assert!(r.funnel_report[0].lean_deg < 10.0);
     // Top chords from the torso carry relaxed forces.
-    assert!(m.frame.force.iter().filter(|f| f.is_some()).count() >= m.torso.surface.mesh.edge_count() - m.torso.interface.len());
+    assert!(
+        m.frame.force.iter().filter(|f| f.is_some()).count()
+            >= m.torso.surface.mesh.edge_count() - m.torso.interface.len()
+    );
 }
 
 #[test]
@@ -118,11 +151,22 @@ fn the_default_scenario_measures_like_the_terminal() {
     assert_eq!(sc.gates.len(), 46);
     let b = sc.outline.validate().unwrap();
     let pts: Vec<DVec2> = b.sample(5.0).into_iter().map(|(p, _)| p).collect();
-    let tip_to_tip = pts.iter().flat_map(|p| pts.iter().map(move |q| p.distance(*q))).fold(0.0, f64::max);
+    let tip_to_tip =
+        pts.iter().flat_map(|p| pts.iter().map(move |q| p.distance(*q))).fold(0.0, f64::max);
     assert!((1550.0..1650.0).contains(&tip_to_tip), "{tip_to_tip}");
     // Spans between neighbouring funnels up to about 130 m.
     let c: Vec<DVec2> = sc.funnels.iter().map(|f| DVec2::from(f.centre)).collect();
-    let nearest_max = c.iter().enumerate().map(|(i, p)| c.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, q)| p.distance(*q)).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max);
+    let nearest_max = c
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            c.iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, q)| p.distance(*q))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
     assert!((125.0..=135.0).contains(&nearest_max), "{nearest_max}");
     // Three entry arches of about 115 m.
     assert_eq!(sc.loads.patches.len(), 3);
@@ -132,8 +176,14 @@ fn the_default_scenario_measures_like_the_terminal() {
     let m = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
     assert_eq!(m.report.canopies, 1);
     assert_eq!(m.report.funnels, 21);
-    assert_eq!(m.smoothed.mesh.boundary_loops().len(), 1 + 21 + 1, "ground line, funnel feet, canopy edge");
-    let canopy = m.report.steps.iter().find(|s| s.step.starts_with('7')).unwrap().details["canopies"][0].clone();
+    assert_eq!(
+        m.smoothed.mesh.boundary_loops().len(),
+        1 + 21 + 1,
+        "ground line, funnel feet, canopy edge"
+    );
+    let canopy = m.report.steps.iter().find(|s| s.step.starts_with('7')).unwrap().details
+        ["canopies"][0]
+        .clone();
     assert!(canopy["rise_m"].as_f64().unwrap() > 1.0 && canopy["converged"] == true, "{canopy}");
     // The JSON round trip and the schema.
     let text = serde_json::to_string(&sc).unwrap();
@@ -168,7 +218,9 @@ fn bad_scenarios_name_the_field() {
     assert!(e.starts_with("version:") && e.contains("newer"), "{e}");
     let e = bad(|v| v["funnels"][0]["height"] = serde_json::json!("tall"));
     assert!(e.starts_with("funnels[0].height:"), "{e}");
-    let e = bad(|v| v["canopies"] = serde_json::json!([{"outline": {"points": [[50.0, 50.0], [70.0, 50.0], [70.0, 70.0]]}, "height": 9.0}]));
+    let e = bad(
+        |v| v["canopies"] = serde_json::json!([{"outline": {"points": [[50.0, 50.0], [70.0, 50.0], [70.0, 70.0]]}, "height": 9.0}]),
+    );
     assert!(e.starts_with("canopies[0].outline:") && e.contains("inside the terminal"), "{e}");
     let e = bad(|v| v["perimeter"]["floor_plates"] = serde_json::json!([12.3, 6.3]));
     assert!(e.starts_with("perimeter.floor_plates[1]:"), "{e}");
@@ -180,18 +232,33 @@ fn a_load_edit_warm_starts_from_the_previous_form() {
     let cold = small_model();
     let mut edit = sc.clone();
     edit.loads.side_pressure *= 1.2;
-    let iterations = |m: &spaceframe::pipeline::Model| m.report.steps.iter().find(|s| s.step.starts_with('6')).unwrap().details.clone();
+    let iterations = |m: &spaceframe::pipeline::Model| {
+        m.report.steps.iter().find(|s| s.step.starts_with('6')).unwrap().details.clone()
+    };
     let fresh = run(&edit, Level::Review, &mut |_| {}).unwrap();
-    let prev = spaceframe::pipeline::Warm { torso: &cold.torso.surface.positions, relaxed: &cold.relaxed.positions };
-    let warm = spaceframe::pipeline::run_from(&edit, Level::Review, Some(prev), &mut |_| {}).unwrap();
+    let prev = spaceframe::pipeline::Warm {
+        torso: &cold.torso.surface.positions,
+        relaxed: &cold.relaxed.positions,
+    };
+    let warm =
+        spaceframe::pipeline::run_from(&edit, Level::Review, Some(prev), &mut |_| {}).unwrap();
     let (f, w) = (iterations(&fresh), iterations(&warm));
     assert_eq!(w["warm_start"], true);
     assert_eq!(w["converged"], true);
     assert!(w["iterations"].as_u64() < f["iterations"].as_u64(), "warm {w} vs cold {f}");
     // Same equilibrium within the tolerance's reach.
-    let d = warm.relaxed.positions.iter().zip(&fresh.relaxed.positions).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+    let d = warm
+        .relaxed
+        .positions
+        .iter()
+        .zip(&fresh.relaxed.positions)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f64::max);
     assert!(d < 0.05, "warm and cold forms differ by {d} m");
-    eprintln!("side pressure +20 %: cold {} iterations, warm {}; forms within {d:.4} m", f["iterations"], w["iterations"]);
+    eprintln!(
+        "side pressure +20 %: cold {} iterations, warm {}; forms within {d:.4} m",
+        f["iterations"], w["iterations"]
+    );
     // A plan change (the funnel moved) starts cold, and still converges.
     let mut moved = sc.clone();
     moved.funnels[0].centre[0] += 7.0;

@@ -57,7 +57,13 @@ fn odt_is_not_valence_sensitive_but_laplacian_is() {
     // valence-7 vertices, far from the (fixed) boundary.
     let patch = spaceframe::topology::hex_patch(14, 1.0).unwrap();
     let mut tris = patch.mesh.triangles();
-    let at = |x: f64, y: f64| patch.positions.iter().position(|p| (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9).unwrap() as u32;
+    let at = |x: f64, y: f64| {
+        patch
+            .positions
+            .iter()
+            .position(|p| (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9)
+            .unwrap() as u32
+    };
     for (x, y) in [(-5.0, 0.0), (3.0, 0.0), (-1.0, 5.0 * 0.75f64.sqrt() * 2.0)] {
         flip(&mut tris, at(x, y), at(x + 1.0, y));
     }
@@ -69,15 +75,23 @@ fn odt_is_not_valence_sensitive_but_laplacian_is() {
     );
     assert_eq!((low.len(), high.len()), (6, 6));
     let ratio = |x: &[DVec3]| {
-        let mean = |vs: &[VertexId]| vs.iter().map(|&v| star_length(&s, x, v)).sum::<f64>() / vs.len() as f64;
+        let mean = |vs: &[VertexId]| {
+            vs.iter().map(|&v| star_length(&s, x, v)).sum::<f64>() / vs.len() as f64
+        };
         mean(&low) / mean(&high)
     };
     let fixed = Constraints::boundary(m, &s.positions, true, 0.0);
-    let (lap, _) = smooth(m, &s.positions, fixed.clone(), &settings(Method::Laplacian, 100)).unwrap();
+    let (lap, _) =
+        smooth(m, &s.positions, fixed.clone(), &settings(Method::Laplacian, 100)).unwrap();
     let (odt, _) = smooth(m, &s.positions, fixed, &settings(Method::Odt, 100)).unwrap();
     let (r_lap, r_odt) = (ratio(&lap), ratio(&odt));
-    println!("mean edge length around valence 5 over valence 7: Laplacian {r_lap:.3}, ODT {r_odt:.3}");
-    assert!(r_lap < 0.97, "Laplacian shrinks the stars of valence-5 vertices and grows valence-7 ones: {r_lap}");
+    println!(
+        "mean edge length around valence 5 over valence 7: Laplacian {r_lap:.3}, ODT {r_odt:.3}"
+    );
+    assert!(
+        r_lap < 0.97,
+        "Laplacian shrinks the stars of valence-5 vertices and grows valence-7 ones: {r_lap}"
+    );
     assert!((r_odt - 1.0).abs() < 0.25 * (r_lap - 1.0).abs(), "ODT {r_odt} vs Laplacian {r_lap}");
 }
 
@@ -89,12 +103,15 @@ fn jittered_delaunay(n: usize) -> Surface {
     for i in 0..=n {
         for j in 0..=n {
             let boundary = i == 0 || j == 0 || i == n || j == n;
-            let (dx, dy) = if boundary { (0.0, 0.0) } else { (0.35 * h * rng.next(), 0.35 * h * rng.next()) };
+            let (dx, dy) =
+                if boundary { (0.0, 0.0) } else { (0.35 * h * rng.next(), 0.35 * h * rng.next()) };
             t.insert(Point2::new(i as f64 * h + dx, j as f64 * h + dy)).unwrap();
         }
     }
-    let positions: Vec<DVec3> = t.vertices().map(|v| DVec3::new(v.position().x, v.position().y, 0.0)).collect();
-    let tris: Vec<[u32; 3]> = t.inner_faces().map(|f| f.vertices().map(|v| v.fix().index() as u32)).collect();
+    let positions: Vec<DVec3> =
+        t.vertices().map(|v| DVec3::new(v.position().x, v.position().y, 0.0)).collect();
+    let tris: Vec<[u32; 3]> =
+        t.inner_faces().map(|f| f.vertices().map(|v| v.fix().index() as u32)).collect();
     Surface::new(positions, &tris).unwrap()
 }
 
@@ -104,11 +121,21 @@ fn odt_beats_laplacian_on_a_jittered_delaunay_mesh() {
     let m = &s.mesh;
     let fixed = Constraints::boundary(m, &s.positions, true, 0.0);
     let before = metrics(m, &s.positions, DEFAULT_BIN_TOLERANCE);
-    let (lap, _) = smooth(m, &s.positions, fixed.clone(), &settings(Method::Laplacian, 50)).unwrap();
+    let (lap, _) =
+        smooth(m, &s.positions, fixed.clone(), &settings(Method::Laplacian, 50)).unwrap();
     let (odt, p) = smooth(m, &s.positions, fixed, &settings(Method::Odt, 50)).unwrap();
-    let (ml, mo) = (metrics(m, &lap, DEFAULT_BIN_TOLERANCE), metrics(m, &odt, DEFAULT_BIN_TOLERANCE));
-    println!("CV: input {:.4} Laplacian {:.4} ODT {:.4}; min angle {:.1} {:.1} {:.1}; guarded {}",
-        before.edge_length_cv, ml.edge_length_cv, mo.edge_length_cv, before.angle_deg.min, ml.angle_deg.min, mo.angle_deg.min, p.guarded);
+    let (ml, mo) =
+        (metrics(m, &lap, DEFAULT_BIN_TOLERANCE), metrics(m, &odt, DEFAULT_BIN_TOLERANCE));
+    println!(
+        "CV: input {:.4} Laplacian {:.4} ODT {:.4}; min angle {:.1} {:.1} {:.1}; guarded {}",
+        before.edge_length_cv,
+        ml.edge_length_cv,
+        mo.edge_length_cv,
+        before.angle_deg.min,
+        ml.angle_deg.min,
+        mo.angle_deg.min,
+        p.guarded
+    );
     assert!(mo.edge_length_cv < ml.edge_length_cv, "ODT evens edge lengths more than Laplacian");
     assert!(mo.angle_deg.min > before.angle_deg.min, "ODT raises the minimum angle");
     for f in m.faces() {
@@ -138,14 +165,27 @@ fn on_a_sphere_cap_vertices_stay_on_the_reference_and_boundary_on_its_curve() {
     assert!(p.max_move < 0.05, "converging: {p:?}");
     let reference = ReferenceSurface::new(m, &s.positions);
     // A point on a reference triangle lies within chord^2 / (8 R) of the sphere.
-    let longest = m.edges().map(|e| { let [a, b] = m.edge_vertices(e); s.positions[a.index()].distance(s.positions[b.index()]) }).fold(0.0, f64::max);
+    let longest = m
+        .edges()
+        .map(|e| {
+            let [a, b] = m.edge_vertices(e);
+            s.positions[a.index()].distance(s.positions[b.index()])
+        })
+        .fold(0.0, f64::max);
     let sag = longest * longest / (8.0 * radius) + 1e-9;
     for (i, q) in x.iter().enumerate() {
         assert!(reference.distance(*q) < 1e-9, "vertex {i} left the reference form");
-        assert!((q.length() - radius).abs() < sag, "vertex {i} is {} off the sphere", (q.length() - radius).abs());
+        assert!(
+            (q.length() - radius).abs() < sag,
+            "vertex {i} is {} off the sphere",
+            (q.length() - radius).abs()
+        );
         if let Kind::Curve(k) = c.kind[i] {
             let curve = &c.curves[k as usize];
-            let d = curve.windows(2).map(|w| spaceframe::geom::closest_on_segment(*q, w[0], w[1]).distance(*q)).fold(f64::INFINITY, f64::min);
+            let d = curve
+                .windows(2)
+                .map(|w| spaceframe::geom::closest_on_segment(*q, w[0], w[1]).distance(*q))
+                .fold(f64::INFINITY, f64::min);
             assert!(d < 1e-9, "boundary vertex {i} left its curve by {d}");
         }
     }
@@ -169,14 +209,29 @@ fn constraints_by_proximity_slide_vertices_on_a_constraint_mesh() {
         *p = lift(p.x + j.x, p.y + j.y);
     }
     let fine = spaceframe::topology::hex_patch(50, 0.4).unwrap();
-    let soup: Vec<[DVec3; 3]> = fine.mesh.faces().map(|f| fine.mesh.face_vertices(f).map(|v| {
-        let p = fine.positions[v.index()];
-        lift(p.x, p.y)
-    })).collect();
+    let soup: Vec<[DVec3; 3]> = fine
+        .mesh
+        .faces()
+        .map(|f| {
+            fine.mesh.face_vertices(f).map(|v| {
+                let p = fine.positions[v.index()];
+                lift(p.x, p.y)
+            })
+        })
+        .collect();
     let m = &cap.mesh;
-    let loop0: Vec<DVec3> = m.boundary_loops()[0].iter().chain(m.boundary_loops()[0].first()).map(|v| cap.positions[v.index()]).collect();
-    let corners: Vec<DVec3> = m.vertices().filter(|&v| m.is_boundary_vertex(v) && m.valence(v) == 3).map(|v| cap.positions[v.index()]).collect();
-    let c = Constraints::by_proximity(&cap.positions, &corners, vec![loop0], vec![soup.clone()], 0.01);
+    let loop0: Vec<DVec3> = m.boundary_loops()[0]
+        .iter()
+        .chain(m.boundary_loops()[0].first())
+        .map(|v| cap.positions[v.index()])
+        .collect();
+    let corners: Vec<DVec3> = m
+        .vertices()
+        .filter(|&v| m.is_boundary_vertex(v) && m.valence(v) == 3)
+        .map(|v| cap.positions[v.index()])
+        .collect();
+    let c =
+        Constraints::by_proximity(&cap.positions, &corners, vec![loop0], vec![soup.clone()], 0.01);
     assert_eq!(c.kind.iter().filter(|k| matches!(k, Kind::Fixed)).count(), 6, "the six corners");
     assert!(c.kind.iter().filter(|k| matches!(k, Kind::Mesh(0))).count() >= m.vertex_count() - 48);
     let (x, _) = smooth(m, &cap.positions, c.clone(), &settings(Method::Odt, 30)).unwrap();
@@ -187,7 +242,11 @@ fn constraints_by_proximity_slide_vertices_on_a_constraint_mesh() {
     for (i, q) in x.iter().enumerate() {
         if let Kind::Mesh(_) = c.kind[i] {
             assert!(on_mesh.distance(*q) < 1e-9, "vertex {i} left the constraint mesh");
-            assert!((q.length() - radius).abs() < fine_sag, "vertex {i}: {} off the sphere", (q.length() - radius).abs());
+            assert!(
+                (q.length() - radius).abs() < fine_sag,
+                "vertex {i}: {} off the sphere",
+                (q.length() - radius).abs()
+            );
         }
     }
 }

@@ -16,10 +16,15 @@ fn closed_forms(v: i64, e: i64, f: i64, k: u32) -> (i64, i64, i64) {
 }
 
 fn check_levels(outline: &Outline, coarse_edge: f64) {
-    let plan = ptq(outline, &PlanSettings { coarse_edge, levels: 3, ..Default::default() }).unwrap();
+    let plan =
+        ptq(outline, &PlanSettings { coarse_edge, levels: 3, ..Default::default() }).unwrap();
     let c = &plan.levels[0].mesh;
     let (v0, e0, f0) = (c.vertex_count() as i64, c.edge_count() as i64, c.face_count() as i64);
-    let coarse_odd: Vec<_> = c.vertices().filter(|&v| !c.is_boundary_vertex(v) && c.valence(v) % 2 == 1).map(|v| c.vertex_uid(v)).collect();
+    let coarse_odd: Vec<_> = c
+        .vertices()
+        .filter(|&v| !c.is_boundary_vertex(v) && c.valence(v) % 2 == 1)
+        .map(|v| c.vertex_uid(v))
+        .collect();
     for (k, level) in plan.levels.iter().enumerate() {
         let m = &level.mesh;
         m.validate().unwrap();
@@ -47,10 +52,17 @@ fn check_levels(outline: &Outline, coarse_edge: f64) {
         if let Some(g) = g {
             let p = fine.positions[i].truncate();
             assert!(plan.boundary.point_at(*g).distance(p) < 1e-9);
-            assert!(plan.boundary.closest(p).0 < 1e-6, "vertex {i} is {} off the outline", plan.boundary.closest(p).0);
+            assert!(
+                plan.boundary.closest(p).0 < 1e-6,
+                "vertex {i} is {} off the outline",
+                plan.boundary.closest(p).0
+            );
         }
     }
-    assert_eq!(plan.boundary_param.iter().filter(|p| p.is_some()).count(), m.boundary_loops()[0].len());
+    assert_eq!(
+        plan.boundary_param.iter().filter(|p| p.is_some()).count(),
+        m.boundary_loops()[0].len()
+    );
 }
 
 #[test]
@@ -65,7 +77,11 @@ fn ptq_counts_follow_the_closed_forms_on_a_disc() {
 
 #[test]
 fn stable_ids_survive_two_levels_and_prolongation_reproduces_midpoints() {
-    let plan = ptq(&Outline::rectangle(40.0, 30.0), &PlanSettings { coarse_edge: 10.0, levels: 2, ..Default::default() }).unwrap();
+    let plan = ptq(
+        &Outline::rectangle(40.0, 30.0),
+        &PlanSettings { coarse_edge: 10.0, levels: 2, ..Default::default() },
+    )
+    .unwrap();
     let (c, f) = (&plan.levels[0], &plan.levels[2]);
     for v in c.mesh.vertices() {
         assert_eq!(f.mesh.vertex_uid(v), c.mesh.vertex_uid(v));
@@ -89,17 +105,29 @@ fn stable_ids_survive_two_levels_and_prolongation_reproduces_midpoints() {
 fn voronoi_topology_rings_columns_and_is_valid() {
     let outline = Outline::rectangle(120.0, 80.0);
     let cols = [[40.0, 40.0], [80.0, 40.0]];
-    let plan = voronoi(&outline, &cols, &PlanSettings { coarse_edge: 5.0, levels: 1, ..Default::default() }).unwrap();
+    let plan = voronoi(
+        &outline,
+        &cols,
+        &PlanSettings { coarse_edge: 5.0, levels: 1, ..Default::default() },
+    )
+    .unwrap();
     for level in &plan.levels {
         level.mesh.validate().unwrap();
         assert_eq!(level.mesh.euler_characteristic(), 1);
     }
     // The column centre is a vertex with its first ring of 6 seeds around it.
     let c = &plan.levels[0];
-    let centre = c.positions.iter().position(|p| (p.truncate() - glam::DVec2::new(40.0, 40.0)).length() < 1e-9).unwrap();
+    let centre = c
+        .positions
+        .iter()
+        .position(|p| (p.truncate() - glam::DVec2::new(40.0, 40.0)).length() < 1e-9)
+        .unwrap();
     assert_eq!(c.mesh.valence(VertexId::new(centre)), 6);
     for n in c.mesh.neighbors(VertexId::new(centre)) {
-        assert!((c.positions[n.index()].truncate().distance(glam::DVec2::new(40.0, 40.0)) - 5.0).abs() < 1e-9);
+        assert!(
+            (c.positions[n.index()].truncate().distance(glam::DVec2::new(40.0, 40.0)) - 5.0).abs()
+                < 1e-9
+        );
     }
     let err = voronoi(&outline, &[[500.0, 0.0]], &PlanSettings::default()).unwrap_err();
     assert!(matches!(err, TopologyError::ColumnOutside(0, _, _)), "{err}");
@@ -107,11 +135,20 @@ fn voronoi_topology_rings_columns_and_is_valid() {
 
 #[test]
 fn bad_settings_and_outlines_are_named() {
-    let e = ptq(&Outline::rectangle(1.0, 1.0), &PlanSettings { coarse_edge: -1.0, ..Default::default() }).unwrap_err();
+    let e = ptq(
+        &Outline::rectangle(1.0, 1.0),
+        &PlanSettings { coarse_edge: -1.0, ..Default::default() },
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("coarse_edge"), "{e}");
-    let e = ptq(&Outline::rectangle(1.0, 1.0), &PlanSettings { levels: 20, ..Default::default() }).unwrap_err();
+    let e = ptq(&Outline::rectangle(1.0, 1.0), &PlanSettings { levels: 20, ..Default::default() })
+        .unwrap_err();
     assert!(e.to_string().contains("levels"), "{e}");
-    let bow = Outline { points: vec![[0.0, 0.0], [10.0, 10.0], [10.0, 0.0], [0.0, 10.0]], bulges: vec![], columns: vec![] };
+    let bow = Outline {
+        points: vec![[0.0, 0.0], [10.0, 10.0], [10.0, 0.0], [0.0, 10.0]],
+        bulges: vec![],
+        columns: vec![],
+    };
     let e = ptq(&bow, &PlanSettings::default()).unwrap_err();
     assert!(e.to_string().contains("intersect"), "{e}");
 }
@@ -136,7 +173,12 @@ fn ptq_with_a_hole_keeps_the_rim_on_its_circle() {
     for &i in &rim {
         assert!((s.positions[i].truncate().distance(c) - r).abs() < 1e-9);
     }
-    assert!(loops.iter().any(|l| l.len() == rim.len() && l.iter().all(|v| plan.hole_of[v.index()] == Some(0))));
+    assert!(loops
+        .iter()
+        .any(|l| l.len() == rim.len() && l.iter().all(|v| plan.hole_of[v.index()] == Some(0))));
     // A hole that reaches the outline is refused, naming it.
-    assert!(ptq_with_holes(&outline, &[(DVec2::new(5.0, 40.0), 12.0)], &settings).unwrap_err().to_string().contains("column 0"));
+    assert!(ptq_with_holes(&outline, &[(DVec2::new(5.0, 40.0), 12.0)], &settings)
+        .unwrap_err()
+        .to_string()
+        .contains("column 0"));
 }

@@ -29,11 +29,13 @@ fn bad_parameters_are_errors_not_panics() {
 #[wasm_bindgen_test]
 async fn webgl2_renderer_draws_the_test_surface() {
     let document = web_sys::window().unwrap().document().unwrap();
-    let canvas: web_sys::HtmlCanvasElement = document.create_element("canvas").unwrap().dyn_into().unwrap();
+    let canvas: web_sys::HtmlCanvasElement =
+        document.create_element("canvas").unwrap().dyn_into().unwrap();
     canvas.set_width(320);
     canvas.set_height(240);
     document.body().unwrap().append_child(&canvas).unwrap();
-    let mut r = Renderer::new(canvas, BackendChoice::WebGl, 320, 240).await.expect("WebGL2 renderer");
+    let mut r =
+        Renderer::new(canvas, BackendChoice::WebGl, 320, 240).await.expect("WebGL2 renderer");
     assert_eq!(r.backend(), "WebGL2");
     let flat = FlatModel::from_surface(&spaceframe::demo::test_surface(4, 3.0).unwrap());
     let (colors, _) = spaceframe::colormap::colour_values(&flat.bar_lengths, None);

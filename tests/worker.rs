@@ -9,7 +9,10 @@ wasm_bindgen_test_configure!(run_in_dedicated_worker);
 fn worker_builds_the_same_geometry_as_native() {
     let s = spaceframe::demo::test_surface(10, 8.0).unwrap();
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
-    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/test_surface_10_8.checksum").trim());
+    assert_eq!(
+        format!("{:016x}", flat.checksum),
+        include_str!("golden/test_surface_10_8.checksum").trim()
+    );
 }
 
 #[wasm_bindgen_test]
@@ -21,16 +24,27 @@ fn worker_builds_a_large_patch() {
 
 #[wasm_bindgen_test]
 fn worker_builds_the_pier_plan_bit_identical_to_native() {
-    let s = spaceframe::topology::plan_from_json(include_str!("../examples/outline-pier.json"), 2, 12.0, false).unwrap();
+    let s = spaceframe::topology::plan_from_json(
+        include_str!("../examples/outline-pier.json"),
+        2,
+        12.0,
+        false,
+    )
+    .unwrap();
     s.mesh.validate().unwrap();
     let flat = spaceframe::buffers::FlatModel::from_surface(&s);
-    assert_eq!(format!("{:016x}", flat.checksum), include_str!("golden/plan_pier_k2.checksum").trim());
+    assert_eq!(
+        format!("{:016x}", flat.checksum),
+        include_str!("golden/plan_pier_k2.checksum").trim()
+    );
 }
 
 #[wasm_bindgen_test]
 fn worker_relaxes_the_chain_step_by_step() {
     let settings = Some(r#"{"tolerance": 1e-12}"#.to_string());
-    let mut r = spaceframe::wasm::Relaxer::new(include_str!("../examples/chain.json"), settings).map_err(|_| "network").unwrap();
+    let mut r = spaceframe::wasm::Relaxer::new(include_str!("../examples/chain.json"), settings)
+        .map_err(|_| "network")
+        .unwrap();
     let mut calls = 0;
     while !r.is_converged() {
         r.step(20).map_err(|_| "step").unwrap();
@@ -42,7 +56,9 @@ fn worker_relaxes_the_chain_step_by_step() {
         let z = 0.25 * i as f64 * (i as f64 - 4.0);
         assert!((x[3 * i + 2] - z).abs() < 1e-9, "node {i}: {}", x[3 * i + 2]);
     }
-    assert!(spaceframe::wasm::Relaxer::new(r#"{"nodes": [[0,0,0]], "bars": [[0,0]]}"#, None).is_err());
+    assert!(
+        spaceframe::wasm::Relaxer::new(r#"{"nodes": [[0,0,0]], "bars": [[0,0]]}"#, None).is_err()
+    );
 }
 
 #[path = "cases.rs"]
@@ -60,7 +76,8 @@ fn worker_runs_both_scenarios_bit_identical_to_native() {
         (spaceframe::scenario::small(), include_str!("golden/small_review.checksum")),
         (spaceframe::scenario::airport(), include_str!("golden/airport_review.checksum")),
     ] {
-        let m = spaceframe::pipeline::run(&sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
+        let m = spaceframe::pipeline::run(&sc, spaceframe::pipeline::Level::Review, &mut |_| {})
+            .unwrap();
         let flat = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed);
         assert_eq!(format!("{:016x}", flat.model.checksum), golden.trim(), "{}", sc.name);
     }

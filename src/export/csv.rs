@@ -53,7 +53,14 @@ fn csv_err(e: ::csv::Error) -> ExportError {
 pub fn node_rows(frame: &Frame) -> impl Iterator<Item = NodeRow> + '_ {
     frame.nodes.iter().enumerate().map(|(i, p)| {
         let uid = frame.node_uid[i].0;
-        NodeRow { uid, layer: frame.layer(NodeId::new(i)), source_uid: uid / 2, x: p.x, y: p.y, z: p.z }
+        NodeRow {
+            uid,
+            layer: frame.layer(NodeId::new(i)),
+            source_uid: uid / 2,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+        }
     })
 }
 
@@ -70,7 +77,14 @@ pub fn write_nodes_csv<W: std::io::Write>(frame: &Frame, out: W) -> Result<(), E
 pub fn write_bars_csv<W: std::io::Write>(frame: &Frame, out: W) -> Result<(), ExportError> {
     let mut w = ::csv::Writer::from_writer(out);
     for (id, [a, b]) in frame.bars.iter().enumerate() {
-        let row = BarRow { id, node_a: frame.node_uid[a.index()].0, node_b: frame.node_uid[b.index()].0, kind: frame.kind[id], length: frame.length(id), force: frame.force[id] };
+        let row = BarRow {
+            id,
+            node_a: frame.node_uid[a.index()].0,
+            node_b: frame.node_uid[b.index()].0,
+            kind: frame.kind[id],
+            length: frame.length(id),
+            force: frame.force[id],
+        };
         w.serialize(row).map_err(csv_err)?;
     }
     w.flush().map_err(|e| ExportError::Csv { line: 0, message: e.to_string() })

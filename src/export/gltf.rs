@@ -26,7 +26,9 @@ use crate::frame::{offset, BarKind, Frame, FrameMetrics};
 use crate::topology::Surface;
 
 /// What the bar colours show.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ColorBy {
     /// A fixed colour per bar type.
@@ -59,7 +61,11 @@ struct Builder {
 }
 
 impl Builder {
-    fn view(&mut self, bytes: &[u8], target: json::buffer::Target) -> json::Index<json::buffer::View> {
+    fn view(
+        &mut self,
+        bytes: &[u8],
+        target: json::buffer::Target,
+    ) -> json::Index<json::buffer::View> {
         while self.bin.len() % 4 != 0 {
             self.bin.push(0);
         }
@@ -115,18 +121,45 @@ impl Builder {
             }
         }
         let bytes: Vec<u8> = p.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
-        self.accessor(&bytes, p.len(), json::accessor::ComponentType::F32, json::accessor::Type::Vec3, false, Some((lo, hi)), json::buffer::Target::ArrayBuffer)
+        self.accessor(
+            &bytes,
+            p.len(),
+            json::accessor::ComponentType::F32,
+            json::accessor::Type::Vec3,
+            false,
+            Some((lo, hi)),
+            json::buffer::Target::ArrayBuffer,
+        )
     }
 
-    fn mesh(&mut self, name: &str, primitive: json::mesh::Primitive, extras: serde_json::Value) -> Result<json::Index<json::scene::Node>, ExportError> {
-        let mesh = self.root.push(json::Mesh { extensions: None, extras: raw(&extras)?, name: Some(name.into()), primitives: vec![primitive], weights: None });
-        Ok(self.root.push(json::Node { mesh: Some(mesh), name: Some(name.into()), ..Default::default() }))
+    fn mesh(
+        &mut self,
+        name: &str,
+        primitive: json::mesh::Primitive,
+        extras: serde_json::Value,
+    ) -> Result<json::Index<json::scene::Node>, ExportError> {
+        let mesh = self.root.push(json::Mesh {
+            extensions: None,
+            extras: raw(&extras)?,
+            name: Some(name.into()),
+            primitives: vec![primitive],
+            weights: None,
+        });
+        Ok(self.root.push(json::Node {
+            mesh: Some(mesh),
+            name: Some(name.into()),
+            ..Default::default()
+        }))
     }
 
     fn material(&mut self, name: &str, rgba: [f32; 4], blend: bool) -> json::Index<json::Material> {
         self.root.push(json::Material {
             name: Some(name.into()),
-            alpha_mode: Valid(if blend { json::material::AlphaMode::Blend } else { json::material::AlphaMode::Opaque }),
+            alpha_mode: Valid(if blend {
+                json::material::AlphaMode::Blend
+            } else {
+                json::material::AlphaMode::Opaque
+            }),
             double_sided: true,
             pbr_metallic_roughness: json::material::PbrMetallicRoughness {
                 base_color_factor: json::material::PbrBaseColorFactor(rgba),
@@ -143,7 +176,12 @@ fn raw(v: &serde_json::Value) -> Result<json::Extras, ExportError> {
     Ok(Some(serde_json::value::to_raw_value(v).map_err(|e| ExportError::Json(e.to_string()))?))
 }
 
-fn primitive(attributes: Vec<(json::mesh::Semantic, json::Index<json::Accessor>)>, indices: Option<json::Index<json::Accessor>>, material: Option<json::Index<json::Material>>, mode: json::mesh::Mode) -> json::mesh::Primitive {
+fn primitive(
+    attributes: Vec<(json::mesh::Semantic, json::Index<json::Accessor>)>,
+    indices: Option<json::Index<json::Accessor>>,
+    material: Option<json::Index<json::Material>>,
+    mode: json::mesh::Mode,
+) -> json::mesh::Primitive {
     json::mesh::Primitive {
         attributes: attributes.into_iter().map(|(s, a)| (Valid(s), a)).collect::<BTreeMap<_, _>>(),
         extensions: None,
@@ -157,16 +195,30 @@ fn primitive(attributes: Vec<(json::mesh::Semantic, json::Index<json::Accessor>)
 
 /// Writes the frame, its cladding and metrics as GLB bytes; `summary` goes into the asset's
 /// extras next to the metrics (the scenario summary of the pipeline, or `null`).
-pub fn frame_glb(frame: &Frame, cladding: &Surface, metrics: &FrameMetrics, color_by: ColorBy, summary: serde_json::Value) -> Result<Vec<u8>, ExportError> {
+pub fn frame_glb(
+    frame: &Frame,
+    cladding: &Surface,
+    metrics: &FrameMetrics,
+    color_by: ColorBy,
+    summary: serde_json::Value,
+) -> Result<Vec<u8>, ExportError> {
     if frame.nodes.is_empty() {
         return Err(ExportError::Empty);
     }
-    let (lo, hi) = frame.nodes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(y_up(*p)), b.max(y_up(*p))));
+    let (lo, hi) = frame.nodes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| {
+        (a.min(y_up(*p)), b.max(y_up(*p)))
+    });
     let centre = ((lo + hi) * 0.5).round();
     let local = |p: DVec3| (y_up(p) - centre).as_vec3().to_array();
 
     let mut root = json::Root::default();
-    let buffer = root.push(json::Buffer { byte_length: USize64(0), extensions: None, extras: None, name: None, uri: None });
+    let buffer = root.push(json::Buffer {
+        byte_length: USize64(0),
+        extensions: None,
+        extras: None,
+        name: None,
+        uri: None,
+    });
     let mut b = Builder { root, bin: Vec::new(), buffer };
     let mut children = Vec::new();
 
@@ -185,19 +237,44 @@ pub fn frame_glb(frame: &Frame, cladding: &Surface, metrics: &FrameMetrics, colo
         .collect();
     let idx: Vec<u8> = mesh.triangles().iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
     let p_acc = b.positions(&pos);
-    let n_acc = b.accessor(&nrm, pos.len(), json::accessor::ComponentType::F32, json::accessor::Type::Vec3, false, None, json::buffer::Target::ArrayBuffer);
-    let i_acc = b.accessor(&idx, 3 * mesh.face_count(), json::accessor::ComponentType::U32, json::accessor::Type::Scalar, false, None, json::buffer::Target::ElementArrayBuffer);
+    let n_acc = b.accessor(
+        &nrm,
+        pos.len(),
+        json::accessor::ComponentType::F32,
+        json::accessor::Type::Vec3,
+        false,
+        None,
+        json::buffer::Target::ArrayBuffer,
+    );
+    let i_acc = b.accessor(
+        &idx,
+        3 * mesh.face_count(),
+        json::accessor::ComponentType::U32,
+        json::accessor::Type::Scalar,
+        false,
+        None,
+        json::buffer::Target::ElementArrayBuffer,
+    );
     let glass = b.material("cladding", [0.78, 0.84, 0.9, 0.35], true);
-    let prim = primitive(vec![(json::mesh::Semantic::Positions, p_acc), (json::mesh::Semantic::Normals, n_acc)], Some(i_acc), Some(glass), json::mesh::Mode::Triangles);
-    let extras = serde_json::json!({ "vertex_uids": mesh.vertex_uids(), "face_uids": mesh.face_uids() });
+    let prim = primitive(
+        vec![(json::mesh::Semantic::Positions, p_acc), (json::mesh::Semantic::Normals, n_acc)],
+        Some(i_acc),
+        Some(glass),
+        json::mesh::Mode::Triangles,
+    );
+    let extras =
+        serde_json::json!({ "vertex_uids": mesh.vertex_uids(), "face_uids": mesh.face_uids() });
     children.push(b.mesh("cladding", prim, extras)?);
 
     // Bars: one LINES primitive per type, two vertices per bar so colours are per bar.
     let lengths: Vec<f64> = (0..frame.bars.len()).map(|i| frame.length(i)).collect();
-    let range = |v: &mut dyn Iterator<Item = f64>| v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let range = |v: &mut dyn Iterator<Item = f64>| {
+        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+    };
     let (l0, l1) = range(&mut lengths.iter().copied());
     let (f0, f1) = range(&mut frame.force.iter().flatten().copied());
-    let scale = |v: f64, lo: f64, hi: f64| if hi > lo { ((v - lo) / (hi - lo)) as f32 } else { 0.5 };
+    let scale =
+        |v: f64, lo: f64, hi: f64| if hi > lo { ((v - lo) / (hi - lo)) as f32 } else { 0.5 };
     let line_material = b.material("bars", [1.0, 1.0, 1.0, 1.0], false);
     for kind in BarKind::ALL {
         let bars: Vec<usize> = (0..frame.bars.len()).filter(|i| frame.kind[*i] == kind).collect();
@@ -211,7 +288,9 @@ pub fn frame_glb(frame: &Frame, cladding: &Surface, metrics: &FrameMetrics, colo
             let rgba = match color_by {
                 ColorBy::Type => kind_color(kind),
                 ColorBy::Length => viridis(scale(lengths[i], l0, l1)).to_be_bytes(),
-                ColorBy::Force => viridis(frame.force[i].map_or(f32::NAN, |f| scale(f, f0, f1))).to_be_bytes(),
+                ColorBy::Force => {
+                    viridis(frame.force[i].map_or(f32::NAN, |f| scale(f, f0, f1))).to_be_bytes()
+                }
             };
             for n in frame.bars[i] {
                 pos.push(local(frame.nodes[n.index()]));
@@ -220,21 +299,52 @@ pub fn frame_glb(frame: &Frame, cladding: &Surface, metrics: &FrameMetrics, colo
             }
         }
         let p_acc = b.positions(&pos);
-        let c_acc = b.accessor(&col, pos.len(), json::accessor::ComponentType::U8, json::accessor::Type::Vec4, true, None, json::buffer::Target::ArrayBuffer);
-        let prim = primitive(vec![(json::mesh::Semantic::Positions, p_acc), (json::mesh::Semantic::Colors(0), c_acc)], None, Some(line_material), json::mesh::Mode::Lines);
+        let c_acc = b.accessor(
+            &col,
+            pos.len(),
+            json::accessor::ComponentType::U8,
+            json::accessor::Type::Vec4,
+            true,
+            None,
+            json::buffer::Target::ArrayBuffer,
+        );
+        let prim = primitive(
+            vec![
+                (json::mesh::Semantic::Positions, p_acc),
+                (json::mesh::Semantic::Colors(0), c_acc),
+            ],
+            None,
+            Some(line_material),
+            json::mesh::Mode::Lines,
+        );
         let name = format!("{}s", kind.name());
-        children.push(b.mesh(&name, prim, serde_json::json!({ "kind": kind, "bar_node_uids": uids }))?);
+        children.push(b.mesh(
+            &name,
+            prim,
+            serde_json::json!({ "kind": kind, "bar_node_uids": uids }),
+        )?);
     }
 
     // Nodes: POINTS per layer.
-    for (name, range) in [("top_nodes", 0..frame.top_count), ("bottom_nodes", frame.top_count..frame.nodes.len())] {
+    for (name, range) in
+        [("top_nodes", 0..frame.top_count), ("bottom_nodes", frame.top_count..frame.nodes.len())]
+    {
         if range.is_empty() {
             continue;
         }
         let pos: Vec<[f32; 3]> = frame.nodes[range.clone()].iter().map(|p| local(*p)).collect();
         let p_acc = b.positions(&pos);
-        let prim = primitive(vec![(json::mesh::Semantic::Positions, p_acc)], None, Some(line_material), json::mesh::Mode::Points);
-        children.push(b.mesh(name, prim, serde_json::json!({ "node_uids": &frame.node_uid[range] }))?);
+        let prim = primitive(
+            vec![(json::mesh::Semantic::Positions, p_acc)],
+            None,
+            Some(line_material),
+            json::mesh::Mode::Points,
+        );
+        children.push(b.mesh(
+            name,
+            prim,
+            serde_json::json!({ "node_uids": &frame.node_uid[range] }),
+        )?);
     }
 
     let top = b.root.push(json::Node {
@@ -243,7 +353,12 @@ pub fn frame_glb(frame: &Frame, cladding: &Surface, metrics: &FrameMetrics, colo
         children: Some(children),
         ..Default::default()
     });
-    let scene = b.root.push(json::Scene { extensions: None, extras: None, name: Some("spaceframe".into()), nodes: vec![top] });
+    let scene = b.root.push(json::Scene {
+        extensions: None,
+        extras: None,
+        name: Some("spaceframe".into()),
+        nodes: vec![top],
+    });
     b.root.scene = Some(scene);
     while b.bin.len() % 4 != 0 {
         b.bin.push(0);
@@ -252,10 +367,13 @@ pub fn frame_glb(frame: &Frame, cladding: &Surface, metrics: &FrameMetrics, colo
     b.root.asset = json::Asset {
         generator: Some(format!("spaceframe {}", env!("CARGO_PKG_VERSION"))),
         version: "2.0".into(),
-        extras: raw(&serde_json::json!({ "units": "m", "up": "y (model z)", "centre_m": [centre.x, -centre.z, centre.y], "color_by": color_by, "metrics": metrics, "summary": summary }))?,
+        extras: raw(
+            &serde_json::json!({ "units": "m", "up": "y (model z)", "centre_m": [centre.x, -centre.z, centre.y], "color_by": color_by, "metrics": metrics, "summary": summary }),
+        )?,
         ..Default::default()
     };
-    let json_string = json::serialize::to_string(&b.root).map_err(|e| ExportError::Json(e.to_string()))?;
+    let json_string =
+        json::serialize::to_string(&b.root).map_err(|e| ExportError::Json(e.to_string()))?;
     let glb = gltf::binary::Glb {
         header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
         json: Cow::Owned(json_string.into_bytes()),

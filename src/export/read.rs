@@ -57,14 +57,30 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
     let mut buffers = Vec::new();
     for b in gltf.document.buffers() {
         let data = match b.source() {
-            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| ReadError::Invalid("a buffer points at the BIN chunk, which is missing".into()))?,
-            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:").and_then(|r| r.split_once(";base64,")) {
-                Some((_, data)) => base64::engine::general_purpose::STANDARD.decode(data).map_err(|e| ReadError::Invalid(format!("buffer {}: {e}", b.index())))?,
-                None => return Err(ReadError::External { index: b.index(), uri: uri.chars().take(80).collect() }),
-            },
+            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
+                ReadError::Invalid("a buffer points at the BIN chunk, which is missing".into())
+            })?,
+            gltf::buffer::Source::Uri(uri) => {
+                match uri.strip_prefix("data:").and_then(|r| r.split_once(";base64,")) {
+                    Some((_, data)) => base64::engine::general_purpose::STANDARD
+                        .decode(data)
+                        .map_err(|e| ReadError::Invalid(format!("buffer {}: {e}", b.index())))?,
+                    None => {
+                        return Err(ReadError::External {
+                            index: b.index(),
+                            uri: uri.chars().take(80).collect(),
+                        })
+                    }
+                }
+            }
         };
         if data.len() < b.length() {
-            return Err(ReadError::Invalid(format!("buffer {} holds {} bytes, fewer than its byteLength {}", b.index(), data.len(), b.length())));
+            return Err(ReadError::Invalid(format!(
+                "buffer {} holds {} bytes, fewer than its byteLength {}",
+                b.index(),
+                data.len(),
+                b.length()
+            )));
         }
         buffers.push(data);
     }
@@ -75,7 +91,8 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
         None => gltf.document.nodes().collect(),
     };
     // Depth first in document order (children pushed reversed onto the stack).
-    let mut stack: Vec<(gltf::Node, DMat4)> = roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY)).collect();
+    let mut stack: Vec<(gltf::Node, DMat4)> =
+        roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY)).collect();
     while let Some((node, parent)) = stack.pop() {
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
@@ -93,7 +110,12 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
     Ok(out)
 }
 
-fn read_primitive(prim: &gltf::Primitive, buffers: &[Vec<u8>], world: DMat4, out: &mut Imported) -> Result<(), ReadError> {
+fn read_primitive(
+    prim: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    world: DMat4,
+    out: &mut Imported,
+) -> Result<(), ReadError> {
     use gltf::mesh::Mode;
     if prim.mode() == gltf::mesh::Mode::Points {
         return Ok(());
@@ -112,13 +134,28 @@ fn read_primitive(prim: &gltf::Primitive, buffers: &[Vec<u8>], world: DMat4, out
         None => (0..count).collect(),
     };
     if let Some(bad) = indices.iter().find(|i| **i >= count) {
-        return Err(ReadError::Invalid(format!("mesh {} has index {bad} but {count} vertices", prim.index())));
+        return Err(ReadError::Invalid(format!(
+            "mesh {} has index {bad} but {count} vertices",
+            prim.index()
+        )));
     }
     out.primitives += 1;
     match prim.mode() {
-        Mode::Triangles => out.triangles.extend(indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]])),
-        Mode::TriangleStrip => out.triangles.extend(indices.windows(3).enumerate().map(|(k, t)| if k % 2 == 0 { [base + t[0], base + t[1], base + t[2]] } else { [base + t[1], base + t[0], base + t[2]] })),
-        Mode::TriangleFan => out.triangles.extend(indices.windows(2).skip(1).map(|t| [base + indices[0], base + t[0], base + t[1]])),
+        Mode::Triangles => out
+            .triangles
+            .extend(indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]])),
+        Mode::TriangleStrip => {
+            out.triangles.extend(indices.windows(3).enumerate().map(|(k, t)| {
+                if k % 2 == 0 {
+                    [base + t[0], base + t[1], base + t[2]]
+                } else {
+                    [base + t[1], base + t[0], base + t[2]]
+                }
+            }))
+        }
+        Mode::TriangleFan => out.triangles.extend(
+            indices.windows(2).skip(1).map(|t| [base + indices[0], base + t[0], base + t[1]]),
+        ),
         Mode::Lines => out.bars.extend(indices.chunks_exact(2).map(|l| [base + l[0], base + l[1]])),
         Mode::LineStrip => out.bars.extend(indices.windows(2).map(|l| [base + l[0], base + l[1]])),
         Mode::LineLoop => {
@@ -141,15 +178,28 @@ mod tests {
         let s = crate::demo::test_surface(4, 2.0).unwrap();
         let frame = crate::frame::double_layer(&s, &vec![1.0; s.positions.len()]).unwrap();
         let m = crate::frame::frame_metrics(&frame, &s, 0.005);
-        let glb = crate::export::frame_glb(&frame, &s, &m, crate::export::ColorBy::Type, serde_json::Value::Null).unwrap();
+        let glb = crate::export::frame_glb(
+            &frame,
+            &s,
+            &m,
+            crate::export::ColorBy::Type,
+            serde_json::Value::Null,
+        )
+        .unwrap();
         let back = read_gltf(&glb, 1 << 30).unwrap();
         assert_eq!(back.bars.len(), frame.bars.len());
         assert_eq!(back.triangles.len(), s.mesh.face_count());
         // The first cladding vertex comes back where it was (f32 precision).
-        assert!(back.positions[0].distance(s.positions[0]) < 1e-4, "{} vs {}", back.positions[0], s.positions[0]);
+        assert!(
+            back.positions[0].distance(s.positions[0]) < 1e-4,
+            "{} vs {}",
+            back.positions[0],
+            s.positions[0]
+        );
         assert!(matches!(read_gltf(&glb, 100), Err(ReadError::TooLarge { .. })));
         assert!(matches!(read_gltf(br#"{"asset": 3}"#, 1000), Err(ReadError::Invalid(_))));
-        let external = br#"{"asset": {"version": "2.0"}, "buffers": [{"byteLength": 12, "uri": "x.bin"}]}"#;
+        let external =
+            br#"{"asset": {"version": "2.0"}, "buffers": [{"byteLength": 12, "uri": "x.bin"}]}"#;
         assert!(matches!(read_gltf(external, 1000), Err(ReadError::External { index: 0, .. })));
     }
 }

@@ -67,14 +67,23 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
 
     let mut by_kind = BTreeMap::new();
     for kind in BarKind::ALL {
-        let mut l: Vec<f64> = lengths.iter().zip(&frame.kind).filter(|(_, k)| **k == kind).map(|(l, _)| *l).collect();
+        let mut l: Vec<f64> =
+            lengths.iter().zip(&frame.kind).filter(|(_, k)| **k == kind).map(|(l, _)| *l).collect();
         if l.is_empty() {
             continue;
         }
         let length = stats(&l);
         let sizes = bin_sizes(&mut l, bin_tol);
         let largest = sizes.iter().copied().max().unwrap_or(0);
-        by_kind.insert(kind, KindMetrics { count: l.len(), length, length_bins: sizes.len(), largest_bin_share: largest as f64 / l.len() as f64 });
+        by_kind.insert(
+            kind,
+            KindMetrics {
+                count: l.len(),
+                length,
+                length_bins: sizes.len(),
+                largest_bin_share: largest as f64 / l.len() as f64,
+            },
+        );
     }
     let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
 
@@ -123,7 +132,8 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
     }
 
     let reference = ReferenceSurface::new(&cladding.mesh, &cladding.positions);
-    let depths: Vec<f64> = frame.nodes[frame.top_count..].iter().map(|p| reference.distance(*p)).collect();
+    let depths: Vec<f64> =
+        frame.nodes[frame.top_count..].iter().map(|p| reference.distance(*p)).collect();
 
     FrameMetrics {
         top_nodes: frame.top_count,

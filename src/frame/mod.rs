@@ -30,7 +30,19 @@ pub use metrics::{frame_metrics, FrameMetrics};
 pub use offset::OffsetReport;
 
 /// What a bar is in the double layer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum BarKind {
     /// An edge of the cladding layer.
@@ -158,7 +170,10 @@ impl DepthRule {
         positions
             .iter()
             .map(|p| {
-                let d = supports.iter().map(|s| p.truncate().distance(s.truncate())).fold(f64::INFINITY, f64::min);
+                let d = supports
+                    .iter()
+                    .map(|s| p.truncate().distance(s.truncate()))
+                    .fold(f64::INFINITY, f64::min);
                 if d.is_finite() {
                     (2.0 * d / self.span_ratio).clamp(self.min, self.max.max(self.min))
                 } else {
@@ -250,7 +265,9 @@ pub fn double_layer(cladding: &Surface, depth: &[f64]) -> Result<Frame, FrameErr
 
     let mut nodes = Vec::with_capacity(v + f);
     nodes.extend_from_slice(x);
-    nodes.extend(mesh.faces().map(|face| mesh.face_vertices(face).iter().map(|c| offset_positions[c.index()]).sum::<DVec3>() / 3.0));
+    nodes.extend(mesh.faces().map(|face| {
+        mesh.face_vertices(face).iter().map(|c| offset_positions[c.index()]).sum::<DVec3>() / 3.0
+    }));
     let mut node_uid = Vec::with_capacity(v + f);
     node_uid.extend(mesh.vertex_uids().iter().map(|u| StableId(2 * u.0)));
     node_uid.extend(mesh.face_uids().iter().map(|u| StableId(2 * u.0 + 1)));
@@ -279,5 +296,14 @@ pub fn double_layer(cladding: &Surface, depth: &[f64]) -> Result<Frame, FrameErr
     }
     debug_assert_eq!(bars.len(), n_bars, "bars = 6F");
     debug_assert_eq!(kind.iter().filter(|k| **k == BarKind::TopChord).count(), e);
-    Ok(Frame { nodes, top_count: v, node_uid, force: vec![None; bars.len()], bars, kind, depth: depth.to_vec(), offset })
+    Ok(Frame {
+        nodes,
+        top_count: v,
+        node_uid,
+        force: vec![None; bars.len()],
+        bars,
+        kind,
+        depth: depth.to_vec(),
+        offset,
+    })
 }

@@ -56,7 +56,11 @@ pub fn face_normals(mesh: &Mesh, x: &[DVec3]) -> Vec<DVec3> {
 /// Averaged vertex normals: the normalised sum of the unit normals of the incident faces
 /// (the paper's "local average face normal").
 pub fn vertex_normals(mesh: &Mesh, face_normals: &[DVec3]) -> Vec<DVec3> {
-    mesh.vertices().map(|v| mesh.vertex_faces(v).map(|f| face_normals[f.index()]).sum::<DVec3>().normalize_or_zero()).collect()
+    mesh.vertices()
+        .map(|v| {
+            mesh.vertex_faces(v).map(|f| face_normals[f.index()]).sum::<DVec3>().normalize_or_zero()
+        })
+        .collect()
 }
 
 /// Offsets the mesh to the side its normals point to when `sign` is +1, the other side when
@@ -69,7 +73,12 @@ pub fn vertex_normals(mesh: &Mesh, face_normals: &[DVec3]) -> Vec<DVec3> {
 /// let (y, rep) = variable_offset(&s.mesh, &s.positions, &vec![0.5; 19], -1.0).unwrap();
 /// assert!((y[0].z + 0.5).abs() < 1e-12 && (rep.min_distance - 0.5).abs() < 1e-12);
 /// ```
-pub fn variable_offset(mesh: &Mesh, x: &[DVec3], required: &[f64], sign: f64) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
+pub fn variable_offset(
+    mesh: &Mesh,
+    x: &[DVec3],
+    required: &[f64],
+    sign: f64,
+) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
     if required.len() != x.len() {
         return Err(FrameError::DepthCount { expected: x.len(), found: required.len() });
     }
@@ -81,7 +90,10 @@ pub fn variable_offset(mesh: &Mesh, x: &[DVec3], required: &[f64], sign: f64) ->
         return Err(FrameError::DegenerateFace { face: FaceId::new(f) });
     }
     let vnorm = vertex_normals(mesh, &fnorm);
-    let face_req: Vec<f64> = mesh.faces().map(|f| mesh.face_vertices(f).iter().map(|v| required[v.index()]).sum::<f64>() / 3.0).collect();
+    let face_req: Vec<f64> = mesh
+        .faces()
+        .map(|f| mesh.face_vertices(f).iter().map(|v| required[v.index()]).sum::<f64>() / 3.0)
+        .collect();
 
     // Closed form: d_v = max_f r_f / (n_v . n_f).
     let mut dist = vec![0.0; x.len()];
@@ -103,14 +115,32 @@ pub fn variable_offset(mesh: &Mesh, x: &[DVec3], required: &[f64], sign: f64) ->
     loop {
         let y: Vec<DVec3> = (0..x.len()).map(|i| x[i] + vnorm[i] * (sign * dist[i])).collect();
         let check = verify(mesh, &tree, &y, &face_req);
-        let short: Vec<(FaceId, f64)> = check.ratios.iter().enumerate().filter(|(_, r)| **r < 1.0 - 1e-9).map(|(f, r)| (FaceId::new(f), *r)).collect();
+        let short: Vec<(FaceId, f64)> = check
+            .ratios
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| **r < 1.0 - 1e-9)
+            .map(|(f, r)| (FaceId::new(f), *r))
+            .collect();
         if short.is_empty() || corrections == 20 {
             if !short.is_empty() {
                 let (face, ratio) = (check.worst_face, check.min_ratio);
-                return Err(FrameError::OffsetInfeasible { face, distance: ratio * face_req[face.index()], required: face_req[face.index()] });
+                return Err(FrameError::OffsetInfeasible {
+                    face,
+                    distance: ratio * face_req[face.index()],
+                    required: face_req[face.index()],
+                });
             }
-            let (min_offset, max_offset) = dist.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
-            let report = OffsetReport { min_distance: check.min_distance, min_ratio: check.min_ratio, worst_face: check.worst_face, min_offset, max_offset, corrections };
+            let (min_offset, max_offset) =
+                dist.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
+            let report = OffsetReport {
+                min_distance: check.min_distance,
+                min_ratio: check.min_ratio,
+                worst_face: check.worst_face,
+                min_offset,
+                max_offset,
+                corrections,
+            };
             return Ok((y, report));
         }
         corrections += 1;
@@ -149,16 +179,24 @@ pub fn verify(mesh: &Mesh, tree: &RTree<Tri>, y: &[DVec3], face_req: &[f64]) -> 
     for f in mesh.faces() {
         let t = mesh.face_vertices(f).map(|v| y[v.index()]);
         let r = face_req[f.index()];
-        let (lo, hi) = (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
+        let (lo, hi) = (
+            t[0].min(t[1]).min(t[2]) - DVec3::splat(r),
+            t[0].max(t[1]).max(t[2]) + DVec3::splat(r),
+        );
         let mut ratio = f64::INFINITY;
-        for g in tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array())) {
+        for g in
+            tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array()))
+        {
             let d = triangle_distance(t, g.corners);
             min_distance = min_distance.min(d);
             ratio = ratio.min(d / r.min(face_req[g.face.index()]));
         }
         ratios[f.index()] = ratio;
     }
-    let (worst, min_ratio) = ratios.iter().enumerate().fold((0, f64::INFINITY), |(w, m), (i, r)| if *r < m { (i, *r) } else { (w, m) });
+    let (worst, min_ratio) = ratios
+        .iter()
+        .enumerate()
+        .fold((0, f64::INFINITY), |(w, m), (i, r)| if *r < m { (i, *r) } else { (w, m) });
     Verification { ratios, min_distance, min_ratio, worst_face: FaceId::new(worst) }
 }
 
@@ -179,7 +217,11 @@ impl RTreeObject for Tri {
 
 /// Builds the R*-tree of a mesh's triangles for [`verify`].
 pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> RTree<Tri> {
-    RTree::bulk_load(mesh.faces().map(|f| Tri { corners: mesh.face_vertices(f).map(|v| x[v.index()]), face: f }).collect())
+    RTree::bulk_load(
+        mesh.faces()
+            .map(|f| Tri { corners: mesh.face_vertices(f).map(|v| x[v.index()]), face: f })
+            .collect(),
+    )
 }
 
 /// A constant offset along the averaged normals (for comparison: it falls short where the

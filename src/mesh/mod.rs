@@ -23,7 +23,9 @@ pub enum MeshError {
     #[error("the mesh has no faces")]
     Empty,
     /// A face refers to a vertex that does not exist.
-    #[error("face {face} corner {corner} refers to vertex {index}, but there are only {count} vertices")]
+    #[error(
+        "face {face} corner {corner} refers to vertex {index}, but there are only {count} vertices"
+    )]
     IndexOutOfRange {
         /// The face.
         face: usize,
@@ -114,7 +116,12 @@ impl Mesh {
         for (f, t) in triangles.iter().enumerate() {
             for (corner, &i) in t.iter().enumerate() {
                 if i as usize >= vertex_count {
-                    return Err(MeshError::IndexOutOfRange { face: f, corner, index: i, count: vertex_count });
+                    return Err(MeshError::IndexOutOfRange {
+                        face: f,
+                        corner,
+                        index: i,
+                        count: vertex_count,
+                    });
                 }
             }
             if t[0] == t[1] || t[0] == t[2] {
@@ -130,7 +137,8 @@ impl Mesh {
         let mut he_tail = Vec::with_capacity(n_he_max);
         let mut he_face = Vec::with_capacity(n_he_max);
         // Directed edge (a, b) -> (half-edge, face that uses it).
-        let mut directed: HashMap<u64, (HalfedgeId, usize)> = HashMap::with_capacity(triangles.len() * 3);
+        let mut directed: HashMap<u64, (HalfedgeId, usize)> =
+            HashMap::with_capacity(triangles.len() * 3);
         let key = |a: u32, b: u32| ((a as u64) << 32) | b as u64;
         let mut f_he = Vec::with_capacity(triangles.len());
 
@@ -492,7 +500,10 @@ mod tests {
             Mesh::from_triangles(3, &[[0, 1, 5]]),
             Err(MeshError::IndexOutOfRange { face: 0, corner: 2, index: 5, count: 3 })
         );
-        assert_eq!(Mesh::from_triangles(3, &[[0, 1, 1]]), Err(MeshError::DegenerateFace { face: 0, vertex: 1 }));
+        assert_eq!(
+            Mesh::from_triangles(3, &[[0, 1, 1]]),
+            Err(MeshError::DegenerateFace { face: 0, vertex: 1 })
+        );
         // Second face runs 0 -> 1 like the first: flipped.
         assert_eq!(
             Mesh::from_triangles(4, &[[0, 1, 2], [0, 1, 3]]),
@@ -503,6 +514,9 @@ mod tests {
             Mesh::from_triangles(5, &[[0, 1, 2], [0, 3, 4]]),
             Err(MeshError::NonManifoldVertex { vertex: 0 })
         );
-        assert_eq!(Mesh::from_triangles(4, &[[0, 1, 2]]), Err(MeshError::IsolatedVertex { vertex: 3 }));
+        assert_eq!(
+            Mesh::from_triangles(4, &[[0, 1, 2]]),
+            Err(MeshError::IsolatedVertex { vertex: 3 })
+        );
     }
 }

@@ -95,7 +95,8 @@ impl NetworkFile {
     pub fn to_network(&self) -> Result<Network, NetworkError> {
         let m = self.bars.len();
         let nodes: Vec<DVec3> = self.nodes.iter().map(|&p| DVec3::from(p)).collect();
-        let per = |v: &Option<PerBar>, field| v.as_ref().map_or(Ok(vec![0.0; m]), |p| p.expand(field, m));
+        let per =
+            |v: &Option<PerBar>, field| v.as_ref().map_or(Ok(vec![0.0; m]), |p| p.expand(field, m));
         let mut net = Network::new(nodes.clone(), self.bars.clone());
         net.rest_length = per(&self.rest_length, "rest_length")?;
         net.stiffness = per(&self.stiffness, "stiffness")?;
@@ -103,7 +104,12 @@ impl NetworkFile {
         net.prestress = per(&self.prestress, "prestress")?;
         for (i, &f) in self.fixed.iter().enumerate() {
             if f as usize >= nodes.len() {
-                return Err(NetworkError::IndexOutOfRange { field: "fixed", element: i, index: f, count: nodes.len() });
+                return Err(NetworkError::IndexOutOfRange {
+                    field: "fixed",
+                    element: i,
+                    index: f,
+                    count: nodes.len(),
+                });
             }
             net.fix(f);
         }
@@ -115,7 +121,11 @@ impl NetworkFile {
                 index: a.node,
                 count: nodes.len(),
             })?;
-            net.anchors.push(Anchor { node: a.node, target: a.target.unwrap_or(start.to_array()), stiffness: a.stiffness });
+            net.anchors.push(Anchor {
+                node: a.node,
+                target: a.target.unwrap_or(start.to_array()),
+                stiffness: a.stiffness,
+            });
         }
         net.loads = self.loads.iter().map(|&l| DVec3::from(l)).collect();
         net.area_loads = self.area_loads.clone();

@@ -35,7 +35,10 @@ pub fn relax_levels(
     for (i, rec) in records.iter().enumerate() {
         let want = rec.coarse_vertices + rec.edge_parents.len();
         if levels[i].nodes.len() != rec.coarse_vertices || levels[i + 1].nodes.len() != want {
-            return Err(RelaxError::Setting("levels", "node counts do not match the hierarchy records"));
+            return Err(RelaxError::Setting(
+                "levels",
+                "node counts do not match the hierarchy records",
+            ));
         }
     }
     let last = levels.len() - 1;
@@ -82,7 +85,12 @@ pub struct MultigridSettings {
 
 impl Default for MultigridSettings {
     fn default() -> Self {
-        Self { pre_smooth: 8, post_smooth: 8, coarsest_iterations: 2_000, nested_relative_tolerance: 1e-2 }
+        Self {
+            pre_smooth: 8,
+            post_smooth: 8,
+            coarsest_iterations: 2_000,
+            nested_relative_tolerance: 1e-2,
+        }
     }
 }
 
@@ -113,7 +121,10 @@ impl Multigrid {
     ) -> Result<Self, RelaxError> {
         // Nested iteration only needs a rough start on each level: the cycles do the rest.
         let fine_start = Settings { max_iterations: 0, ..fine.clone() };
-        let rough = Settings { relative_tolerance: coarse.relative_tolerance.max(settings.nested_relative_tolerance), ..coarse.clone() };
+        let rough = Settings {
+            relative_tolerance: coarse.relative_tolerance.max(settings.nested_relative_tolerance),
+            ..coarse.clone()
+        };
         let nested = relax_levels(levels, records, &rough, &fine_start)?;
         let mut solvers = Vec::with_capacity(levels.len());
         for net in &levels[..levels.len() - 1] {
@@ -122,7 +133,12 @@ impl Multigrid {
         let mut top = nested.relaxation;
         top.set_max_iterations(fine.max_iterations);
         solvers.push(top);
-        Ok(Self { levels: solvers, records: records.to_vec(), settings: settings.clone(), cycles: 0 })
+        Ok(Self {
+            levels: solvers,
+            records: records.to_vec(),
+            settings: settings.clone(),
+            cycles: 0,
+        })
     }
 
     /// The finest level's solver.
@@ -151,7 +167,12 @@ impl Multigrid {
     }
 }
 
-fn vcycle(levels: &mut [Relaxation], records: &[LevelRecord], settings: &MultigridSettings, l: usize) -> Result<(), RelaxError> {
+fn vcycle(
+    levels: &mut [Relaxation],
+    records: &[LevelRecord],
+    settings: &MultigridSettings,
+    l: usize,
+) -> Result<(), RelaxError> {
     if l == 0 {
         let n = settings.coarsest_iterations;
         let r = &mut levels[0];
@@ -184,7 +205,8 @@ fn vcycle(levels: &mut [Relaxation], records: &[LevelRecord], settings: &Multigr
     let tau: Vec<DVec3> = restricted.iter().zip(&r0).map(|(a, b)| *a - *b).collect();
     coarse.set_extra_loads(&tau)?;
     vcycle(levels, records, settings, l - 1)?;
-    let delta: Vec<DVec3> = levels[l - 1].positions().iter().zip(&x0).map(|(x, y)| *x - *y).collect();
+    let delta: Vec<DVec3> =
+        levels[l - 1].positions().iter().zip(&x0).map(|(x, y)| *x - *y).collect();
     let mut correction = rec.prolong(&delta);
     levels[l].mask_supported(&mut correction);
     let corrected: Vec<DVec3> = x_fine.iter().zip(&correction).map(|(x, d)| *x + *d).collect();

@@ -15,7 +15,7 @@ mod solver;
 pub use file::{NetworkFile, NetworkResult, PerBar};
 pub use levels::{relax_levels, LevelsResult, Multigrid, MultigridSettings};
 pub use network::{Anchor, AreaLoads, Constraint, Network, NetworkError, PressurePatch, Support};
-pub use solver::{Progress, Relaxation, RelaxError, Settings, Status};
+pub use solver::{Progress, RelaxError, Relaxation, Settings, Status};
 
 /// Relaxes a network to equilibrium in one call (the CLI's path); the worker steps a
 /// [`Relaxation`] instead.

@@ -350,29 +350,47 @@ impl Network {
                 return Err(NetworkError::NonFinite { field: "anchors", element: a });
             }
             if anc.stiffness < 0.0 {
-                return Err(NetworkError::Negative { field: "anchors.stiffness", element: a, value: anc.stiffness });
+                return Err(NetworkError::Negative {
+                    field: "anchors.stiffness",
+                    element: a,
+                    value: anc.stiffness,
+                });
             }
         }
         for (g, geom) in self.constraint_geometry.iter().enumerate() {
             let ok = match geom {
-                Constraint::Plane { normal, point } => DVec3::from(*normal).length() > 0.0 && DVec3::from(*point).is_finite(),
+                Constraint::Plane { normal, point } => {
+                    DVec3::from(*normal).length() > 0.0 && DVec3::from(*point).is_finite()
+                }
                 Constraint::Polyline { points } => points.len() >= 2,
                 Constraint::Mesh { vertices, triangles } => {
-                    !triangles.is_empty() && triangles.iter().flatten().all(|&i| (i as usize) < vertices.len())
+                    !triangles.is_empty()
+                        && triangles.iter().flatten().all(|&i| (i as usize) < vertices.len())
                 }
             };
             if !ok {
-                return Err(NetworkError::BadConstraint(g, "zero normal, fewer than two points, or bad triangles"));
+                return Err(NetworkError::BadConstraint(
+                    g,
+                    "zero normal, fewer than two points, or bad triangles",
+                ));
             }
         }
         for (s, &(node, g)) in self.sliding.iter().enumerate() {
             idx("sliding", s, node)?;
             if g as usize >= self.constraint_geometry.len() {
-                return Err(NetworkError::Length { field: "constraint_geometry", got: self.constraint_geometry.len(), expected: g as usize + 1 });
+                return Err(NetworkError::Length {
+                    field: "constraint_geometry",
+                    got: self.constraint_geometry.len(),
+                    expected: g as usize + 1,
+                });
             }
         }
         if !self.loads.is_empty() && self.loads.len() != n {
-            return Err(NetworkError::Length { field: "loads", got: self.loads.len(), expected: n });
+            return Err(NetworkError::Length {
+                field: "loads",
+                got: self.loads.len(),
+                expected: n,
+            });
         }
         if let Some(e) = self.loads.iter().position(|l| !l.is_finite()) {
             return Err(NetworkError::NonFinite { field: "loads", element: e });
@@ -388,7 +406,12 @@ impl Network {
             }
             for (p, patch) in al.patches.iter().enumerate() {
                 if let Some(&f) = patch.faces.iter().find(|&&f| f as usize >= al.faces.len()) {
-                    return Err(NetworkError::IndexOutOfRange { field: "area_loads.patches", element: p, index: f, count: al.faces.len() });
+                    return Err(NetworkError::IndexOutOfRange {
+                        field: "area_loads.patches",
+                        element: p,
+                        index: f,
+                        count: al.faces.len(),
+                    });
                 }
             }
         }

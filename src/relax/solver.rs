@@ -106,7 +106,9 @@ pub enum RelaxError {
     #[error("settings.{0} is out of range: {1}")]
     Setting(&'static str, &'static str),
     /// The iteration produced NaN or infinity.
-    #[error("diverged at iteration {iteration}: node {node} has a non-finite residual or position")]
+    #[error(
+        "diverged at iteration {iteration}: node {node} has a non-finite residual or position"
+    )]
     Diverged {
         /// The iteration.
         iteration: usize,
@@ -212,11 +214,17 @@ impl Relaxation {
             fill[lo] += 1;
         }
         for w in start.windows(2) {
-            bar_order[w[0] as usize..w[1] as usize].sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
+            bar_order[w[0] as usize..w[1] as usize]
+                .sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
         }
         let e = |e: &u32| *e as usize;
-        let kq: Vec<f64> = bar_order.iter().map(e).map(|e| net.stiffness[e] + net.force_density[e]).collect();
-        let c: Vec<f64> = bar_order.iter().map(e).map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]).collect();
+        let kq: Vec<f64> =
+            bar_order.iter().map(e).map(|e| net.stiffness[e] + net.force_density[e]).collect();
+        let c: Vec<f64> = bar_order
+            .iter()
+            .map(e)
+            .map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e])
+            .collect();
         let linear = c.iter().all(|&c| c == 0.0);
         let mut r = Self {
             settings: settings.clone(),
@@ -232,7 +240,11 @@ impl Relaxation {
             inv_mass: vec![[0.0; 2]; n],
             bar_a: bar_order.iter().map(|&e| net.bars[e as usize][0]).collect(),
             bar_b: bar_order.iter().map(|&e| net.bars[e as usize][1]).collect(),
-            star: Star::new(n, &bar_order.iter().map(|&e| net.bars[e as usize]).collect::<Vec<_>>(), &kq),
+            star: Star::new(
+                n,
+                &bar_order.iter().map(|&e| net.bars[e as usize]).collect::<Vec<_>>(),
+                &kq,
+            ),
             t_over_l: if linear { Vec::new() } else { vec![0.0; bar_order.len()] },
             bar_order,
             linear,
@@ -258,7 +270,15 @@ impl Relaxation {
             ke_prev: 0.0,
             restart: true,
             resets: 0,
-            last: Progress { iteration: 0, residual: f64::INFINITY, relative_residual: f64::INFINITY, kinetic_energy: 0.0, resets: 0, elapsed_ms: 0.0, status: Status::Running },
+            last: Progress {
+                iteration: 0,
+                residual: f64::INFINITY,
+                relative_residual: f64::INFINITY,
+                kinetic_energy: 0.0,
+                resets: 0,
+                elapsed_ms: 0.0,
+                status: Status::Running,
+            },
             started: web_time::Instant::now(),
         };
         if let Some(al) = &mut r.network_area {
@@ -288,7 +308,12 @@ impl Relaxation {
     /// Starts from other positions (a previous solution: warm start for what-if edits).
     pub fn set_positions(&mut self, x: &[DVec3]) -> Result<(), RelaxError> {
         if x.len() != self.x.len() {
-            return Err(NetworkError::Length { field: "positions", got: x.len(), expected: self.x.len() }.into());
+            return Err(NetworkError::Length {
+                field: "positions",
+                got: x.len(),
+                expected: self.x.len(),
+            }
+            .into());
         }
         if let Some(i) = x.iter().position(|p| !p.is_finite()) {
             return Err(NetworkError::NonFinite { field: "positions", element: i }.into());
@@ -331,7 +356,12 @@ impl Relaxation {
     /// empty slice removes them. Used by multigrid for the coarse-level correction.
     pub fn set_extra_loads(&mut self, extra: &[DVec3]) -> Result<(), RelaxError> {
         if !extra.is_empty() && extra.len() != self.x.len() {
-            return Err(NetworkError::Length { field: "extra loads", got: extra.len(), expected: self.x.len() }.into());
+            return Err(NetworkError::Length {
+                field: "extra loads",
+                got: extra.len(),
+                expected: self.x.len(),
+            }
+            .into());
         }
         self.extra.clear();
         self.extra.extend(self.order.iter().take(extra.len()).map(|&o| extra[o as usize]));
@@ -433,7 +463,17 @@ impl Relaxation {
     /// norm, sum of squared norms).
     fn gather(&mut self) -> (f64, f64) {
         self.tensions();
-        let mut out = Pass { x: &self.x, external: &self.external, inv_mass: &self.inv_mass, v: &self.v, r: &mut self.r, x_next: &mut [], v_next: &mut [], first: false, damp: 0.0 };
+        let mut out = Pass {
+            x: &self.x,
+            external: &self.external,
+            inv_mass: &self.inv_mass,
+            v: &self.v,
+            r: &mut self.r,
+            x_next: &mut [],
+            v_next: &mut [],
+            first: false,
+            damp: 0.0,
+        };
         let (max2, sum2, _) = self.star.run::<false>(&mut out, &self.special, &self.t_over_l);
         (max2, sum2)
     }
@@ -445,7 +485,11 @@ impl Relaxation {
             return;
         }
         let x = &self.x;
-        for (t, ((&a, &b), (&kq, &c))) in self.t_over_l.iter_mut().zip(self.bar_a.iter().zip(&self.bar_b).zip(self.kq.iter().zip(&self.c))) {
+        for (t, ((&a, &b), (&kq, &c))) in self
+            .t_over_l
+            .iter_mut()
+            .zip(self.bar_a.iter().zip(&self.bar_b).zip(self.kq.iter().zip(&self.c)))
+        {
             *t = kq + c / x[b as usize].distance(x[a as usize]);
         }
     }
@@ -471,7 +515,9 @@ impl Relaxation {
     }
 
     fn first_bad(&self) -> u32 {
-        let k = (0..self.x.len()).find(|&i| !(self.x[i].is_finite() && self.x_back[i].is_finite())).unwrap_or(0);
+        let k = (0..self.x.len())
+            .find(|&i| !(self.x[i].is_finite() && self.x_back[i].is_finite()))
+            .unwrap_or(0);
         self.order[k]
     }
 
@@ -484,7 +530,9 @@ impl Relaxation {
                 self.last.status = Status::MaxIterations;
                 break;
             }
-            if self.network_area.is_some() && self.iteration % self.settings.area_load_every.max(1) == 0 {
+            if self.network_area.is_some()
+                && self.iteration % self.settings.area_load_every.max(1) == 0
+            {
                 self.update_external();
             }
             // One node-centric pass: each node's residual, its norms and the leapfrog move,
@@ -492,14 +540,28 @@ impl Relaxation {
             // swapped in (the move is undone).
             let first = self.restart;
             self.tensions();
-            let mut pass = Pass { x: &self.x, external: &self.external, inv_mass: &self.inv_mass, v: &self.v, r: &mut [], x_next: &mut self.x_back, v_next: &mut self.v_back, first, damp };
+            let mut pass = Pass {
+                x: &self.x,
+                external: &self.external,
+                inv_mass: &self.inv_mass,
+                v: &self.v,
+                r: &mut [],
+                x_next: &mut self.x_back,
+                v_next: &mut self.v_back,
+                first,
+                damp,
+            };
             let (max2, sum2, ke) = self.star.run::<true>(&mut pass, &self.special, &self.t_over_l);
             if !sum2.is_finite() {
                 self.sync_out();
-                return Err(RelaxError::Diverged { iteration: self.iteration, node: self.first_bad() });
+                return Err(RelaxError::Diverged {
+                    iteration: self.iteration,
+                    node: self.first_bad(),
+                });
             }
             let max_r = max2.sqrt();
-            let rel = if self.load_norm > 0.0 { sum2.sqrt() / self.load_norm } else { f64::INFINITY };
+            let rel =
+                if self.load_norm > 0.0 { sum2.sqrt() / self.load_norm } else { f64::INFINITY };
             self.last = Progress {
                 iteration: self.iteration,
                 residual: max_r,
@@ -527,7 +589,12 @@ impl Relaxation {
                 // x* = x(t+1) - 3/2 v(t+1/2) + R(t) / 2m, with x(t+1) = x(t) + v(t+1/2) and
                 // R(t) / m = v(t+1/2) - d v(t-1/2), is x(t) - d v(t-1/2) / 2: the back
                 // buffers. (Never on the first step after a restart, where ke_prev = 0.)
-                for ((x, v), (x0, v0)) in self.x.iter_mut().zip(self.v.iter_mut()).zip(self.x_back.iter().zip(&self.v_back)) {
+                for ((x, v), (x0, v0)) in self
+                    .x
+                    .iter_mut()
+                    .zip(self.v.iter_mut())
+                    .zip(self.x_back.iter().zip(&self.v_back))
+                {
                     *x = *x0 - *v0 * (0.5 * damp);
                     *v = DVec3::ZERO;
                 }
@@ -590,7 +657,12 @@ impl Special {
     fn collect(net: &Network) -> Vec<Special> {
         let mut m = std::collections::BTreeMap::new();
         for s in &net.supports {
-            let e = m.entry(s.node).or_insert(Special { node: s.node, free: DVec3::ONE, kappa: 0.0, target: DVec3::ZERO });
+            let e = m.entry(s.node).or_insert(Special {
+                node: s.node,
+                free: DVec3::ONE,
+                kappa: 0.0,
+                target: DVec3::ZERO,
+            });
             for (axis, &fixed) in s.axes.iter().enumerate() {
                 if fixed {
                     e.free[axis] = 0.0;
@@ -599,7 +671,12 @@ impl Special {
         }
         // Anchors on one node add up: sum k_a (t_a - x) = K (t - x), t = sum k_a t_a / K.
         for a in &net.anchors {
-            let e = m.entry(a.node).or_insert(Special { node: a.node, free: DVec3::ONE, kappa: 0.0, target: DVec3::ZERO });
+            let e = m.entry(a.node).or_insert(Special {
+                node: a.node,
+                free: DVec3::ONE,
+                kappa: 0.0,
+                target: DVec3::ZERO,
+            });
             e.kappa += a.stiffness;
             e.target += DVec3::from(a.target) * a.stiffness;
         }
@@ -693,7 +770,12 @@ impl Star {
     /// ends use the same bar vector with opposite sign, so the two forces are exact
     /// negatives (IEEE subtraction is antisymmetric). Supported and anchored nodes are
     /// handled between runs of ordinary nodes, keeping the fast path free of branches.
-    fn run<const MOVE: bool>(&self, p: &mut Pass, special: &[Special], t_over_l: &[f64]) -> (f64, f64, f64) {
+    fn run<const MOVE: bool>(
+        &self,
+        p: &mut Pass,
+        special: &[Special],
+        t_over_l: &[f64],
+    ) -> (f64, f64, f64) {
         if !t_over_l.is_empty() {
             self.run_with::<MOVE, _>(p, special, ByBar(t_over_l, &self.bar))
         } else if self.kq.len() == 1 {
@@ -703,7 +785,12 @@ impl Star {
         }
     }
 
-    fn run_with<const MOVE: bool, K: Coef>(&self, p: &mut Pass, special: &[Special], t: K) -> (f64, f64, f64) {
+    fn run_with<const MOVE: bool, K: Coef>(
+        &self,
+        p: &mut Pass,
+        special: &[Special],
+        t: K,
+    ) -> (f64, f64, f64) {
         let mut acc = (0.0f64, 0.0f64, 0.0f64);
         let mut lo = 0;
         for s in special.iter().map(Some).chain([None]) {
@@ -711,7 +798,10 @@ impl Star {
             self.run_plain::<MOVE, K>(p, lo, hi, t, &mut acc);
             if let Some(s) = s {
                 let i = s.node as usize;
-                let f = (self.force(p.x, p.x[i], &self.offset[i..i + 2], t) + p.external[i] + (s.target - p.x[i]) * s.kappa) * s.free;
+                let f = (self.force(p.x, p.x[i], &self.offset[i..i + 2], t)
+                    + p.external[i]
+                    + (s.target - p.x[i]) * s.kappa)
+                    * s.free;
                 let l2 = f.length_squared();
                 acc.0 = acc.0.max(l2);
                 acc.1 += l2;
@@ -731,11 +821,19 @@ impl Star {
     /// The fast path over free, unanchored nodes `lo..hi`: every per-node array is sliced
     /// to the run first, so the loop indexes them without bounds checks.
     #[inline(always)]
-    fn run_plain<const MOVE: bool, K: Coef>(&self, p: &mut Pass, lo: usize, hi: usize, t: K, acc: &mut (f64, f64, f64)) {
+    fn run_plain<const MOVE: bool, K: Coef>(
+        &self,
+        p: &mut Pass,
+        lo: usize,
+        hi: usize,
+        t: K,
+        acc: &mut (f64, f64, f64),
+    ) {
         let (x, offset, external) = (&p.x[lo..hi], &self.offset[lo..=hi], &p.external[lo..hi]);
         let (max2, sum2, ke) = (&mut acc.0, &mut acc.1, &mut acc.2);
         if MOVE {
-            let (v, mass, x_next, v_next) = (&p.v[lo..hi], &p.inv_mass[lo..hi], &mut p.x_next[lo..hi], &mut p.v_next[lo..hi]);
+            let (v, mass, x_next, v_next) =
+                (&p.v[lo..hi], &p.inv_mass[lo..hi], &mut p.x_next[lo..hi], &mut p.v_next[lo..hi]);
             for k in 0..x.len() {
                 let f = self.force(p.x, x[k], &offset[k..k + 2], t) + external[k];
                 let l2 = f.length_squared();
@@ -760,7 +858,14 @@ impl Star {
     /// v(t + 1/2) = d v(t - 1/2) + R / m (half of R / m on the first step after a restart);
     /// adds m |v|^2 to `ke`.
     #[inline(always)]
-    fn leapfrog(f: DVec3, v: DVec3, [inv_m, m]: [f64; 2], first: bool, damp: f64, ke: &mut f64) -> DVec3 {
+    fn leapfrog(
+        f: DVec3,
+        v: DVec3,
+        [inv_m, m]: [f64; 2],
+        first: bool,
+        damp: f64,
+        ke: &mut f64,
+    ) -> DVec3 {
         let a = f * inv_m;
         let v = if first { a * 0.5 } else { v * damp + a };
         *ke += v.length_squared() * m;
@@ -778,7 +883,6 @@ impl Star {
         }
         f
     }
-
 }
 
 #[cfg(test)]
@@ -791,7 +895,11 @@ mod tests {
     fn net() -> Network {
         let (w, h) = (5u32, 4u32);
         let id = |i: u32, j: u32| j * (w + 1) + i;
-        let mut nodes: Vec<DVec3> = (0..=h).flat_map(|j| (0..=w).map(move |i| DVec3::new(i as f64, j as f64, 0.1 * (i * j) as f64))).collect();
+        let mut nodes: Vec<DVec3> = (0..=h)
+            .flat_map(|j| {
+                (0..=w).map(move |i| DVec3::new(i as f64, j as f64, 0.1 * (i * j) as f64))
+            })
+            .collect();
         let (mut bars, mut faces) = (Vec::new(), Vec::new());
         for j in 0..=h {
             for i in 0..=w {
@@ -809,16 +917,27 @@ mod tests {
             }
         }
         let c0 = nodes.len() as u32;
-        nodes.extend([DVec3::new(0.0, -2.0, 0.0), DVec3::new(1.0, -2.0, 0.0), DVec3::new(2.0, -2.0, 0.0)]);
+        nodes.extend([
+            DVec3::new(0.0, -2.0, 0.0),
+            DVec3::new(1.0, -2.0, 0.0),
+            DVec3::new(2.0, -2.0, 0.0),
+        ]);
         bars.extend([[c0, c0 + 1], [c0 + 1, c0 + 2]]);
         let mut net = Network::new(nodes, bars);
         let m = net.bars.len();
         net.stiffness = (0..m).map(|e| 100.0 + e as f64).collect();
         net.rest_length = vec![0.8; m];
         net.force_density = vec![2.0; m];
-        net.supports = (0..=w).map(|i| Support { node: id(i, 0), axes: [true; 3] }).chain([Support { node: c0, axes: [true; 3] }, Support { node: c0 + 2, axes: [true, true, true] }]).collect();
+        net.supports = (0..=w)
+            .map(|i| Support { node: id(i, 0), axes: [true; 3] })
+            .chain([
+                Support { node: c0, axes: [true; 3] },
+                Support { node: c0 + 2, axes: [true, true, true] },
+            ])
+            .collect();
         net.anchors = vec![Anchor { node: id(3, h), target: [3.0, 4.5, 1.0], stiffness: 50.0 }];
-        net.area_loads = Some(AreaLoads { faces, gravity: [0.0, 0.0, -3.0], pressure: 1.5, patches: vec![] });
+        net.area_loads =
+            Some(AreaLoads { faces, gravity: [0.0, 0.0, -3.0], pressure: 1.5, patches: vec![] });
         net
     }
 
@@ -837,8 +956,14 @@ mod tests {
         let a = net();
         let reversed: Vec<u32> = (0..a.nodes.len() as u32).rev().collect();
         let b = a.renumbered(&reversed);
-        let settings = Settings { max_iterations: 400, tolerance: 0.0, relative_tolerance: 0.0, ..Default::default() };
-        let (mut ra, mut rb) = (Relaxation::new(&a, &settings).unwrap(), Relaxation::new(&b, &settings).unwrap());
+        let settings = Settings {
+            max_iterations: 400,
+            tolerance: 0.0,
+            relative_tolerance: 0.0,
+            ..Default::default()
+        };
+        let (mut ra, mut rb) =
+            (Relaxation::new(&a, &settings).unwrap(), Relaxation::new(&b, &settings).unwrap());
         ra.step(400).unwrap();
         rb.step(400).unwrap();
         let n = a.nodes.len();
@@ -851,15 +976,24 @@ mod tests {
             assert!(res_a[i].distance(res_b[n - 1 - i]) < 1e-6, "residual {i}");
         }
         for s in &a.supports {
-            assert_eq!(ra.positions()[s.node as usize], a.nodes[s.node as usize], "support {} moved", s.node);
+            assert_eq!(
+                ra.positions()[s.node as usize],
+                a.nodes[s.node as usize],
+                "support {} moved",
+                s.node
+            );
             assert_eq!(res_a[s.node as usize], DVec3::ZERO);
         }
         let (fa, fb) = (ra.bar_forces(), rb.bar_forces());
         for (e, (x, y)) in fa.iter().zip(&fb).enumerate() {
             assert!((x - y).abs() < 1e-6, "bar {e}");
             let [p, q] = a.bars[e].map(|i| ra.positions()[i as usize]);
-            let expected = (a.stiffness[e] + a.force_density[e]) * p.distance(q) - a.stiffness[e] * a.rest_length[e];
-            assert!((x - expected).abs() < 1e-9 * expected.abs().max(1.0), "bar {e}: {x} vs {expected}");
+            let expected = (a.stiffness[e] + a.force_density[e]) * p.distance(q)
+                - a.stiffness[e] * a.rest_length[e];
+            assert!(
+                (x - expected).abs() < 1e-9 * expected.abs().max(1.0),
+                "bar {e}: {x} vs {expected}"
+            );
         }
     }
 
@@ -870,7 +1004,10 @@ mod tests {
         let mut a = net();
         a.area_loads = None;
         a.anchors.clear();
-        a.supports = vec![Support { node: 0, axes: [false, false, true] }, Support { node: 31, axes: [false, false, true] }];
+        a.supports = vec![
+            Support { node: 0, axes: [false, false, true] },
+            Support { node: 31, axes: [false, false, true] },
+        ];
         let mut r = Relaxation::new(&a, &Settings::default()).unwrap();
         let res = r.residual().to_vec();
         let sum: DVec3 = res.iter().copied().sum();

@@ -110,7 +110,10 @@ impl Renderer {
             BackendChoice::WebGpu => wgpu::Backends::BROWSER_WEBGPU,
             BackendChoice::WebGl => wgpu::Backends::GL,
         };
-        let desc = wgpu::InstanceDescriptor { backends, ..wgpu::InstanceDescriptor::new_without_display_handle() };
+        let desc = wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        };
         let instance = wgpu::util::new_instance_with_webgpu_detection(desc).await;
         let surface = instance
             .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
@@ -133,7 +136,8 @@ impl Renderer {
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("spaceframe"),
-                required_limits: wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits()),
+                required_limits: wgpu::Limits::downlevel_webgl2_defaults()
+                    .using_resolution(adapter.limits()),
                 ..Default::default()
             })
             .await
@@ -296,7 +300,11 @@ impl Renderer {
         device
             .create_texture(&wgpu::TextureDescriptor {
                 label: Some("depth"),
-                size: wgpu::Extent3d { width: config.width, height: config.height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width: config.width,
+                    height: config.height,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -335,7 +343,13 @@ impl Renderer {
 
     /// Replaces the model: `positions` 3n floats, `bars` 2m indices, `triangles` 3k indices,
     /// `bar_colors` one RGBA8 (0xRRGGBBAA) per bar (missing ones are dark grey).
-    pub fn set_model(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> Result<(), String> {
+    pub fn set_model(
+        &mut self,
+        positions: &[f32],
+        bars: &[u32],
+        triangles: &[u32],
+        bar_colors: &[u32],
+    ) -> Result<(), String> {
         check_model(positions, bars, triangles)?;
         self.bounds = prep::bounds(positions);
         self.pick_positions = positions.to_vec();
@@ -347,7 +361,13 @@ impl Renderer {
     /// Shows `positions`, `bars`, `triangles` (as for [`Renderer::set_model`]) beside the
     /// model, in the left half of the view with the same camera: the side-by-side
     /// comparison with a previous variant. Picking stays on the model (right half).
-    pub fn set_compare(&mut self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> Result<(), String> {
+    pub fn set_compare(
+        &mut self,
+        positions: &[f32],
+        bars: &[u32],
+        triangles: &[u32],
+        bar_colors: &[u32],
+    ) -> Result<(), String> {
         check_model(positions, bars, triangles)?;
         self.other = Some(self.upload(positions, bars, triangles, bar_colors));
         Ok(())
@@ -360,15 +380,32 @@ impl Renderer {
 
     /// The width of one model's viewport: half the view when comparing.
     fn model_width(&self) -> u32 {
-        if self.other.is_some() { (self.config.width / 2).max(1) } else { self.config.width }
+        if self.other.is_some() {
+            (self.config.width / 2).max(1)
+        } else {
+            self.config.width
+        }
     }
 
-    fn upload(&self, positions: &[f32], bars: &[u32], triangles: &[u32], bar_colors: &[u32]) -> GpuModel {
+    fn upload(
+        &self,
+        positions: &[f32],
+        bars: &[u32],
+        triangles: &[u32],
+        bar_colors: &[u32],
+    ) -> GpuModel {
         let instances = prep::bar_instances(positions, bars, bar_colors);
-        let coarse_bars = prep::decimated_instances(&instances, prep::INTERACTIVE_BARS).map(|(coarse, count)| Gpu {
-            buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("bars while moving"), contents: &coarse, usage: wgpu::BufferUsages::VERTEX }),
-            count,
-        });
+        let coarse_bars =
+            prep::decimated_instances(&instances, prep::INTERACTIVE_BARS).map(|(coarse, count)| {
+                Gpu {
+                    buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("bars while moving"),
+                        contents: &coarse,
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    count,
+                }
+            });
         let bars = (!bars.is_empty()).then(|| Gpu {
             buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("bars"),
@@ -427,7 +464,16 @@ impl Renderer {
         if x < 0.0 {
             return None;
         }
-        crate::view::pick_bar(self.camera.view_proj(w / h.max(1.0)), w, h, &self.pick_positions, &self.pick_bars, x, y, 6.0)
+        crate::view::pick_bar(
+            self.camera.view_proj(w / h.max(1.0)),
+            w,
+            h,
+            &self.pick_positions,
+            &self.pick_bars,
+            x,
+            y,
+            6.0,
+        )
     }
 
     /// How many bars a frame draws while the view moves (all of them for small models).
@@ -444,7 +490,11 @@ impl Renderer {
 
     /// Opaque bars first, then the translucent cladding over them.
     fn draw_model(&self, pass: &mut wgpu::RenderPass<'_>, m: &GpuModel) {
-        let bars = if self.interactive { m.coarse_bars.as_ref().or(m.bars.as_ref()) } else { m.bars.as_ref() };
+        let bars = if self.interactive {
+            m.coarse_bars.as_ref().or(m.bars.as_ref())
+        } else {
+            m.bars.as_ref()
+        };
         if let (true, Some(bars)) = (self.show_bars, bars) {
             pass.set_pipeline(&self.bar_pipeline);
             pass.set_vertex_buffer(0, bars.buffer.slice(..));
@@ -461,13 +511,18 @@ impl Renderer {
     /// Draws one frame.
     pub fn render(&mut self) -> Result<(), String> {
         let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                return Ok(())
+            }
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.device, &self.config);
                 return Ok(());
             }
-            wgpu::CurrentSurfaceTexture::Validation => return Err("the surface texture failed validation".into()),
+            wgpu::CurrentSurfaceTexture::Validation => {
+                return Err("the surface texture failed validation".into())
+            }
         };
         let width = self.model_width();
         let aspect = width as f32 / self.config.height as f32;
@@ -490,13 +545,21 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.96, g: 0.97, b: 0.98, a: 1.0 }),
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: 0.96,
+                            g: 0.97,
+                            b: 0.98,
+                            a: 1.0,
+                        }),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.depth,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,

@@ -62,9 +62,15 @@ pub fn decimated_instances(instances: &[u8], budget: usize) -> Option<(Vec<u8>, 
 }
 
 /// Checks that every index of `indices` is below `vertex_count`, naming the first bad one.
-pub fn check_indices(what: &'static str, indices: &[u32], vertex_count: usize) -> Result<(), String> {
+pub fn check_indices(
+    what: &'static str,
+    indices: &[u32],
+    vertex_count: usize,
+) -> Result<(), String> {
     match indices.iter().position(|&i| i as usize >= vertex_count) {
-        Some(k) => Err(format!("{what}[{k}] = {} but there are only {vertex_count} nodes", indices[k])),
+        Some(k) => {
+            Err(format!("{what}[{k}] = {} but there are only {vertex_count} nodes", indices[k]))
+        }
         None => Ok(()),
     }
 }

@@ -38,7 +38,8 @@ impl Template {
 
 /// Builds the template with segments about `edge` long.
 pub fn template(b: &Bridge, edge: f64) -> Template {
-    let half_perimeter = std::f64::consts::PI * (0.5 * (0.25 * b.width * b.width + b.height * b.height)).sqrt();
+    let half_perimeter =
+        std::f64::consts::PI * (0.5 * (0.25 * b.width * b.width + b.height * b.height)).sqrt();
     let arch = (((half_perimeter / edge).round() as usize).max(2) + 1) / 2 * 2;
     let sections = ((b.length / edge).round() as usize).max(1);
     let mut local = Vec::new();
@@ -46,7 +47,11 @@ pub fn template(b: &Bridge, edge: f64) -> Template {
         let a = b.length * i as f64 / sections as f64;
         for j in 0..=arch {
             let phi = std::f64::consts::PI * j as f64 / arch as f64;
-            local.push(DVec3::new(a, 0.5 * b.width * det::cos(phi), b.floor + b.height * det::sin(phi)));
+            local.push(DVec3::new(
+                a,
+                0.5 * b.width * det::cos(phi),
+                b.floor + b.height * det::sin(phi),
+            ));
         }
     }
     let m = (arch + 1) as u32;
@@ -96,7 +101,13 @@ pub struct PlacedBridge {
 
 /// Places the template at `gate` with outward plan axis `axis`, its inner end on the side
 /// triangles `side` (a soup near the gate).
-pub fn place(t: &Template, b: &Bridge, gate: DVec2, axis: DVec2, side: &[[DVec3; 3]]) -> Result<PlacedBridge, crate::frame::FrameError> {
+pub fn place(
+    t: &Template,
+    b: &Bridge,
+    gate: DVec2,
+    axis: DVec2,
+    side: &[[DVec3; 3]],
+) -> Result<PlacedBridge, crate::frame::FrameError> {
     let axis = axis.normalize();
     let lateral = axis.perp();
     let m = t.arch + 1;
@@ -106,7 +117,8 @@ pub fn place(t: &Template, b: &Bridge, gate: DVec2, axis: DVec2, side: &[[DVec3;
         let l = t.local[j];
         let o = (gate + lateral * l.y - axis * 2.0).extend(l.z);
         let dir = axis.extend(0.0);
-        let hit = side.iter().filter_map(|tri| ray_triangle(o, dir, *tri)).fold(f64::INFINITY, f64::min);
+        let hit =
+            side.iter().filter_map(|tri| ray_triangle(o, dir, *tri)).fold(f64::INFINITY, f64::min);
         *s = if hit.is_finite() { hit - 2.0 } else { 0.0 };
     }
     // Keep the bridge mirror-symmetric: a node and its mirror partner move by the mean of
@@ -123,16 +135,23 @@ pub fn place(t: &Template, b: &Bridge, gate: DVec2, axis: DVec2, side: &[[DVec3;
             (gate + axis * a + lateral * l.y).extend(l.z)
         })
         .collect();
-    let surface = Surface::new(x.clone(), &t.triangles).map_err(|e| crate::frame::FrameError::Mesh(e.to_string()))?;
+    let surface = Surface::new(x.clone(), &t.triangles)
+        .map_err(|e| crate::frame::FrameError::Mesh(e.to_string()))?;
     // Mirror about the vertical plane through the gate along the axis.
     let mirror = |p: DVec3| {
         let q = p.truncate() - gate;
         (gate + axis * q.dot(axis) - lateral * q.dot(lateral)).extend(p.z)
     };
-    let mirror_error = (0..x.len()).map(|k| mirror(x[k]).distance(x[t.mirror(k)])).fold(0.0, f64::max);
+    let mirror_error =
+        (0..x.len()).map(|k| mirror(x[k]).distance(x[t.mirror(k)])).fold(0.0, f64::max);
     let reference = crate::smooth::ReferenceSurface::from_triangles(side.to_vec());
     let gap = (0..m).map(|j| reference.distance(x[j])).fold(0.0, f64::max);
-    let (structure, offset) = variable_offset(&surface.mesh, &surface.positions, &vec![b.cladding_offset; x.len()], -1.0)?;
+    let (structure, offset) = variable_offset(
+        &surface.mesh,
+        &surface.positions,
+        &vec![b.cladding_offset; x.len()],
+        -1.0,
+    )?;
     Ok(PlacedBridge { surface, structure, offset, mirror_error, gap, gate, axis })
 }
 

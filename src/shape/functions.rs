@@ -114,7 +114,10 @@ mod tests {
         for k in 0..=10 {
             let t = k as f64 / 10.0;
             let s = 1.0 - t;
-            let bern = s * s * s * 16.0 + 3.0 * s * s * t * 20.0 + 3.0 * s * t * t * 24.0 + t * t * t * 25.0;
+            let bern = s * s * s * 16.0
+                + 3.0 * s * s * t * 20.0
+                + 3.0 * s * t * t * 24.0
+                + t * t * t * 25.0;
             assert!((z.at(t) - bern).abs() < 1e-12, "t {t}");
         }
         assert_eq!(z.eval(-5.0), 16.0);
@@ -124,11 +127,17 @@ mod tests {
         assert!(bad.turning_point().is_some());
         // Both ends rising but the derivative dips below zero between them: P = 0, 4, -1, 3
         // (derivative controls 12, -15, 12, value -1.5 at t = 0.5).
-        assert!(BezierShape { p: [0.0, 4.0, -1.0, 3.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_some());
+        assert!(BezierShape { p: [0.0, 4.0, -1.0, 3.0], d_min: 0.0, d_max: 1.0 }
+            .turning_point()
+            .is_some());
         // It only touches zero for P = 0, 3, 0, 3 (controls 9, -9, 9): still monotone.
-        assert!(BezierShape { p: [0.0, 3.0, 0.0, 3.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_none());
+        assert!(BezierShape { p: [0.0, 3.0, 0.0, 3.0], d_min: 0.0, d_max: 1.0 }
+            .turning_point()
+            .is_none());
         // Flat start and end (P1 = P0, P2 = P3) is monotone.
-        assert!(BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 1.0 }.turning_point().is_none());
+        assert!(BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 1.0 }
+            .turning_point()
+            .is_none());
     }
 
     #[test]
@@ -139,7 +148,10 @@ mod tests {
         // d = 5 in (0, 20): t = 0.25; p = 0.25: R = 0.75; Z_max = -4: z_r = -(0.75)(-4)(0.75) = 2.25.
         assert!((ridge_term(5.0, 0.25, 0.0, 20.0, -4.0) - 2.25).abs() < 1e-12);
         assert_eq!(ridge_term(25.0, 0.5, 0.0, 20.0, -4.0), 0.0);
-        let (d, p) = closest_on_polyline(&[DVec2::ZERO, DVec2::new(10.0, 0.0), DVec2::new(10.0, 10.0)], DVec2::new(12.0, 5.0));
+        let (d, p) = closest_on_polyline(
+            &[DVec2::ZERO, DVec2::new(10.0, 0.0), DVec2::new(10.0, 10.0)],
+            DVec2::new(12.0, 5.0),
+        );
         assert!((d - 2.0).abs() < 1e-12 && (p - 0.75).abs() < 1e-12);
     }
 }

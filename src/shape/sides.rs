@@ -86,7 +86,14 @@ pub struct Sides {
 
 /// Builds M_s along the roof's interface loop `interface` (positions `x`, in the roof's
 /// outside order, see `shape::outside_order`), whose outline parameters are `params`.
-pub fn sides(sc: &Scenario, boundary: &Boundary, x: &[DVec3], interface: &[VertexId], params: &[Option<f64>], edge: f64) -> Result<Sides, MeshError> {
+pub fn sides(
+    sc: &Scenario,
+    boundary: &Boundary,
+    x: &[DVec3],
+    interface: &[VertexId],
+    params: &[Option<f64>],
+    edge: f64,
+) -> Result<Sides, MeshError> {
     let top = sc.shape.z_p.p[0];
     let p = &sc.perimeter;
     let profile = Profile::new(p.width, top, p.ground_angle_deg.to_radians());
@@ -101,7 +108,11 @@ pub fn sides(sc: &Scenario, boundary: &Boundary, x: &[DVec3], interface: &[Verte
         let len = profile.r * (psi0 - psi1).abs();
         let m = ((len / (0.866 * edge)).round() as usize).max(1);
         for k in 1..=m {
-            rows_z.push(if k == m { w[1] } else { profile.z(psi0 + (psi1 - psi0) * k as f64 / m as f64) });
+            rows_z.push(if k == m {
+                w[1]
+            } else {
+                profile.z(psi0 + (psi1 - psi0) * k as f64 / m as f64)
+            });
         }
     }
 
@@ -112,19 +123,30 @@ pub fn sides(sc: &Scenario, boundary: &Boundary, x: &[DVec3], interface: &[Verte
     let cw = super::signed_area(&pts) < 0.0;
     let normal = |i: usize| {
         let t = (pts[(i + 1) % n] - pts[(i + n - 1) % n]).normalize();
-        if cw { t.perp() } else { -t.perp() }
+        if cw {
+            t.perp()
+        } else {
+            -t.perp()
+        }
     };
     let normals: Vec<DVec2> = (0..n).map(normal).collect();
     let seg_of = |g: f64| (g.floor() as usize) % boundary.segment_count();
     let cap_columns: Vec<bool> = interface
         .iter()
-        .map(|v| params[v.index()].is_some_and(|g| p.end_caps.contains(&seg_of(g)) || (g.fract() == 0.0 && p.end_caps.contains(&seg_of(g + boundary.segment_count() as f64 - 1.0)))))
+        .map(|v| {
+            params[v.index()].is_some_and(|g| {
+                p.end_caps.contains(&seg_of(g))
+                    || (g.fract() == 0.0
+                        && p.end_caps.contains(&seg_of(g + boundary.segment_count() as f64 - 1.0)))
+            })
+        })
         .collect();
     // Cap spheres: centre on the tip arc's axis (plan centre of the arc) at height z0, through
     // the interface circle (radius rho, height top) and the ground circle (rho + width, 0).
     let cap_centre = |g: f64| {
         let s = seg_of(g) as f64;
-        let (a, b, c) = (boundary.point_at(s), boundary.point_at(s + 0.5), boundary.point_at(s + 1.0));
+        let (a, b, c) =
+            (boundary.point_at(s), boundary.point_at(s + 0.5), boundary.point_at(s + 1.0));
         crate::geom::circumcentre(a.extend(0.0), b.extend(0.0), c.extend(0.0)).map(|o| o.truncate())
     };
     let place = |q: DVec2, nrm: DVec2, cap: Option<DVec2>, z: f64| -> DVec3 {
@@ -138,7 +160,21 @@ pub fn sides(sc: &Scenario, boundary: &Boundary, x: &[DVec3], interface: &[Verte
             (q + nrm * profile.u(z)).extend(z)
         }
     };
-    let caps: Vec<Option<DVec2>> = (0..n).map(|i| if cap_columns[i] { params[interface[i].index()].and_then(|g| cap_centre(if g.fract() == 0.0 && !p.end_caps.contains(&seg_of(g)) { g - 1.0 } else { g })) } else { None }).collect();
+    let caps: Vec<Option<DVec2>> = (0..n)
+        .map(|i| {
+            if cap_columns[i] {
+                params[interface[i].index()].and_then(|g| {
+                    cap_centre(if g.fract() == 0.0 && !p.end_caps.contains(&seg_of(g)) {
+                        g - 1.0
+                    } else {
+                        g
+                    })
+                })
+            } else {
+                None
+            }
+        })
+        .collect();
 
     let mut positions = Vec::new();
     let mut rows = Vec::new();
@@ -162,16 +198,31 @@ pub fn sides(sc: &Scenario, boundary: &Boundary, x: &[DVec3], interface: &[Verte
         rows.push(row);
     }
     let tris = staggered_strip(&rows);
-    let ground = rows.last().expect("at least two rows").iter().map(|i| VertexId::new(*i as usize)).collect();
+    let ground = rows
+        .last()
+        .expect("at least two rows")
+        .iter()
+        .map(|i| VertexId::new(*i as usize))
+        .collect();
     let surface = Surface::new(positions, &tris)?;
 
     // Panel repetition: triangles keyed by their sorted edge lengths at 5 mm.
     let mut shapes = HashSet::new();
     for t in &tris {
         let [a, b, c] = t.map(|i| surface.positions[i as usize]);
-        let mut l = [a.distance(b), b.distance(c), c.distance(a)].map(|v| (v / 0.005).round() as i64);
+        let mut l =
+            [a.distance(b), b.distance(c), c.distance(a)].map(|v| (v / 0.005).round() as i64);
         l.sort_unstable();
         shapes.insert(l);
     }
-    Ok(Sides { distinct_panels: shapes.len(), panels: tris.len(), surface, rows_z, columns: n, profile, ground, cap_columns })
+    Ok(Sides {
+        distinct_panels: shapes.len(),
+        panels: tris.len(),
+        surface,
+        rows_z,
+        columns: n,
+        profile,
+        ground,
+        cap_columns,
+    })
 }

@@ -61,7 +61,8 @@ pub fn terms(sc: &Scenario, boundary: &crate::topology::outline::Boundary, q: DV
 /// parametric part of the funnel modelling). Returns heights and the terms.
 pub fn heights(sc: &Scenario, plan: &Plan) -> (Vec<f64>, Vec<Terms>, Vec<f64>) {
     let s = plan.surface();
-    let terms: Vec<Terms> = s.positions.iter().map(|p| terms(sc, &plan.boundary, p.truncate())).collect();
+    let terms: Vec<Terms> =
+        s.positions.iter().map(|p| terms(sc, &plan.boundary, p.truncate())).collect();
     let mut drop = vec![0.0; sc.funnels.len()];
     let mut count = vec![0usize; sc.funnels.len()];
     for (i, h) in plan.hole_of.iter().enumerate() {
@@ -139,7 +140,8 @@ pub fn funnel_profile(f: &crate::scenario::Funnel, phi: f64) -> (f64, f64) {
 pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
     let s = plan.surface();
     let (z, terms, drop) = heights(sc, plan);
-    let mut x: Vec<DVec3> = s.positions.iter().zip(&z).map(|(p, z)| DVec3::new(p.x, p.y, *z)).collect();
+    let mut x: Vec<DVec3> =
+        s.positions.iter().zip(&z).map(|(p, z)| DVec3::new(p.x, p.y, *z)).collect();
     let mut tris = s.mesh.triangles();
     let roof_faces = tris.len();
     let mut v_uid: Vec<_> = s.mesh.vertex_uids().to_vec();
@@ -183,7 +185,10 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
             let (rad, zz) = funnel_profile(f, phi);
             let prev_shifted = *shifted.last().expect("the rim");
             let m = base.len();
-            let halve = !prev_shifted && m % 2 == 0 && m >= 16 && std::f64::consts::TAU * rad / m as f64 <= 0.6 * edge;
+            let halve = !prev_shifted
+                && m % 2 == 0
+                && m >= 16
+                && std::f64::consts::TAU * rad / m as f64 <= 0.6 * edge;
             if halve {
                 base = base.iter().step_by(2).copied().collect();
             }
@@ -192,7 +197,9 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
             let mut row = Vec::with_capacity(n);
             for j in 0..n {
                 let t = if shift {
-                    let d = (base[(j + 1) % n] - base[j] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                    let d = (base[(j + 1) % n] - base[j] + std::f64::consts::PI)
+                        .rem_euclid(std::f64::consts::TAU)
+                        - std::f64::consts::PI;
                     base[j] + 0.5 * d
                 } else {
                     base[j]
@@ -216,18 +223,37 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
         f_uid.extend((0..faces.len() as u64).map(|i| crate::mesh::StableId(next_f + i)));
         next_f += faces.len() as u64;
         tris.extend(faces);
-        let ground = rows.last().expect("rings >= 2").iter().map(|i| VertexId::new(*i as usize)).collect();
-        funnels.push(FunnelPart { rim, ground, vertices: v0..x.len(), faces: f0..tris.len(), rings: rings + 1, ring_sizes: rows.iter().map(Vec::len).collect() });
+        let ground =
+            rows.last().expect("rings >= 2").iter().map(|i| VertexId::new(*i as usize)).collect();
+        funnels.push(FunnelPart {
+            rim,
+            ground,
+            vertices: v0..x.len(),
+            faces: f0..tris.len(),
+            rings: rings + 1,
+            ring_sizes: rows.iter().map(Vec::len).collect(),
+        });
     }
     let mesh = Mesh::from_triangles_with_ids(x.len(), &tris, v_uid, f_uid)?;
-    Ok(Torso { surface: Surface { mesh, positions: x }, roof_vertices: s.positions.len(), roof_faces, interface, funnels, terms, drop })
+    Ok(Torso {
+        surface: Surface { mesh, positions: x },
+        roof_vertices: s.positions.len(),
+        roof_faces,
+        interface,
+        funnels,
+        terms,
+        drop,
+    })
 }
 
 /// Mean edge length.
 pub fn mean_edge(mesh: &Mesh, x: &[DVec3]) -> f64 {
-    let sum: f64 = mesh.edges().map(|e| {
-        let [a, b] = mesh.edge_vertices(e);
-        x[a.index()].distance(x[b.index()])
-    }).sum();
+    let sum: f64 = mesh
+        .edges()
+        .map(|e| {
+            let [a, b] = mesh.edge_vertices(e);
+            x[a.index()].distance(x[b.index()])
+        })
+        .sum();
     sum / mesh.edge_count().max(1) as f64
 }

@@ -85,7 +85,12 @@ pub struct Constraints {
 impl Constraints {
     /// Everything free.
     pub fn free(n: usize) -> Self {
-        Self { kind: vec![Kind::Free; n], locks: vec![[false; 3]; n], curves: Vec::new(), meshes: Vec::new() }
+        Self {
+            kind: vec![Kind::Free; n],
+            locks: vec![[false; 3]; n],
+            curves: Vec::new(),
+            meshes: Vec::new(),
+        }
     }
 
     /// The default for a surface with boundary: boundary vertices slide along their own
@@ -106,9 +111,14 @@ impl Constraints {
             c.curves.push(pts);
             let n = lp.len();
             for (k, v) in lp.iter().enumerate() {
-                let (prev, here, next) = (positions[lp[(k + n - 1) % n].index()], positions[v.index()], positions[lp[(k + 1) % n].index()]);
+                let (prev, here, next) = (
+                    positions[lp[(k + n - 1) % n].index()],
+                    positions[v.index()],
+                    positions[lp[(k + 1) % n].index()],
+                );
                 let turn = crate::geom::det::angle_between(here - prev, next - here).to_degrees();
-                c.kind[v.index()] = if turn > corner_deg { Kind::Fixed } else { Kind::Curve(curve) };
+                c.kind[v.index()] =
+                    if turn > corner_deg { Kind::Fixed } else { Kind::Curve(curve) };
             }
         }
         c
@@ -117,14 +127,25 @@ impl Constraints {
     /// Assigns constraints by proximity to constraint geometry (paper, step 1): vertices
     /// within `tol` of a point are fixed, else within `tol` of a curve slide on it, else
     /// within `tol` of a constraint mesh slide on that.
-    pub fn by_proximity(positions: &[DVec3], points: &[DVec3], curves: Vec<Vec<DVec3>>, meshes: Vec<Vec<[DVec3; 3]>>, tol: f64) -> Self {
+    pub fn by_proximity(
+        positions: &[DVec3],
+        points: &[DVec3],
+        curves: Vec<Vec<DVec3>>,
+        meshes: Vec<Vec<[DVec3; 3]>>,
+        tol: f64,
+    ) -> Self {
         let mut c = Self::free(positions.len());
         for (i, p) in positions.iter().enumerate() {
             if points.iter().any(|q| q.distance(*p) <= tol) {
                 c.kind[i] = Kind::Fixed;
-            } else if let Some(k) = curves.iter().position(|cv| cv.windows(2).any(|w| closest_on_segment(*p, w[0], w[1]).distance(*p) <= tol)) {
+            } else if let Some(k) = curves.iter().position(|cv| {
+                cv.windows(2).any(|w| closest_on_segment(*p, w[0], w[1]).distance(*p) <= tol)
+            }) {
                 c.kind[i] = Kind::Curve(k as u32);
-            } else if let Some(k) = meshes.iter().position(|m| m.iter().any(|t| closest_on_triangle(*p, *t).distance(*p) <= tol)) {
+            } else if let Some(k) = meshes
+                .iter()
+                .position(|m| m.iter().any(|t| closest_on_triangle(*p, *t).distance(*p) <= tol))
+            {
                 c.kind[i] = Kind::Mesh(k as u32);
             }
         }
@@ -159,7 +180,9 @@ pub enum SmoothError {
         mesh: u32,
     },
     /// A curve constraint refers to a missing or degenerate curve.
-    #[error("vertex {vertex} slides on curve {curve}, which is missing or has fewer than two points")]
+    #[error(
+        "vertex {vertex} slides on curve {curve}, which is missing or has fewer than two points"
+    )]
     BadCurve {
         /// The vertex.
         vertex: usize,
@@ -212,7 +235,9 @@ pub struct ReferenceSurface {
 impl ReferenceSurface {
     /// Indexes the triangles of a mesh at the given positions.
     pub fn new(mesh: &Mesh, positions: &[DVec3]) -> Self {
-        Self::from_triangles(mesh.faces().map(|f| mesh.face_vertices(f).map(|v| positions[v.index()])).collect())
+        Self::from_triangles(
+            mesh.faces().map(|f| mesh.face_vertices(f).map(|v| positions[v.index()])).collect(),
+        )
     }
 
     /// Indexes a triangle soup.
@@ -248,13 +273,26 @@ pub struct Smoother<'m> {
 
 impl<'m> Smoother<'m> {
     /// Prepares smoothing of `mesh` at `positions`; the reference form is the mesh as given.
-    pub fn new(mesh: &'m Mesh, positions: &[DVec3], constraints: Constraints, settings: &SmoothSettings) -> Result<Self, SmoothError> {
+    pub fn new(
+        mesh: &'m Mesh,
+        positions: &[DVec3],
+        constraints: Constraints,
+        settings: &SmoothSettings,
+    ) -> Result<Self, SmoothError> {
         let n = mesh.vertex_count();
         if positions.len() != n {
-            return Err(SmoothError::Length { field: "positions", got: positions.len(), expected: n });
+            return Err(SmoothError::Length {
+                field: "positions",
+                got: positions.len(),
+                expected: n,
+            });
         }
         if constraints.kind.len() != n || constraints.locks.len() != n {
-            return Err(SmoothError::Length { field: "constraints", got: constraints.kind.len().min(constraints.locks.len()), expected: n });
+            return Err(SmoothError::Length {
+                field: "constraints",
+                got: constraints.kind.len().min(constraints.locks.len()),
+                expected: n,
+            });
         }
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
             return Err(SmoothError::NonFinite(i));
@@ -267,16 +305,24 @@ impl<'m> Smoother<'m> {
         }
         for (v, k) in constraints.kind.iter().enumerate() {
             match *k {
-                Kind::Curve(c) if constraints.curves.get(c as usize).is_none_or(|cv| cv.len() < 2) => {
+                Kind::Curve(c)
+                    if constraints.curves.get(c as usize).is_none_or(|cv| cv.len() < 2) =>
+                {
                     return Err(SmoothError::BadCurve { vertex: v, curve: c });
                 }
-                Kind::Mesh(m) if constraints.meshes.get(m as usize).is_none_or(|t| t.is_empty()) => {
+                Kind::Mesh(m)
+                    if constraints.meshes.get(m as usize).is_none_or(|t| t.is_empty()) =>
+                {
                     return Err(SmoothError::BadMesh { vertex: v, mesh: m });
                 }
                 _ => {}
             }
         }
-        let constraint_meshes = constraints.meshes.iter().map(|t| ReferenceSurface::from_triangles(t.clone())).collect();
+        let constraint_meshes = constraints
+            .meshes
+            .iter()
+            .map(|t| ReferenceSurface::from_triangles(t.clone()))
+            .collect();
         Ok(Self {
             mesh,
             x: positions.to_vec(),
@@ -285,7 +331,13 @@ impl<'m> Smoother<'m> {
             constraints,
             settings: settings.clone(),
             iteration: 0,
-            last: SmoothProgress { iteration: 0, max_move: f64::INFINITY, mean_move: f64::INFINITY, guarded: 0, converged: false },
+            last: SmoothProgress {
+                iteration: 0,
+                max_move: f64::INFINITY,
+                mean_move: f64::INFINITY,
+                guarded: 0,
+                converged: false,
+            },
         })
     }
 
@@ -316,7 +368,9 @@ impl<'m> Smoother<'m> {
                 // beyond twice its longest edge, use its centroid instead.
                 let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
                 let centroid = (a + b + c) / 3.0;
-                let cc = circumcentre(a, b, c).filter(|o| o.distance(centroid) <= 2.0 * longest).unwrap_or(centroid);
+                let cc = circumcentre(a, b, c)
+                    .filter(|o| o.distance(centroid) <= 2.0 * longest)
+                    .unwrap_or(centroid);
                 acc += cc * area;
                 weight += area;
             }
@@ -327,7 +381,9 @@ impl<'m> Smoother<'m> {
                 weight += 1.0;
             }
         }
-        (weight > 0.0).then(|| (acc / weight, normal.normalize_or(DVec3::Z))).filter(|(t, _)| t.is_finite() && p.is_finite())
+        (weight > 0.0)
+            .then(|| (acc / weight, normal.normalize_or(DVec3::Z)))
+            .filter(|(t, _)| t.is_finite() && p.is_finite())
     }
 
     /// Whether placing `v` at `q` keeps every incident triangle oriented along `normal`
@@ -440,7 +496,12 @@ impl<'m> Smoother<'m> {
 }
 
 /// Smooths in one call: the CLI's path.
-pub fn smooth(mesh: &Mesh, positions: &[DVec3], constraints: Constraints, settings: &SmoothSettings) -> Result<(Vec<DVec3>, SmoothProgress), SmoothError> {
+pub fn smooth(
+    mesh: &Mesh,
+    positions: &[DVec3],
+    constraints: Constraints,
+    settings: &SmoothSettings,
+) -> Result<(Vec<DVec3>, SmoothProgress), SmoothError> {
     let mut s = Smoother::new(mesh, positions, constraints, settings)?;
     let p = s.step(settings.max_iterations);
     Ok((s.x, p))

@@ -29,8 +29,14 @@ impl Surface {
 
 /// Parses an outline (JSON) and builds its plan mesh by PTQ, or by Voronoi seeds around its
 /// columns; the entry point shared by the CLI, the worker and the benchmark.
-pub fn plan_from_json(outline_json: &str, levels: u32, coarse_edge: f64, voronoi: bool) -> Result<Surface, String> {
-    let outline: outline::Outline = serde_json::from_str(outline_json).map_err(|e| format!("outline: {e}"))?;
+pub fn plan_from_json(
+    outline_json: &str,
+    levels: u32,
+    coarse_edge: f64,
+    voronoi: bool,
+) -> Result<Surface, String> {
+    let outline: outline::Outline =
+        serde_json::from_str(outline_json).map_err(|e| format!("outline: {e}"))?;
     let settings = ptq::PlanSettings { coarse_edge, levels, ..Default::default() };
     let plan = if voronoi {
         voronoi::voronoi(&outline, &outline.columns, &settings)
@@ -58,7 +64,8 @@ pub fn hex_patch(rings: u32, edge: f64) -> Result<Surface, MeshError> {
     // Axial coordinates (q, s) with |q|, |s|, |q + s| <= r.
     let mut index = std::collections::HashMap::new();
     let mut positions = Vec::new();
-    let (ax, ay) = (glam::DVec2::new(edge, 0.0), glam::DVec2::new(0.5 * edge, 0.5 * 3f64.sqrt() * edge));
+    let (ax, ay) =
+        (glam::DVec2::new(edge, 0.0), glam::DVec2::new(0.5 * edge, 0.5 * 3f64.sqrt() * edge));
     for s in -r..=r {
         for q in -r..=r {
             if (q + s).abs() <= r {
@@ -71,7 +78,9 @@ pub fn hex_patch(rings: u32, edge: f64) -> Result<Surface, MeshError> {
     let mut tris = Vec::new();
     for s in -r..=r {
         for q in -r..=r {
-            let (Some(&a), Some(&b)) = (index.get(&(q, s)), index.get(&(q + 1, s))) else { continue };
+            let (Some(&a), Some(&b)) = (index.get(&(q, s)), index.get(&(q + 1, s))) else {
+                continue;
+            };
             if let Some(&c) = index.get(&(q, s + 1)) {
                 tris.push([a, b, c]);
             }

@@ -63,13 +63,21 @@ pub struct Boundary {
 impl Outline {
     /// A rectangle `[0, w] x [0, h]`.
     pub fn rectangle(w: f64, h: f64) -> Self {
-        Self { points: vec![[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]], bulges: vec![], columns: vec![] }
+        Self {
+            points: vec![[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]],
+            bulges: vec![],
+            columns: vec![],
+        }
     }
 
     /// A disc of radius `r` centred at the origin, as four quarter arcs.
     pub fn disc(r: f64) -> Self {
         let b = det::tan(std::f64::consts::FRAC_PI_2 / 4.0);
-        Self { points: vec![[r, 0.0], [0.0, r], [-r, 0.0], [0.0, -r]], bulges: vec![b; 4], columns: vec![] }
+        Self {
+            points: vec![[r, 0.0], [0.0, r], [-r, 0.0], [0.0, -r]],
+            bulges: vec![b; 4],
+            columns: vec![],
+        }
     }
 
     /// Checks the outline and orients it counter-clockwise.
@@ -98,8 +106,10 @@ impl Outline {
         let mut b = Boundary { points, bulges };
         // Self-intersection on a fine sampling (arcs included).
         let per = 16;
-        let poly: Vec<(DVec2, usize)> =
-            (0..n).flat_map(|s| (0..per).map(move |k| (s, k as f64 / per as f64))).map(|(s, t)| (b.point(s, t), s)).collect();
+        let poly: Vec<(DVec2, usize)> = (0..n)
+            .flat_map(|s| (0..per).map(move |k| (s, k as f64 / per as f64)))
+            .map(|(s, t)| (b.point(s, t), s))
+            .collect();
         let m = poly.len();
         for i in 0..m {
             let (a0, a1) = (poly[i].0, poly[(i + 1) % m].0);
@@ -184,7 +194,9 @@ impl Boundary {
                 let n = self.points.len();
                 self.points[s % n].lerp(self.points[(s + 1) % n], t)
             }
-            Some((centre, radius, start, theta)) => centre + radius * det::from_angle(start + theta * t),
+            Some((centre, radius, start, theta)) => {
+                centre + radius * det::from_angle(start + theta * t)
+            }
         }
     }
 
@@ -255,7 +267,9 @@ impl Boundary {
                     let u = rel.rem_euclid(std::f64::consts::TAU) / theta.abs();
                     if u <= 1.0 {
                         u
-                    } else if self.point(s, 0.0).distance_squared(p) <= self.point(s, 1.0).distance_squared(p) {
+                    } else if self.point(s, 0.0).distance_squared(p)
+                        <= self.point(s, 1.0).distance_squared(p)
+                    {
                         0.0
                     } else {
                         1.0
@@ -290,13 +304,29 @@ mod tests {
 
     #[test]
     fn clockwise_is_reversed_and_bad_outlines_are_named() {
-        let cw = Outline { points: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]], bulges: vec![], columns: vec![] };
+        let cw = Outline {
+            points: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]],
+            bulges: vec![],
+            columns: vec![],
+        };
         assert!(cw.validate().unwrap().signed_area() > 0.0);
-        let bowtie = Outline { points: vec![[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]], bulges: vec![], columns: vec![] };
+        let bowtie = Outline {
+            points: vec![[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]],
+            bulges: vec![],
+            columns: vec![],
+        };
         assert!(matches!(bowtie.validate(), Err(OutlineError::SelfIntersection(_, _))));
-        let nan = Outline { points: vec![[0.0, 0.0], [f64::NAN, 1.0], [1.0, 0.0]], bulges: vec![], columns: vec![] };
+        let nan = Outline {
+            points: vec![[0.0, 0.0], [f64::NAN, 1.0], [1.0, 0.0]],
+            bulges: vec![],
+            columns: vec![],
+        };
         assert_eq!(nan.validate(), Err(OutlineError::NonFinite(1)));
-        assert_eq!(Outline { points: vec![[0.0, 0.0], [1.0, 0.0]], bulges: vec![], columns: vec![] }.validate(), Err(OutlineError::TooFewPoints(2)));
+        assert_eq!(
+            Outline { points: vec![[0.0, 0.0], [1.0, 0.0]], bulges: vec![], columns: vec![] }
+                .validate(),
+            Err(OutlineError::TooFewPoints(2))
+        );
         let mut r = Outline::rectangle(2.0, 1.0);
         r.bulges = vec![0.0, 0.0];
         assert!(matches!(r.validate(), Err(OutlineError::BulgeCount { .. })));

@@ -82,7 +82,9 @@ impl LevelRecord {
     {
         let mut out = Vec::with_capacity(self.coarse_vertices + self.edge_parents.len());
         out.extend_from_slice(&coarse[..self.coarse_vertices]);
-        out.extend(self.edge_parents.iter().map(|&[a, b]| (coarse[a.index()] + coarse[b.index()]) * 0.5));
+        out.extend(
+            self.edge_parents.iter().map(|&[a, b]| (coarse[a.index()] + coarse[b.index()]) * 0.5),
+        );
         out
     }
 }
@@ -120,7 +122,11 @@ pub fn ptq(outline: &Outline, settings: &PlanSettings) -> Result<Plan, TopologyE
 /// coarse edge inside the outline and apart. Hole rims are sampled with
 /// max(8, round(2 pi r / h)) coarse vertices; PTQ midpoints on a rim go onto the circle,
 /// so after k levels a rim has 2^k times as many vertices (the funnels' hoops).
-pub fn ptq_with_holes(outline: &Outline, holes: &[(DVec2, f64)], settings: &PlanSettings) -> Result<Plan, TopologyError> {
+pub fn ptq_with_holes(
+    outline: &Outline,
+    holes: &[(DVec2, f64)],
+    settings: &PlanSettings,
+) -> Result<Plan, TopologyError> {
     check_settings(settings)?;
     let boundary = outline.validate()?;
     // A regular coarse mesh: a hexagonal lattice of seeds inside (valence 6 away from the
@@ -132,22 +138,37 @@ pub fn ptq_with_holes(outline: &Outline, holes: &[(DVec2, f64)], settings: &Plan
             return Err(TopologyError::ColumnOutside(i, c.x, c.y));
         }
     }
-    let seeds = region.hex_lattice(h, 0.6 * h, |p| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h));
-    let (coarse, params, hole_of) = coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?;
-    let mut plan = subdivide_levels_with_holes(coarse, params, hole_of, boundary, holes, settings.levels)?;
+    let seeds =
+        region.hex_lattice(h, 0.6 * h, |p| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h));
+    let (coarse, params, hole_of) =
+        coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?;
+    let mut plan =
+        subdivide_levels_with_holes(coarse, params, hole_of, boundary, holes, settings.levels)?;
     plan.holes = holes.to_vec();
     Ok(plan)
 }
 
 pub(crate) fn check_settings(s: &PlanSettings) -> Result<(), TopologyError> {
     if !(s.coarse_edge.is_finite() && s.coarse_edge > 0.0) {
-        return Err(TopologyError::Setting { field: "coarse_edge", value: s.coarse_edge, why: "a positive length" });
+        return Err(TopologyError::Setting {
+            field: "coarse_edge",
+            value: s.coarse_edge,
+            why: "a positive length",
+        });
     }
     if s.levels > 8 {
-        return Err(TopologyError::Setting { field: "levels", value: s.levels as f64, why: "0 to 8" });
+        return Err(TopologyError::Setting {
+            field: "levels",
+            value: s.levels as f64,
+            why: "0 to 8",
+        });
     }
     if !(s.min_angle_deg >= 0.0 && s.min_angle_deg <= 30.0) {
-        return Err(TopologyError::Setting { field: "min_angle_deg", value: s.min_angle_deg, why: "0 to 30 degrees" });
+        return Err(TopologyError::Setting {
+            field: "min_angle_deg",
+            value: s.min_angle_deg,
+            why: "0 to 30 degrees",
+        });
     }
     Ok(())
 }
@@ -173,13 +194,21 @@ fn subdivide_levels_with_holes(
     let mut plan_levels = vec![coarse];
     let mut records = Vec::new();
     for _ in 0..levels {
-        let (fine, fine_params, fine_holes, record) = subdivide_with_holes(plan_levels.last().unwrap(), &params, &boundary, holes, &hole_of)?;
+        let (fine, fine_params, fine_holes, record) =
+            subdivide_with_holes(plan_levels.last().unwrap(), &params, &boundary, holes, &hole_of)?;
         plan_levels.push(fine);
         records.push(record);
         params = fine_params;
         hole_of = fine_holes;
     }
-    Ok(Plan { levels: plan_levels, records, boundary_param: params, boundary, holes: holes.to_vec(), hole_of })
+    Ok(Plan {
+        levels: plan_levels,
+        records,
+        boundary_param: params,
+        boundary,
+        holes: holes.to_vec(),
+        hole_of,
+    })
 }
 
 /// A constrained Delaunay triangulation of the outline sampled at spacing `h`, plus
@@ -206,7 +235,10 @@ fn coarse_mesh_with_holes(
     let samples = boundary.sample(h);
     let mut handles = Vec::with_capacity(samples.len());
     for (p, _) in &samples {
-        handles.push(cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?);
+        handles.push(
+            cdt.insert(Point2::new(p.x, p.y))
+                .map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?,
+        );
     }
     for i in 0..handles.len() {
         let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
@@ -223,7 +255,8 @@ fn coarse_mesh_with_holes(
             .map(|i| {
                 let d = crate::geom::det::from_angle(std::f64::consts::TAU * i as f64 / n as f64);
                 let p = *c + d * *r;
-                cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))
+                cdt.insert(Point2::new(p.x, p.y))
+                    .map_err(|e| TopologyError::Triangulation(format!("{e:?}")))
             })
             .collect::<Result<_, _>>()?;
         for i in 0..n {
@@ -232,7 +265,8 @@ fn coarse_mesh_with_holes(
         rim_handles.extend(loop_handles.into_iter().map(|hd| (hd, k as u32)));
     }
     for p in seeds {
-        cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?;
+        cdt.insert(Point2::new(p.x, p.y))
+            .map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?;
     }
     let mut outer = std::collections::HashSet::new();
     let params = spade::RefinementParameters::<f64>::new()
@@ -240,7 +274,9 @@ fn coarse_mesh_with_holes(
         .keep_constraint_edges()
         .with_angle_limit(spade::AngleLimit::from_deg(min_angle.unwrap_or(0.0)));
     let params = if min_angle.is_some() {
-        params.with_max_allowed_area(0.5 * 3f64.sqrt() / 4.0 * h * h * 2.0).with_max_additional_vertices(5_000_000)
+        params
+            .with_max_allowed_area(0.5 * 3f64.sqrt() / 4.0 * h * h * 2.0)
+            .with_max_additional_vertices(5_000_000)
     } else {
         params.with_max_additional_vertices(0)
     };
@@ -329,7 +365,11 @@ pub fn subdivide_with_holes(
                 }
             } else if let (Some(ga), Some(gb)) = (params[a.index()], params[b.index()]) {
                 let d = (gb - ga).rem_euclid(n_seg);
-                let mid = if d <= 0.5 * n_seg { ga + 0.5 * d } else { gb + 0.5 * (ga - gb).rem_euclid(n_seg) };
+                let mid = if d <= 0.5 * n_seg {
+                    ga + 0.5 * d
+                } else {
+                    gb + 0.5 * (ga - gb).rem_euclid(n_seg)
+                };
                 let mid = mid.rem_euclid(n_seg);
                 let q = boundary.point_at(mid);
                 p = DVec3::new(q.x, q.y, p.z);

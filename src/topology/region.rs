@@ -12,8 +12,13 @@ pub(crate) struct Region {
 
 impl Region {
     pub(crate) fn new(b: &super::outline::Boundary) -> Self {
-        let poly: Vec<DVec2> = b.sample(b.signed_area().abs().sqrt() / 400.0).into_iter().map(|(p, _)| p).collect();
-        let (lo, hi) = poly.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let poly: Vec<DVec2> =
+            b.sample(b.signed_area().abs().sqrt() / 400.0).into_iter().map(|(p, _)| p).collect();
+        let (lo, hi) = poly
+            .iter()
+            .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            });
         Self { poly, lo, hi }
     }
 
@@ -50,7 +55,12 @@ impl Region {
 
     /// Seeds on a hexagonal lattice of spacing `h` (rows along x), `clearance` from the
     /// outline and accepted by `keep`.
-    pub(crate) fn hex_lattice(&self, h: f64, clearance: f64, keep: impl Fn(DVec2) -> bool) -> Vec<DVec2> {
+    pub(crate) fn hex_lattice(
+        &self,
+        h: f64,
+        clearance: f64,
+        keep: impl Fn(DVec2) -> bool,
+    ) -> Vec<DVec2> {
         let mut out = Vec::new();
         let dy = 0.5 * 3f64.sqrt() * h;
         let rows = ((self.hi.y - self.lo.y) / dy).floor() as usize;
@@ -59,7 +69,8 @@ impl Region {
         for row in 0..=rows {
             let y = y0 + row as f64 * dy;
             let cols = ((self.hi.x - self.lo.x) / h).floor() as usize;
-            let x0 = 0.5 * (self.lo.x + self.hi.x) - 0.5 * cols as f64 * h + if row % 2 == 1 { 0.5 * h } else { 0.0 };
+            let x0 = 0.5 * (self.lo.x + self.hi.x) - 0.5 * cols as f64 * h
+                + if row % 2 == 1 { 0.5 * h } else { 0.0 };
             for col in 0..=cols {
                 let p = DVec2::new(x0 + col as f64 * h, y);
                 if keep(p) && self.clear(p, clearance) {

@@ -11,11 +11,17 @@
 use glam::DVec2;
 
 use super::outline::Outline;
+use super::ptq::{
+    check_settings, coarse_mesh, subdivide_levels, Plan, PlanSettings, TopologyError,
+};
 use super::region::Region;
-use super::ptq::{check_settings, coarse_mesh, subdivide_levels, Plan, PlanSettings, TopologyError};
 
 /// Builds the Voronoi-based plan topology around `columns` (plan positions, m).
-pub fn voronoi(outline: &Outline, columns: &[[f64; 2]], settings: &PlanSettings) -> Result<Plan, TopologyError> {
+pub fn voronoi(
+    outline: &Outline,
+    columns: &[[f64; 2]],
+    settings: &PlanSettings,
+) -> Result<Plan, TopologyError> {
     check_settings(settings)?;
     let boundary = outline.validate()?;
     let h = settings.coarse_edge;
@@ -32,7 +38,12 @@ pub fn voronoi(outline: &Outline, columns: &[[f64; 2]], settings: &PlanSettings)
         .iter()
         .enumerate()
         .map(|(i, &c)| {
-            let to_col = cols.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, &d)| 0.5 * c.distance(d)).fold(f64::INFINITY, f64::min);
+            let to_col = cols
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, &d)| 0.5 * c.distance(d))
+                .fold(f64::INFINITY, f64::min);
             to_col.min(boundary.closest(c).0 - 0.5 * h)
         })
         .collect();
@@ -53,7 +64,9 @@ pub fn voronoi(outline: &Outline, columns: &[[f64; 2]], settings: &PlanSettings)
         }
     }
     // Hexagonal lattice elsewhere, clear of every column region.
-    seeds.extend(region.hex_lattice(h, 0.5 * h, |p| cols.iter().zip(&reach).all(|(&c, &r)| p.distance(c) > r + 0.5 * h)));
+    seeds.extend(region.hex_lattice(h, 0.5 * h, |p| {
+        cols.iter().zip(&reach).all(|(&c, &r)| p.distance(c) > r + 0.5 * h)
+    }));
     let (coarse, params) = coarse_mesh(&boundary, h, &seeds, None)?;
     subdivide_levels(coarse, params, boundary, settings.levels)
 }
