@@ -364,6 +364,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             if let Some(prefix) = &csv {
                 write_csv(&model.frame, prefix)?;
             }
+            summary["envelope"] = envelope_summary(&model.report.envelope);
             summary["total_ms"] = model.report.total_ms.into();
             summary["steps_ms"] = model
                 .report
@@ -523,4 +524,28 @@ impl<'a> Args<'a> {
             Some(a) => Err(CliError::Usage(format!("unexpected argument {a:?}"))),
         }
     }
+}
+
+/// The envelope's smoothness in a few lines: dihedral over the cladding, per part and per
+/// seam (largest, 99th percentile, mean; kink excess), degrees.
+fn envelope_summary(e: &crate::envelope::EnvelopeReport) -> serde_json::Value {
+    let r = |x: f64| (x * 100.0).round() / 100.0;
+    let d = |s: &crate::envelope::DihedralStats| {
+        format!("max {} p99 {} mean {}", r(s.max_deg), r(s.p99_deg), r(s.mean_deg))
+    };
+    let mut v = serde_json::json!({ "components": e.components, "dihedral_deg": d(&e.dihedral) });
+    for p in &e.parts {
+        v[format!("part {}", p.name)] = d(&p.dihedral).into();
+    }
+    for s in &e.seams {
+        v[format!("seam {}", s.name)] = format!(
+            "{}; rows {}; excess mean {} max {}",
+            d(&s.seam),
+            d(&s.rows),
+            r(s.excess_mean_deg),
+            r(s.excess_max_deg)
+        )
+        .into();
+    }
+    v
 }

@@ -12,6 +12,7 @@ pub mod buffers;
 pub mod cli;
 pub mod colormap;
 pub mod demo;
+pub mod envelope;
 pub mod export;
 pub mod frame;
 pub mod geom;

@@ -13,6 +13,7 @@ use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::envelope::{self, EnvelopeReport, PartReport};
 use crate::frame::{double_layer, frame_metrics, Frame, FrameMetrics};
 use crate::geom::det;
 use crate::mesh::{StableId, VertexId};
@@ -137,6 +138,8 @@ pub struct Report {
     pub negative_slope_area: f64,
     /// The frame's metrics.
     pub frame: FrameMetrics,
+    /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
+    pub envelope: EnvelopeReport,
     /// Total time, ms.
     pub total_ms: f64,
 }
@@ -475,6 +478,7 @@ pub fn run_from(
         funnel_report,
         negative_slope_area,
         frame: fm,
+        envelope: envelope_report(&torso, &smoothed, &canopy_ranges),
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };
     Ok(Model {
@@ -489,6 +493,56 @@ pub fn run_from(
         frame,
         report,
     })
+}
+
+/// The envelope's smoothness on M (faces: roof, funnels, sides, then the canopies): the
+/// dihedral across every edge, per part (the funnel feet, below a quarter of the funnel's
+/// height, on their own) and across the seams between sides and roof and at the funnel rims.
+fn envelope_report(
+    torso: &Torso,
+    m: &Surface,
+    canopies: &[std::ops::Range<usize>],
+) -> EnvelopeReport {
+    let d = envelope::dihedral_deg(m);
+    let torso_faces = torso.surface.mesh.face_count();
+    let canopy_start = canopies.first().map_or(m.positions.len(), |r| r.start);
+    let part = |f: crate::mesh::FaceId| -> usize {
+        let first = m.mesh.face_vertices(f)[0].index();
+        match f.index() {
+            i if i < torso.roof_faces => 0,
+            i if i < torso_faces => 1,
+            _ if first < canopy_start => 2,
+            _ => 3,
+        }
+    };
+    let is_foot = |f: crate::mesh::FaceId| {
+        torso.funnels.iter().filter(|fp| fp.faces.contains(&f.index())).any(|fp| {
+            let rim = m.positions[fp.rim[0].index()].z;
+            m.mesh.face_vertices(f).iter().all(|v| m.positions[v.index()].z < 0.25 * rim)
+        })
+    };
+    let mut parts = Vec::new();
+    for (k, name) in ["roof", "funnels", "sides", "canopies"].into_iter().enumerate() {
+        let in_part = move |f: crate::mesh::FaceId| part(f) == k;
+        let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
+        let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
+        parts.push(PartReport { name: name.into(), faces, dihedral });
+    }
+    let faces = m.mesh.faces().filter(|f| is_foot(*f)).count();
+    let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &is_foot));
+    parts.push(PartReport { name: "funnel feet".into(), faces, dihedral });
+    let rims: Vec<[VertexId; 2]> =
+        torso.funnels.iter().flat_map(|f| envelope::loop_pairs(&f.rim)).collect();
+    let seams = vec![
+        envelope::seam_report("sides/roof", m, &d, &envelope::loop_pairs(&torso.interface)),
+        envelope::seam_report("roof/funnel rims", m, &d, &rims),
+    ];
+    EnvelopeReport {
+        components: envelope::components(m),
+        dihedral: envelope::dihedral_stats(m, &d, m.mesh.edges()),
+        parts,
+        seams,
+    }
 }
 
 /// Builds, relaxes and appends the scenario's canopies to `m`; returns the grown surface,

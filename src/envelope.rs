@@ -1,0 +1,331 @@
+//! How smooth the envelope is, as an engineer looks at it (paper: lines that "flow
+//! effortlessly throughout the roof without visible kinks ... Visible seams were
+//! unacceptable"): the dihedral angle across every edge of the cladding, its distribution
+//! per part, and for every seam between parts the kink across it against the rows on
+//! either side ("kink excess": a seam whose kink equals its neighbours' faceting does not
+//! show; one that kinks more does).
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::geom::det;
+use crate::mesh::{EdgeId, FaceId, VertexId};
+use crate::topology::Surface;
+
+/// Unit normal of every face (zero for a degenerate face), indexed by `FaceId`.
+pub fn face_normals(s: &Surface) -> Vec<DVec3> {
+    s.mesh
+        .faces()
+        .map(|f| {
+            let [a, b, c] = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
+            (b - a).cross(c - a).normalize_or_zero()
+        })
+        .collect()
+}
+
+/// The dihedral angle across every edge, degrees (0 = the two faces are coplanar),
+/// indexed by `EdgeId`; NaN on boundary edges.
+///
+/// ```
+/// use spaceframe::topology::Surface;
+/// use glam::DVec3;
+/// // Two triangles folded by 90 degrees along the x axis.
+/// let x = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+/// let s = Surface::new(x, &[[0, 1, 2], [1, 0, 3]]).unwrap();
+/// let d = spaceframe::envelope::dihedral_deg(&s);
+/// let folded: Vec<f64> = d.into_iter().filter(|a| !a.is_nan()).collect();
+/// assert_eq!(folded.len(), 1);
+/// assert!((folded[0] - 90.0).abs() < 1e-9);
+/// ```
+pub fn dihedral_deg(s: &Surface) -> Vec<f64> {
+    let n = face_normals(s);
+    s.mesh
+        .edges()
+        .map(|e| {
+            let h = e.halfedge();
+            match (s.mesh.face(h), s.mesh.face(h.twin())) {
+                (Some(f), Some(g)) => det::angle_between(n[f.index()], n[g.index()]).to_degrees(),
+                _ => f64::NAN,
+            }
+        })
+        .collect()
+}
+
+/// Distribution of dihedral angles over a set of edges, degrees.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DihedralStats {
+    /// Interior edges measured.
+    pub edges: usize,
+    /// Largest.
+    pub max_deg: f64,
+    /// 99th percentile.
+    pub p99_deg: f64,
+    /// 95th percentile.
+    pub p95_deg: f64,
+    /// Mean.
+    pub mean_deg: f64,
+    /// Midpoint of the edge with the largest angle, m.
+    pub worst_at: [f64; 3],
+}
+
+/// The nearest-rank percentile `q` in [0, 1] of `sorted` (ascending, not empty).
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[k - 1]
+}
+
+/// Statistics of `dihedral` (per edge, as from [`dihedral_deg`]) over `edges`; boundary
+/// edges (NaN) are skipped.
+pub fn dihedral_stats(
+    s: &Surface,
+    dihedral: &[f64],
+    edges: impl Iterator<Item = EdgeId>,
+) -> DihedralStats {
+    let mut vals: Vec<(f64, EdgeId)> =
+        edges.map(|e| (dihedral[e.index()], e)).filter(|(a, _)| !a.is_nan()).collect();
+    if vals.is_empty() {
+        return DihedralStats::default();
+    }
+    vals.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let sorted: Vec<f64> = vals.iter().map(|v| v.0).collect();
+    let (max, worst) = vals[vals.len() - 1];
+    let [a, b] = s.mesh.edge_vertices(worst).map(|v| s.positions[v.index()]);
+    DihedralStats {
+        edges: sorted.len(),
+        max_deg: max,
+        p99_deg: percentile(&sorted, 0.99),
+        p95_deg: percentile(&sorted, 0.95),
+        mean_deg: sorted.iter().sum::<f64>() / sorted.len() as f64,
+        worst_at: (0.5 * (a + b)).to_array(),
+    }
+}
+
+/// A seam between two parts of the envelope, measured.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SeamReport {
+    /// Which parts it joins (e.g. "sides/roof").
+    pub name: String,
+    /// Seam edges measured (both sides closed).
+    pub edges: usize,
+    /// Seam edges with a face missing on one side (an open seam).
+    pub open_edges: usize,
+    /// The dihedral across the seam itself.
+    pub seam: DihedralStats,
+    /// The dihedral across the rows on either side (edges joining two nodes next to the
+    /// seam, one row in on each part).
+    pub rows: DihedralStats,
+    /// Mean over seam edges of the local kink excess: the edge's dihedral minus the mean
+    /// dihedral of the row edges at its two opposite corners, degrees.
+    pub excess_mean_deg: f64,
+    /// The largest local kink excess, degrees.
+    pub excess_max_deg: f64,
+}
+
+/// The edge from `a` to `b`, if there is one.
+fn edge_between(s: &Surface, a: VertexId, b: VertexId) -> Option<EdgeId> {
+    s.mesh.outgoing(a).find(|h| s.mesh.head(*h) == b).map(|h| h.edge())
+}
+
+/// Measures the seam made of the edges between consecutive vertices of `seam` (pairs).
+pub fn seam_report(
+    name: &str,
+    s: &Surface,
+    dihedral: &[f64],
+    seam: &[[VertexId; 2]],
+) -> SeamReport {
+    let n = s.positions.len();
+    let mut on = vec![false; n];
+    for v in seam.iter().flatten() {
+        on[v.index()] = true;
+    }
+    // Nodes one row in: neighbours of seam nodes that are not on the seam.
+    let mut next = vec![false; n];
+    for v in seam.iter().flatten() {
+        for w in s.mesh.neighbors(*v) {
+            next[w.index()] = !on[w.index()];
+        }
+    }
+    let is_row = |e: EdgeId| {
+        let [a, b] = s.mesh.edge_vertices(e);
+        next[a.index()] && next[b.index()]
+    };
+    let mut seam_edges = Vec::new();
+    let mut open = 0;
+    let mut excess = Vec::new();
+    for &[a, b] in seam {
+        let Some(e) = edge_between(s, a, b) else {
+            open += 1;
+            continue;
+        };
+        let d = dihedral[e.index()];
+        if d.is_nan() {
+            open += 1;
+            continue;
+        }
+        seam_edges.push(e);
+        let rows: Vec<f64> = apexes(s, e)
+            .into_iter()
+            .filter(|c| next[c.index()])
+            .flat_map(|c| s.mesh.outgoing(c).map(|h| h.edge()).collect::<Vec<_>>())
+            .filter(|r| is_row(*r) && !dihedral[r.index()].is_nan())
+            .map(|r| dihedral[r.index()])
+            .collect();
+        if !rows.is_empty() {
+            excess.push(d - rows.iter().sum::<f64>() / rows.len() as f64);
+        }
+    }
+    let rows: Vec<EdgeId> = s.mesh.edges().filter(|e| is_row(*e)).collect();
+    SeamReport {
+        name: name.into(),
+        edges: seam_edges.len(),
+        open_edges: open,
+        seam: dihedral_stats(s, dihedral, seam_edges.into_iter()),
+        rows: dihedral_stats(s, dihedral, rows.into_iter()),
+        excess_mean_deg: excess.iter().sum::<f64>() / excess.len().max(1) as f64,
+        excess_max_deg: excess.iter().copied().fold(0.0, f64::max),
+    }
+}
+
+/// The corners opposite edge `e` in its faces.
+fn apexes(s: &Surface, e: EdgeId) -> Vec<VertexId> {
+    let h = e.halfedge();
+    [h, h.twin()]
+        .into_iter()
+        .filter(|h| s.mesh.face(*h).is_some())
+        .map(|h| s.mesh.head(s.mesh.next(h)))
+        .collect()
+}
+
+/// Consecutive pairs of a closed loop of vertices.
+pub fn loop_pairs(l: &[VertexId]) -> Vec<[VertexId; 2]> {
+    (0..l.len()).map(|i| [l[i], l[(i + 1) % l.len()]]).collect()
+}
+
+/// Edges whose faces both lie in `faces` (a part of the envelope given by face ranges).
+pub fn part_edges<'a>(
+    s: &'a Surface,
+    in_part: &'a dyn Fn(FaceId) -> bool,
+) -> impl Iterator<Item = EdgeId> + 'a {
+    s.mesh.edges().filter(move |e| {
+        let h = e.halfedge();
+        [h, h.twin()].iter().all(|h| s.mesh.face(*h).is_some_and(in_part))
+    })
+}
+
+/// Dihedral statistics of one named part.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PartReport {
+    /// The part ("roof", "funnels", "sides", "canopies").
+    pub name: String,
+    /// Its faces.
+    pub faces: usize,
+    /// Dihedral across the edges inside it.
+    pub dihedral: DihedralStats,
+}
+
+/// The envelope's smoothness: every edge, per part and per seam.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnvelopeReport {
+    /// Connected components of the cladding.
+    pub components: usize,
+    /// Dihedral across every interior edge of the cladding.
+    pub dihedral: DihedralStats,
+    /// Per part.
+    pub parts: Vec<PartReport>,
+    /// Per seam.
+    pub seams: Vec<SeamReport>,
+}
+
+/// Connected components of a surface (by shared vertices of faces).
+pub fn components(s: &Surface) -> usize {
+    let n = s.positions.len();
+    let mut seen = vec![false; n];
+    let mut count = 0;
+    for start in 0..n {
+        if seen[start] || s.mesh.valence(VertexId::new(start)) == 0 {
+            continue;
+        }
+        count += 1;
+        let mut stack = vec![VertexId::new(start)];
+        seen[start] = true;
+        while let Some(v) = stack.pop() {
+            for w in s.mesh.neighbors(v) {
+                if !seen[w.index()] {
+                    seen[w.index()] = true;
+                    stack.push(w);
+                }
+            }
+        }
+    }
+    count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topology::hex_patch;
+
+    /// A cylinder of `k` facets around, `rows` rows high: every vertical edge has the
+    /// exterior angle 360 / k, every ring edge 0.
+    fn prism(k: usize, rows: usize) -> Surface {
+        let mut x = Vec::new();
+        for r in 0..=rows {
+            for j in 0..k {
+                let a = std::f64::consts::TAU * j as f64 / k as f64;
+                x.push(DVec3::new(det::cos(a), det::sin(a), r as f64));
+            }
+        }
+        let id = |r: usize, j: usize| (r * k + j % k) as u32;
+        let mut t = Vec::new();
+        for r in 0..rows {
+            for j in 0..k {
+                t.push([id(r, j), id(r, j + 1), id(r + 1, j + 1)]);
+                t.push([id(r, j), id(r + 1, j + 1), id(r + 1, j)]);
+            }
+        }
+        Surface::new(x, &t).unwrap()
+    }
+
+    #[test]
+    fn a_flat_patch_has_no_dihedral() {
+        let s = hex_patch(4, 1.0).unwrap();
+        let d = dihedral_deg(&s);
+        let st = dihedral_stats(&s, &d, s.mesh.edges());
+        assert!(st.edges > 0 && st.max_deg < 1e-6, "{st:?}");
+    }
+
+    #[test]
+    fn a_prism_folds_by_its_exterior_angle() {
+        let s = prism(12, 3);
+        let d = dihedral_deg(&s);
+        let st = dihedral_stats(&s, &d, s.mesh.edges());
+        // Vertical edges fold by 30 degrees; the diagonals fold by less, ring edges by 0.
+        assert!((st.max_deg - 30.0).abs() < 1e-9, "{st:?}");
+        assert_eq!(components(&s), 1);
+    }
+
+    #[test]
+    fn a_seam_as_smooth_as_its_rows_has_no_excess_and_a_crease_has_all_of_it() {
+        // A flat strip folded along its middle ring by 20 degrees: the seam there kinks
+        // 20 degrees, its neighbouring rows 0.
+        let mut s = prism(12, 4);
+        let ring = |r: usize| (0..12).map(|j| VertexId::new(r * 12 + j)).collect::<Vec<_>>();
+        let d = dihedral_deg(&s);
+        let smooth = seam_report("ring", &s, &d, &loop_pairs(&ring(2)));
+        assert_eq!(smooth.edges, 12);
+        assert!(smooth.excess_mean_deg.abs() < 1e-9 && smooth.seam.max_deg < 1e-9);
+        // Flare the rings above the seam outwards: a crease along ring 2.
+        for r in 3..=4 {
+            for j in 0..12 {
+                let p = &mut s.positions[r * 12 + j];
+                let out = DVec3::new(p.x, p.y, 0.0);
+                *p += out * det::tan(20f64.to_radians()) * (r - 2) as f64;
+            }
+        }
+        let d = dihedral_deg(&s);
+        let crease = seam_report("ring", &s, &d, &loop_pairs(&ring(2)));
+        assert!(crease.seam.mean_deg > 15.0, "{crease:?}");
+        assert!(crease.excess_mean_deg > 10.0, "{crease:?}");
+        assert!(crease.rows.mean_deg < crease.seam.mean_deg - 10.0, "{crease:?}");
+    }
+}
