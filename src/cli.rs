@@ -364,6 +364,9 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             if let Some(prefix) = &csv {
                 write_csv(&model.frame, prefix)?;
             }
+            summary["max_clear_span_m"] = model.report.max_clear_span_m.into();
+            summary["max_clear_span_at"] = model.report.max_clear_span_at.to_vec().into();
+            summary["max_roof_height_m"] = model.report.max_roof_height_m.into();
             summary["envelope"] = envelope_summary(&model.report.envelope);
             summary["total_ms"] = model.report.total_ms.into();
             summary["steps_ms"] = model

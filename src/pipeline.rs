@@ -138,6 +138,13 @@ pub struct Report {
     pub negative_slope_area: f64,
     /// The frame's metrics.
     pub frame: FrameMetrics,
+    /// The largest clear span: twice the largest plan distance from a roof node to the
+    /// nearest support (a funnel rim or the roof edge), m (the paper: about 130 m).
+    pub max_clear_span_m: f64,
+    /// Plan position of the roof node where it is largest, m.
+    pub max_clear_span_at: [f64; 2],
+    /// Highest point of the form-found roof, m.
+    pub max_roof_height_m: f64,
     /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
     pub envelope: EnvelopeReport,
     /// Total time, ms.
@@ -466,6 +473,7 @@ pub fn run_from(
 
     let funnel_report = funnel_report(sc, &torso, &relaxed);
     let negative_slope_area = negative_area(&torso.surface, &relaxed, 0..relaxed.mesh.face_count());
+    let span = largest_support_distance(sc, &plan);
     let report = Report {
         scenario: sc.name.clone(),
         levels,
@@ -478,6 +486,9 @@ pub fn run_from(
         funnel_report,
         negative_slope_area,
         frame: fm,
+        max_clear_span_m: 2.0 * span.0,
+        max_clear_span_at: span.1,
+        max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
         envelope: envelope_report(&torso, &smoothed, &canopy_ranges),
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };
@@ -622,6 +633,18 @@ fn add_canopies(
     let mesh = crate::mesh::Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid)
         .map_err(|e| e.to_string())?;
     Ok((Surface { mesh, positions }, ranges, serde_json::Value::Array(details)))
+}
+
+/// The largest [`support_distance`] over the plan's nodes, and where.
+fn largest_support_distance(sc: &Scenario, plan: &Plan) -> (f64, [f64; 2]) {
+    plan.surface().positions.iter().fold((0.0, [0.0; 2]), |best, p| {
+        let d = support_distance(sc, plan, p.truncate());
+        if d > best.0 {
+            (d, p.truncate().to_array())
+        } else {
+            best
+        }
+    })
 }
 
 /// The plan distance from q to the nearest support: the edge or a funnel rim.

@@ -541,32 +541,51 @@ pub fn airport() -> Scenario {
         columns: vec![],
     };
 
-    // Funnels: one at the crossing and five along each pier.
+    // Funnels (paper, Fig. 19: no span over about 130 m between funnels): one at the
+    // crossing, six in the landside hall between the northern piers (a grid found by
+    // minimising the largest clear span, mirror-symmetric about x = 0), three along each
+    // northern pier beyond the facade and four along each southern pier. The piers are
+    // 120 m wide, so their edges bound every span there.
+    let funnel = |c: DVec2| Funnel {
+        centre: c.to_array(),
+        roof_radius: 18.0,
+        ground_radius: 3.5,
+        height: 20.0,
+    };
     let mut funnels =
         vec![Funnel { centre: [0.0, 0.0], roof_radius: 22.0, ground_radius: 4.5, height: 22.0 }];
-    for &a in &angles {
-        for i in 1..=5 {
-            let c = dir(a) * (130.0 * i as f64);
-            funnels.push(Funnel {
-                centre: c.to_array(),
-                roof_radius: 18.0,
-                ground_radius: 3.5,
-                height: 20.0,
-            });
-        }
+    for (x, y) in [(198.0, 173.0), (98.0, 88.0)] {
+        funnels.push(funnel(DVec2::new(x, y)));
+        funnels.push(funnel(DVec2::new(-x, y)));
     }
-    // Ridges: along each pier between consecutive funnels (x), across it at mid-span (y).
+    funnels.extend([86.0, 163.0].map(|y| funnel(DVec2::new(0.0, y))));
+    let stations = |k: usize| -> Vec<f64> {
+        if k < 2 {
+            vec![400.0, 520.0, 650.0]
+        } else {
+            vec![130.0, 300.0, 470.0, 640.0]
+        }
+    };
+    for (k, &a) in angles.iter().enumerate() {
+        funnels.extend(stations(k).into_iter().map(|s| funnel(dir(a) * s)));
+    }
+    // Ridges: along each pier between consecutive funnels (x; on the southern piers from
+    // the crossing), across it at mid-span (y).
     let mut ridges = Vec::new();
-    for &a in &angles {
-        for i in 0..5 {
+    for (k, &a) in angles.iter().enumerate() {
+        let mut st = stations(k);
+        if k >= 2 {
+            st.insert(0, 0.0);
+        }
+        for w in st.windows(2) {
             // Ending ridge_d_max short of the rims keeps the roof level where it meets them.
-            let rim0 = if i == 0 { 22.0 } else { 18.0 };
-            let (s0, s1) = (130.0 * i as f64 + rim0 + 20.0, 130.0 * (i + 1) as f64 - 18.0 - 20.0);
+            let rim0 = if w[0] == 0.0 { 22.0 } else { 18.0 };
+            let (s0, s1) = (w[0] + rim0 + 20.0, w[1] - 18.0 - 20.0);
             ridges.push(Ridge {
                 points: vec![(dir(a) * s0).to_array(), (dir(a) * s1).to_array()],
                 group: RidgeGroup::X,
             });
-            let s = 130.0 * i as f64 + 65.0;
+            let s = 0.5 * (w[0] + w[1]);
             if s > 100.0 {
                 ridges.push(Ridge {
                     points: vec![right(a, s).to_array(), left(a, s).to_array()],

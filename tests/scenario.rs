@@ -154,20 +154,32 @@ fn the_default_scenario_measures_like_the_terminal() {
     let tip_to_tip =
         pts.iter().flat_map(|p| pts.iter().map(move |q| p.distance(*q))).fold(0.0, f64::max);
     assert!((1550.0..1650.0).contains(&tip_to_tip), "{tip_to_tip}");
-    // Spans between neighbouring funnels up to about 130 m.
-    let c: Vec<DVec2> = sc.funnels.iter().map(|f| DVec2::from(f.centre)).collect();
-    let nearest_max = c
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            c.iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, q)| p.distance(*q))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .fold(0.0, f64::max);
-    assert!((125.0..=135.0).contains(&nearest_max), "{nearest_max}");
+    // No clear span over 130 m (paper: "maximum span between two funnels is approx.
+    // 130 m"), checked here independently of the pipeline's node-sampled figure: twice
+    // the largest distance from a point of a 4 m grid inside the outline to the nearest
+    // funnel rim or the outline.
+    let inside = |q: DVec2| {
+        let mut odd = false;
+        for k in 0..pts.len() {
+            let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
+            if (a.y > q.y) != (b.y > q.y) && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+                odd = !odd;
+            }
+        }
+        odd
+    };
+    let mut span: f64 = 0.0;
+    for i in -200..=200 {
+        for j in -120..=120 {
+            let q = DVec2::new(4.0 * i as f64, 4.0 * j as f64);
+            if !inside(q) {
+                continue;
+            }
+            let rim = sc.funnels.iter().map(|f| q.distance(DVec2::from(f.centre)) - f.roof_radius);
+            span = span.max(2.0 * rim.fold(b.closest(q).0, f64::min));
+        }
+    }
+    assert!((100.0..=130.0).contains(&span), "largest clear span {span} m");
     // Three entry arches of about 115 m.
     assert_eq!(sc.loads.patches.len(), 3);
     assert!(sc.loads.patches.iter().all(|p| (2.0 * p.radius - 115.0).abs() < 1.0));
@@ -176,6 +188,7 @@ fn the_default_scenario_measures_like_the_terminal() {
     let m = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
     assert_eq!(m.report.canopies, 1);
     assert_eq!(m.report.funnels, 21);
+    assert!(m.report.max_clear_span_m <= span + 1e-9, "{} > {span}", m.report.max_clear_span_m);
     assert_eq!(
         m.smoothed.mesh.boundary_loops().len(),
         1 + 21 + 1,
