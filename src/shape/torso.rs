@@ -126,6 +126,10 @@ pub struct Torso {
     pub drop: Vec<f64>,
 }
 
+/// The fewest nodes a funnel hoop keeps towards the foot: 24 makes every hoop facet turn
+/// by at most 15 degrees, so the foot reads as a circle, not a polygon.
+pub const FUNNEL_FOOT_NODES: usize = 16;
+
 /// The funnel profile: radius and height at phi in [0, pi/2] (0 at the ground), a quarter
 /// ellipse r = r_g + (r_t - r_g)(1 - cos phi), z = h sin phi: vertical at the ground
 /// (perpendicular to it) and horizontal at the rim (tangent to the roof).
@@ -165,29 +169,38 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
         let c = DVec2::from(f.centre);
         let angle = |v: VertexId| crate::geom::det::to_angle(s.positions[v.index()].truncate() - c);
         let theta: Vec<f64> = rim.iter().map(|v| angle(*v)).collect();
-        // Rings about 0.6 of the roof's edge apart along the profile (a quarter ellipse,
-        // Ramanujan's perimeter), at least four.
+        // Rings marched down the profile (a quarter ellipse) from the rim: at most 0.6 of
+        // the roof's edge apart, and no further apart than an equilateral triangle on the
+        // ring's hoop edge needs (but at least 0.3 of the roof's edge, so the ring count
+        // follows the PTQ level), so the foot is graded rather than stretched.
         let (a, b) = (f.roof_radius - f.ground_radius, f.height);
-        let h = 3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt();
-        let quarter = std::f64::consts::PI * h / 4.0;
-        let rings = ((quarter / (0.6 * edge)).round() as usize).max(4);
+        let speed = |phi: f64| {
+            use crate::geom::det::{cos, sin};
+            ((a * sin(phi)).powi(2) + (b * cos(phi)).powi(2)).sqrt().max(1e-9)
+        };
         let v0 = x.len();
         // Rings: each either unshifted (nodes at the row's base angles) or shifted half a
         // step; where the hoop spacing falls below 0.6 of the roof edge the next ring
-        // halves its node count (after an unshifted ring), so triangles near the narrow
-        // foot stay reasonably shaped.
+        // halves its node count (after an unshifted ring), but never below
+        // FUNNEL_FOOT_NODES, so the foot stays round (hoop facets at most 15 degrees).
         let mut base = theta.clone();
         let mut rows = vec![rim.iter().map(|v| v.0).collect::<Vec<u32>>()];
         let mut shifted = vec![false];
         let mut faces = Vec::new();
-        for r in 1..=rings {
-            let phi = std::f64::consts::FRAC_PI_2 * (1.0 - r as f64 / rings as f64);
+        let mut phi_at = std::f64::consts::FRAC_PI_2;
+        while phi_at > 0.0 {
+            let hoop = std::f64::consts::TAU * funnel_profile(f, phi_at).0 / base.len() as f64;
+            let ds = (0.87 * hoop).clamp(0.3 * edge, 0.6 * edge);
+            let step = ds / speed(phi_at);
+            // The last ring is the foot (phi = 0); a remainder under half a step joins it.
+            let phi = if phi_at - step < 0.5 * step { 0.0 } else { phi_at - step };
+            phi_at = phi;
             let (rad, zz) = funnel_profile(f, phi);
             let prev_shifted = *shifted.last().expect("the rim");
             let m = base.len();
             let halve = !prev_shifted
                 && m % 2 == 0
-                && m >= 16
+                && m / 2 >= FUNNEL_FOOT_NODES
                 && std::f64::consts::TAU * rad / m as f64 <= 0.6 * edge;
             if halve {
                 base = base.iter().step_by(2).copied().collect();
@@ -230,7 +243,7 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
             ground,
             vertices: v0..x.len(),
             faces: f0..tris.len(),
-            rings: rings + 1,
+            rings: rows.len(),
             ring_sizes: rows.iter().map(Vec::len).collect(),
         });
     }
