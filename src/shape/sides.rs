@@ -23,6 +23,10 @@ use crate::scenario::Scenario;
 use crate::topology::outline::Boundary;
 use crate::topology::Surface;
 
+/// How many of a cap run's arcs the blend from the swept profile into the cap's sphere
+/// takes at each end of the run (the default's tips are two quarter arcs: 0.4 is 36 degrees).
+pub const CAP_BLEND_SEGMENTS: f64 = 0.4;
+
 /// The profile circle in (u, z), u the outward plan distance from the interface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Profile {
@@ -149,30 +153,52 @@ pub fn sides(
             (boundary.point_at(s), boundary.point_at(s + 0.5), boundary.point_at(s + 1.0));
         crate::geom::circumcentre(a.extend(0.0), b.extend(0.0), c.extend(0.0)).map(|o| o.truncate())
     };
-    let place = |q: DVec2, nrm: DVec2, cap: Option<DVec2>, z: f64| -> DVec3 {
-        if let Some(o) = cap {
-            let rho = q.distance(o);
-            let z0 = (top * top - 2.0 * rho * p.width - p.width * p.width) / (2.0 * top);
-            let rs2 = (rho + p.width) * (rho + p.width) + z0 * z0;
-            let r = (rs2 - (z - z0) * (z - z0)).max(0.0).sqrt();
-            (o + (q - o).normalize() * r).extend(z)
-        } else {
-            (q + nrm * profile.u(z)).extend(z)
-        }
+    // The cap's sphere and the swept profile meet the interface and the ground at the same
+    // lines but differ in between, so a cap starting abruptly folds the sides (37 degrees
+    // at full level). The cap is blended in: position = lerp(swept, sphere, w) with w a
+    // smoothstep of the arc distance from where the cap run starts or ends, over
+    // CAP_BLEND_SEGMENTS of its arcs.
+    let place = |q: DVec2, nrm: DVec2, cap: Option<(DVec2, f64)>, z: f64| -> DVec3 {
+        let swept = (q + nrm * profile.u(z)).extend(z);
+        let Some((o, w)) = cap else { return swept };
+        let rho = q.distance(o);
+        let z0 = (top * top - 2.0 * rho * p.width - p.width * p.width) / (2.0 * top);
+        let rs2 = (rho + p.width) * (rho + p.width) + z0 * z0;
+        let r = (rs2 - (z - z0) * (z - z0)).max(0.0).sqrt();
+        swept.lerp((o + (q - o).normalize() * r).extend(z), w)
     };
-    let caps: Vec<Option<DVec2>> = (0..n)
+    let segments = boundary.segment_count();
+    let is_cap = |s: isize| p.end_caps.contains(&(s.rem_euclid(segments as isize) as usize));
+    // `t` in [0, 1] along segment `s`.
+    let cap_weight = |s: isize, t: f64| {
+        let (mut before, mut after) = (t, 1.0 - t);
+        let mut k = 1;
+        while is_cap(s - k) && k < segments as isize {
+            before += 1.0;
+            k += 1;
+        }
+        k = 1;
+        while is_cap(s + k) && k < segments as isize {
+            after += 1.0;
+            k += 1;
+        }
+        let x = (before.min(after) / CAP_BLEND_SEGMENTS).clamp(0.0, 1.0);
+        x * x * (3.0 - 2.0 * x)
+    };
+    let caps: Vec<Option<(DVec2, f64)>> = (0..n)
         .map(|i| {
-            if cap_columns[i] {
-                params[interface[i].index()].and_then(|g| {
-                    cap_centre(if g.fract() == 0.0 && !p.end_caps.contains(&seg_of(g)) {
-                        g - 1.0
-                    } else {
-                        g
-                    })
-                })
-            } else {
-                None
+            if !cap_columns[i] {
+                return None;
             }
+            params[interface[i].index()].and_then(|g| {
+                // A column where a cap run ends lies at t = 1 of the run's last arc.
+                let (seg, t) = if g.fract() == 0.0 && !p.end_caps.contains(&seg_of(g)) {
+                    (g - 1.0, 1.0)
+                } else {
+                    (g.floor(), g.fract())
+                };
+                cap_centre(seg).map(|o| (o, cap_weight(seg as isize, t)))
+            })
         })
         .collect();
 
@@ -189,7 +215,10 @@ pub fn sides(
                 let j1 = (j + 1) % n;
                 let q = 0.5 * (pts[j] + pts[j1]);
                 let nrm = (normals[j] + normals[j1]).normalize();
-                let cap = if caps[j].is_some() && caps[j1].is_some() { caps[j] } else { None };
+                let cap = match (caps[j], caps[j1]) {
+                    (Some((o, a)), Some((_, b))) => Some((o, 0.5 * (a + b))),
+                    _ => None,
+                };
                 place(q, nrm, cap, z)
             };
             row.push(positions.len() as u32);
