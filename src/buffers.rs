@@ -75,6 +75,9 @@ pub struct FlatFrame {
     pub angle_dev: Vec<f32>,
     /// Per bar: the larger valence of its two end nodes in the frame.
     pub valence: Vec<f32>,
+    /// Per bar: for top chords the dihedral angle of the cladding across it (degrees,
+    /// `envelope::dihedral_deg`; NaN on the boundary), NaN for other bars.
+    pub dihedral: Vec<f32>,
 }
 
 impl FlatFrame {
@@ -131,7 +134,11 @@ impl FlatFrame {
             .iter()
             .map(|[a, b]| node_valence[a.index()].max(node_valence[b.index()]) as f32)
             .collect();
-        Self { model, kinds, forces, node_uids, angle_dev, valence }
+        let mut dihedral = vec![f32::NAN; frame.bars.len()];
+        for (slot, d) in dihedral.iter_mut().zip(crate::envelope::dihedral_deg(cladding)) {
+            *slot = d as f32;
+        }
+        Self { model, kinds, forces, node_uids, angle_dev, valence, dihedral }
     }
 }
 

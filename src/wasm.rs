@@ -383,6 +383,11 @@ impl ScenarioRun {
     pub fn take_valence(&mut self) -> Vec<f32> {
         std::mem::take(&mut self.flat.valence)
     }
+    /// Per bar: the cladding's dihedral angle across top chords (degrees; NaN for other
+    /// bars and on the boundary).
+    pub fn take_dihedral(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.flat.dihedral)
+    }
     /// Checksum of the exact frame geometry, 16 hex digits.
     pub fn checksum(&self) -> String {
         format!("{:016x}", self.flat.model.checksum)

@@ -224,7 +224,8 @@ function colourBy() { return $('colour-by').value; }
 const LEGEND = {
   type: ['bar type', '', 1, 0], length: ['bar length', ' m', 1, 2], bin: ['strut-length bin (5 mm)', '', 1, 0],
   force: ['relaxed force', ' kN', 1e-3, 1], angle: ['deviation from 60° (top chords)', '°', 1, 1],
-  valence: ['node valence (larger end)', '', 1, 0], displacement: ['displacement from the previous variant', ' m', 1, 3],
+  valence: ['node valence (larger end)', '', 1, 0],
+  dihedral: ['cladding dihedral angle (top chords)', '°', 1, 1], displacement: ['displacement from the previous variant', ' m', 1, 3],
 };
 
 /** The per-bar values a colouring shows (null when it is not available). */
@@ -233,6 +234,7 @@ function valuesFor(mode) {
   if (mode === 'force') return current.forces;
   if (mode === 'angle') return current.angleDev || null;
   if (mode === 'valence') return current.valence || null;
+  if (mode === 'dihedral') return current.dihedral || null;
   if (mode === 'displacement') {
     if (!previous) return null;
     try { return bar_displacement(previous.positions, current.positions, current.bars); } catch { return null; }
@@ -266,6 +268,7 @@ function valuesOf(model, mode) {
   if (mode === 'force') return model.forces || null;
   if (mode === 'angle') return model.angleDev || null;
   if (mode === 'valence') return model.valence || null;
+  if (mode === 'dihedral') return model.dihedral || null;
   if (mode === 'displacement') return null;
   return model.lengths;
 }
@@ -385,7 +388,6 @@ function showModel(msg) {
   if (first) viewer.fit();
   const r = current.reportData;
   const f = r.frame;
-  const kink = r.steps.find((s) => s.step.startsWith('7')).details;
   const dr = r.steps.find((s) => s.step.startsWith('6')).details;
   studio.runs += 1;
   studio.model = {
@@ -401,7 +403,10 @@ function showModel(msg) {
     ['relaxation', `${dr.iterations} it${dr.warm_start ? ' (warm)' : ''}, ${dr.converged ? 'converged' : 'not converged'}`],
     ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
     ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
-    ['seam kink (max)', `${kink.max_seam_kink_deg.toFixed(1)}°`],
+    ['largest clear span', `${r.max_clear_span_m.toFixed(0)} m`],
+    ['cladding dihedral', `max ${r.envelope.dihedral.max_deg.toFixed(1)}°, p99 ${r.envelope.dihedral.p99_deg.toFixed(1)}°`],
+    ...r.envelope.seams.map((s) => [`seam ${s.name}`,
+      `max ${s.seam.max_deg.toFixed(1)}°, excess ${s.excess_mean_deg.toFixed(1)}°`]),
     ['solve time', `${(msg.ms / 1000).toFixed(2)} s`], ['checksum', msg.checksum],
   ];
   $('metrics').tBodies[0].replaceChildren(...rows.map(([k, v]) => {

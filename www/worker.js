@@ -11,7 +11,7 @@
 //                   {type: 'progress', id, step, ms}                 a step starts
 //                   {type: 'progress', id, iteration, residual, relative, ms}  form finding
 //                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
-//                    nodeUids, angleDev, valence, checksum, report, warm, relaxIterations, ms}
+//                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations, ms}
 //                    (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
 //                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms}
@@ -42,13 +42,14 @@ self.onmessage = async (event) => {
         warm: run.warm_started(), relaxIterations: run.relax_iterations(),
         positions: run.take_positions(), bars: run.take_bars(), triangles: run.take_triangles(),
         lengths: run.take_lengths(), kinds: run.take_kinds(), forces: run.take_forces(), nodeUids: run.take_node_uids(),
-        angleDev: run.take_angle_dev(), valence: run.take_valence(),
+        angleDev: run.take_angle_dev(), valence: run.take_valence(), dihedral: run.take_dihedral(),
       };
       out.ms = performance.now() - t0;
       last?.free();
       last = run;
       postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
-        out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer, out.angleDev.buffer, out.valence.buffer]);
+        out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer, out.angleDev.buffer, out.valence.buffer,
+        out.dihedral.buffer]);
     } else if (msg.type === 'open') {
       const t0 = performance.now();
       const m = open_gltf(new Uint8Array(msg.bytes));

@@ -108,9 +108,15 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   const disp = await page.evaluate(() => window.studio.legend);
   assert.ok(disp.max > 0 && disp.max < 5, `displacement range ${JSON.stringify(disp)}`);
   writeFileSync(join(artifacts, 'studio-displacement.png'), await page.screenshot());
-  for (const mode of ['angle', 'valence', 'bin', 'force']) {
+  for (const mode of ['angle', 'valence', 'dihedral', 'bin', 'force']) {
     await page.selectOption('#colour-by', mode);
     await page.waitForFunction((m) => window.studio.legend?.mode === m, mode);
+    if (mode === 'dihedral') {
+      // The worst kink in the legend is the report's largest cladding dihedral.
+      const [legend, worst] = await page.evaluate(() => [window.studio.legend, window.studio.model.report.envelope.dihedral.max_deg]);
+      assert.ok(Math.abs(legend.max - worst) < 0.01, `legend ${legend.max} vs report ${worst}`);
+      writeFileSync(join(artifacts, 'studio-dihedral.png'), await page.screenshot());
+    }
   }
   assert.ok((await page.evaluate(() => window.studio.legend)).max > 0, 'forces are known');
   // Side by side: the previous variant on the left, the same camera and colour range.
