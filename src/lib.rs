@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod blend;
 pub mod buffers;
 pub mod cli;
 pub mod colormap;

@@ -372,7 +372,18 @@ pub fn run_from(
 
     // 7. Stitching.
     progress(Event::Step("7 M"));
-    let (stitched, torso_vertices, seam) = stitch(&relaxed, &s, &torso).map_err(fail("7 M"))?;
+    // The interface band of M_DR blended into the sides' tangent plane (see `blend`).
+    let mut blended = relaxed.clone();
+    let band = crate::blend::blend_roof_into_sides(
+        &mut blended.positions,
+        torso.roof_vertices,
+        &torso.interface,
+        &s,
+        &plan.boundary,
+        sc.perimeter.blend_width,
+    );
+    let (stitched, torso_vertices, mut seam) = stitch(&blended, &s, &torso).map_err(fail("7 M"))?;
+    seam["interface_blend"] = serde_json::to_value(&band).unwrap_or_default();
     steps.push(StepReport {
         step: "7 M = M_s + M_DR".into(),
         time_ms: clock.lap(),

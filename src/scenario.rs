@@ -65,6 +65,16 @@ pub struct Perimeter {
     /// swept-arc torus patches.
     #[serde(default)]
     pub end_caps: Vec<usize>,
+    /// Width of the band inside the interface over which the form-found roof is blended
+    /// into the tangent plane of the sides (step 9), m; 0 turns the blend off. At most the
+    /// topology's coarse edge, so it never reaches a funnel rim.
+    #[serde(default = "default_blend_width")]
+    pub blend_width: f64,
+}
+
+/// The default interface blend band, m.
+fn default_blend_width() -> f64 {
+    24.0
 }
 
 /// A fixed link bridge template (one mirror-symmetric geometry for every gate).
@@ -318,6 +328,16 @@ impl Scenario {
         if !(p.width > 0.0 && p.ground_angle_deg > 0.0 && p.ground_angle_deg <= 90.0) {
             return Err(err("perimeter", "width must be positive and ground_angle_deg in (0, 90]"));
         }
+        if !(p.blend_width >= 0.0 && p.blend_width <= self.topology.coarse_edge) {
+            return Err(err(
+                "perimeter.blend_width",
+                format!(
+                    "{} must lie in [0, topology.coarse_edge = {}] (funnel rims keep that far \
+                     from the outline)",
+                    p.blend_width, self.topology.coarse_edge
+                ),
+            ));
+        }
         let mut last = 0.0;
         for (i, z) in p.floor_plates.iter().enumerate() {
             if !(*z > last && *z < top) {
@@ -436,6 +456,7 @@ pub fn small() -> Scenario {
         ground_angle_deg: 80.0,
         floor_plates: vec![6.3, 12.3],
         end_caps: vec![],
+        blend_width: 12.0,
     };
     let p1 = tangent_p1(&perimeter, 16.0, 0.0, 40.0);
     Scenario {
@@ -620,8 +641,13 @@ pub fn airport() -> Scenario {
         })
         .collect();
 
-    let perimeter =
-        Perimeter { width: 14.0, ground_angle_deg: 80.0, floor_plates: vec![6.3, 12.3], end_caps };
+    let perimeter = Perimeter {
+        width: 14.0,
+        ground_angle_deg: 80.0,
+        floor_plates: vec![6.3, 12.3],
+        end_caps,
+        blend_width: default_blend_width(),
+    };
     let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
     Scenario {
         version: VERSION,

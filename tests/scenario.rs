@@ -237,6 +237,47 @@ fn bad_scenarios_name_the_field() {
     assert!(e.starts_with("canopies[0].outline:") && e.contains("inside the terminal"), "{e}");
     let e = bad(|v| v["perimeter"]["floor_plates"] = serde_json::json!([12.3, 6.3]));
     assert!(e.starts_with("perimeter.floor_plates[1]:"), "{e}");
+    let e = bad(|v| v["perimeter"]["blend_width"] = serde_json::json!(40.0));
+    assert!(e.starts_with("perimeter.blend_width:") && e.contains("coarse_edge"), "{e}");
+    let e = bad(|v| v["perimeter"]["blend_width"] = serde_json::json!(-1.0));
+    assert!(e.starts_with("perimeter.blend_width:"), "{e}");
+}
+
+/// The seam between the sides and the form-found roof: without the blend the roof meets
+/// the locked interface at its own slope and the seam kinks more than the rows beside it;
+/// with it the seam is no rougher than its neighbours (kink excess at most 1 degree on
+/// average, 3 at most, the acceptance), and the seam edges stay closed.
+#[test]
+fn the_interface_blend_makes_the_sides_roof_seam_as_smooth_as_its_rows() {
+    let seam = |sc: &Scenario| {
+        let m = run(sc, Level::Review, &mut |_| {}).unwrap();
+        m.report.envelope.seams.iter().find(|s| s.name == "sides/roof").unwrap().clone()
+    };
+    let mut off = small();
+    off.perimeter.blend_width = 0.0;
+    let (with, without) = (seam(&small()), seam(&off));
+    assert_eq!(with.open_edges, 0);
+    assert!(with.excess_mean_deg <= 1.0 && with.excess_max_deg <= 3.0, "{with:?}");
+    assert!(without.excess_max_deg > with.excess_max_deg + 1.0, "{without:?} vs {with:?}");
+    assert!(without.seam.max_deg > with.seam.max_deg, "{without:?} vs {with:?}");
+}
+
+/// The funnel feet stay round: every hoop keeps at least FUNNEL_FOOT_NODES nodes (or the
+/// rim's count when the rim has fewer), and the rings march down to the ground.
+#[test]
+fn funnel_feet_are_graded_and_round() {
+    use spaceframe::shape::torso::FUNNEL_FOOT_NODES;
+    let m = small_model();
+    for f in &m.torso.funnels {
+        let foot = *f.ring_sizes.last().unwrap();
+        assert!(foot >= FUNNEL_FOOT_NODES.min(f.ring_sizes[0]), "{:?}", f.ring_sizes);
+        assert!(f.ring_sizes.len() >= 5, "{:?}", f.ring_sizes);
+        for v in &f.ground {
+            assert!(m.torso.surface.positions[v.index()].z.abs() < 1e-12);
+        }
+    }
+    let feet = m.report.envelope.parts.iter().find(|p| p.name == "funnel feet").unwrap();
+    assert!(feet.faces > 0 && feet.dihedral.max_deg < 20.0, "{feet:?}");
 }
 
 #[test]

@@ -86,6 +86,10 @@ pub struct Sides {
     pub ground: Vec<VertexId>,
     /// Which interface columns lie on end caps.
     pub cap_columns: Vec<bool>,
+    /// Per column, the downhill slope |dz/du| of the sides at the interface (u the outward
+    /// plan distance): the profile's on swept columns, the sphere's rho / (top - z0) on
+    /// caps, and on blended columns the slope of the lerp (du/dz blends linearly).
+    pub top_slope: Vec<f64>,
 }
 
 /// Builds M_s along the roof's interface loop `interface` (positions `x`, in the roof's
@@ -110,7 +114,7 @@ pub fn sides(
     for w in levels.windows(2) {
         let (psi0, psi1) = (profile.psi(w[0]), profile.psi(w[1]));
         let len = profile.r * (psi0 - psi1).abs();
-        let m = ((len / (0.866 * edge)).round() as usize).max(1);
+        let m = ((len / (0.7 * edge)).round() as usize).max(1);
         for k in 1..=m {
             rows_z.push(if k == m {
                 w[1]
@@ -244,7 +248,19 @@ pub fn sides(
         l.sort_unstable();
         shapes.insert(l);
     }
+    let swept = profile.top_slope(top);
+    let top_slope = (0..n)
+        .map(|j| match caps[j] {
+            None => swept,
+            Some((o, w)) => {
+                let rho = pts[j].distance(o);
+                let z0 = (top * top - 2.0 * rho * p.width - p.width * p.width) / (2.0 * top);
+                1.0 / ((1.0 - w) / swept + w * (top - z0) / rho)
+            }
+        })
+        .collect();
     Ok(Sides {
+        top_slope,
         distinct_panels: shapes.len(),
         panels: tris.len(),
         surface,

@@ -128,7 +128,7 @@ pub struct Torso {
 
 /// The fewest nodes a funnel hoop keeps towards the foot: 24 makes every hoop facet turn
 /// by at most 15 degrees, so the foot reads as a circle, not a polygon.
-pub const FUNNEL_FOOT_NODES: usize = 16;
+pub const FUNNEL_FOOT_NODES: usize = 24;
 
 /// The funnel profile: radius and height at phi in [0, pi/2] (0 at the ground), a quarter
 /// ellipse r = r_g + (r_t - r_g)(1 - cos phi), z = h sin phi: vertical at the ground
@@ -170,10 +170,13 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
         let angle = |v: VertexId| crate::geom::det::to_angle(s.positions[v.index()].truncate() - c);
         let theta: Vec<f64> = rim.iter().map(|v| angle(*v)).collect();
         // Rings marched down the profile (a quarter ellipse) from the rim: at most 0.6 of
-        // the roof's edge apart, and no further apart than an equilateral triangle on the
-        // ring's hoop edge needs (but at least 0.3 of the roof's edge, so the ring count
-        // follows the PTQ level), so the foot is graded rather than stretched.
+        // the roof's edge apart and at most 1.3 hoop edges (but at least 0.3 of the roof's
+        // edge, so the ring count follows the PTQ level): the foot is graded, not stretched.
         let (a, b) = (f.roof_radius - f.ground_radius, f.height);
+        // At least four rings: a quarter of the profile's length (Ramanujan's perimeter of
+        // the quarter ellipse) is the longest step.
+        let quarter =
+            std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt()) / 4.0;
         let speed = |phi: f64| {
             use crate::geom::det::{cos, sin};
             ((a * sin(phi)).powi(2) + (b * cos(phi)).powi(2)).sqrt().max(1e-9)
@@ -190,7 +193,7 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
         let mut phi_at = std::f64::consts::FRAC_PI_2;
         while phi_at > 0.0 {
             let hoop = std::f64::consts::TAU * funnel_profile(f, phi_at).0 / base.len() as f64;
-            let ds = (0.87 * hoop).clamp(0.3 * edge, 0.6 * edge);
+            let ds = (1.3 * hoop).clamp(0.3 * edge, 0.6 * edge).min(quarter / 4.0);
             let step = ds / speed(phi_at);
             // The last ring is the foot (phi = 0); a remainder under half a step joins it.
             let phi = if phi_at - step < 0.5 * step { 0.0 } else { phi_at - step };

@@ -1,0 +1,100 @@
+//! Step 9, blending the standardised parts with the form-found roof (paper: "the perimeter
+//! geometry had to be locked in the form finding, and the shape function z_p(d) was tuned
+//! to achieve a smooth blending between the standardised and the form-found geometry").
+//!
+//! z_p makes the roof leave the sides tangentially before form finding, but form finding
+//! then changes the roof's slope at the locked interface, differently at every point of
+//! the outline: steeper at concave corners and pier tips, flatter along some facades. No
+//! single side pressure fixes both (measured on the default: +1500 N/m^2 leaves a mean
+//! kink excess of 1.5 degrees, 0 gives 7.6, +3000 gives 0.4 but a largest kink of 33 and
+//! rougher roof rows). So the blend is made where the kink arises, after form finding, in
+//! a band of plan width b inside the interface:
+//!
+//! z'(v) = z_DR(v) + (1 - w(d / b)) (z_t(v) - z_DR(v)),  w(x) = 3x^2 - 2x^3,
+//!
+//! d being the plan distance to the outline and z_t = z_0 + s d the sides' tangent plane
+//! continued inwards (z_0 and s the height and the downhill slope of the sides at the
+//! nearest interface node, `Sides::top_slope`). As w(0) = w'(0) = w'(1) = 0 and w(1) = 1, z' meets the sides
+//! with their own slope (C1 at the seam) and the form-found roof with its own (C1 at d = b).
+//! Only heights change; plan positions and connectivity stay, so later steps line up.
+
+use glam::{DVec2, DVec3};
+use rstar::primitives::GeomWithData;
+use rstar::RTree;
+use serde::{Deserialize, Serialize};
+
+use crate::mesh::VertexId;
+use crate::shape::sides::Sides;
+use crate::topology::outline::Boundary;
+
+/// What the blend did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BandBlend {
+    /// The band width b, m.
+    pub width_m: f64,
+    /// Roof nodes inside the band (moved).
+    pub nodes: usize,
+    /// Largest height change, m.
+    pub max_change_m: f64,
+    /// Range of the sides' slope at the interface (dz per m outwards, downhill), min.
+    pub side_slope_min: f64,
+    /// The same, max.
+    pub side_slope_max: f64,
+}
+
+/// Blends the roof nodes (the first `roof_vertices` of `x`) within `width` of the outline
+/// into the tangent plane of the sides, in place; `interface` are the roof's interface
+/// nodes in the order of the sides' columns.
+pub fn blend_roof_into_sides(
+    x: &mut [DVec3],
+    roof_vertices: usize,
+    interface: &[VertexId],
+    sides: &Sides,
+    boundary: &Boundary,
+    width: f64,
+) -> BandBlend {
+    let slopes = &sides.top_slope;
+    let (lo, hi) =
+        slopes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| (a.min(*s), b.max(*s)));
+    let mut out =
+        BandBlend { width_m: width, side_slope_min: lo, side_slope_max: hi, ..Default::default() };
+    if width <= 0.0 || interface.is_empty() {
+        return out;
+    }
+    let tree = RTree::bulk_load(
+        interface
+            .iter()
+            .enumerate()
+            .map(|(j, v)| GeomWithData::new(x[v.index()].truncate().to_array(), j))
+            .collect(),
+    );
+    let on_interface: std::collections::HashSet<usize> =
+        interface.iter().map(|v| v.index()).collect();
+    for (i, p) in x.iter_mut().enumerate().take(roof_vertices) {
+        if on_interface.contains(&i) {
+            continue;
+        }
+        let q = p.truncate();
+        let (d, _) = boundary.closest(q);
+        if d >= width {
+            continue;
+        }
+        // The tangent plane of the two nearest columns, weighted by inverse distance, so
+        // z_t varies smoothly along the outline.
+        let (mut wsum, mut zt) = (0.0, 0.0);
+        for near in tree.nearest_neighbor_iter(&q.to_array()).take(2) {
+            let j = near.data;
+            let wj = 1.0 / (DVec2::from(*near.geom()).distance(q) + 1e-9);
+            wsum += wj;
+            zt += wj * (sides.surface.positions[j].z + slopes[j] * d);
+        }
+        let zt = zt / wsum;
+        let t = d / width;
+        let w = t * t * (3.0 - 2.0 * t);
+        let z = p.z + (1.0 - w) * (zt - p.z);
+        out.max_change_m = out.max_change_m.max((z - p.z).abs());
+        out.nodes += 1;
+        p.z = z;
+    }
+    out
+}
