@@ -29,6 +29,14 @@ if ! rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknow
   fi
 fi
 
+# --- 2b. rustfmt and clippy (the test command checks formatting and lints) ------------
+for c in rustfmt clippy; do
+  if ! rustup component list --installed 2>/dev/null | grep -q "^$c"; then
+    log "rustup component add $c"
+    rustup component add "$c"
+  fi
+done
+
 # --- 3. wasm-pack and wasm-bindgen-cli (exactly the version in Cargo.lock) --------------
 if [ "$(wasm-pack --version 2>/dev/null || true)" != "wasm-pack $WASM_PACK_VERSION" ]; then
   log "cargo install wasm-pack $WASM_PACK_VERSION"

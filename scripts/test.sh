@@ -1,11 +1,21 @@
 #!/usr/bin/env bash
-# The README's "test" command: set up if needed, then native tests, wasm tests in headless
-# Chromium (page and dedicated worker), and end-to-end tests of the studio page.
+# The README's "test" command: set up if needed, then rustfmt and clippy, native tests, wasm
+# tests in headless Chromium (page and dedicated worker), and end-to-end tests of the page.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/env.sh
 step() { printf '\n=== %s ===\n' "$*"; }
+
+step "rustfmt and clippy (warnings denied, native and wasm32)"
+cargo fmt --check
+# (Debian's rustc-web toolchain, the fallback route for wasm32, has no clippy.)
+if cargo clippy --version >/dev/null 2>&1; then
+  cargo clippy --locked --release --all-targets -- -D warnings
+  cargo clippy --locked --release --target wasm32-unknown-unknown --all-targets -- -D warnings
+else
+  echo "clippy is not part of the active toolchain: skipped"
+fi
 
 step "cargo test (native)"
 cargo test --locked

@@ -18,6 +18,8 @@
 //! with their own slope (C1 at the seam) and the form-found roof with its own (C1 at d = b).
 //! Only heights change; plan positions and connectivity stay, so later steps line up.
 
+pub mod weld;
+
 use glam::{DVec2, DVec3};
 use rstar::primitives::GeomWithData;
 use rstar::RTree;

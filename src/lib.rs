@@ -6,6 +6,9 @@
 //! function from one stage's data to the next; only solvers keep state, and they are stepped
 //! from outside (the Web Worker steps them between messages).
 #![warn(missing_docs)]
+// `!(x > 0.0)` is how the validators reject NaN along with the out-of-range values; the
+// partial_cmp form the lint suggests reads worse for that.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
 pub mod blend;

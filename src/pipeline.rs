@@ -432,7 +432,7 @@ pub fn run_from(
         step: "8 ODT".into(),
         time_ms: clock.lap(),
         metrics: mesh_metrics(&smoothed),
-        details: serde_json::to_value(&sp).unwrap_or_default(),
+        details: serde_json::to_value(sp).unwrap_or_default(),
     });
 
     // 9. Blending the bridges into M: their inner ends against the final sides.

@@ -107,6 +107,53 @@ impl OrbitCamera {
     }
 }
 
+/// The bar nearest to pixel (`px`, `py`) (origin top left) within `tolerance` pixels on a
+/// `width x height` viewport, preferring the nearer bar in depth among those within
+/// tolerance; `positions` 3n floats, `bars` index pairs.
+#[allow(clippy::too_many_arguments)]
+pub fn pick_bar(
+    view_proj: Mat4,
+    width: f32,
+    height: f32,
+    positions: &[f32],
+    bars: &[u32],
+    px: f32,
+    py: f32,
+    tolerance: f32,
+) -> Option<usize> {
+    let screen = |i: u32| {
+        let p = Vec3::from_slice(&positions[3 * i as usize..3 * i as usize + 3]);
+        let c = view_proj * p.extend(1.0);
+        if c.w <= 1e-6 {
+            return None;
+        }
+        let n = c.truncate() / c.w;
+        Some(Vec3::new((n.x + 1.0) * 0.5 * width, (1.0 - n.y) * 0.5 * height, n.z))
+    };
+    let q = glam::Vec2::new(px, py);
+    let mut best: Option<(usize, f32, f32)> = None;
+    for (k, bar) in bars.chunks_exact(2).enumerate() {
+        let (Some(a), Some(b)) = (screen(bar[0]), screen(bar[1])) else { continue };
+        let (a2, b2) = (a.truncate(), b.truncate());
+        let ab = b2 - a2;
+        let t = ((q - a2).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+        let d = (a2 + ab * t).distance(q);
+        if d > tolerance {
+            continue;
+        }
+        let z = a.z + (b.z - a.z) * t;
+        // Within a pixel of the best, the nearer one wins; otherwise the closer on screen.
+        let better = match best {
+            None => true,
+            Some((_, bd, bz)) => d + 1.0 < bd || (d <= bd + 1.0 && z < bz),
+        };
+        if better {
+            best = Some((k, d, z));
+        }
+    }
+    best.map(|(k, _, _)| k)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,50 +202,4 @@ mod tests {
         c.zoom(f32::NAN);
         assert!((c.distance - d / 2.0).abs() < 1e-6);
     }
-}
-
-/// The bar nearest to pixel (`px`, `py`) (origin top left) within `tolerance` pixels on a
-/// `width x height` viewport, preferring the nearer bar in depth among those within
-/// tolerance; `positions` 3n floats, `bars` index pairs.
-pub fn pick_bar(
-    view_proj: Mat4,
-    width: f32,
-    height: f32,
-    positions: &[f32],
-    bars: &[u32],
-    px: f32,
-    py: f32,
-    tolerance: f32,
-) -> Option<usize> {
-    let screen = |i: u32| {
-        let p = Vec3::from_slice(&positions[3 * i as usize..3 * i as usize + 3]);
-        let c = view_proj * p.extend(1.0);
-        if c.w <= 1e-6 {
-            return None;
-        }
-        let n = c.truncate() / c.w;
-        Some(Vec3::new((n.x + 1.0) * 0.5 * width, (1.0 - n.y) * 0.5 * height, n.z))
-    };
-    let q = glam::Vec2::new(px, py);
-    let mut best: Option<(usize, f32, f32)> = None;
-    for (k, bar) in bars.chunks_exact(2).enumerate() {
-        let (Some(a), Some(b)) = (screen(bar[0]), screen(bar[1])) else { continue };
-        let (a2, b2) = (a.truncate(), b.truncate());
-        let ab = b2 - a2;
-        let t = ((q - a2).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-        let d = (a2 + ab * t).distance(q);
-        if d > tolerance {
-            continue;
-        }
-        let z = a.z + (b.z - a.z) * t;
-        // Within a pixel of the best, the nearer one wins; otherwise the closer on screen.
-        let better = match best {
-            None => true,
-            Some((_, bd, bz)) => d + 1.0 < bd || (d <= bd + 1.0 && z < bz),
-        };
-        if better {
-            best = Some((k, d, z));
-        }
-    }
-    best.map(|(k, _, _)| k)
 }

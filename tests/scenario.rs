@@ -321,3 +321,42 @@ fn a_load_edit_warm_starts_from_the_previous_form() {
     assert_eq!(d["warm_start"], false);
     assert_eq!(d["converged"], true);
 }
+
+/// Step 9's weld (not yet in the pipeline, see `blend::weld`): on the small scenario M_s is
+/// cut open at both gates and the bridges welded in, giving one valid mesh in which every
+/// bridge keeps the template's triangulation, its inner section is shared with the sides
+/// (no open seam edge), and the only new boundary is each bridge's open floor and end.
+#[test]
+fn bridges_weld_into_the_sides_as_one_mesh() {
+    use spaceframe::blend::weld::weld_bridges;
+    use spaceframe::shape::torso::mean_edge;
+    let sc = small();
+    let m = small_model();
+    let edge = mean_edge(&m.plan.surface().mesh, &m.plan.surface().positions);
+    let tpl = template(&sc.bridge, edge.min(2.0 * sc.bridge.width / 3.0));
+    let w =
+        weld_bridges(&m.smoothed, m.torso_vertices, &m.sides, &m.bridges, &tpl, &sc.bridge, edge)
+            .unwrap();
+    let s = &w.surface;
+    s.mesh.validate().unwrap();
+    assert_eq!(w.bridges.len(), sc.gates.len());
+    assert_eq!(w.bridge_faces.len(), sc.gates.len() * tpl.triangles.len());
+    assert_eq!(spaceframe::envelope::components(s), 1);
+    // Torso vertices keep their indices and positions.
+    assert_eq!(&s.positions[..m.torso_vertices], &m.smoothed.positions[..m.torso_vertices]);
+    // Every bridge node is the placed template's, in order.
+    for (r, b) in w.bridges.iter().zip(&m.bridges) {
+        assert_eq!(
+            &s.positions[r.start..r.start + b.surface.positions.len()],
+            &b.surface.positions[..]
+        );
+    }
+    let d = spaceframe::envelope::dihedral_deg(s);
+    let seam = spaceframe::envelope::seam_report("bridge/sides", s, &d, &w.seams);
+    assert_eq!(seam.open_edges, 0);
+    assert_eq!(seam.edges, sc.gates.len() * tpl.arch);
+    // Ground line, funnel feet, and one loop per bridge (its floor, outer end and the lip
+    // of the opening).
+    assert_eq!(s.mesh.boundary_loops().len(), 1 + sc.funnels.len() + sc.gates.len());
+    assert!(!w.transition.is_empty() && w.dropped > 0);
+}

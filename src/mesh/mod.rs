@@ -192,8 +192,8 @@ impl Mesh {
         // One outgoing half-edge per vertex: the boundary one where there is one.
         let mut v_out = vec![HalfedgeId::INVALID; vertex_count];
         let mut out_count = vec![0u32; vertex_count];
-        for h in 0..he_tail.len() {
-            let v = he_tail[h].index();
+        for (h, tail) in he_tail.iter().enumerate() {
+            let v = tail.index();
             out_count[v] += 1;
             if !v_out[v].is_valid() {
                 v_out[v] = HalfedgeId::new(h);
@@ -210,9 +210,9 @@ impl Mesh {
 
         let mesh = Mesh { he_next, he_tail, he_face, v_out, f_he, v_uid, f_uid };
         // A vertex whose rotation does not reach all its outgoing half-edges has several fans.
-        for v in 0..vertex_count {
+        for (v, count) in out_count.iter().enumerate() {
             let orbit = mesh.outgoing(VertexId::new(v)).count() as u32;
-            if orbit != out_count[v] {
+            if orbit != *count {
                 return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
             }
         }

@@ -51,8 +51,8 @@ pub fn relax_levels(
             // Keep the fine network's own coordinates on supported axes.
             let mut start = start;
             for s in &net.supports {
-                for axis in 0..3 {
-                    if s.axes[axis] {
+                for (axis, held) in s.axes.iter().enumerate() {
+                    if *held {
                         start[s.node as usize][axis] = net.nodes[s.node as usize][axis];
                     }
                 }

@@ -40,7 +40,7 @@ impl Template {
 pub fn template(b: &Bridge, edge: f64) -> Template {
     let half_perimeter =
         std::f64::consts::PI * (0.5 * (0.25 * b.width * b.width + b.height * b.height)).sqrt();
-    let arch = (((half_perimeter / edge).round() as usize).max(2) + 1) / 2 * 2;
+    let arch = ((half_perimeter / edge).round() as usize).max(2).div_ceil(2) * 2;
     let sections = ((b.length / edge).round() as usize).max(1);
     let mut local = Vec::new();
     for i in 0..=sections {

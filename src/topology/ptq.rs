@@ -134,7 +134,7 @@ pub fn ptq_with_holes(
     let h = settings.coarse_edge;
     let region = super::region::Region::new(&boundary);
     for (i, (c, r)) in holes.iter().enumerate() {
-        if !(r.is_finite() && *r > 0.0) || !region.clear(*c, r + 0.5 * h) {
+        if !r.is_finite() || *r <= 0.0 || !region.clear(*c, r + 0.5 * h) {
             return Err(TopologyError::ColumnOutside(i, c.x, c.y));
         }
     }
