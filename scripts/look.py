@@ -1,4 +1,5 @@
 """Quick look at pipeline stages: renders OBJ files (from `spaceframe run --stages DIR`) to PNG
+(view from LOOK_ELEV / LOOK_AZIM degrees, default 28 / -60)
 with matplotlib, shaded by height. usage: python3 scripts/look.py OUT.png A.obj [B.obj ...]"""
 import sys
 import numpy as np
@@ -48,7 +49,7 @@ for k, p in enumerate(paths):
     ax.set_ylim(mid[1] - span / 2, mid[1] + span / 2)
     ax.set_zlim(0, span / 2)
     ax.set_box_aspect((1, 1, 1 / 2))
-    ax.view_init(elev=28, azim=-60)
+    ax.view_init(elev=float(os.environ.get("LOOK_ELEV", "28")), azim=float(os.environ.get("LOOK_AZIM", "-60")))
     ax.set_title(p.split("/")[-1])
 plt.tight_layout()
 plt.savefig(out)

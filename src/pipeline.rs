@@ -265,11 +265,12 @@ pub fn run_from(
     )
     .map_err(|e| fail("2 M_s")(e.to_string()))?;
     let plate_error = plate_alignment(sc, &s);
+    let openings = openings(&s);
     steps.push(StepReport {
         step: "2 M_s".into(),
         time_ms: clock.lap(),
         metrics: mesh_metrics(&s.surface),
-        details: serde_json::json!({ "rows": s.rows_z.len(), "columns": s.columns, "panels": s.panels, "distinct_panel_shapes": s.distinct_panels, "floor_plate_error_m": plate_error, "cap_columns": s.cap_columns.iter().filter(|c| **c).count() }),
+        details: serde_json::json!({ "rows": s.rows_z.len(), "columns": s.columns, "panels": s.panels, "distinct_panel_shapes": s.distinct_panels, "floor_plate_error_m": plate_error, "cap_columns": s.cap_columns.iter().filter(|c| **c).count(), "openings": openings }),
     });
 
     // 3. M_FLB.
@@ -849,6 +850,38 @@ fn face_normal(s: &Surface, f: crate::mesh::FaceId) -> DVec3 {
     (b - a).cross(c - a).normalize_or_zero()
 }
 
+/// The openings of the ground line as built: each run of ground nodes off the ground,
+/// with the plan distance between the grounded nodes either side (the clear span), the
+/// highest point (the crown) and where it is.
+fn openings(s: &Sides) -> serde_json::Value {
+    let x = &s.surface.positions;
+    let g: Vec<DVec3> = s.ground.iter().map(|v| x[v.index()]).collect();
+    let n = g.len();
+    let Some(start) = (0..n).find(|i| g[*i].z <= 1e-9) else { return serde_json::json!([]) };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < n {
+        let i = (start + k) % n;
+        if g[i].z <= 1e-9 {
+            k += 1;
+            continue;
+        }
+        let from = (i + n - 1) % n;
+        let mut crown = g[i];
+        while g[(start + k) % n].z > 1e-9 {
+            crown = if g[(start + k) % n].z > crown.z { g[(start + k) % n] } else { crown };
+            k += 1;
+        }
+        let to = (start + k) % n;
+        out.push(serde_json::json!({
+            "span_m": g[from].truncate().distance(g[to].truncate()),
+            "crown_m": crown.z,
+            "at": [crown.x, crown.y],
+        }));
+    }
+    serde_json::Value::Array(out)
+}
+
 /// Largest |z - plate| over nodes meant to lie on a floor plate.
 fn plate_alignment(sc: &Scenario, s: &Sides) -> f64 {
     let mut worst: f64 = 0.0;
@@ -856,7 +889,7 @@ fn plate_alignment(sc: &Scenario, s: &Sides) -> f64 {
         let Some(r) = s.rows_z.iter().position(|z| (z - plate).abs() < 1e-9) else {
             return f64::INFINITY;
         };
-        for j in 0..s.columns {
+        for j in (0..s.columns).filter(|j| !s.lifted[r * s.columns + j]) {
             worst = worst.max((s.surface.positions[r * s.columns + j].z - plate).abs());
         }
     }

@@ -105,6 +105,20 @@ pub struct Canopy {
     pub height: f64,
 }
 
+/// An entry arch: an opening in the sides. Over its span the sides' ground line rises
+/// along a parabola (the funicular of a uniform load) to the clear height at the crown, so
+/// the envelope leaves the ground there.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Arch {
+    /// Plan position of the arch's centre on the outline (a straight segment), m.
+    pub centre: [f64; 2],
+    /// Clear span along the outline, m.
+    pub span: f64,
+    /// Clear height at the crown, m (below the interface).
+    pub clear_height: f64,
+}
+
 /// Shape functions (Eqs. 2-5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -209,6 +223,9 @@ pub struct Scenario {
     /// Gate positions on the outline for the fixed link bridges, m.
     #[serde(default)]
     pub gates: Vec<[f64; 2]>,
+    /// Entry arches: openings in the sides.
+    #[serde(default)]
+    pub arches: Vec<Arch>,
     /// Perimeter profile.
     pub perimeter: Perimeter,
     /// Bridge template.
@@ -245,6 +262,47 @@ fn err(path: impl Into<String>, message: impl Into<String>) -> ScenarioError {
 }
 
 impl Scenario {
+    /// The arches fit: on a straight side with room at its ends, below the interface, clear
+    /// of each other and of the gates' bridges.
+    fn validate_arches(
+        &self,
+        boundary: &crate::topology::outline::Boundary,
+    ) -> Result<(), ScenarioError> {
+        use crate::shape::sides::ArchFrame;
+        let top = self.shape.z_p.p[0];
+        let mut frames: Vec<ArchFrame> = Vec::new();
+        for (i, a) in self.arches.iter().enumerate() {
+            if !(a.span > 0.0) {
+                return Err(err(format!("arches[{i}].span"), "must be positive"));
+            }
+            if !(a.clear_height > 0.0 && a.clear_height <= top - 2.0) {
+                return Err(err(format!("arches[{i}].clear_height"), format!("{} must be positive and at least 2 m below the interface height shape.z_p.p[0] = {top}", a.clear_height)));
+            }
+            let f = ArchFrame::new(a, boundary, self.perimeter.width)
+                .map_err(|e| err(format!("arches[{i}]"), e))?;
+            for (j, g) in frames.iter().enumerate() {
+                let gap = (f.centre - g.centre).length() - f.half_span - g.half_span;
+                if f.segment == g.segment && gap < self.perimeter.width {
+                    return Err(err(format!("arches[{i}]"), format!("overlaps arches[{j}] (spans {gap:.1} m apart, need at least perimeter.width)")));
+                }
+            }
+            for (k, gate) in self.gates.iter().enumerate() {
+                let q = DVec2::from(*gate);
+                let reach = f.half_span + self.bridge.width + self.perimeter.width;
+                if (q - f.centre).perp_dot(f.tangent).abs() < 0.5
+                    && (q - f.centre).dot(f.tangent).abs() < reach
+                {
+                    return Err(err(
+                        format!("arches[{i}]"),
+                        format!("overlaps the bridge at gates[{k}]"),
+                    ));
+                }
+            }
+            frames.push(f);
+        }
+        Ok(())
+    }
+
     /// Parses and validates JSON text.
     pub fn parse(text: &str) -> Result<Self, ScenarioError> {
         let de = &mut serde_json::Deserializer::from_str(text);
@@ -307,6 +365,7 @@ impl Scenario {
                 ));
             }
         }
+        self.validate_arches(&boundary)?;
         for (i, r) in self.ridges.iter().enumerate() {
             if r.points.len() < 2 {
                 return Err(err(format!("ridges[{i}].points"), "needs at least two points"));
@@ -478,6 +537,7 @@ pub fn small() -> Scenario {
             Ridge { points: vec![[60.0, 94.0], [60.0, 120.0]], group: RidgeGroup::Y },
         ],
         gates: vec![[40.0, 0.0], [80.0, 0.0]],
+        arches: vec![Arch { centre: [60.0, 120.0], span: 40.0, clear_height: 8.0 }],
         perimeter,
         bridge: Bridge { length: 12.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
         canopies: vec![],
@@ -631,13 +691,14 @@ pub fn airport() -> Scenario {
         gates.extend(right_s.iter().map(|s| right(a, *s).to_array()));
         gates.extend(left_s.iter().map(|s| left(a, *s).to_array()));
     }
-    // The three entry arches: pressure patches along the facade raise the roof there.
+    // The three entry arches: openings of 115 m in the landside facade, 12 m clear.
     let facade_a = left(angles[0], facade_s);
     let facade_b = right(angles[1], facade_s);
-    let patches = (0..3)
-        .map(|i| {
-            let c = facade_a.lerp(facade_b, (i as f64 + 0.5) / 3.0) + DVec2::new(0.0, -40.0);
-            Patch { centre: c.to_array(), radius: 57.5, pressure: 1500.0 }
+    let arches = (0..3)
+        .map(|i| Arch {
+            centre: facade_a.lerp(facade_b, (i as f64 + 0.5) / 3.0).to_array(),
+            span: 115.0,
+            clear_height: 12.0,
         })
         .collect();
 
@@ -656,6 +717,7 @@ pub fn airport() -> Scenario {
         funnels,
         ridges,
         gates,
+        arches,
         perimeter,
         bridge: Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
         // The canopy over the road in front of the landside facade.
@@ -675,7 +737,7 @@ pub fn airport() -> Scenario {
             ridge_z_max_x: -2.5,
             ridge_z_max_y: -4.0,
         },
-        loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches },
+        loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches: vec![] },
         topology: TopologySettings { coarse_edge: 33.0, review_level: 1, full_level: 3 },
         relax: RelaxSettings {
             stiffness: 1.0e6,

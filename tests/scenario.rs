@@ -44,7 +44,8 @@ fn steps_on_the_small_scenario() {
     let detail =
         |step: &str| r.steps.iter().find(|s| s.step.starts_with(step)).unwrap().details.clone();
 
-    // 2: sides aligned to the floor plates within 1 mm; repeated panels.
+    // 2: sides aligned to the floor plates within 1 mm (but where the arch lifts them);
+    // repeated panels.
     for plate in &sc.perimeter.floor_plates {
         let row = m
             .sides
@@ -52,17 +53,32 @@ fn steps_on_the_small_scenario() {
             .iter()
             .position(|z| (z - plate).abs() < 1e-9)
             .expect("a row on every plate");
-        for j in 0..m.sides.columns {
-            let z = m.sides.surface.positions[row * m.sides.columns + j].z;
+        let k = |j: usize| row * m.sides.columns + j;
+        let lifted = (0..m.sides.columns).filter(|j| m.sides.lifted[k(*j)]).count();
+        assert!(lifted > 0 && lifted < m.sides.columns / 4, "{lifted} lifted");
+        for j in (0..m.sides.columns).filter(|j| !m.sides.lifted[k(*j)]) {
+            let z = m.sides.surface.positions[k(j)].z;
             assert!((z - plate).abs() < 1e-3, "row {row} node {j} at {z}");
         }
     }
-    assert!(
-        m.sides.distinct_panels < m.sides.panels / 20,
-        "{} shapes for {} panels",
-        m.sides.distinct_panels,
-        m.sides.panels
-    );
+    // Away from the arch (panels with no lifted node) the sides repeat a few shapes.
+    let s = &m.sides.surface;
+    let mut shapes = std::collections::BTreeSet::new();
+    let mut standard = 0;
+    for f in s.mesh.faces() {
+        let v = s.mesh.face_vertices(f);
+        if v.iter().any(|v| m.sides.lifted[v.index()]) {
+            continue;
+        }
+        standard += 1;
+        let [a, b, c] = v.map(|v| s.positions[v.index()]);
+        let mut l =
+            [a.distance(b), b.distance(c), c.distance(a)].map(|x| (x / 0.005).round() as i64);
+        l.sort_unstable();
+        shapes.insert(l);
+    }
+    assert!(standard > m.sides.panels / 2);
+    assert!(shapes.len() < standard / 20, "{} shapes for {standard} panels", shapes.len());
 
     // 3: every bridge mirror-symmetric, inner end on M_s, cladding offset kept.
     assert_eq!(m.bridges.len(), sc.gates.len());
@@ -180,14 +196,20 @@ fn the_default_scenario_measures_like_the_terminal() {
         }
     }
     assert!((100.0..=130.0).contains(&span), "largest clear span {span} m");
-    // Three entry arches of about 115 m.
-    assert_eq!(sc.loads.patches.len(), 3);
-    assert!(sc.loads.patches.iter().all(|p| (2.0 * p.radius - 115.0).abs() < 1.0));
+    // Three entry arches of 115 m: openings where the ground line leaves the ground.
+    assert_eq!(sc.arches.len(), 3);
     // The canopy over the road: outside the terminal, form found, framed with the rest.
     assert_eq!(sc.canopies.len(), 1);
     let m = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
     assert_eq!(m.report.canopies, 1);
     assert_eq!(m.report.funnels, 21);
+    let sides = m.report.steps.iter().find(|s| s.step.starts_with('2')).unwrap();
+    let openings = sides.details["openings"].as_array().unwrap();
+    assert_eq!(openings.len(), 3, "{openings:?}");
+    for o in openings {
+        assert!((o["span_m"].as_f64().unwrap() - 115.0).abs() < 2.0, "{o}");
+        assert!((o["crown_m"].as_f64().unwrap() - 12.0).abs() < 1.0, "{o}");
+    }
     assert!(m.report.max_clear_span_m <= span + 1e-9, "{} > {span}", m.report.max_clear_span_m);
     assert_eq!(
         m.smoothed.mesh.boundary_loops().len(),
@@ -237,6 +259,19 @@ fn bad_scenarios_name_the_field() {
     assert!(e.starts_with("canopies[0].outline:") && e.contains("inside the terminal"), "{e}");
     let e = bad(|v| v["perimeter"]["floor_plates"] = serde_json::json!([12.3, 6.3]));
     assert!(e.starts_with("perimeter.floor_plates[1]:"), "{e}");
+    let e = bad(|v| v["arches"][0]["centre"] = serde_json::json!([60.0, 110.0]));
+    assert!(e.starts_with("arches[0]:") && e.contains("off the perimeter"), "{e}");
+    let e = bad(|v| v["arches"][0]["span"] = serde_json::json!(110.0));
+    assert!(e.starts_with("arches[0]:") && e.contains("does not fit"), "{e}");
+    let e = bad(|v| v["arches"][0]["clear_height"] = serde_json::json!(15.0));
+    assert!(e.starts_with("arches[0].clear_height:"), "{e}");
+    let e = bad(|v| v["arches"][0]["centre"] = serde_json::json!([60.0, 0.0]));
+    assert!(e.starts_with("arches[0]:") && e.contains("gates[0]"), "{e}");
+    let e = bad(|v| {
+        let a = v["arches"][0].clone();
+        v["arches"] = serde_json::json!([a, a]);
+    });
+    assert!(e.starts_with("arches[1]:") && e.contains("overlaps arches[0]"), "{e}");
     let e = bad(|v| v["perimeter"]["blend_width"] = serde_json::json!(40.0));
     assert!(e.starts_with("perimeter.blend_width:") && e.contains("coarse_edge"), "{e}");
     let e = bad(|v| v["perimeter"]["blend_width"] = serde_json::json!(-1.0));

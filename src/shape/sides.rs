@@ -23,6 +23,75 @@ use crate::scenario::Scenario;
 use crate::topology::outline::Boundary;
 use crate::topology::Surface;
 
+/// An entry arch set out on a straight segment of the outline.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArchFrame {
+    /// Its centre on the outline.
+    pub centre: DVec2,
+    /// Unit tangent of the segment.
+    pub tangent: DVec2,
+    /// Half the span, m.
+    pub half_span: f64,
+    /// Clear height at the crown, m.
+    pub clear_height: f64,
+    /// The outline segment it lies on.
+    pub segment: usize,
+}
+
+impl ArchFrame {
+    /// Sets out `a` on `boundary`: its centre moved onto the outline, which must be a
+    /// straight segment holding the whole span at least `margin` from either end.
+    pub fn new(
+        a: &crate::scenario::Arch,
+        boundary: &Boundary,
+        margin: f64,
+    ) -> Result<Self, String> {
+        let (d, g) = boundary.closest(DVec2::from(a.centre));
+        if d > 0.5 {
+            return Err(format!(
+                "centre ({}, {}) is {d:.2} m off the perimeter (at most 0.5 m)",
+                a.centre[0], a.centre[1]
+            ));
+        }
+        let segment = (g.floor() as usize) % boundary.segment_count();
+        if boundary.arc(segment).is_some() {
+            return Err(format!(
+                "centre lies on outline segment {segment}, an arc; arches need a straight one"
+            ));
+        }
+        let (p, q) = (boundary.point(segment, 0.0), boundary.point(segment, 1.0));
+        let tangent = (q - p).normalize();
+        let centre = boundary.point_at(g);
+        let half_span = 0.5 * a.span;
+        let (s0, s1) =
+            ((centre - p).dot(tangent) - half_span, (q - centre).dot(tangent) - half_span);
+        if s0.min(s1) < margin {
+            return Err(format!("span {} m does not fit on its side: it must keep {margin} m from the segment's ends", a.span));
+        }
+        Ok(Self { centre, tangent, half_span, clear_height: a.clear_height, segment })
+    }
+    /// Position along the span (0 at the centre) of a plan point on the outline near the
+    /// arch, if it lies within the span.
+    pub fn along(&self, q: DVec2) -> Option<f64> {
+        let r = q - self.centre;
+        let w = r.dot(self.tangent);
+        (r.perp_dot(self.tangent).abs() < 0.5 && w.abs() < self.half_span).then_some(w)
+    }
+    /// Height of the opening's edge at plan point `q` (0 outside the span): the parabola
+    /// h (1 - (w / half)^2).
+    pub fn ground(&self, q: DVec2) -> f64 {
+        self.along(q).map_or(0.0, |w| {
+            let t = w / self.half_span;
+            self.clear_height * (1.0 - t * t)
+        })
+    }
+}
+
+/// The largest arch ground height at `q` over `arches`.
+pub fn arch_ground(arches: &[ArchFrame], q: DVec2) -> f64 {
+    arches.iter().map(|a| a.ground(q)).fold(0.0, f64::max)
+}
+
 /// How many of a cap run's arcs the blend from the swept profile into the cap's sphere
 /// takes at each end of the run (the default's tips are two quarter arcs: 0.4 is 36 degrees).
 pub const CAP_BLEND_SEGMENTS: f64 = 0.4;
@@ -90,6 +159,9 @@ pub struct Sides {
     /// plan distance): the profile's on swept columns, the sphere's rho / (top - z0) on
     /// caps, and on blended columns the slope of the lerp (du/dz blends linearly).
     pub top_slope: Vec<f64>,
+    /// Per node: whether an arch lifted it off its row height (its panel row then does not
+    /// lie on a floor plate).
+    pub lifted: Vec<bool>,
 }
 
 /// Builds M_s along the roof's interface loop `interface` (positions `x`, in the roof's
@@ -206,29 +278,72 @@ pub fn sides(
         })
         .collect();
 
+    // Where row r's node j stands: its interface point, outward normal and cap (odd rows
+    // sit half-way between columns j and j + 1).
+    let site = |r: usize, j: usize| {
+        if r % 2 == 0 {
+            return (pts[j], normals[j], caps[j]);
+        }
+        let j1 = (j + 1) % n;
+        let cap = match (caps[j], caps[j1]) {
+            (Some((o, a)), Some((_, b))) => Some((o, 0.5 * (a + b))),
+            _ => None,
+        };
+        (0.5 * (pts[j] + pts[j1]), (normals[j] + normals[j1]).normalize(), cap)
+    };
+    // Over an arch the rows between the interface and the ground are spread between the
+    // interface and the opening's edge (same side surface, the ground row lifted).
+    let arches: Vec<ArchFrame> =
+        sc.arches.iter().filter_map(|a| ArchFrame::new(a, boundary, 0.0).ok()).collect();
+    // The interface's own height at a site (funnels' z_f can dip it below P0).
+    let top_at = |r: usize, j: usize| {
+        let h = |j: usize| x[interface[j % n].index()].z;
+        if r % 2 == 0 {
+            h(j)
+        } else {
+            0.5 * (h(j) + h(j + 1))
+        }
+    };
+    let lift = |q: DVec2, z: f64, top_here: f64| {
+        let zg = arch_ground(&arches, q);
+        if zg > 0.0 {
+            zg + z * (top_here - zg) / top
+        } else {
+            z
+        }
+    };
     let mut positions = Vec::new();
+    let mut lifted = Vec::new();
     let mut rows = Vec::new();
     for (r, &z) in rows_z.iter().enumerate() {
         let mut row = Vec::with_capacity(n);
         for j in 0..n {
+            lifted.push(r > 0 && arch_ground(&arches, site(r, j).0) > 0.0);
             let pos = if r == 0 {
                 x[interface[j].index()]
-            } else if r % 2 == 0 {
-                place(pts[j], normals[j], caps[j], z)
             } else {
-                let j1 = (j + 1) % n;
-                let q = 0.5 * (pts[j] + pts[j1]);
-                let nrm = (normals[j] + normals[j1]).normalize();
-                let cap = match (caps[j], caps[j1]) {
-                    (Some((o, a)), Some((_, b))) => Some((o, 0.5 * (a + b))),
-                    _ => None,
-                };
-                place(q, nrm, cap, z)
+                let (q, nrm, cap) = site(r, j);
+                place(q, nrm, cap, lift(q, z, top_at(r, j)))
             };
             row.push(positions.len() as u32);
             positions.push(pos);
         }
         rows.push(row);
+    }
+    // The springings: the ground node nearest each end of a span moves onto it, so the
+    // opening is exactly the span wide.
+    let last = rows_z.len() - 1;
+    for a in &arches {
+        for end in [-a.half_span, a.half_span] {
+            let at = a.centre + a.tangent * end;
+            let near = (0..n)
+                .map(|j| (site(last, j).0.distance(at), j))
+                .min_by(|p, q| p.0.total_cmp(&q.0));
+            if let Some((_, j)) = near {
+                let nrm = site(last, j).1;
+                positions[rows[last][j] as usize] = place(at, nrm, None, 0.0);
+            }
+        }
     }
     let tris = staggered_strip(&rows);
     let ground = rows
@@ -260,6 +375,7 @@ pub fn sides(
         })
         .collect();
     Ok(Sides {
+        lifted,
         top_slope,
         distinct_panels: shapes.len(),
         panels: tris.len(),

@@ -170,7 +170,7 @@ impl Boundary {
     /// `None` for a straight segment. theta = 4 atan(bulge); the centre lies on the chord's
     /// perpendicular bisector, left of the chord for a counter-clockwise arc (theta > 0),
     /// so the arc itself bulges to the right.
-    fn arc(&self, s: usize) -> Option<(DVec2, f64, f64, f64)> {
+    pub fn arc(&self, s: usize) -> Option<(DVec2, f64, f64, f64)> {
         let n = self.points.len();
         let bulge = self.bulges[s % n];
         if bulge == 0.0 {
