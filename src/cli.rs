@@ -367,6 +367,13 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             summary["max_clear_span_m"] = model.report.max_clear_span_m.into();
             summary["max_clear_span_at"] = model.report.max_clear_span_at.to_vec().into();
             summary["max_roof_height_m"] = model.report.max_roof_height_m.into();
+            summary["clearance_violations"] = model
+                .report
+                .clearances
+                .iter()
+                .map(|c| (c.name.clone(), serde_json::Value::from(c.violations)))
+                .collect::<serde_json::Map<_, _>>()
+                .into();
             summary["envelope"] = envelope_summary(&model.report.envelope);
             summary["total_ms"] = model.report.total_ms.into();
             summary["steps_ms"] = model

@@ -13,6 +13,7 @@
 pub mod bench;
 pub mod blend;
 pub mod buffers;
+pub mod clearance;
 pub mod cli;
 pub mod colormap;
 pub mod demo;

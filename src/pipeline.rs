@@ -145,6 +145,8 @@ pub struct Report {
     pub max_clear_span_at: [f64; 2],
     /// Highest point of the form-found roof, m.
     pub max_roof_height_m: f64,
+    /// Each clearance volume, checked against the frame.
+    pub clearances: Vec<crate::clearance::ClearanceReport>,
     /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
     pub envelope: EnvelopeReport,
     /// Total time, ms.
@@ -501,6 +503,7 @@ pub fn run_from(
         max_clear_span_m: 2.0 * span.0,
         max_clear_span_at: span.1,
         max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
+        clearances: crate::clearance::check(&sc.clearances, &frame),
         envelope: envelope_report(&torso, &smoothed, &canopy_ranges),
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };

@@ -119,6 +119,81 @@ pub struct Arch {
     pub clear_height: f64,
 }
 
+/// A plan region: a circle or a polygon.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlanRegion {
+    /// A disc.
+    Circle {
+        /// Centre, m.
+        centre: [f64; 2],
+        /// Radius, m.
+        radius: f64,
+    },
+    /// A simple polygon (either orientation).
+    Polygon {
+        /// Corners, m.
+        points: Vec<[f64; 2]>,
+    },
+}
+
+impl PlanRegion {
+    /// Whether `q` lies inside.
+    pub fn contains(&self, q: DVec2) -> bool {
+        match self {
+            PlanRegion::Circle { centre, radius } => q.distance(DVec2::from(*centre)) <= *radius,
+            PlanRegion::Polygon { points } => {
+                let mut odd = false;
+                for k in 0..points.len() {
+                    let (a, b) =
+                        (DVec2::from(points[k]), DVec2::from(points[(k + 1) % points.len()]));
+                    if (a.y > q.y) != (b.y > q.y)
+                        && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x)
+                    {
+                        odd = !odd;
+                    }
+                }
+                odd
+            }
+        }
+    }
+    /// Plan distance from `q` to the region (0 inside).
+    pub fn distance(&self, q: DVec2) -> f64 {
+        if self.contains(q) {
+            return 0.0;
+        }
+        match self {
+            PlanRegion::Circle { centre, radius } => q.distance(DVec2::from(*centre)) - radius,
+            PlanRegion::Polygon { points } => (0..points.len())
+                .map(|k| {
+                    let (a, b) =
+                        (DVec2::from(points[k]), DVec2::from(points[(k + 1) % points.len()]));
+                    let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    q.distance(a + (b - a) * t)
+                })
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+}
+
+/// A clearance volume (paper: "clearances for circulation and services"): over a plan
+/// region the frame's bottom layer stays at or above `min_height`, or (a roof-light zone)
+/// its top layer at or below `max_height`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Clearance {
+    /// A name for reports.
+    pub name: String,
+    /// The plan region.
+    pub region: PlanRegion,
+    /// Lowest height the bottom layer may reach inside, m.
+    #[serde(default)]
+    pub min_height: Option<f64>,
+    /// Highest height the top layer may reach inside, m.
+    #[serde(default)]
+    pub max_height: Option<f64>,
+}
+
 /// Shape functions (Eqs. 2-5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -233,6 +308,9 @@ pub struct Scenario {
     /// Free-standing canopies.
     #[serde(default)]
     pub canopies: Vec<Canopy>,
+    /// Clearance volumes the frame must respect.
+    #[serde(default)]
+    pub clearances: Vec<Clearance>,
     /// Shape functions.
     pub shape: Shape,
     /// Load case.
@@ -303,6 +381,56 @@ impl Scenario {
         Ok(())
     }
 
+    /// Clearances are well formed and clear of the funnels (a funnel passes through any
+    /// clearance that covers it).
+    fn validate_clearances(&self) -> Result<(), ScenarioError> {
+        for (i, c) in self.clearances.iter().enumerate() {
+            let path = |f: &str| format!("clearances[{i}]{f}");
+            match &c.region {
+                PlanRegion::Circle { centre, radius } => {
+                    if !(centre.iter().all(|v| v.is_finite())
+                        && *radius > 0.0
+                        && radius.is_finite())
+                    {
+                        return Err(err(
+                            path(".region"),
+                            "needs a finite centre and a positive radius",
+                        ));
+                    }
+                }
+                PlanRegion::Polygon { points } => {
+                    if points.len() < 3 || !points.iter().flatten().all(|v| v.is_finite()) {
+                        return Err(err(
+                            path(".region.points"),
+                            "needs at least three finite points",
+                        ));
+                    }
+                }
+            }
+            let ok = |h: Option<f64>| h.is_none_or(|h| h.is_finite() && h >= 0.0);
+            if c.min_height.is_none() && c.max_height.is_none() {
+                return Err(err(path(""), "needs min_height, max_height or both"));
+            }
+            if !ok(c.min_height) || !ok(c.max_height) {
+                return Err(err(path(""), "heights must be finite and not negative"));
+            }
+            if let (Some(lo), Some(hi)) = (c.min_height, c.max_height) {
+                if lo >= hi {
+                    return Err(err(
+                        path(".max_height"),
+                        format!("{hi} must exceed min_height {lo}"),
+                    ));
+                }
+            }
+            for (k, f) in self.funnels.iter().enumerate() {
+                if c.region.distance(DVec2::from(f.centre)) < f.roof_radius {
+                    return Err(err(path(".region"), format!("overlaps funnels[{k}]")));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Parses and validates JSON text.
     pub fn parse(text: &str) -> Result<Self, ScenarioError> {
         let de = &mut serde_json::Deserializer::from_str(text);
@@ -366,6 +494,7 @@ impl Scenario {
             }
         }
         self.validate_arches(&boundary)?;
+        self.validate_clearances()?;
         for (i, r) in self.ridges.iter().enumerate() {
             if r.points.len() < 2 {
                 return Err(err(format!("ridges[{i}].points"), "needs at least two points"));
@@ -541,6 +670,7 @@ pub fn small() -> Scenario {
         perimeter,
         bridge: Bridge { length: 12.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
         canopies: vec![],
+        clearances: vec![],
         shape: Shape {
             z_p: BezierShape { p: [16.0, p1, 28.0, 28.0], d_min: 0.0, d_max: 40.0 },
             z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 30.0 },
@@ -729,6 +859,23 @@ pub fn airport() -> Scenario {
             },
             height: 9.0,
         }],
+        // The road's clear height under the canopy, and a services zone in the hall.
+        clearances: vec![
+            Clearance {
+                name: "road under the canopy".into(),
+                region: PlanRegion::Polygon {
+                    points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]],
+                },
+                min_height: Some(5.5),
+                max_height: None,
+            },
+            Clearance {
+                name: "hall services zone".into(),
+                region: PlanRegion::Circle { centre: [-50.0, 130.0], radius: 20.0 },
+                min_height: Some(20.0),
+                max_height: None,
+            },
+        ],
         shape: Shape {
             z_p: BezierShape { p: [18.0, p1, 30.0, 30.0], d_min: 0.0, d_max: 40.0 },
             z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 45.0 },

@@ -395,3 +395,56 @@ fn bridges_weld_into_the_sides_as_one_mesh() {
     assert_eq!(s.mesh.boundary_loops().len(), 1 + sc.funnels.len() + sc.gates.len());
     assert!(!w.transition.is_empty() && w.dropped > 0);
 }
+
+/// Clearances: the default keeps its road and hall clearances; a services zone set higher
+/// than the small scenario's roof is reported with exactly the bottom nodes below it
+/// (counted here independently from the frame), and bad clearances are refused.
+#[test]
+fn clearances_are_checked_against_the_bottom_layer() {
+    use spaceframe::scenario::{Clearance, PlanRegion};
+    let mut sc = small();
+    let region =
+        PlanRegion::Polygon { points: vec![[5.0, 5.0], [40.0, 5.0], [40.0, 40.0], [5.0, 40.0]] };
+    sc.clearances = vec![Clearance {
+        name: "services".into(),
+        region: region.clone(),
+        min_height: Some(19.0),
+        max_height: None,
+    }];
+    let m = run(&sc, Level::Review, &mut |_| {}).unwrap();
+    let f = &m.frame;
+    let inside: Vec<_> =
+        f.nodes[f.top_count..].iter().filter(|p| region.contains(p.truncate())).collect();
+    let below = inside.iter().filter(|p| p.z < 19.0).count();
+    let r = &m.report.clearances[0];
+    assert_eq!(r.nodes_inside, inside.len());
+    assert!(below > 0 && below < inside.len(), "{below} of {}", inside.len());
+    assert_eq!(r.violations, below);
+    let lowest = inside.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    assert!((r.max_intrusion_m - (19.0 - lowest)).abs() < 1e-12);
+    // The default: nothing in the way.
+    let d = run(&airport(), Level::Levels(0), &mut |_| {}).unwrap();
+    assert_eq!(d.report.clearances.len(), 2);
+    assert!(
+        d.report.clearances.iter().all(|c| c.violations == 0 && c.nodes_inside > 0),
+        "{:?}",
+        d.report.clearances
+    );
+    // Bad clearances name the field.
+    let e = bad(
+        |v| v["clearances"] = serde_json::json!([{"name": "x", "region": {"kind": "circle", "centre": [60.0, 60.0], "radius": 5.0}, "min_height": 3.0}]),
+    );
+    assert!(e.starts_with("clearances[0].region:") && e.contains("funnels[0]"), "{e}");
+    let e = bad(
+        |v| v["clearances"] = serde_json::json!([{"name": "x", "region": {"kind": "circle", "centre": [20.0, 20.0], "radius": 5.0}}]),
+    );
+    assert!(e.starts_with("clearances[0]:") && e.contains("min_height"), "{e}");
+    let e = bad(
+        |v| v["clearances"] = serde_json::json!([{"name": "x", "region": {"kind": "polygon", "points": [[0.0, 0.0], [1.0, 1.0]]}, "min_height": 3.0}]),
+    );
+    assert!(e.starts_with("clearances[0].region.points:"), "{e}");
+    let e = bad(
+        |v| v["clearances"] = serde_json::json!([{"name": "x", "region": {"kind": "circle", "centre": [20.0, 20.0], "radius": 5.0}, "min_height": 9.0, "max_height": 4.0}]),
+    );
+    assert!(e.starts_with("clearances[0].max_height:"), "{e}");
+}

@@ -404,6 +404,9 @@ function showModel(msg) {
     ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
     ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
     ['largest clear span', `${r.max_clear_span_m.toFixed(0)} m`],
+    ...r.clearances.map((c) => [`clearance: ${c.name}`, c.violations
+      ? `${c.violations} nodes inside, ${c.max_intrusion_m.toFixed(2)} m deep`
+      : `kept (${c.margin_m === null ? 'no node inside' : c.margin_m.toFixed(2) + ' m margin'})`]),
     ['cladding dihedral', `max ${r.envelope.dihedral.max_deg.toFixed(1)}°, p99 ${r.envelope.dihedral.p99_deg.toFixed(1)}°`],
     ...r.envelope.seams.map((s) => [`seam ${s.name}`,
       `max ${s.seam.max_deg.toFixed(1)}°, excess ${s.excess_mean_deg.toFixed(1)}°`]),
