@@ -24,6 +24,9 @@ pub enum CliError {
     /// Unknown command or bad arguments.
     #[error("{0}\n\n{USAGE}")]
     Usage(String),
+    /// `--strict` and the run had warnings (printed above).
+    #[error("{0} warning(s) and --strict")]
+    Strict(usize),
     /// Writing the output failed.
     #[error("cannot write output: {0}")]
     Io(#[from] std::io::Error),
@@ -40,8 +43,9 @@ commands:\n  \
   smooth MESH.obj --method odt|laplacian --iterations N [--gamma G] [--fix-boundary] --out OUT.obj\n                  \
   ODT or Laplacian smoothing on the mesh's own form; prints metrics before and after\n  \
   init [FILE] [--small]  write the default (airport) scenario, or the small test one, to FILE or stdout\n  \
-  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json] [--csv PREFIX] [--stages DIR]\n                  \
-  the whole pipeline (steps 1-10) on the scenario (default: the airport); prints counts and times\n  \
+  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json] [--csv PREFIX] [--stages DIR] [--strict]\n                  \
+  the whole pipeline (steps 1-10) on the scenario (default: the airport); prints counts and times;\n                  \
+  warns of unconverged form finding and violated clearances (--strict: exit 1 on any)\n  \
   schema scenario|network|result  JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json\n  \
   bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
   frame MESH.obj [--depth D] [--depth-max M --span-ratio R --supports X,Y;X,Y...] [--color type|length|force]\n        \
@@ -298,6 +302,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let stages = a.value("--stages")?;
             let csv = a.value("--csv")?;
             let quiet = a.flag("--quiet");
+            let strict = a.flag("--strict");
             let file = a.optional_positional();
             a.finish()?;
             let sc = match &file {
@@ -391,6 +396,12 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 .map_err(|source| CliError::File { path: r.clone(), source })?;
             }
             writeln!(out, "{summary:#}")?;
+            for w in &model.report.warnings {
+                eprintln!("spaceframe run: warning: {w}");
+            }
+            if strict && !model.report.warnings.is_empty() {
+                return Err(CliError::Strict(model.report.warnings.len()));
+            }
         }
         Some("schema") => {
             let schema = match args.get(1).map(String::as_str) {

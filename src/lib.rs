@@ -12,6 +12,7 @@
 
 pub mod bench;
 pub mod blend;
+pub mod budget;
 pub mod buffers;
 pub mod clearance;
 pub mod cli;

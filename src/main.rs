@@ -8,7 +8,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("spaceframe: {e}");
-            ExitCode::from(2)
+            // A finished run with warnings under --strict is 1; an error is 2.
+            ExitCode::from(if matches!(e, spaceframe::cli::CliError::Strict(_)) { 1 } else { 2 })
         }
     }
 }

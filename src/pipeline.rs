@@ -145,6 +145,9 @@ pub struct Report {
     pub max_clear_span_at: [f64; 2],
     /// Highest point of the form-found roof, m.
     pub max_roof_height_m: f64,
+    /// What an engineer must know before trusting the result: form finding that did not
+    /// converge, violated clearances (the command line prints them; `--strict` fails).
+    pub warnings: Vec<String>,
     /// Each clearance volume, checked against the frame.
     pub clearances: Vec<crate::clearance::ClearanceReport>,
     /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
@@ -226,6 +229,10 @@ pub fn run_from(
     let mut clock = Clock { start: t0, step: t0 };
     let mut steps = Vec::new();
     let levels = level.levels(sc);
+    let estimate = crate::budget::estimate(sc, levels);
+    crate::budget::DEFAULT
+        .check(&estimate, levels)
+        .map_err(|e| PipelineError { step: "scenario", message: e.to_string() })?;
     let mesh_metrics = |s: &Surface| Some(metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE));
 
     // 1. M_2D.
@@ -488,7 +495,10 @@ pub fn run_from(
     let funnel_report = funnel_report(sc, &torso, &relaxed);
     let negative_slope_area = negative_area(&torso.surface, &relaxed, 0..relaxed.mesh.face_count());
     let span = largest_support_distance(sc, &plan);
+    let clearances = crate::clearance::check(&sc.clearances, &frame);
+    let warnings = warnings(&steps, &clearances, sc.relax.max_iterations);
     let report = Report {
+        warnings,
         scenario: sc.name.clone(),
         levels,
         steps,
@@ -503,7 +513,7 @@ pub fn run_from(
         max_clear_span_m: 2.0 * span.0,
         max_clear_span_at: span.1,
         max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
-        clearances: crate::clearance::check(&sc.clearances, &frame),
+        clearances,
         envelope: envelope_report(&torso, &smoothed, &canopy_ranges),
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };
@@ -648,6 +658,42 @@ fn add_canopies(
     let mesh = crate::mesh::Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid)
         .map_err(|e| e.to_string())?;
     Ok((Surface { mesh, positions }, ranges, serde_json::Value::Array(details)))
+}
+
+/// Form finding (the torso's and each canopy's) that stopped at its cap before reaching
+/// its tolerance, and clearances the frame breaks.
+fn warnings(
+    steps: &[StepReport],
+    clearances: &[crate::clearance::ClearanceReport],
+    cap: usize,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let unconverged = |d: &serde_json::Value| d["converged"] == false;
+    if let Some(d) = steps.iter().find(|s| s.step.starts_with('6')).map(|s| &s.details) {
+        if unconverged(d) {
+            out.push(format!(
+                "form finding did not converge: residual {} N after {} iterations (the cap, \
+                 relax.max_iterations = {cap})",
+                d["residual"], d["iterations"]
+            ));
+        }
+    }
+    let canopies = steps.iter().find(|s| s.step.starts_with('7')).map(|s| &s.details["canopies"]);
+    for (i, c) in canopies.and_then(|c| c.as_array()).into_iter().flatten().enumerate() {
+        if unconverged(c) {
+            out.push(format!(
+                "canopies[{i}]: form finding did not converge in {} iterations",
+                c["iterations"]
+            ));
+        }
+    }
+    for c in clearances.iter().filter(|c| c.violations > 0) {
+        out.push(format!(
+            "clearance {:?}: {} of {} nodes inside, the deepest {:.3} m at ({:.1}, {:.1}, {:.1})",
+            c.name, c.violations, c.nodes_inside, c.max_intrusion_m, c.at[0], c.at[1], c.at[2]
+        ));
+    }
+    out
 }
 
 /// The largest [`support_distance`] over the plan's nodes, and where.

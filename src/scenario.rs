@@ -14,6 +14,11 @@ use crate::shape::functions::BezierShape;
 use crate::smooth::{Method, SmoothSettings};
 use crate::topology::outline::Outline;
 
+/// The most form-finding iterations a scenario may ask for.
+pub const MAX_RELAX_ITERATIONS: usize = 1_000_000;
+/// The most smoothing sweeps a scenario may ask for.
+pub const MAX_SMOOTH_ITERATIONS: usize = 10_000;
+
 /// The file format version this build reads and writes.
 pub const VERSION: u32 = 1;
 
@@ -67,14 +72,10 @@ pub struct Perimeter {
     pub end_caps: Vec<usize>,
     /// Width of the band inside the interface over which the form-found roof is blended
     /// into the tangent plane of the sides (step 9), m; 0 turns the blend off. At most the
-    /// topology's coarse edge, so it never reaches a funnel rim.
-    #[serde(default = "default_blend_width")]
+    /// topology's coarse edge, so it never reaches a funnel rim. Files written before the
+    /// field existed read as 0 (no blend), as they ran then.
+    #[serde(default)]
     pub blend_width: f64,
-}
-
-/// The default interface blend band, m.
-fn default_blend_width() -> f64 {
-    24.0
 }
 
 /// A fixed link bridge template (one mirror-symmetric geometry for every gate).
@@ -560,7 +561,7 @@ impl Scenario {
                 return Err(err(format!("canopies[{i}].height"), "must be positive"));
             }
             let clear = self.perimeter.width + self.topology.coarse_edge * 0.5;
-            for (q, _) in cb.sample(self.topology.coarse_edge) {
+            for (q, _) in cb.sample(self.topology.coarse_edge.max(1.0)) {
                 let (d, _) = boundary.closest(q);
                 if region.inside(q) || d < clear {
                     return Err(err(
@@ -594,6 +595,30 @@ impl Scenario {
         }
         if !(self.relax.stiffness > 0.0 && (0.0..=1.0).contains(&self.relax.rest_factor)) {
             return Err(err("relax", "stiffness must be positive and rest_factor in [0, 1]"));
+        }
+        // Every iterative step has a cap: nothing runs unbounded.
+        if !(1..=MAX_RELAX_ITERATIONS).contains(&self.relax.max_iterations) {
+            return Err(err(
+                "relax.max_iterations",
+                format!("{} must lie in [1, {MAX_RELAX_ITERATIONS}]", self.relax.max_iterations),
+            ));
+        }
+        if !(self.relax.relative_tolerance > 0.0 && self.relax.relative_tolerance < 1.0) {
+            return Err(err("relax.relative_tolerance", "must lie in (0, 1)"));
+        }
+        if self.smooth.iterations > MAX_SMOOTH_ITERATIONS {
+            return Err(err(
+                "smooth.iterations",
+                format!("{} exceeds {MAX_SMOOTH_ITERATIONS}", self.smooth.iterations),
+            ));
+        }
+        for (i, p) in self.loads.patches.iter().enumerate() {
+            if !(p.radius > 0.0 && p.radius.is_finite() && p.pressure.is_finite()) {
+                return Err(err(
+                    format!("loads.patches[{i}]"),
+                    "needs a positive radius and a finite pressure",
+                ));
+            }
         }
         if !(self.frame.min > 0.0
             && self.frame.max >= self.frame.min
@@ -837,7 +862,7 @@ pub fn airport() -> Scenario {
         ground_angle_deg: 80.0,
         floor_plates: vec![6.3, 12.3],
         end_caps,
-        blend_width: default_blend_width(),
+        blend_width: 24.0,
     };
     let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
     Scenario {

@@ -210,3 +210,32 @@ fn frame_writes_glb_and_csv_and_deepens_with_span() {
     assert!(run_err(&["frame", obj.to_str().unwrap(), "--supports", "1;2"]).contains("not x,y"));
     assert!(run_err(&["frame", obj.to_str().unwrap(), "--color", "pink"]).contains("--color"));
 }
+
+/// A form finding stopped at its cap is a warning in the report; `--strict` turns it into
+/// a failure (exit 1 from the binary), and a converged run passes `--strict`.
+#[test]
+fn strict_runs_fail_on_unconverged_form_finding() {
+    let dir = std::env::temp_dir().join(format!("sf-strict-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut sc = spaceframe::scenario::small();
+    sc.relax.max_iterations = 10;
+    let file = dir.join("capped.json");
+    std::fs::write(&file, serde_json::to_string(&sc).unwrap()).unwrap();
+    let f = file.to_str().unwrap();
+    let report = dir.join("report.json");
+    let r = report.to_str().unwrap();
+    run_ok(&["run", f, "--quiet", "--report", r]);
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert!(
+        rep["warnings"][0].as_str().unwrap().contains("did not converge"),
+        "{}",
+        rep["warnings"]
+    );
+    let e = run_err(&["run", f, "--quiet", "--strict"]);
+    assert!(e.contains("--strict"), "{e}");
+    let ok = dir.join("ok.json");
+    std::fs::write(&ok, serde_json::to_string(&spaceframe::scenario::small()).unwrap()).unwrap();
+    run_ok(&["run", ok.to_str().unwrap(), "--quiet", "--strict"]);
+    std::fs::remove_dir_all(&dir).ok();
+}

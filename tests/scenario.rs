@@ -448,3 +448,36 @@ fn clearances_are_checked_against_the_bottom_layer() {
     );
     assert!(e.starts_with("clearances[0].max_height:"), "{e}");
 }
+
+/// Resource guards: the estimate is within a factor 1.5 of what the runs build, a
+/// scenario far over budget is refused before any work (in well under a second) with the
+/// estimate in the message, and iteration counts are capped.
+#[test]
+fn runs_over_budget_are_refused_before_any_work() {
+    use spaceframe::budget::estimate;
+    for (sc, level) in [(small(), Level::Review), (airport(), Level::Review)] {
+        let m = run(&sc, level, &mut |_| {}).unwrap();
+        let e = estimate(&sc, level.levels(&sc));
+        let ratio = e.bars / m.report.bars as f64;
+        eprintln!("{}: estimate {:.0} bars, built {} ({ratio:.2})", sc.name, e.bars, m.report.bars);
+        assert!((0.67..1.5).contains(&ratio), "{}: {ratio}", sc.name);
+    }
+    let mut huge = airport();
+    huge.topology.coarse_edge = 0.01;
+    huge.perimeter.blend_width = 0.0;
+    let t = std::time::Instant::now();
+    let e = run(&huge, Level::Review, &mut |_| {}).unwrap_err().to_string();
+    assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
+    assert!(e.contains("bars") && e.contains("budget") && e.contains("coarse_edge"), "{e}");
+    let e = run(&small(), Level::Levels(12), &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("12 PTQ levels"), "{e}");
+    let e = bad(|v| v["relax"]["max_iterations"] = serde_json::json!(0));
+    assert!(e.starts_with("relax.max_iterations:"), "{e}");
+    let e = bad(|v| v["smooth"]["iterations"] = serde_json::json!(1_000_000_000_000u64));
+    assert!(e.starts_with("smooth.iterations:"), "{e}");
+    let e = bad(|v| {
+        v["loads"]["patches"] =
+            serde_json::json!([{"centre": [60.0, 60.0], "radius": -5.0, "pressure": 100.0}])
+    });
+    assert!(e.starts_with("loads.patches[0]:"), "{e}");
+}

@@ -403,6 +403,7 @@ function showModel(msg) {
     ['relaxation', `${dr.iterations} it${dr.warm_start ? ' (warm)' : ''}, ${dr.converged ? 'converged' : 'not converged'}`],
     ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
     ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
+    ['warnings', r.warnings.length ? r.warnings.join('; ') : 'none'],
     ['largest clear span', `${r.max_clear_span_m.toFixed(0)} m`],
     ...r.clearances.map((c) => [`clearance: ${c.name}`, c.violations
       ? `${c.violations} nodes inside, ${c.max_intrusion_m.toFixed(2)} m deep`
@@ -422,7 +423,8 @@ function showModel(msg) {
   drawValence(f.valence_top, f.valence_bottom);
   $('undo').disabled = undoStack.length === 0;
   $('redo').disabled = redoStack.length === 0;
-  setState('ready', `${studio.backend} · ${r.nodes} nodes · ${r.bars} bars · ${(msg.ms / 1000).toFixed(2)} s`);
+  const warn = r.warnings.length ? ` · ⚠ ${r.warnings.length} warning(s): ${r.warnings[0]}` : '';
+  setState('ready', `${studio.backend} · ${r.nodes} nodes · ${r.bars} bars · ${(msg.ms / 1000).toFixed(2)} s${warn}`);
   requestFrame();
 }
 
