@@ -372,6 +372,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             summary["max_clear_span_m"] = model.report.max_clear_span_m.into();
             summary["max_clear_span_at"] = model.report.max_clear_span_at.to_vec().into();
             summary["max_roof_height_m"] = model.report.max_roof_height_m.into();
+            summary["ponding_points"] = model.report.ponding.minima.into();
             summary["clearance_violations"] = model
                 .report
                 .clearances

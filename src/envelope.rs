@@ -236,6 +236,36 @@ pub struct EnvelopeReport {
     pub seams: Vec<SeamReport>,
 }
 
+/// Where water would pond on the roof: interior vertices lower than every neighbour.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Ponding {
+    /// Local minima of z among the vertices checked.
+    pub minima: usize,
+    /// The deepest: how far its lowest neighbour rises above it, m.
+    pub deepest_m: f64,
+    /// Where they are (the first 100), m.
+    pub at: Vec<[f64; 3]>,
+}
+
+/// Interior vertices `v` (with `check(v)`) strictly lower than all their neighbours: the
+/// roof's ponding points (boundary vertices drain over the edge or into a funnel).
+pub fn ponding(s: &Surface, check: impl Fn(VertexId) -> bool) -> Ponding {
+    let mut p = Ponding::default();
+    for v in s.mesh.vertices().filter(|v| !s.mesh.is_boundary_vertex(*v) && check(*v)) {
+        let z = s.positions[v.index()].z;
+        let rise =
+            s.mesh.neighbors(v).map(|w| s.positions[w.index()].z - z).fold(f64::INFINITY, f64::min);
+        if rise > 0.0 && rise.is_finite() {
+            p.minima += 1;
+            p.deepest_m = p.deepest_m.max(rise);
+            if p.at.len() < 100 {
+                p.at.push(s.positions[v.index()].to_array());
+            }
+        }
+    }
+    p
+}
+
 /// Connected components of a surface (by shared vertices of faces).
 pub fn components(s: &Surface) -> usize {
     let n = s.positions.len();
@@ -284,6 +314,25 @@ mod tests {
             }
         }
         Surface::new(x, &t).unwrap()
+    }
+
+    #[test]
+    fn a_dimple_ponds_and_a_dome_does_not() {
+        let mut s = hex_patch(3, 1.0).unwrap();
+        for p in &mut s.positions {
+            p.z = -(p.x * p.x + p.y * p.y); // a dome: no minimum inside
+        }
+        assert_eq!(ponding(&s, |_| true).minima, 0);
+        // The node nearest the centre dips below its ring.
+        let c = (0..s.positions.len())
+            .min_by(|a, b| {
+                s.positions[*a].truncate().length().total_cmp(&s.positions[*b].truncate().length())
+            })
+            .unwrap();
+        s.positions[c].z -= 1.5;
+        let p = ponding(&s, |_| true);
+        assert_eq!(p.minima, 1, "{p:?}");
+        assert!((p.deepest_m - 0.5).abs() < 1e-9 && p.at[0][2] < -1.4, "{p:?}");
     }
 
     #[test]

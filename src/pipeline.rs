@@ -148,6 +148,9 @@ pub struct Report {
     /// What an engineer must know before trusting the result: form finding that did not
     /// converge, violated clearances (the command line prints them; `--strict` fails).
     pub warnings: Vec<String>,
+    /// Ponding points of the smoothed roof (interior local minima of z; the funnels and
+    /// the sides are not roof).
+    pub ponding: crate::envelope::Ponding,
     /// Each clearance volume, checked against the frame.
     pub clearances: Vec<crate::clearance::ClearanceReport>,
     /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
@@ -497,7 +500,10 @@ pub fn run_from(
     let span = largest_support_distance(sc, &plan);
     let clearances = crate::clearance::check(&sc.clearances, &frame);
     let warnings = warnings(&steps, &clearances, sc.relax.max_iterations);
+    let roof_vertices = torso.roof_vertices;
+    let ponding = envelope::ponding(&smoothed, |v| v.index() < roof_vertices);
     let report = Report {
+        ponding,
         warnings,
         scenario: sc.name.clone(),
         levels,

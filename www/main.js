@@ -403,6 +403,8 @@ function showModel(msg) {
     ['relaxation', `${dr.iterations} it${dr.warm_start ? ' (warm)' : ''}, ${dr.converged ? 'converged' : 'not converged'}`],
     ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
     ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
+    ['ponding points', r.ponding.minima
+      ? `${r.ponding.minima} (deepest ${(r.ponding.deepest_m * 100).toFixed(0)} cm)` : 'none'],
     ['warnings', r.warnings.length ? r.warnings.join('; ') : 'none'],
     ['largest clear span', `${r.max_clear_span_m.toFixed(0)} m`],
     ...r.clearances.map((c) => [`clearance: ${c.name}`, c.violations
