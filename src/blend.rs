@@ -12,9 +12,12 @@
 //!
 //! z'(v) = z_DR(v) + (1 - w(d / b)) (z_t(v) - z_DR(v)),  w(x) = 3x^2 - 2x^3,
 //!
-//! d being the plan distance to the outline and z_t = z_0 + s d the sides' tangent plane
-//! continued inwards (z_0 and s the height and the downhill slope of the sides at the
-//! nearest interface node, `Sides::top_slope`). As w(0) = w'(0) = w'(1) = 0 and w(1) = 1, z' meets the sides
+//! d being the plan distance to the outline and z_t = z_0 + s d (1 - k d / 2b) the sides'
+//! tangent plane continued inwards (z_0 and s the height and the downhill slope of the
+//! sides at the nearest interface nodes, `Sides::top_slope`; k = 0 where the sides have
+//! the swept profile, up to 1 where they are much steeper, the end caps' spheres, so the
+//! line rolls off instead of overshooting the roof and leaving a trough that would pond).
+//! As w(0) = w'(0) = w'(1) = 0 and w(1) = 1, z' meets the sides
 //! with their own slope (C1 at the seam) and the form-found roof with its own (C1 at d = b).
 //! Only heights change; plan positions and connectivity stay, so later steps line up.
 
@@ -56,6 +59,7 @@ pub fn blend_roof_into_sides(
     width: f64,
 ) -> BandBlend {
     let slopes = &sides.top_slope;
+    let swept = sides.profile.top_slope(sides.rows_z[0]);
     let (lo, hi) =
         slopes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| (a.min(*s), b.max(*s)));
     let mut out =
@@ -82,13 +86,17 @@ pub fn blend_roof_into_sides(
             continue;
         }
         // The tangent plane of the two nearest columns, weighted by inverse distance, so
-        // z_t varies smoothly along the outline.
+        // z_t varies smoothly along the outline. Where a side is steeper than the swept
+        // profile (the end caps' spheres) the line rolls off over the band (slope
+        // s (1 - k d / b), k growing with the excess), so it does not overshoot the roof
+        // and leave a trough that would pond; elsewhere it is the plain tangent.
         let (mut wsum, mut zt) = (0.0, 0.0);
         for near in tree.nearest_neighbor_iter(&q.to_array()).take(2) {
             let j = near.data;
+            let k = (2.0 * (slopes[j] - swept) / slopes[j]).clamp(0.0, 1.0);
             let wj = 1.0 / (DVec2::from(*near.geom()).distance(q) + 1e-9);
             wsum += wj;
-            zt += wj * (sides.surface.positions[j].z + slopes[j] * d);
+            zt += wj * (sides.surface.positions[j].z + slopes[j] * d * (1.0 - 0.5 * k * d / width));
         }
         let zt = zt / wsum;
         let t = d / width;
