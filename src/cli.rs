@@ -354,14 +354,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
             let mut summary = serde_json::json!({ "scenario": sc.name, "checksum": format!("{checksum:016x}"), "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
             if let Some(o) = &glb {
-                let bytes = crate::export::frame_glb(
-                    &model.frame,
-                    &model.smoothed,
-                    &model.report.frame,
-                    crate::export::ColorBy::Type,
-                    summary.clone(),
-                )
-                .map_err(|e| input(o, e))?;
+                let bytes = crate::export::model_glb(&model, crate::export::ColorBy::Type)
+                    .map_err(|e| input(o, e))?;
                 summary["glb_bytes"] = bytes.len().into();
                 std::fs::write(o, bytes)
                     .map_err(|source| CliError::File { path: o.clone(), source })?;

@@ -254,7 +254,6 @@ pub fn default_scenario(which: &str) -> Result<String, JsError> {
 pub struct ScenarioRun {
     model: crate::pipeline::Model,
     flat: crate::buffers::FlatFrame,
-    name: String,
 }
 
 /// Runs the whole pipeline on scenario JSON at `level` ("review", "full" or a number of
@@ -300,7 +299,7 @@ fn run_scenario_from(
     let model = crate::pipeline::run_from(&sc, level, warm, &mut report)
         .map_err(|e| JsError::new(&e.to_string()))?;
     let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
-    Ok(ScenarioRun { model, flat, name: sc.name })
+    Ok(ScenarioRun { model, flat })
 }
 
 #[wasm_bindgen]
@@ -408,15 +407,7 @@ impl ScenarioRun {
                 )))
             }
         };
-        let summary = serde_json::json!({ "scenario": self.name, "checksum": self.checksum(), "bars": self.model.report.bars, "nodes": self.model.report.nodes });
-        crate::export::frame_glb(
-            &self.model.frame,
-            &self.model.smoothed,
-            &self.model.report.frame,
-            c,
-            summary,
-        )
-        .map_err(|e| JsError::new(&e.to_string()))
+        crate::export::model_glb(&self.model, c).map_err(|e| JsError::new(&e.to_string()))
     }
     /// nodes.csv text.
     pub fn nodes_csv(&self) -> Result<String, JsError> {

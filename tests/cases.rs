@@ -31,3 +31,10 @@ pub fn smoothed_pier() -> (spaceframe::topology::Surface, Vec<DVec3>) {
 pub fn checksum(s: &spaceframe::topology::Surface, x: &[DVec3]) -> String {
     format!("{:016x}", spaceframe::buffers::geometry_checksum(x, &s.mesh.triangles()))
 }
+
+/// SHA-256 of a run's GLB (as the command line and the studio write it), hex.
+pub fn glb_sha256(m: &spaceframe::pipeline::Model) -> String {
+    use sha2::{Digest, Sha256};
+    let bytes = spaceframe::export::model_glb(m, spaceframe::export::ColorBy::Type).unwrap();
+    format!("{:x}", Sha256::digest(&bytes))
+}

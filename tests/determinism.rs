@@ -38,10 +38,12 @@ fn smoothed_pier_checksum_is_the_golden_one() {
     assert_eq!(cases::checksum(&s, &x), include_str!("golden/smoothed_pier.checksum").trim());
 }
 
-fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> String {
+/// The geometry checksum and the GLB's SHA-256 of a review-level run.
+fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> (String, String) {
     let m =
         spaceframe::pipeline::run(sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
-    format!("{:016x}", spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum)
+    let c = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum;
+    (format!("{c:016x}"), cases::glb_sha256(&m))
 }
 
 /// The whole pipeline (PTQ, shape functions, relaxation, stitching, ODT, double layer) on
@@ -49,12 +51,35 @@ fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> String {
 /// the same checksums in the browser.
 #[test]
 fn scenario_frames_match_their_golden_checksums() {
-    assert_eq!(
-        scenario_checksum(&spaceframe::scenario::small()),
-        include_str!("golden/small_review.checksum").trim()
-    );
-    assert_eq!(
-        scenario_checksum(&spaceframe::scenario::airport()),
-        include_str!("golden/airport_review.checksum").trim()
-    );
+    let small = scenario_checksum(&spaceframe::scenario::small());
+    let airport = scenario_checksum(&spaceframe::scenario::airport());
+    assert_eq!(small.0, include_str!("golden/small_review.checksum").trim());
+    assert_eq!(airport.0, include_str!("golden/airport_review.checksum").trim());
+    // The file bytes too (the worker test asserts the same digests).
+    assert_eq!(small.1, include_str!("golden/small_review.glb.sha256").trim());
+    assert_eq!(airport.1, include_str!("golden/airport_review.glb.sha256").trim());
+}
+
+/// Two runs of one scenario write byte-identical GLB and CSV files.
+#[test]
+fn glb_and_csv_written_twice_are_identical() {
+    let files = || {
+        let m = spaceframe::pipeline::run(
+            &spaceframe::scenario::small(),
+            spaceframe::pipeline::Level::Review,
+            &mut |_| {},
+        )
+        .unwrap();
+        let (mut nodes, mut bars) = (Vec::new(), Vec::new());
+        spaceframe::export::write_nodes_csv(&m.frame, &mut nodes).unwrap();
+        spaceframe::export::write_bars_csv(&m.frame, &mut bars).unwrap();
+        (
+            spaceframe::export::model_glb(&m, spaceframe::export::ColorBy::Force).unwrap(),
+            nodes,
+            bars,
+        )
+    };
+    let (a, b) = (files(), files());
+    assert!(!a.0.is_empty() && !a.1.is_empty() && !a.2.is_empty());
+    assert!(a == b, "the files differ between two runs");
 }

@@ -80,5 +80,11 @@ fn worker_runs_both_scenarios_bit_identical_to_native() {
             .unwrap();
         let flat = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed);
         assert_eq!(format!("{:016x}", flat.model.checksum), golden.trim(), "{}", sc.name);
+        let digest = if sc.name.starts_with("small") {
+            include_str!("golden/small_review.glb.sha256")
+        } else {
+            include_str!("golden/airport_review.glb.sha256")
+        };
+        assert_eq!(cases::glb_sha256(&m), digest.trim(), "GLB bytes of {}", sc.name);
     }
 }

@@ -193,6 +193,23 @@ fn primitive(
     }
 }
 
+/// A pipeline run as GLB bytes, the same everywhere (the command line, the studio's
+/// download, the tests): the frame, its cladding and metrics, and the run's summary
+/// (scenario, checksum, levels, counts) in the asset's extras. No timings go in, so the
+/// bytes depend on the geometry alone.
+pub fn model_glb(
+    model: &crate::pipeline::Model,
+    color_by: ColorBy,
+) -> Result<Vec<u8>, ExportError> {
+    let r = &model.report;
+    let checksum = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
+    let summary = serde_json::json!({
+        "scenario": r.scenario, "checksum": format!("{checksum:016x}"), "levels": r.levels,
+        "funnels": r.funnels, "bridges": r.bridges, "nodes": r.nodes, "bars": r.bars,
+    });
+    frame_glb(&model.frame, &model.smoothed, &r.frame, color_by, summary)
+}
+
 /// Writes the frame, its cladding and metrics as GLB bytes; `summary` goes into the asset's
 /// extras next to the metrics (the scenario summary of the pipeline, or `null`).
 pub fn frame_glb(

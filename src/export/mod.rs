@@ -10,7 +10,7 @@ use thiserror::Error;
 pub use self::csv::{
     read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, BarRow, NodeRow,
 };
-pub use self::gltf::{frame_glb, ColorBy};
+pub use self::gltf::{frame_glb, model_glb, ColorBy};
 pub use self::read::{read_gltf, Imported, ReadError};
 
 /// Errors of the export stage.
