@@ -367,6 +367,12 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             summary["max_clear_span_at"] = model.report.max_clear_span_at.to_vec().into();
             summary["max_roof_height_m"] = model.report.max_roof_height_m.into();
             summary["ponding_points"] = model.report.ponding.minima.into();
+            summary["odd_valence"] = serde_json::json!({
+                "odd": model.report.odd_valence.odd,
+                "interior": model.report.odd_valence.interior,
+                "by_cause": model.report.odd_valence.by_cause,
+                "away_from_funnels_fraction": model.report.odd_valence.away_from_funnels_fraction,
+            });
             summary["clearance_violations"] = model
                 .report
                 .clearances

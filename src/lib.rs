@@ -26,6 +26,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod obj;
 pub mod pipeline;
+pub mod quality;
 pub mod relax;
 pub mod render;
 pub mod scenario;

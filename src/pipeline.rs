@@ -148,6 +148,8 @@ pub struct Report {
     /// What an engineer must know before trusting the result: form finding that did not
     /// converge, violated clearances (the command line prints them; `--strict` fails).
     pub warnings: Vec<String>,
+    /// Odd-valence interior nodes of M with their causes.
+    pub odd_valence: crate::quality::OddValence,
     /// Ponding points of the smoothed roof (interior local minima of z; the funnels and
     /// the sides are not roof).
     pub ponding: crate::envelope::Ponding,
@@ -502,7 +504,9 @@ pub fn run_from(
     let warnings = warnings(&steps, &clearances, sc.relax.max_iterations);
     let roof_vertices = torso.roof_vertices;
     let ponding = envelope::ponding(&smoothed, |v| v.index() < roof_vertices);
+    let odd_valence = odd_valence_report(sc, &plan, &torso, &smoothed);
     let report = Report {
+        odd_valence,
         ponding,
         warnings,
         scenario: sc.name.clone(),
@@ -700,6 +704,41 @@ fn warnings(
         ));
     }
     out
+}
+
+/// Odd valence on M by cause: funnel vertices and rims are hoop transitions, interface
+/// nodes part boundaries, roof nodes that were coarse-mesh vertices coarse irregulars.
+fn odd_valence_report(
+    sc: &Scenario,
+    plan: &Plan,
+    torso: &Torso,
+    m: &Surface,
+) -> crate::quality::OddValence {
+    use crate::quality::Part;
+    let coarse = plan.levels.first().map_or(0, |l| l.positions.len());
+    let mut seam = vec![false; m.positions.len()];
+    for v in &torso.interface {
+        seam[v.index()] = true;
+    }
+    let part = |v: VertexId| {
+        let i = v.index();
+        if torso.funnels.iter().any(|f| f.vertices.contains(&i))
+            || plan.hole_of.get(i).is_some_and(|h| h.is_some())
+        {
+            Part::Funnel
+        } else if seam[i] {
+            Part::Seam
+        } else if i < coarse {
+            Part::CoarseRoof
+        } else if i < torso.roof_vertices {
+            Part::Roof
+        } else {
+            Part::Other
+        }
+    };
+    let funnels: Vec<(DVec2, f64)> =
+        sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
+    crate::quality::odd_valence(m, part, &funnels)
 }
 
 /// The largest [`support_distance`] over the plan's nodes, and where.
