@@ -403,6 +403,8 @@ function showModel(msg) {
     ['relaxation', `${dr.iterations} it${dr.warm_start ? ' (warm)' : ''}, ${dr.converged ? 'converged' : 'not converged'}`],
     ['max funnel lean', `${Math.max(...r.funnel_report.map((x) => x.lean_deg)).toFixed(2)}°`],
     ['negative slope', `${r.negative_slope_area.toFixed(0)} m²`],
+    ['odd valence', `${r.odd_valence.odd} of ${r.odd_valence.interior}: ` + Object.entries(r.odd_valence.by_cause)
+      .map(([k, n]) => `${n} ${k.replace(/([a-z])([A-Z])/g, '$1 $2').toLowerCase()}`).join(', ')],
     ['ponding points', r.ponding.minima
       ? `${r.ponding.minima} (deepest ${(r.ponding.deepest_m * 100).toFixed(0)} cm)` : 'none'],
     ['warnings', r.warnings.length ? r.warnings.join('; ') : 'none'],
