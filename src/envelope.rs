@@ -119,6 +119,8 @@ pub struct SeamReport {
     pub excess_mean_deg: f64,
     /// The largest local kink excess, degrees.
     pub excess_max_deg: f64,
+    /// Midpoint of the seam edge with the largest excess, m.
+    pub excess_worst_at: [f64; 3],
 }
 
 /// The edge from `a` to `b`, if there is one.
@@ -152,6 +154,7 @@ pub fn seam_report(
     let mut seam_edges = Vec::new();
     let mut open = 0;
     let mut excess = Vec::new();
+    let mut worst = [0.0; 3];
     for &[a, b] in seam {
         let Some(e) = edge_between(s, a, b) else {
             open += 1;
@@ -171,7 +174,11 @@ pub fn seam_report(
             .map(|r| dihedral[r.index()])
             .collect();
         if !rows.is_empty() {
-            excess.push(d - rows.iter().sum::<f64>() / rows.len() as f64);
+            let x = d - rows.iter().sum::<f64>() / rows.len() as f64;
+            if x > excess.iter().copied().fold(0.0, f64::max) {
+                worst = (0.5 * (s.positions[a.index()] + s.positions[b.index()])).to_array();
+            }
+            excess.push(x);
         }
     }
     let rows: Vec<EdgeId> = s.mesh.edges().filter(|e| is_row(*e)).collect();
@@ -183,6 +190,7 @@ pub fn seam_report(
         rows: dihedral_stats(s, dihedral, rows.into_iter()),
         excess_mean_deg: excess.iter().sum::<f64>() / excess.len().max(1) as f64,
         excess_max_deg: excess.iter().copied().fold(0.0, f64::max),
+        excess_worst_at: worst,
     }
 }
 
