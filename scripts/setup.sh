@@ -33,7 +33,7 @@ fi
 for c in rustfmt clippy; do
   if ! rustup component list --installed 2>/dev/null | grep -q "^$c"; then
     log "rustup component add $c"
-    rustup component add "$c"
+    rustup component add "$c" || log "could not add $c: the test command skips its check"
   fi
 done
 

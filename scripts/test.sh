@@ -8,8 +8,12 @@ source scripts/env.sh
 step() { printf '\n=== %s ===\n' "$*"; }
 
 step "rustfmt and clippy (warnings denied, native and wasm32)"
-cargo fmt --check
-# (Debian's rustc-web toolchain, the fallback route for wasm32, has no clippy.)
+# (Skipped where the toolchain lacks the component, e.g. Debian's rustc-web fallback.)
+if cargo fmt --version >/dev/null 2>&1; then
+  cargo fmt --check
+else
+  echo "rustfmt is not part of the active toolchain: skipped"
+fi
 if cargo clippy --version >/dev/null 2>&1; then
   cargo clippy --locked --release --all-targets -- -D warnings
   cargo clippy --locked --release --target wasm32-unknown-unknown --all-targets -- -D warnings
