@@ -74,10 +74,12 @@ pub fn blend_roof_into_sides(
             .map(|(j, v)| GeomWithData::new(x[v.index()].truncate().to_array(), j))
             .collect(),
     );
-    let on_interface: std::collections::HashSet<usize> =
-        interface.iter().map(|v| v.index()).collect();
+    let mut on_interface = vec![false; x.len()];
+    for v in interface {
+        on_interface[v.index()] = true;
+    }
     for (i, p) in x.iter_mut().enumerate().take(roof_vertices) {
-        if on_interface.contains(&i) {
+        if on_interface[i] {
             continue;
         }
         let q = p.truncate();

@@ -154,7 +154,7 @@ pub fn seam_report(
     let mut seam_edges = Vec::new();
     let mut open = 0;
     let mut excess = Vec::new();
-    let mut worst = [0.0; 3];
+    let (mut worst, mut excess_max) = ([0.0; 3], 0.0);
     for &[a, b] in seam {
         let Some(e) = edge_between(s, a, b) else {
             open += 1;
@@ -175,7 +175,8 @@ pub fn seam_report(
             .collect();
         if !rows.is_empty() {
             let x = d - rows.iter().sum::<f64>() / rows.len() as f64;
-            if x > excess.iter().copied().fold(0.0, f64::max) {
+            if x > excess_max {
+                excess_max = x;
                 worst = (0.5 * (s.positions[a.index()] + s.positions[b.index()])).to_array();
             }
             excess.push(x);
@@ -189,7 +190,7 @@ pub fn seam_report(
         seam: dihedral_stats(s, dihedral, seam_edges.into_iter()),
         rows: dihedral_stats(s, dihedral, rows.into_iter()),
         excess_mean_deg: excess.iter().sum::<f64>() / excess.len().max(1) as f64,
-        excess_max_deg: excess.iter().copied().fold(0.0, f64::max),
+        excess_max_deg: excess_max,
         excess_worst_at: worst,
     }
 }

@@ -1,7 +1,7 @@
 //! Small geometric queries shared by the solvers: closest points on segments and triangles,
 //! circumcentres, triangle-triangle distances.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 /// Transcendental functions from the `libm` crate, the same code natively and in wasm.
 ///
@@ -39,6 +39,36 @@ pub mod det {
     pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
         libm::acos((a.dot(b) / (a.length_squared() * b.length_squared()).sqrt()).clamp(-1.0, 1.0))
     }
+}
+
+/// Whether plan point `q` lies inside the closed polygon `poly` (even-odd rule, either
+/// orientation).
+///
+/// ```
+/// let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
+/// assert!(spaceframe::geom::point_in_polygon(&square, glam::DVec2::new(1.0, 1.0)));
+/// assert!(!spaceframe::geom::point_in_polygon(&square, glam::DVec2::new(3.0, 1.0)));
+/// ```
+pub fn point_in_polygon<P: Copy + Into<DVec2>>(poly: &[P], q: DVec2) -> bool {
+    let mut odd = false;
+    for k in 0..poly.len() {
+        let (a, b): (DVec2, DVec2) = (poly[k].into(), poly[(k + 1) % poly.len()].into());
+        if (a.y > q.y) != (b.y > q.y) && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            odd = !odd;
+        }
+    }
+    odd
+}
+
+/// Plan distance from `q` to the boundary of the closed polygon `poly`.
+pub fn polygon_boundary_distance<P: Copy + Into<DVec2>>(poly: &[P], q: DVec2) -> f64 {
+    (0..poly.len())
+        .map(|k| {
+            let (a, b): (DVec2, DVec2) = (poly[k].into(), poly[(k + 1) % poly.len()].into());
+            let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            q.distance(a + (b - a) * t)
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Closest point on segment ab.

@@ -143,19 +143,7 @@ impl PlanRegion {
     pub fn contains(&self, q: DVec2) -> bool {
         match self {
             PlanRegion::Circle { centre, radius } => q.distance(DVec2::from(*centre)) <= *radius,
-            PlanRegion::Polygon { points } => {
-                let mut odd = false;
-                for k in 0..points.len() {
-                    let (a, b) =
-                        (DVec2::from(points[k]), DVec2::from(points[(k + 1) % points.len()]));
-                    if (a.y > q.y) != (b.y > q.y)
-                        && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x)
-                    {
-                        odd = !odd;
-                    }
-                }
-                odd
-            }
+            PlanRegion::Polygon { points } => crate::geom::point_in_polygon(points, q),
         }
     }
     /// Plan distance from `q` to the region (0 inside).
@@ -165,14 +153,7 @@ impl PlanRegion {
         }
         match self {
             PlanRegion::Circle { centre, radius } => q.distance(DVec2::from(*centre)) - radius,
-            PlanRegion::Polygon { points } => (0..points.len())
-                .map(|k| {
-                    let (a, b) =
-                        (DVec2::from(points[k]), DVec2::from(points[(k + 1) % points.len()]));
-                    let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-                    q.distance(a + (b - a) * t)
-                })
-                .fold(f64::INFINITY, f64::min),
+            PlanRegion::Polygon { points } => crate::geom::polygon_boundary_distance(points, q),
         }
     }
 }

@@ -17,6 +17,7 @@ use std::collections::{BTreeMap, HashMap};
 use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
+use crate::geom::{point_in_polygon, polygon_boundary_distance};
 use crate::mesh::{Mesh, StableId, VertexId};
 use crate::shape::bridge::{PlacedBridge, Template};
 use crate::shape::sides::Sides;
@@ -171,7 +172,7 @@ pub fn weld_bridges(
         let mut steiner = Vec::new();
         for k in interior {
             let q = chart.of(m.positions[k as usize]);
-            if inside(&hole2, q) || polygon_distance(&hole2, q) < 0.35 * edge {
+            if point_in_polygon(&hole2, q) || polygon_boundary_distance(&hole2, q) < 0.35 * edge {
                 dropped[k as usize] = true;
             } else {
                 steiner.push(k);
@@ -181,7 +182,7 @@ pub fn weld_bridges(
         let tris = triangulate(&rim, &hole, &steiner, |i| chart.of(pos(i)))
             .map_err(|e| WeldError::Patch(g, e))?;
         for t in tris {
-            let a = signed_area(t.map(|i| chart.of(pos(i))));
+            let a = crate::shape::signed_area(&t.map(|i| chart.of(pos(i))));
             new_faces.push(if (a > 0.0) == (sigma > 0.0) { t } else { [t[0], t[2], t[1]] });
             kinds.push(0u8);
         }
@@ -234,39 +235,13 @@ fn rim_loop(mesh: &Mesh, faces: &[usize]) -> Result<Vec<u32>, String> {
 /// The sign of face `f`'s area in the chart (the sides' orientation there).
 fn chart_orientation(m: &Surface, chart: &Chart, f: usize) -> f64 {
     let v = m.mesh.face_vertices(crate::mesh::FaceId::new(f));
-    signed_area(v.map(|v| chart.of(m.positions[v.index()])))
-}
-
-fn signed_area([a, b, c]: [DVec2; 3]) -> f64 {
-    0.5 * (b - a).perp_dot(c - a)
+    crate::shape::signed_area(&v.map(|v| chart.of(m.positions[v.index()])))
 }
 
 /// Whether any of `a`'s triangles uses the directed edge p -> q like one of `b`'s does.
 fn same_direction(a: &[[u32; 3]], b: &[[u32; 3]], p: u32, q: u32) -> bool {
     let uses = |t: &[u32; 3]| (0..3).any(|k| t[k] == p && t[(k + 1) % 3] == q);
     a.iter().any(uses) && b.iter().any(uses)
-}
-
-/// Even-odd point in polygon.
-fn inside(poly: &[DVec2], q: DVec2) -> bool {
-    let mut odd = false;
-    for k in 0..poly.len() {
-        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-        if (a.y > q.y) != (b.y > q.y) && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-            odd = !odd;
-        }
-    }
-    odd
-}
-
-fn polygon_distance(poly: &[DVec2], q: DVec2) -> f64 {
-    (0..poly.len())
-        .map(|k| {
-            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-            let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-            q.distance(a + (b - a) * t)
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Constrained Delaunay triangulation of the ring between `outer` and `hole` (closed
