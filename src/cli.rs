@@ -43,8 +43,10 @@ commands:\n  \
   smooth MESH.obj --method odt|laplacian --iterations N [--gamma G] [--fix-boundary] --out OUT.obj\n                  \
   ODT or Laplacian smoothing on the mesh's own form; prints metrics before and after\n  \
   init [FILE] [--small]  write the default (airport) scenario, or the small test one, to FILE or stdout\n  \
-  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json] [--csv PREFIX] [--stages DIR] [--strict]\n                  \
+  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json] [--csv PREFIX] [--stages DIR] [--strict]\n        \
+        [--members lines|tubes] [--meshopt]\n                  \
   the whole pipeline (steps 1-10) on the scenario (default: the airport); prints counts and times;\n                  \
+  the GLB has line bars or instanced tubes (EXT_mesh_gpu_instancing), meshopt-compressed on request;\n                  \
   warns of unconverged form finding and violated clearances (--strict: exit 1 on any)\n  \
   schema scenario|network|result  JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json\n  \
   bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
@@ -298,6 +300,13 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 ),
             };
             let glb = a.value("--out")?;
+            let members = match a.value("--members")?.as_deref() {
+                None => crate::export::Members::Lines,
+                Some(m) => crate::export::Members::parse(m).ok_or_else(|| {
+                    CliError::Usage(format!("--members must be lines or tubes, not {m:?}"))
+                })?,
+            };
+            let meshopt = a.flag("--meshopt");
             let report_path = a.value("--report")?;
             let stages = a.value("--stages")?;
             let csv = a.value("--csv")?;
@@ -354,8 +363,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
             let mut summary = serde_json::json!({ "scenario": sc.name, "checksum": format!("{checksum:016x}"), "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
             if let Some(o) = &glb {
-                let bytes = crate::export::model_glb(&model, crate::export::ColorBy::Type)
-                    .map_err(|e| input(o, e))?;
+                let options = crate::export::GlbOptions { members, meshopt, ..Default::default() };
+                let bytes = crate::export::model_glb(&model, options).map_err(|e| input(o, e))?;
                 summary["glb_bytes"] = bytes.len().into();
                 std::fs::write(o, bytes)
                     .map_err(|source| CliError::File { path: o.clone(), source })?;

@@ -12,6 +12,61 @@ use crate::geom::det;
 use crate::mesh::{EdgeId, FaceId, VertexId};
 use crate::topology::Surface;
 
+/// The part of the envelope an element belongs to: a face of M lies in one of the first
+/// four; a vertex, node or bar shared by two parts is on a seam.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Part {
+    /// The form-found roof (the plan's faces).
+    Roof,
+    /// A funnel column.
+    Funnel,
+    /// The standardised sides.
+    Side,
+    /// A free-standing canopy.
+    Canopy,
+    /// Between two parts.
+    Seam,
+}
+
+impl Part {
+    /// Every part, in file order (the index is the value files store).
+    pub const ALL: [Part; 5] = [Part::Roof, Part::Funnel, Part::Side, Part::Canopy, Part::Seam];
+
+    /// The name files use (`roof`, `funnel`, `side`, `canopy`, `seam`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Roof => "roof",
+            Part::Funnel => "funnel",
+            Part::Side => "side",
+            Part::Canopy => "canopy",
+            Part::Seam => "seam",
+        }
+    }
+
+    /// The part shared by `a` and `b`: either, when they agree, else a seam.
+    pub fn join(a: Part, b: Part) -> Part {
+        if a == b {
+            a
+        } else {
+            Part::Seam
+        }
+    }
+}
+
+/// The part of each vertex of `s` from the parts of its faces (`face_part`, by `FaceId`).
+pub fn vertex_parts(s: &Surface, face_part: &[Part]) -> Vec<Part> {
+    let mut out: Vec<Option<Part>> = vec![None; s.positions.len()];
+    for f in s.mesh.faces() {
+        for v in s.mesh.face_vertices(f) {
+            let p = face_part[f.index()];
+            let slot = &mut out[v.index()];
+            *slot = Some(slot.map_or(p, |q| Part::join(q, p)));
+        }
+    }
+    out.into_iter().map(|p| p.unwrap_or(Part::Seam)).collect()
+}
+
 /// Unit normal of every face (zero for a degenerate face), indexed by `FaceId`.
 pub fn face_normals(s: &Surface) -> Vec<DVec3> {
     s.mesh

@@ -88,6 +88,23 @@ pub fn bin_sizes(lengths: &mut [f64], tol: f64) -> Vec<usize> {
     sizes
 }
 
+/// The bin of every length under the rule of [`bin_sizes`] (bins numbered from the
+/// shortest), in the input order.
+pub fn bin_index(lengths: &[f64], tol: f64) -> Vec<u32> {
+    let mut order: Vec<usize> = (0..lengths.len()).collect();
+    order.sort_unstable_by(|a, b| lengths[*a].total_cmp(&lengths[*b]).then(a.cmp(b)));
+    let mut out = vec![0u32; lengths.len()];
+    let (mut start, mut bin) = (f64::NEG_INFINITY, None::<u32>);
+    for i in order {
+        if lengths[i] > start + tol {
+            bin = Some(bin.map_or(0, |b| b + 1));
+            start = lengths[i];
+        }
+        out[i] = bin.expect("a bin was opened");
+    }
+    out
+}
+
 /// Summary statistics of a non-empty slice (zeros when empty).
 pub fn stats(values: &[f64]) -> Stats {
     if values.is_empty() {

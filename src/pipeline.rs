@@ -13,7 +13,7 @@ use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::envelope::{self, EnvelopeReport, PartReport};
+use crate::envelope::{self, EnvelopeReport, Part, PartReport};
 use crate::frame::{double_layer, frame_metrics, Frame, FrameMetrics};
 use crate::geom::det;
 use crate::mesh::{StableId, VertexId};
@@ -182,6 +182,10 @@ pub struct Model {
     pub smoothed: Surface,
     /// Step 10: the frame.
     pub frame: Frame,
+    /// The part of every face of M (by `FaceId` of `smoothed`).
+    pub face_part: Vec<Part>,
+    /// Member sections, from the scenario.
+    pub sections: crate::frame::Sections,
     /// The report.
     pub report: Report,
 }
@@ -490,6 +494,7 @@ pub fn run_from(
         }
     }
     let fm = frame_metrics(&frame, &smoothed, DEFAULT_BIN_TOLERANCE);
+    let face_part = face_parts(&torso, &smoothed, &canopy_ranges);
     steps.push(StepReport {
         step: "10 frame".into(),
         time_ms: clock.lap(),
@@ -524,7 +529,7 @@ pub fn run_from(
         max_clear_span_at: span.1,
         max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
         clearances,
-        envelope: envelope_report(&torso, &smoothed, &canopy_ranges),
+        envelope: envelope_report(&torso, &smoothed, &face_part),
         total_ms: (web_time::Instant::now() - clock.start).as_secs_f64() * 1e3,
     };
     Ok(Model {
@@ -537,30 +542,33 @@ pub fn run_from(
         torso_vertices,
         smoothed,
         frame,
+        face_part,
+        sections: sc.sections,
         report,
     })
+}
+
+/// The part of every face of M (faces: roof, funnels, sides, then the canopies, whose
+/// vertices start at the first canopy range).
+pub fn face_parts(torso: &Torso, m: &Surface, canopies: &[std::ops::Range<usize>]) -> Vec<Part> {
+    let torso_faces = torso.surface.mesh.face_count();
+    let canopy_start = canopies.first().map_or(m.positions.len(), |r| r.start);
+    m.mesh
+        .faces()
+        .map(|f| match f.index() {
+            i if i < torso.roof_faces => Part::Roof,
+            i if i < torso_faces => Part::Funnel,
+            _ if m.mesh.face_vertices(f)[0].index() < canopy_start => Part::Side,
+            _ => Part::Canopy,
+        })
+        .collect()
 }
 
 /// The envelope's smoothness on M (faces: roof, funnels, sides, then the canopies): the
 /// dihedral across every edge, per part (the funnel feet, below a quarter of the funnel's
 /// height, on their own) and across the seams between sides and roof and at the funnel rims.
-fn envelope_report(
-    torso: &Torso,
-    m: &Surface,
-    canopies: &[std::ops::Range<usize>],
-) -> EnvelopeReport {
+fn envelope_report(torso: &Torso, m: &Surface, face_part: &[Part]) -> EnvelopeReport {
     let d = envelope::dihedral_deg(m);
-    let torso_faces = torso.surface.mesh.face_count();
-    let canopy_start = canopies.first().map_or(m.positions.len(), |r| r.start);
-    let part = |f: crate::mesh::FaceId| -> usize {
-        let first = m.mesh.face_vertices(f)[0].index();
-        match f.index() {
-            i if i < torso.roof_faces => 0,
-            i if i < torso_faces => 1,
-            _ if first < canopy_start => 2,
-            _ => 3,
-        }
-    };
     let is_foot = |f: crate::mesh::FaceId| {
         torso.funnels.iter().filter(|fp| fp.faces.contains(&f.index())).any(|fp| {
             let rim = m.positions[fp.rim[0].index()].z;
@@ -568,8 +576,9 @@ fn envelope_report(
         })
     };
     let mut parts = Vec::new();
-    for (k, name) in ["roof", "funnels", "sides", "canopies"].into_iter().enumerate() {
-        let in_part = move |f: crate::mesh::FaceId| part(f) == k;
+    let names = [(Part::Roof, "roof"), (Part::Funnel, "funnels"), (Part::Side, "sides")];
+    for (kind, name) in names.into_iter().chain([(Part::Canopy, "canopies")]) {
+        let in_part = move |f: crate::mesh::FaceId| face_part[f.index()] == kind;
         let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
         let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
         parts.push(PartReport { name: name.into(), faces, dihedral });

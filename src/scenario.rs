@@ -305,6 +305,9 @@ pub struct Scenario {
     pub smooth: SmoothStage,
     /// Double-layer depth.
     pub frame: DepthRule,
+    /// Member sections (for solid exports).
+    #[serde(default)]
+    pub sections: crate::frame::Sections,
 }
 
 /// What is wrong with a scenario, with the serde path of the field.
@@ -607,6 +610,13 @@ impl Scenario {
         {
             return Err(err("frame", "needs 0 < min <= max and span_ratio > 0"));
         }
+        if let Some(name) = self.sections.invalid_field() {
+            let max = crate::frame::Sections::MAX_DIAMETER;
+            return Err(err(
+                format!("sections.{name}"),
+                format!("needs a diameter in (0, {max}] m"),
+            ));
+        }
         Ok(())
     }
 
@@ -695,6 +705,7 @@ pub fn small() -> Scenario {
         },
         smooth: SmoothStage { method: Method::Odt, iterations: 10, gamma: 0.5 },
         frame: DepthRule { min: 1.5, max: 3.0, span_ratio: 25.0 },
+        sections: crate::frame::Sections::default(),
     }
 }
 
@@ -900,5 +911,6 @@ pub fn airport() -> Scenario {
         },
         smooth: SmoothStage { method: Method::Odt, iterations: 5, gamma: 0.5 },
         frame: DepthRule { min: 2.0, max: 4.5, span_ratio: 25.0 },
+        sections: crate::frame::Sections::default(),
     }
 }

@@ -395,8 +395,9 @@ impl ScenarioRun {
     pub fn report_json(&self) -> String {
         serde_json::to_string(&self.model.report).unwrap_or_default()
     }
-    /// The frame as GLB bytes, bars coloured by "type", "length" or "force".
-    pub fn glb(&self, color_by: &str) -> Result<Vec<u8>, JsError> {
+    /// The frame as GLB bytes, bars coloured by "type", "length" or "force", written as
+    /// `members` "lines" or "tubes".
+    pub fn glb(&self, color_by: &str, members: &str) -> Result<Vec<u8>, JsError> {
         let c = match color_by {
             "type" => crate::export::ColorBy::Type,
             "length" => crate::export::ColorBy::Length,
@@ -407,7 +408,10 @@ impl ScenarioRun {
                 )))
             }
         };
-        crate::export::model_glb(&self.model, c).map_err(|e| JsError::new(&e.to_string()))
+        let members = crate::export::Members::parse(members)
+            .ok_or_else(|| JsError::new(&format!("members lines or tubes, not {members:?}")))?;
+        let options = crate::export::GlbOptions { color_by: c, members, meshopt: false };
+        crate::export::model_glb(&self.model, options).map_err(|e| JsError::new(&e.to_string()))
     }
     /// nodes.csv text.
     pub fn nodes_csv(&self) -> Result<String, JsError> {

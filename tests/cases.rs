@@ -32,9 +32,16 @@ pub fn checksum(s: &spaceframe::topology::Surface, x: &[DVec3]) -> String {
     format!("{:016x}", spaceframe::buffers::geometry_checksum(x, &s.mesh.triangles()))
 }
 
-/// SHA-256 of a run's GLB (as the command line and the studio write it), hex.
+/// SHA-256 of a run's GLB files (as the command line and the studio write them), hex, one
+/// line per member style: `lines <digest>` and `tubes <digest>`.
 pub fn glb_sha256(m: &spaceframe::pipeline::Model) -> String {
     use sha2::{Digest, Sha256};
-    let bytes = spaceframe::export::model_glb(m, spaceframe::export::ColorBy::Type).unwrap();
-    format!("{:x}", Sha256::digest(&bytes))
+    use spaceframe::export::{GlbOptions, Members};
+    [("lines", Members::Lines), ("tubes", Members::Tubes)]
+        .map(|(name, members)| {
+            let options = GlbOptions { members, ..Default::default() };
+            let bytes = spaceframe::export::model_glb(m, options).unwrap();
+            format!("{name} {:x}", Sha256::digest(&bytes))
+        })
+        .join("\n")
 }

@@ -74,7 +74,14 @@ fn glb_and_csv_written_twice_are_identical() {
         spaceframe::export::write_nodes_csv(&m.frame, &mut nodes).unwrap();
         spaceframe::export::write_bars_csv(&m.frame, &mut bars).unwrap();
         (
-            spaceframe::export::model_glb(&m, spaceframe::export::ColorBy::Force).unwrap(),
+            spaceframe::export::model_glb(
+                &m,
+                spaceframe::export::GlbOptions {
+                    color_by: spaceframe::export::ColorBy::Force,
+                    ..Default::default()
+                },
+            )
+            .unwrap(),
             nodes,
             bars,
         )

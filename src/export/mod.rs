@@ -3,6 +3,10 @@
 
 pub mod csv;
 pub mod gltf;
+pub mod members;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod meshopt;
+pub mod metadata;
 pub mod read;
 
 use thiserror::Error;
@@ -10,7 +14,7 @@ use thiserror::Error;
 pub use self::csv::{
     read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, BarRow, NodeRow,
 };
-pub use self::gltf::{frame_glb, model_glb, ColorBy};
+pub use self::gltf::{frame_glb, model_glb, write_glb, ColorBy, GlbModel, GlbOptions, Members};
 pub use self::read::{read_gltf, Imported, ReadError};
 
 /// Errors of the export stage.
@@ -25,6 +29,9 @@ pub enum ExportError {
         /// Size it would have.
         bytes: usize,
     },
+    /// Not available in this build.
+    #[error("{0}")]
+    Unsupported(String),
     /// Serialising failed.
     #[error("serialising: {0}")]
     Json(String),

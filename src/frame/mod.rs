@@ -134,6 +134,55 @@ pub enum FrameError {
     },
 }
 
+/// Member sections for solid exports: outer diameters per bar type, and the node size.
+/// Defaults are circular hollow sections of a long-span double layer (top chords 168 mm,
+/// diagonals 114 mm, bottom chords 140 mm) and 350 mm ball nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sections {
+    /// Outer diameter of the top chords, m.
+    pub top_chord: f64,
+    /// Outer diameter of the diagonals, m.
+    pub diagonal: f64,
+    /// Outer diameter of the bottom chords, m.
+    pub bottom_chord: f64,
+    /// Diameter of the ball nodes, m.
+    pub node: f64,
+}
+
+impl Default for Sections {
+    fn default() -> Self {
+        Self { top_chord: 0.168, diagonal: 0.114, bottom_chord: 0.14, node: 0.35 }
+    }
+}
+
+impl Sections {
+    /// Largest diameter a section may have, m.
+    pub const MAX_DIAMETER: f64 = 2.0;
+
+    /// The outer diameter of a bar type, m.
+    pub fn diameter(&self, kind: BarKind) -> f64 {
+        match kind {
+            BarKind::TopChord => self.top_chord,
+            BarKind::Diagonal => self.diagonal,
+            BarKind::BottomChord => self.bottom_chord,
+        }
+    }
+
+    /// The first field (its name) outside (0, [`Self::MAX_DIAMETER`]].
+    pub fn invalid_field(&self) -> Option<&'static str> {
+        [
+            ("top_chord", self.top_chord),
+            ("diagonal", self.diagonal),
+            ("bottom_chord", self.bottom_chord),
+            ("node", self.node),
+        ]
+        .into_iter()
+        .find(|(_, d)| !(*d > 0.0 && *d <= Self::MAX_DIAMETER))
+        .map(|(name, _)| name)
+    }
+}
+
 /// A depth rule: deeper where spans are long. The local span at a node is twice its plan
 /// distance to the nearest support; depth = clamp(span / span_ratio, min, max).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
