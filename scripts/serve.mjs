@@ -1,4 +1,5 @@
-// A small static server for the studio: / -> www/, /pkg/ -> pkg/. Correct MIME types
+// A small static server for the studio: / -> www/, /pkg/ -> pkg/, /vendor/ -> the npm
+// packages the page loads (meshoptimizer's decoder). Correct MIME types
 // (application/wasm for streaming compilation), no caching, loopback only.
 import { createServer } from 'node:http';
 import { readFile, stat } from 'node:fs/promises';
@@ -13,11 +14,16 @@ const types = {
   '.csv': 'text/csv', '.ts': 'text/plain',
 };
 
+// URL prefixes served from other folders than www/ (the static site copies them, see
+// scripts/build-site.sh).
+export const mounts = { '/pkg/': 'pkg', '/vendor/': 'node_modules/meshoptimizer' };
+
 export function startServer(port = 8080, host = '127.0.0.1') {
   const server = createServer(async (req, res) => {
     try {
       const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
-      const [base, rel] = path.startsWith('/pkg/') ? ['pkg', path.slice(5)] : ['www', path.slice(1) || 'index.html'];
+      const prefix = Object.keys(mounts).find((p) => path.startsWith(p));
+      const [base, rel] = prefix ? [mounts[prefix], path.slice(prefix.length)] : ['www', path.slice(1) || 'index.html'];
       const file = normalize(join(root, base, rel));
       if (!file.startsWith(join(root, base))) throw Object.assign(new Error('outside'), { code: 'ENOENT' });
       const info = await stat(file);

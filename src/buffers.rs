@@ -57,6 +57,40 @@ impl FlatModel {
     }
 }
 
+/// The per-bar properties of an opened file (from its bar property table, by each bar's
+/// feature id), flattened for the page: [`BarProps::COLUMNS`] floats per bar.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BarProps {
+    /// Values, bar-major; NaN where the file has no value.
+    pub values: Vec<f32>,
+    /// Enum names per enum column (value -> name).
+    pub enums: std::collections::BTreeMap<String, std::collections::BTreeMap<i64, String>>,
+}
+
+impl BarProps {
+    /// The columns, in order (the names `export::metadata` writes).
+    pub const COLUMNS: [&'static str; 8] =
+        ["id", "kind", "part", "node_a", "node_b", "length", "force", "section"];
+
+    /// The properties of an imported model's bars (empty without a bar table).
+    pub fn from_imported(m: &crate::export::Imported) -> Self {
+        let Some(t) = &m.bar_table else { return Self::default() };
+        let mut values = Vec::with_capacity(m.bars.len() * Self::COLUMNS.len());
+        for f in &m.bar_feature {
+            for c in Self::COLUMNS {
+                let v = f.zip(t.columns.get(c)).and_then(|(row, col)| col.get(row as usize));
+                values.push(v.map_or(f32::NAN, |v| *v as f32));
+            }
+        }
+        Self { values, enums: t.enum_names.clone() }
+    }
+
+    /// `{"columns": [...], "enums": {"kind": {"0": "top_chord", ...}, ...}}`.
+    pub fn legend_json(&self) -> String {
+        serde_json::json!({ "columns": Self::COLUMNS, "enums": self.enums }).to_string()
+    }
+}
+
 /// A double-layer frame flattened for the studio: nodes of both layers, typed bars, the
 /// cladding (its triangles index the top nodes, which come first).
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -23,7 +23,7 @@ pub fn version() -> String {
 /// A model's flat buffers. Each `take_*` moves its array out once (into a fresh JS typed
 /// array, which the worker then transfers to the page without a copy).
 #[wasm_bindgen]
-pub struct ModelBuffers(FlatModel);
+pub struct ModelBuffers(FlatModel, crate::buffers::BarProps);
 
 #[wasm_bindgen]
 impl ModelBuffers {
@@ -47,6 +47,15 @@ impl ModelBuffers {
     pub fn checksum(&self) -> String {
         format!("{:016x}", self.0.checksum)
     }
+    /// An opened file's per-bar properties (`BarProps::COLUMNS` floats per bar, NaN where
+    /// unknown; empty when the file has no bar table).
+    pub fn take_bar_props(&mut self) -> Vec<f32> {
+        std::mem::take(&mut self.1.values)
+    }
+    /// The property columns and enum names of `take_bar_props`, as JSON.
+    pub fn bar_props_json(&self) -> String {
+        self.1.legend_json()
+    }
 }
 
 /// Builds the vertical slice's test surface (a dome of `rings` rings of triangles).
@@ -54,7 +63,7 @@ impl ModelBuffers {
 pub fn build_test_surface(rings: u32, rise: f64) -> Result<ModelBuffers, JsError> {
     let surface =
         crate::demo::test_surface(rings, rise).map_err(|e| JsError::new(&e.to_string()))?;
-    Ok(ModelBuffers(FlatModel::from_surface(&surface)))
+    Ok(ModelBuffers(FlatModel::from_surface(&surface), Default::default()))
 }
 
 /// Builds a plan mesh from an outline (JSON, as for `spaceframe topology`) by PTQ with
@@ -69,7 +78,7 @@ pub fn build_plan(
 ) -> Result<ModelBuffers, JsError> {
     let surface = crate::topology::plan_from_json(outline_json, levels, coarse_edge, voronoi)
         .map_err(|e| JsError::new(&e))?;
-    Ok(ModelBuffers(FlatModel::from_surface(&surface)))
+    Ok(ModelBuffers(FlatModel::from_surface(&surface), Default::default()))
 }
 
 /// Benchmark: builds a PTQ plan and computes its metrics; returns
@@ -334,7 +343,7 @@ impl ScenarioRun {
             }
             other => return Err(JsError::new(&format!("no stage called {other:?}"))),
         };
-        Ok(ModelBuffers(FlatModel::from_surface(&s)))
+        Ok(ModelBuffers(FlatModel::from_surface(&s), Default::default()))
     }
     /// Whether this run's form finding was warm-started.
     pub fn warm_started(&self) -> bool {
@@ -434,7 +443,7 @@ impl ScenarioRun {
 #[wasm_bindgen]
 pub fn open_gltf(bytes: &[u8]) -> Result<ModelBuffers, JsError> {
     let m = crate::export::read_gltf(bytes, 512 << 20).map_err(|e| JsError::new(&e.to_string()))?;
-    Ok(ModelBuffers(FlatModel::from_imported(&m)))
+    Ok(ModelBuffers(FlatModel::from_imported(&m), crate::buffers::BarProps::from_imported(&m)))
 }
 
 /// Bar colours for "colour by": `mode` "type" (by `kinds`), "bin" (5 mm bins of
@@ -575,6 +584,19 @@ impl Viewer {
     /// A standard view: "top", "front", "side" or "iso"; false if the name is unknown.
     pub fn standard_view(&mut self, name: &str) -> bool {
         self.0.camera.standard_view(name)
+    }
+    /// How strongly bars that are short on screen fade into the surface tone (0..1).
+    pub fn set_bar_fade(&mut self, strength: f32) {
+        self.0.bar_fade = strength.clamp(0.0, 1.0);
+    }
+    /// Puts the camera at `distance` from the target (x, y, z), at `yaw` about +z and
+    /// `pitch` above the horizontal (radians).
+    pub fn set_camera(&mut self, x: f32, y: f32, z: f32, distance: f32, yaw: f32, pitch: f32) {
+        let c = &mut self.0.camera;
+        c.target = glam::Vec3::new(x, y, z);
+        c.distance = distance.clamp(1e-2, 1e7);
+        c.yaw = yaw;
+        c.pitch = pitch.clamp(-1.55, 1.55);
     }
     /// Bar width in physical pixels.
     pub fn set_bar_width(&mut self, px: f32) {

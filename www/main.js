@@ -1,7 +1,8 @@
 // The studio page: owns the DOM and the renderer; all geometry comes from the worker.
-import init, { create_viewer, bar_colours, bar_displacement } from '../pkg/spaceframe.js';
+import init, { create_viewer, bar_colours, bar_displacement } from './pkg/spaceframe.js';
 import { encodeLink, decodeLink } from './share.js';
 import { createPlanEditor } from './plan.js';
+import { decodeMeshopt } from './meshopt.js';
 
 const $ = (id) => document.getElementById(id);
 const statusEl = $('status');
@@ -303,6 +304,45 @@ function shownBars(model, c) {
   return [bars, colours];
 }
 
+// ---- review views ------------------------------------------------------------------------
+
+// Views chosen for review, from the scenario and the report: the whole building from above
+// the landside, the hall from eye level under its largest span, the tip of the longest pier,
+// and a funnel's foot. Falls back to fitting the model when it has no report (a file).
+function namedView(name) {
+  if (!viewer) return false;
+  const r = current && current.report;
+  const funnels = (() => { try { return JSON.parse(scenarioText).funnels || []; } catch { return []; } })();
+  viewer.fit();
+  if (name === 'overview' || !r || !funnels.length) {
+    viewer.standard_view('iso');
+    viewer.orbit(0, -0.05 * canvas.height);
+    viewer.zoom(1.35);
+    studio.view = r ? name : 'overview';
+    return true;
+  }
+  const [sx, sy] = r.max_clear_span_at;
+  const roof = r.max_roof_height_m;
+  const eye = 1.7;
+  if (name === 'hall') {
+    // Under the largest span, looking across it from eye level.
+    const d = 0.5 * r.max_clear_span_m;
+    const tz = 0.45 * roof;
+    viewer.set_camera(sx, sy, tz, d, -Math.PI / 2, Math.asin(Math.max(-0.9, (eye - tz) / d)));
+  } else if (name === 'pier') {
+    const tip = funnels.reduce((a, f) => (Math.hypot(...f.centre) > Math.hypot(...a.centre) ? f : a));
+    const [x, y] = tip.centre;
+    viewer.set_camera(x, y, 0.3 * roof, 220, Math.atan2(-y, -x) + 0.5, 0.3);
+  } else if (name === 'funnel') {
+    const near = funnels.reduce((a, f) => (Math.hypot(f.centre[0] - sx, f.centre[1] - sy)
+      < Math.hypot(a.centre[0] - sx, a.centre[1] - sy) ? f : a));
+    const [x, y] = near.centre;
+    viewer.set_camera(x, y, 0.5 * near.height, 3 * near.roof_radius, Math.atan2(sy - y, sx - x), 0.12);
+  } else return false;
+  studio.view = name;
+  return true;
+}
+
 function applyColours() {
   if (!current) return;
   if (stageView) { $('stage').value = 'frame'; stageView = null; studio.stage = 'frame'; }
@@ -337,6 +377,8 @@ function applyColours() {
   const [bars, colours] = shownBars(current, c.subarray(0, n));
   current.shownBars = bars === current.bars ? null : bars;
   viewer.set_model_rgba(current.positions, bars, current.triangles, colours);
+  // Far bars fade into the surface when their colour is only the type; data colours stay.
+  viewer.set_bar_fade(mode === 'type' ? 1 : 0.35);
   if (other) {
     const [ob, oc] = shownBars(other, otherColours);
     viewer.set_compare_rgba(other.positions, ob, other.triangles, oc);
@@ -385,7 +427,7 @@ function showModel(msg) {
   current.topCount = msg.triangles.reduce((m, v) => Math.max(m, v + 1), 0);
   current.reportData = JSON.parse(msg.report);
   applyColours();
-  if (first) viewer.fit();
+  if (first) namedView('overview');
   const r = current.reportData;
   const f = r.frame;
   const dr = r.steps.find((s) => s.step.startsWith('6')).details;
@@ -477,9 +519,10 @@ function pickAt(clientX, clientY) {
   const rect = canvas.getBoundingClientRect();
   if (stageView) { $('pick').textContent = 'picking works on the frame (Show: frame)'; return; }
   if (current.imported) {
-    const b = viewer.pick((clientX - rect.left) * (window.devicePixelRatio || 1), (clientY - rect.top) * (window.devicePixelRatio || 1));
-    studio.picked = b < 0 ? null : { bar: b, length: current.lengths[b], nodes: [current.bars[2 * b], current.bars[2 * b + 1]] };
-    $('pick').textContent = b < 0 ? 'nothing here' : `bar ${b} · nodes ${studio.picked.nodes.join('–')} · ${studio.picked.length.toFixed(3)} m`;
+    const dpr = window.devicePixelRatio || 1;
+    const b = viewer.pick((clientX - rect.left) * dpr, (clientY - rect.top) * dpr);
+    studio.picked = b < 0 ? null : importedBar(b);
+    $('pick').textContent = b < 0 ? 'nothing here' : describeImported(studio.picked);
     return;
   }
   const dpr = window.devicePixelRatio || 1;
@@ -509,17 +552,40 @@ function pickAt(clientX, clientY) {
 
 // ---- opening other models --------------------------------------------------------------
 
+// An opened bar: its file properties (EXT_structural_metadata) when the file has them.
+function importedBar(b) {
+  const p = current.barProps;
+  const bar = { bar: b, length: current.lengths[b], nodes: [current.bars[2 * b], current.bars[2 * b + 1]] };
+  if (!p) return bar;
+  const row = p.values.subarray(b * p.columns.length, (b + 1) * p.columns.length);
+  const get = (name) => row[p.columns.indexOf(name)];
+  const named = (name) => (p.enums[name] || {})[String(get(name))] ?? null;
+  if (Number.isNaN(get('id'))) return bar;
+  const force = get('force');
+  return {
+    ...bar, id: get('id'), kind: named('kind'), part: named('part'), nodes: [get('node_a'), get('node_b')],
+    length: get('length'), force: Number.isNaN(force) ? null : force, section: get('section'),
+  };
+}
+
+function describeImported(p) {
+  if (p.id === undefined) return `bar ${p.bar} · nodes ${p.nodes.join('–')} · ${p.length.toFixed(3)} m`;
+  return `bar ${p.id} (${p.kind}, ${p.part}) · nodes ${p.nodes.join('–')} · ${p.length.toFixed(3)} m` +
+    ` · ⌀ ${(p.section * 1000).toFixed(0)} mm` + (p.force === null ? '' : ` · ${(p.force / 1000).toFixed(1)} kN`);
+}
+
 const MAX_MODEL_BYTES = 512 << 20;
 
 async function openModel(bytes, name) {
   if (bytes.byteLength > MAX_MODEL_BYTES) { fail(`${name} is ${bytes.byteLength} bytes, more than the ${MAX_MODEL_BYTES} the studio opens`); return; }
   setState('solving', `opening ${name}…`);
   try {
-    const msg = await ask({ type: 'open', bytes, name });
+    const msg = await ask({ type: 'open', bytes: await decodeMeshopt(bytes), name });
     const n = msg.bars.length / 2;
     current = {
       ...msg, imported: true, kinds: new Uint8Array(n), forces: new Float32Array(n).fill(NaN),
       nodeUids: Float64Array.from({ length: msg.positions.length / 3 }, (_, i) => i),
+      barProps: msg.barProps && msg.barProps.values.length ? msg.barProps : null,
     };
     if (colourBy() === 'force') $('colour-by').value = 'length';
     applyColours();
@@ -538,6 +604,19 @@ async function openModel(bytes, name) {
     fail(`${name}: ${err.message}`);
   }
 }
+
+// A static site may ship the default airport prebuilt (scripts/build-site.sh PREBUILT=1):
+// shown at once, while the worker solves the live model that replaces it.
+async function showPrebuilt() {
+  try {
+    const res = await fetch(PREBUILT_MODEL);
+    if (!res.ok || !(res.headers.get('content-type') || '').includes('gltf')) return;
+    await openModel(await res.arrayBuffer(), `${PREBUILT_MODEL} (prebuilt; solving the live model…)`);
+    studio.prebuilt = true;
+  } catch { /* no prebuilt model: solve as usual */ }
+}
+
+const PREBUILT_MODEL = 'default.glb';
 
 async function openUrl(url) {
   try {
@@ -561,10 +640,10 @@ function download(name, blob) {
   setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
 }
 
-async function exportFile(format) {
+async function exportFile(format, members = 'lines') {
   try {
     const colour = colourBy() === 'bin' ? 'length' : colourBy();
-    const msg = await ask({ type: 'export', format, colorBy: colour });
+    const msg = await ask({ type: 'export', format, colorBy: colour, members });
     download(msg.name, new Blob([msg.bytes], { type: msg.mime }));
     statusEl.textContent = `${msg.name}: ${msg.bytes.length} bytes`;
   } catch (err) { fail(String(err && err.message || err)); }
@@ -618,18 +697,22 @@ function bindControls() {
     requestFrame();
   }, { passive: false });
   const views = { 1: 'iso', 2: 'top', 3: 'front', 4: 'side' };
+  const named = { 5: 'overview', 6: 'hall', 7: 'pier', 8: 'funnel' };
   window.addEventListener('keydown', (e) => {
     if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || !viewer) return;
     if (e.key === '?' || e.key === 'h') { $('help').hidden = !$('help').hidden; return; }
     if (e.key === 'Escape') { $('help').hidden = true; return; }
     if (e.key === 'f') viewer.fit();
     else if (views[e.key]) viewer.standard_view(views[e.key]);
+    else if (named[e.key]) namedView(named[e.key]);
     else if (e.key === 'r') { $('run').click(); return; }
     else if (e.key === 'c') { const s = $('colour-by'); s.selectedIndex = (s.selectedIndex + 1) % s.options.length; applyColours(); return; }
     else if (e.key === 'v') { $('compare').checked = !$('compare').checked; applyColours(); return; }
     else return;
     requestFrame();
   });
+  document.querySelectorAll('[data-named-view]').forEach((b) =>
+    b.addEventListener('click', () => { namedView(b.dataset.namedView); requestFrame(); }));
   document.querySelectorAll('[data-view]').forEach((b) =>
     b.addEventListener('click', () => { viewer?.standard_view(b.dataset.view); requestFrame(); }));
   $('fit').addEventListener('click', () => { viewer?.fit(); requestFrame(); });
@@ -663,6 +746,7 @@ function bindControls() {
   $('undo').addEventListener('click', () => travel(undoStack, redoStack));
   $('redo').addEventListener('click', () => travel(redoStack, undoStack));
   $('export-glb').addEventListener('click', () => exportFile('glb'));
+  $('export-glb-tubes').addEventListener('click', () => exportFile('glb', 'tubes'));
   $('export-nodes').addEventListener('click', () => exportFile('nodes.csv'));
   $('export-bars').addEventListener('click', () => exportFile('bars.csv'));
   $('export-png').addEventListener('click', exportPng);
@@ -708,6 +792,7 @@ async function main() {
   }
   const which = params.get('scenario') || 'airport';
   $('scenario').value = which;
+  if (which === 'airport' && !params.get('level')) await showPrebuilt();
   const msg = await ask({ type: 'defaults', which });
   baseText = msg.text;
   fillControls(msg.text);

@@ -3,7 +3,8 @@
 //   page -> worker  {type: 'defaults', id, which}                 'airport' | 'small'
 //                   {type: 'run', id, scenario, level, warm}       scenario JSON text; warm: start
 //                                                                  form finding from the last result
-//                   {type: 'export', id, format, colorBy}          'glb' | 'nodes.csv' | 'bars.csv'
+//                   {type: 'export', id, format, colorBy, members} 'glb' | 'nodes.csv' | 'bars.csv';
+//                                                                  members 'lines' | 'tubes'
 //                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
 //                   {type: 'stage', id, name}                      one stage of the last run
 //   worker -> page  {type: 'ready', version}
@@ -14,10 +15,11 @@
 //                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations, ms}
 //                    (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
-//                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms}
+//                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms,
+//                    barProps: {columns, enums, values}}  (the file's bar table, if any)
 //                   {type: 'error', id, message}
 // Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
-import init, { version, default_scenario, run_scenario, open_gltf } from '../pkg/spaceframe.js';
+import init, { version, default_scenario, run_scenario, open_gltf } from './pkg/spaceframe.js';
 
 const ready = init().then(() => postMessage({ type: 'ready', version: version() }));
 let last = null; // the last successful ScenarioRun, for exports
@@ -54,10 +56,12 @@ self.onmessage = async (event) => {
       const t0 = performance.now();
       const m = open_gltf(new Uint8Array(msg.bytes));
       const out = { type: 'imported', id: msg.id, name: msg.name, checksum: m.checksum(),
-        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths() };
+        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths(),
+        barProps: { ...JSON.parse(m.bar_props_json()), values: m.take_bar_props() } };
       m.free();
       out.ms = performance.now() - t0;
-      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer]);
+      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
+        out.barProps.values.buffer]);
     } else if (msg.type === 'stage') {
       if (!last) throw new Error('run a scenario first');
       const m = last.stage(msg.name);
@@ -68,7 +72,7 @@ self.onmessage = async (event) => {
     } else if (msg.type === 'export') {
       if (!last) throw new Error('nothing to export yet: run a scenario first');
       let bytes, mime;
-      if (msg.format === 'glb') { bytes = last.glb(msg.colorBy || 'type'); mime = 'model/gltf-binary'; }
+      if (msg.format === 'glb') { bytes = last.glb(msg.colorBy || 'type', msg.members || 'lines'); mime = 'model/gltf-binary'; }
       else if (msg.format === 'nodes.csv') { bytes = new TextEncoder().encode(last.nodes_csv()); mime = 'text/csv'; }
       else if (msg.format === 'bars.csv') { bytes = new TextEncoder().encode(last.bars_csv()); mime = 'text/csv'; }
       else throw new Error(`unknown export format ${JSON.stringify(msg.format)}`);

@@ -69,6 +69,12 @@ enum Codec {
     Attributes(usize),
     /// A triangle list of u32 indices into this many vertices (TRIANGLES codec).
     Triangles(usize),
+    /// Unit quaternions as normalised i16 x 4, through meshopt's QUATERNION filter with
+    /// this many bits.
+    Quaternion(i32),
+    /// f32 x 3 through meshopt's EXPONENTIAL filter: mantissa bits, and whether each
+    /// component shares one exponent over all elements (else each value has its own).
+    Exponential(i32, bool),
     /// Never compressed.
     Plain,
 }
@@ -118,7 +124,8 @@ impl Builder {
         codec: Codec,
     ) -> Result<json::Index<json::buffer::View>, ExportError> {
         let stride = match codec {
-            Codec::Attributes(s) if target == Some(json::buffer::Target::ArrayBuffer) => Some(s),
+            Codec::Attributes(s) if target == Some(ARRAY) => Some(s),
+            Codec::Exponential(..) if target == Some(ARRAY) => Some(12),
             _ => None,
         };
         let mut view = json::buffer::View {
@@ -189,6 +196,7 @@ impl Builder {
         &mut self,
         p: &[[f32; 3]],
         bounds: bool,
+        codec: Codec,
     ) -> Result<json::Index<json::Accessor>, ExportError> {
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
@@ -206,13 +214,13 @@ impl Builder {
             json::accessor::Type::Vec3,
             false,
             bounds.then_some((lo, hi)),
-            Some(json::buffer::Target::ArrayBuffer),
-            Codec::Attributes(12),
+            Some(ARRAY).filter(|_| bounds || codec == Codec::Attributes(12)),
+            codec,
         )
     }
 
     fn positions(&mut self, p: &[[f32; 3]]) -> Result<json::Index<json::Accessor>, ExportError> {
-        self.vec3(p, true)
+        self.vec3(p, true, Codec::Attributes(12))
     }
 
     /// A float scalar vertex or instance attribute (feature ids: exact below 2^24).
@@ -293,6 +301,9 @@ impl Builder {
 /// The meshopt extension's name.
 const MESHOPT: &str = "EXT_meshopt_compression";
 
+/// Vertex attribute views.
+const ARRAY: json::buffer::Target = json::buffer::Target::ArrayBuffer;
+
 /// Encodes a view's bytes for meshopt: the encoded bytes and the extension object (without
 /// its buffer and offset), or `None` for what stays plain.
 #[cfg(not(target_arch = "wasm32"))]
@@ -303,6 +314,41 @@ fn encode(bytes: &[u8], codec: Codec) -> Result<Option<(Vec<u8>, serde_json::Val
             let count = bytes.len() / stride;
             let enc = super::meshopt::encode_attributes(bytes, stride)?;
             Some((enc, json!({ "byteStride": stride, "count": count, "mode": "ATTRIBUTES" })))
+        }
+        Codec::Quaternion(bits) if !bytes.is_empty() => {
+            let q: Vec<[f32; 4]> = bytes
+                .chunks_exact(8)
+                .map(|c| {
+                    let i = |k: usize| i16::from_le_bytes([c[2 * k], c[2 * k + 1]]) as f32;
+                    [i(0), i(1), i(2), i(3)].map(|v| v / 32767.0)
+                })
+                .collect();
+            let filtered = meshopt::encoding::encode_filter_quat(&q, bits);
+            let raw: Vec<u8> = filtered.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+            let enc = super::meshopt::encode_attributes(&raw, 8)?;
+            let count = q.len();
+            let ext = json!({ "byteStride": 8, "count": count, "mode": "ATTRIBUTES",
+                "filter": "QUATERNION" });
+            Some((enc, ext))
+        }
+        Codec::Exponential(bits, shared) if !bytes.is_empty() => {
+            let v: Vec<[f32; 3]> = bytes
+                .chunks_exact(12)
+                .map(|c| {
+                    let f = |k: usize| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap());
+                    [f(0), f(1), f(2)]
+                })
+                .collect();
+            use meshopt::encoding::EncodeExpMode;
+            let mode =
+                if shared { EncodeExpMode::SharedComponent } else { EncodeExpMode::Separate };
+            let filtered = meshopt::encoding::encode_filter_exp(&v, bits, mode);
+            let raw: Vec<u8> = filtered.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+            let enc = super::meshopt::encode_attributes(&raw, 12)?;
+            let count = v.len();
+            let ext = json!({ "byteStride": 12, "count": count, "mode": "ATTRIBUTES",
+                "filter": "EXPONENTIAL" });
+            Some((enc, ext))
         }
         Codec::Triangles(vertices) if !bytes.is_empty() => {
             let idx: Vec<u32> = bytes
@@ -460,6 +506,9 @@ pub fn write_glb(m: &GlbModel, options: GlbOptions) -> Result<Vec<u8>, ExportErr
     if frame.nodes.is_empty() {
         return Err(ExportError::Empty);
     }
+    if frame.node_uid.iter().any(|u| u.0 > u64::from(u32::MAX)) {
+        return Err(ExportError::TooLarge { bytes: usize::MAX });
+    }
     if options.meshopt && cfg!(target_arch = "wasm32") {
         return Err(ExportError::Unsupported(
             "meshopt compression is written by the command-line build".into(),
@@ -473,9 +522,10 @@ pub fn write_glb(m: &GlbModel, options: GlbOptions) -> Result<Vec<u8>, ExportErr
     let mut children = vec![cladding(&mut b, m.cladding, &local)?];
     let node_part = metadata::node_parts(frame, m.cladding, m.face_part);
     let bar_part = metadata::bar_parts(frame, m.cladding, &node_part);
+    let tol = m.metrics.length_bin_tolerance;
     let tables = [
-        metadata::bar_table(frame, &bar_part, &m.sections, m.metrics.length_bin_tolerance),
-        metadata::node_table(frame, &node_part),
+        metadata::bar_table(frame, &bar_part, &m.sections, tol, options.meshopt),
+        metadata::node_table(frame, &node_part, options.meshopt),
     ];
     match options.members {
         Members::Lines => {
@@ -487,7 +537,7 @@ pub fn write_glb(m: &GlbModel, options: GlbOptions) -> Result<Vec<u8>, ExportErr
             children.extend(ball_nodes(&mut b, frame, &m.sections, &local)?);
         }
     }
-    property_tables(&mut b, &tables)?;
+    property_tables(&mut b, &tables, options.meshopt)?;
     let extras = serde_json::json!({
         "units": "m", "up": "y (model z)",
         "centre_m": [local.centre.x, -local.centre.z, local.centre.y],
@@ -515,7 +565,7 @@ fn cladding(
         .collect();
     let idx: Vec<u8> = mesh.triangles().iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
     let p_acc = b.positions(&pos)?;
-    let n_acc = b.vec3(&nrm, false)?;
+    let n_acc = b.vec3(&nrm, false, Codec::Attributes(12))?;
     let i_acc = b.accessor(
         &idx,
         3 * mesh.face_count(),
@@ -690,7 +740,7 @@ fn shape_mesh(
     extras: serde_json::Value,
 ) -> Result<json::Index<json::Mesh>, ExportError> {
     let p_acc = b.positions(&shape.positions)?;
-    let n_acc = b.vec3(&shape.normals, false)?;
+    let n_acc = b.vec3(&shape.normals, false, Codec::Attributes(12))?;
     let idx: Vec<u8> = shape.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
     let i_acc = b.accessor(
         &idx,
@@ -731,6 +781,15 @@ fn instanced(
     b.node(name, mesh, ext)
 }
 
+/// Instance translations with meshopt: 22-bit mantissas under one exponent per axis
+/// (0.5 mm on a 2 km model).
+const TRANSLATION: Codec = Codec::Exponential(22, true);
+/// Instance scales (1, length, 1) with meshopt: 16 bits relative (0.1 mm on a 5 m bar).
+const SCALE: Codec = Codec::Exponential(16, false);
+/// Instance rotations with meshopt: 14 bits per component (0.2 mm at the far end of a
+/// 5 m bar).
+const ROTATION_BITS: i32 = 14;
+
 /// Bars as instanced tubes, one mesh per type: translation at the first end, rotation of
 /// +Y onto the bar (normalised i16), scale (1, length, 1), the bar's feature id.
 fn tube_bars(
@@ -759,7 +818,7 @@ fn tube_bars(
             s.push(sc.as_vec3().to_array());
         }
         let ids: Vec<f32> = bars.iter().map(|i| *i as f32).collect();
-        let t_acc = b.vec3(&t, false)?;
+        let t_acc = b.vec3(&t, false, TRANSLATION)?;
         let r_acc = b.accessor(
             &r.concat(),
             bars.len(),
@@ -768,9 +827,9 @@ fn tube_bars(
             true,
             None,
             None,
-            Codec::Attributes(8),
+            Codec::Quaternion(ROTATION_BITS),
         )?;
-        let s_acc = b.vec3(&s, false)?;
+        let s_acc = b.vec3(&s, false, SCALE)?;
         let f_acc = b.scalars(&ids, None)?;
         let attrs = vec![
             ("TRANSLATION", t_acc),
@@ -800,7 +859,7 @@ fn ball_nodes(
         }
         let t: Vec<[f32; 3]> = frame.nodes[range.clone()].iter().map(|p| local.of(*p)).collect();
         let ids: Vec<f32> = range.clone().map(|i| i as f32).collect();
-        let t_acc = b.vec3(&t, false)?;
+        let t_acc = b.vec3(&t, false, TRANSLATION)?;
         let f_acc = b.scalars(&ids, None)?;
         let attrs = vec![("TRANSLATION", t_acc), ("_FEATURE_ID_0", f_acc)];
         nodes.push(instanced(b, name, mesh, attrs, range.len(), 1));
@@ -809,7 +868,11 @@ fn ball_nodes(
 }
 
 /// The schema and the property tables (bars = table 0, nodes = table 1) in the root.
-fn property_tables(b: &mut Builder, tables: &[metadata::Table]) -> Result<(), ExportError> {
+fn property_tables(
+    b: &mut Builder,
+    tables: &[metadata::Table],
+    wide_enums: bool,
+) -> Result<(), ExportError> {
     let mut out = Vec::new();
     for t in tables {
         let mut props = serde_json::Map::new();
@@ -824,7 +887,7 @@ fn property_tables(b: &mut Builder, tables: &[metadata::Table]) -> Result<(), Ex
     }
     let schema = serde_json::json!({
         "id": "spaceframe", "name": "spaceframe members",
-        "classes": metadata::classes(tables), "enums": metadata::enums(),
+        "classes": metadata::classes(tables), "enums": metadata::enums(wide_enums),
     });
     b.use_extension(METADATA);
     let mut others = serde_json::Map::new();

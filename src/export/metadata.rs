@@ -48,6 +48,21 @@ fn column<T: Copy, const N: usize>(
     Column { name, schema, bytes: values.flat_map(to_bytes).collect(), stride: N }
 }
 
+/// An enum column: one byte per value, or four when `wide` (meshopt's codec only takes
+/// 4-byte strides, and a run of equal 4-byte values encodes to almost nothing).
+fn enum_column(
+    name: &'static str,
+    schema: Value,
+    values: impl Iterator<Item = u8>,
+    wide: bool,
+) -> Column {
+    if wide {
+        column(name, schema, values.map(u32::from), u32::to_le_bytes)
+    } else {
+        column(name, schema, values, u8::to_le_bytes)
+    }
+}
+
 fn scalar(component: &str, description: &str) -> Value {
     json!({ "type": "SCALAR", "componentType": component, "description": description })
 }
@@ -56,12 +71,14 @@ fn enumerated(enum_type: &str, description: &str) -> Value {
     json!({ "type": "ENUM", "enumType": enum_type, "description": description })
 }
 
-/// The schema's enums: bar kinds, parts and layers, with the values files store.
-pub fn enums() -> Value {
+/// The schema's enums: bar kinds, parts and layers, with the values files store (as UINT8,
+/// or UINT32 when `wide`).
+pub fn enums(wide: bool) -> Value {
+    let value_type = if wide { "UINT32" } else { "UINT8" };
     let values = |names: Vec<&str>| -> Value {
         let v: Vec<Value> =
             names.iter().enumerate().map(|(i, n)| json!({ "name": n, "value": i })).collect();
-        json!({ "valueType": "UINT8", "values": v })
+        json!({ "valueType": value_type, "values": v })
     };
     json!({
         "bar_kind": values(BarKind::ALL.iter().map(|k| k.name()).collect()),
@@ -113,8 +130,15 @@ pub fn bar_parts(frame: &Frame, cladding: &Surface, node_part: &[Part]) -> Vec<P
 }
 
 /// The bar table: id, end node uids, kind, part, length, length bin (5 mm bins within its
-/// kind, as the metrics count them), relaxed force and section diameter.
-pub fn bar_table(frame: &Frame, parts: &[Part], sections: &Sections, bin_tol: f64) -> Table {
+/// kind, as the metrics count them), relaxed force and section diameter; enums `wide` or
+/// not (see [`enums`]).
+pub fn bar_table(
+    frame: &Frame,
+    parts: &[Part],
+    sections: &Sections,
+    bin_tol: f64,
+    wide: bool,
+) -> Table {
     let n = frame.bars.len();
     let lengths: Vec<f64> = (0..n).map(|b| frame.length(b)).collect();
     let mut bins = vec![0u32; n];
@@ -125,34 +149,34 @@ pub fn bar_table(frame: &Frame, parts: &[Part], sections: &Sections, bin_tol: f6
             bins[*b] = bin;
         }
     }
-    let uid = |k: usize| move |b: &[NodeId; 2]| frame.node_uid[b[k].index()].0;
+    let uid = |k: usize| move |b: &[NodeId; 2]| frame.node_uid[b[k].index()].0 as u32;
     let mut force = scalar("FLOAT32", "relaxed axial force, N, tension positive");
     force["noData"] = json!(NO_FORCE);
     let columns = vec![
         column("id", scalar("UINT32", "bar index (bars.csv id)"), 0..n as u32, u32::to_le_bytes),
         column(
             "node_a",
-            scalar("UINT64", "uid of the first node"),
+            scalar("UINT32", "uid of the first node"),
             frame.bars.iter().map(uid(0)),
-            u64::to_le_bytes,
+            u32::to_le_bytes,
         ),
         column(
             "node_b",
-            scalar("UINT64", "uid of the second node"),
+            scalar("UINT32", "uid of the second node"),
             frame.bars.iter().map(uid(1)),
-            u64::to_le_bytes,
+            u32::to_le_bytes,
         ),
-        column(
+        enum_column(
             "kind",
             enumerated("bar_kind", "member type"),
             frame.kind.iter().map(|k| kind_value(*k)),
-            u8::to_le_bytes,
+            wide,
         ),
-        column(
+        enum_column(
             "part",
             enumerated("part", "envelope part"),
             parts.iter().map(|p| *p as u8),
-            u8::to_le_bytes,
+            wide,
         ),
         column(
             "length",
@@ -183,22 +207,22 @@ pub fn bar_table(frame: &Frame, parts: &[Part], sections: &Sections, bin_tol: f6
 }
 
 /// The node table: uid (bars.csv / nodes.csv), layer and part.
-pub fn node_table(frame: &Frame, parts: &[Part]) -> Table {
+pub fn node_table(frame: &Frame, parts: &[Part], wide: bool) -> Table {
     let n = frame.nodes.len();
     let layer = (0..n).map(|i| u8::from(i >= frame.top_count));
     let columns = vec![
         column(
             "uid",
-            scalar("UINT64", "node uid (nodes.csv)"),
-            frame.node_uid.iter().map(|u| u.0),
-            u64::to_le_bytes,
+            scalar("UINT32", "node uid (nodes.csv)"),
+            frame.node_uid.iter().map(|u| u.0 as u32),
+            u32::to_le_bytes,
         ),
-        column("layer", enumerated("layer", "top or bottom layer"), layer, u8::to_le_bytes),
-        column(
+        enum_column("layer", enumerated("layer", "top or bottom layer"), layer, wide),
+        enum_column(
             "part",
             enumerated("part", "envelope part"),
             parts.iter().map(|p| *p as u8),
-            u8::to_le_bytes,
+            wide,
         ),
     ];
     Table { name: "nodes", class: "node", count: n, columns }

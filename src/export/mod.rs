@@ -8,6 +8,7 @@ pub mod members;
 pub mod meshopt;
 pub mod metadata;
 pub mod read;
+pub mod read_ext;
 
 use thiserror::Error;
 
@@ -15,7 +16,7 @@ pub use self::csv::{
     read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, BarRow, NodeRow,
 };
 pub use self::gltf::{frame_glb, model_glb, write_glb, ColorBy, GlbModel, GlbOptions, Members};
-pub use self::read::{read_gltf, Imported, ReadError};
+pub use self::read::{read_gltf, Imported, PropertyTable, ReadError};
 
 /// Errors of the export stage.
 #[derive(Debug, Error, Clone, PartialEq)]

@@ -46,6 +46,25 @@ pub struct Imported {
     pub triangles: Vec<[u32; 3]>,
     /// Meshes and primitives seen.
     pub primitives: usize,
+    /// Per bar, its feature id (`_FEATURE_ID_0` of its first vertex or its instance) when
+    /// the file has them: the row of the bar's property table.
+    pub bar_feature: Vec<Option<u32>>,
+    /// The property table the bars' feature ids point into (`EXT_structural_metadata`).
+    pub bar_table: Option<PropertyTable>,
+}
+
+/// A property table read from `EXT_structural_metadata`: numeric and enum columns as f64
+/// (enum columns hold the stored value; `enum_names` maps it to its name).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PropertyTable {
+    /// Table name.
+    pub name: String,
+    /// Rows.
+    pub count: usize,
+    /// Columns by property name (`NaN` where a value equals the property's `noData`).
+    pub columns: std::collections::BTreeMap<String, Vec<f64>>,
+    /// For enum columns: value -> name.
+    pub enum_names: std::collections::BTreeMap<String, std::collections::BTreeMap<i64, String>>,
 }
 
 /// Reads glTF bytes (at most `limit` bytes).
@@ -97,8 +116,15 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
         if let Some(mesh) = node.mesh() {
-            for prim in mesh.primitives() {
-                read_primitive(&prim, &buffers, world, &mut out)?;
+            match super::read_ext::instances(&gltf.document, &node, &buffers)? {
+                Some(inst) => {
+                    super::read_ext::read_instanced(&mesh, &inst, &buffers, world, &mut out)?
+                }
+                None => {
+                    for prim in mesh.primitives() {
+                        read_primitive(&prim, &buffers, world, &mut out)?;
+                    }
+                }
             }
         }
         let children: Vec<gltf::Node> = node.children().collect();
@@ -107,10 +133,16 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
     if out.bars.is_empty() && out.triangles.is_empty() {
         return Err(ReadError::Empty);
     }
+    out.bar_feature.resize(out.bars.len(), None);
+    if out.bar_feature.iter().any(Option::is_some) {
+        out.bar_table = super::read_ext::bar_table(&gltf.document, &buffers)?;
+    } else {
+        out.bar_feature.clear();
+    }
     Ok(out)
 }
 
-fn read_primitive(
+pub(super) fn read_primitive(
     prim: &gltf::Primitive,
     buffers: &[Vec<u8>],
     world: DMat4,
@@ -156,7 +188,14 @@ fn read_primitive(
         Mode::TriangleFan => out.triangles.extend(
             indices.windows(2).skip(1).map(|t| [base + indices[0], base + t[0], base + t[1]]),
         ),
-        Mode::Lines => out.bars.extend(indices.chunks_exact(2).map(|l| [base + l[0], base + l[1]])),
+        Mode::Lines => {
+            let ids = super::read_ext::feature_ids(prim, buffers)?;
+            out.bar_feature.resize(out.bars.len(), None);
+            for l in indices.chunks_exact(2) {
+                out.bars.push([base + l[0], base + l[1]]);
+                out.bar_feature.push(ids.as_ref().and_then(|v| v.get(l[0] as usize).copied()));
+            }
+        }
         Mode::LineStrip => out.bars.extend(indices.windows(2).map(|l| [base + l[0], base + l[1]])),
         Mode::LineLoop => {
             out.bars.extend(indices.windows(2).map(|l| [base + l[0], base + l[1]]));
@@ -201,5 +240,42 @@ mod tests {
         let external =
             br#"{"asset": {"version": "2.0"}, "buffers": [{"byteLength": 12, "uri": "x.bin"}]}"#;
         assert!(matches!(read_gltf(external, 1000), Err(ReadError::External { index: 0, .. })));
+    }
+
+    #[test]
+    fn tubes_and_lines_read_back_with_their_property_table() {
+        use crate::export::{write_glb, GlbModel, GlbOptions, Members};
+        let s = crate::demo::test_surface(4, 2.0).unwrap();
+        let frame = crate::frame::double_layer(&s, &vec![1.0; s.positions.len()]).unwrap();
+        let m = crate::frame::frame_metrics(&frame, &s, 0.005);
+        for members in [Members::Lines, Members::Tubes] {
+            let model = GlbModel {
+                frame: &frame,
+                cladding: &s,
+                metrics: &m,
+                sections: Default::default(),
+                face_part: None,
+                summary: serde_json::Value::Null,
+            };
+            let glb = write_glb(&model, GlbOptions { members, ..Default::default() }).unwrap();
+            let back = read_gltf(&glb, 1 << 30).unwrap();
+            assert_eq!(back.bars.len(), frame.bars.len(), "{members:?}");
+            let table = back.bar_table.as_ref().expect("a bar table");
+            assert_eq!((table.name.as_str(), table.count), ("bars", frame.bars.len()));
+            for (k, [a, b]) in back.bars.iter().enumerate() {
+                let row = back.bar_feature[k].expect("every bar has a feature id") as usize;
+                let [i, j] = frame.bars[row].map(|n| frame.nodes[n.index()]);
+                let (p, q) = (back.positions[*a as usize], back.positions[*b as usize]);
+                assert!(p.distance(i) < 1e-3 && q.distance(j) < 1e-3, "{members:?} bar {row}");
+                let length = table.columns["length"][row];
+                assert!((length - frame.length(row)).abs() < 1e-5);
+                let kind = table.columns["kind"][row] as i64;
+                assert_eq!(table.enum_names["kind"][&kind], frame.kind[row].name());
+                assert_eq!(table.columns["id"][row], row as f64);
+                let a_uid = table.columns["node_a"][row];
+                assert_eq!(a_uid, frame.node_uid[frame.bars[row][0].index()].0 as f64);
+                assert!(table.columns["force"][row].is_nan(), "no forces on a bare frame");
+            }
+        }
     }
 }

@@ -3,7 +3,8 @@
 
 struct Globals {
     view_proj: mat4x4<f32>,
-    // x, y: viewport size in physical pixels; z: bar width in pixels; w: unused.
+    // x, y: viewport size in physical pixels; z: bar width in pixels; w: how strongly bars
+    // that are short on screen fade into the surface tone (0 = never, 1 = fully).
     viewport: vec4<f32>,
     // xyz: unit vector towards the light.
     light_dir: vec4<f32>,
@@ -11,7 +12,25 @@ struct Globals {
     cladding: vec4<f32>,
     // Section plane: fragments with dot(xyz, p) > w are cut away; xyz = 0 turns it off.
     section: vec4<f32>,
+    // xyz: the eye; w: the on-screen length in pixels of a typical bar one metre from the
+    // eye (typical bar length times pixels per metre at unit distance).
+    eye: vec4<f32>,
 };
+
+// Bars shorter than FADE_PX on screen are as dense as the pixels that draw them: they fade
+// into the surface tone (and the cladding turns opaque there) so the form reads from afar;
+// at FULL_PX and longer every bar is drawn in its own colour.
+const FADE_PX: f32 = 3.0;
+const FULL_PX: f32 = 14.0;
+
+fn detail(px: f32) -> f32 {
+    return smoothstep(FADE_PX, FULL_PX, px);
+}
+
+// The steel tone far bars fade into.
+fn tone() -> vec3<f32> {
+    return vec3<f32>(0.46, 0.52, 0.60);
+}
 
 fn cut(p: vec3<f32>) -> bool {
     return dot(g.section.xyz, g.section.xyz) > 0.0 && dot(g.section.xyz, p) > g.section.w;
@@ -39,11 +58,21 @@ fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
     if (cut(in.world)) {
         discard;
     }
-    // Two-sided Lambert with an ambient term: the roof is seen from above and below.
-    let n = normalize(in.normal);
-    let diffuse = abs(dot(n, g.light_dir.xyz));
-    let rgb = g.cladding.rgb * (0.35 + 0.65 * diffuse);
-    return vec4<f32>(rgb, g.cladding.a);
+    // Facing the eye (the roof is seen from above and below), a key light, a sky/ground
+    // ambient and a rim term: domes, funnels and seams read by their shading.
+    var n = normalize(in.normal);
+    let v = normalize(g.eye.xyz - in.world);
+    if (dot(n, v) < 0.0) {
+        n = -n;
+    }
+    let key = max(dot(n, g.light_dir.xyz), 0.0);
+    let sky = 0.5 + 0.5 * n.z;
+    let rim = pow(1.0 - max(dot(n, v), 0.0), 3.0);
+    let rgb = g.cladding.rgb * (0.22 + 0.28 * sky + 0.55 * key) + vec3<f32>(0.10 * rim);
+    // Far away the bars fade, so the surface carries the form: opaque there.
+    let px = g.eye.w / max(length(g.eye.xyz - in.world), 1e-3);
+    let alpha = mix(max(g.cladding.a, 0.92), g.cladding.a, detail(px) * g.viewport.w);
+    return vec4<f32>(rgb, select(g.cladding.a, alpha, g.cladding.a > 0.0));
 }
 
 struct BarOut {
@@ -85,12 +114,15 @@ fn vs_bar(
         dir = d / len;
     }
     let nrm = vec2<f32>(-dir.y, dir.x);
+    // Short on screen: thinner and towards the surface tone.
+    let k = mix(1.0, detail(len), g.viewport.w);
+    out.color = vec4<f32>(mix(tone(), color.rgb, k), color.a);
     // Two triangles: corners (t, s) = (0,-1) (1,-1) (1,1) (0,-1) (1,1) (0,1).
     let t = select(0.0, 1.0, vi == 1u || vi == 2u || vi == 4u);
     let s = select(-1.0, 1.0, vi == 2u || vi == 4u || vi == 5u);
     var c = select(ca, cb, t > 0.5);
     out.world = select(a, b, t > 0.5);
-    let px = (nrm * s + dir * (2.0 * t - 1.0)) * (0.5 * g.viewport.z);
+    let px = (nrm * s + dir * (2.0 * t - 1.0)) * (0.5 * g.viewport.z * mix(0.6, 1.0, k));
     c = vec4<f32>(c.xy + px / half_vp * c.w, c.z, c.w);
     out.clip = c;
     return out;

@@ -26,6 +26,7 @@ struct Globals {
     light_dir: [f32; 4],
     cladding: [f32; 4],
     section: [f32; 4],
+    eye: [f32; 4],
 }
 
 struct Gpu {
@@ -89,6 +90,11 @@ pub struct Renderer {
     pub show_cladding: bool,
     /// Cladding opacity, 0..1.
     pub cladding_alpha: f32,
+    /// How strongly bars short on screen fade into the surface tone, 0..1 (1 for colour by
+    /// type; lower when the colours carry data).
+    pub bar_fade: f32,
+    /// Mean bar length of the model (m), for the fade's on-screen estimate.
+    typical_bar: f32,
     /// Section plane (normal xyz, offset w): what lies beyond it is not drawn.
     pub section: Option<[f32; 4]>,
     backend: &'static str,
@@ -291,6 +297,8 @@ impl Renderer {
             show_bars: true,
             show_cladding: true,
             cladding_alpha: 0.85,
+            bar_fade: 1.0,
+            typical_bar: 1.0,
             backend,
             adapter: info.name,
         })
@@ -354,6 +362,7 @@ impl Renderer {
         self.bounds = prep::bounds(positions);
         self.pick_positions = positions.to_vec();
         self.pick_bars = bars.to_vec();
+        self.typical_bar = prep::mean_bar_length(positions, bars).unwrap_or(1.0);
         self.model = self.upload(positions, bars, triangles, bar_colors);
         Ok(())
     }
@@ -529,10 +538,15 @@ impl Renderer {
         let light = glam::Vec3::new(0.3, -0.5, 0.8).normalize();
         let globals = Globals {
             view_proj: self.camera.view_proj(aspect).to_cols_array_2d(),
-            viewport: [width as f32, self.config.height as f32, self.bar_width, 0.0],
+            viewport: [width as f32, self.config.height as f32, self.bar_width, self.bar_fade],
             light_dir: [light.x, light.y, light.z, 0.0],
             cladding: [0.72, 0.80, 0.88, self.cladding_alpha],
             section: self.section.unwrap_or([0.0; 4]),
+            eye: {
+                let e = self.camera.eye();
+                let px_per_m = self.config.height as f32 / (2.0 * (0.5 * self.camera.fov_y).tan());
+                [e.x, e.y, e.z, self.typical_bar * px_per_m]
+            },
         };
         self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let view = frame.texture.create_view(&Default::default());

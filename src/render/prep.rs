@@ -82,6 +82,15 @@ pub fn bounds(positions: &[f32]) -> Option<(glam::Vec3, glam::Vec3)> {
     Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
 }
 
+/// The mean length of the bars (`positions` 3n floats, `bars` index pairs), or `None`
+/// without bars.
+pub fn mean_bar_length(positions: &[f32], bars: &[u32]) -> Option<f32> {
+    let p = |i: u32| glam::Vec3::from_slice(&positions[3 * i as usize..3 * i as usize + 3]);
+    let n = bars.len() / 2;
+    let sum: f64 = bars.chunks_exact(2).map(|b| f64::from(p(b[0]).distance(p(b[1])))).sum();
+    (n > 0).then(|| (sum / n as f64) as f32)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
