@@ -276,6 +276,10 @@ fn bad_scenarios_name_the_field() {
     assert!(e.starts_with("perimeter.blend_width:") && e.contains("coarse_edge"), "{e}");
     let e = bad(|v| v["perimeter"]["blend_width"] = serde_json::json!(-1.0));
     assert!(e.starts_with("perimeter.blend_width:"), "{e}");
+    let e = bad(|v| v["sections"] = serde_json::json!({ "diagonal": 0.0 }));
+    assert!(e.starts_with("sections.diagonal:") && e.contains("diameter"), "{e}");
+    let e = bad(|v| v["sections"] = serde_json::json!({ "node": 3.0 }));
+    assert!(e.starts_with("sections.node:"), "{e}");
 }
 
 /// The seam between the sides and the form-found roof: without the blend the roof meets

@@ -311,13 +311,13 @@ function shownBars(model, c) {
 // and a funnel's foot. Falls back to fitting the model when it has no report (a file).
 function namedView(name) {
   if (!viewer) return false;
-  const r = current && current.report;
+  const r = current && !current.imported && studio.model && studio.model.report;
   const funnels = (() => { try { return JSON.parse(scenarioText).funnels || []; } catch { return []; } })();
   viewer.fit();
   if (name === 'overview' || !r || !funnels.length) {
     viewer.standard_view('iso');
     viewer.orbit(0, -0.05 * canvas.height);
-    viewer.zoom(1.35);
+    viewer.zoom(1.6);
     studio.view = r ? name : 'overview';
     return true;
   }
@@ -332,7 +332,7 @@ function namedView(name) {
   } else if (name === 'pier') {
     const tip = funnels.reduce((a, f) => (Math.hypot(...f.centre) > Math.hypot(...a.centre) ? f : a));
     const [x, y] = tip.centre;
-    viewer.set_camera(x, y, 0.3 * roof, 220, Math.atan2(-y, -x) + 0.5, 0.3);
+    viewer.set_camera(x, y, 0.25 * roof, 200, Math.atan2(y, x) + 0.6, 0.1);
   } else if (name === 'funnel') {
     const near = funnels.reduce((a, f) => (Math.hypot(f.centre[0] - sx, f.centre[1] - sy)
       < Math.hypot(a.centre[0] - sx, a.centre[1] - sy) ? f : a));

@@ -66,9 +66,10 @@ fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
         n = -n;
     }
     let key = max(dot(n, g.light_dir.xyz), 0.0);
+    // Hemisphere ambient: the sky above, a lighter ground bounce under the roof.
     let sky = 0.5 + 0.5 * n.z;
     let rim = pow(1.0 - max(dot(n, v), 0.0), 3.0);
-    let rgb = g.cladding.rgb * (0.22 + 0.28 * sky + 0.55 * key) + vec3<f32>(0.10 * rim);
+    let rgb = g.cladding.rgb * (0.3 + 0.14 * sky + 0.72 * key) + vec3<f32>(0.06 * rim);
     // Far away the bars fade, so the surface carries the form: opaque there.
     let px = g.eye.w / max(length(g.eye.xyz - in.world), 1e-3);
     let alpha = mix(max(g.cladding.a, 0.92), g.cladding.a, detail(px) * g.viewport.w);

@@ -535,7 +535,8 @@ impl Renderer {
         };
         let width = self.model_width();
         let aspect = width as f32 / self.config.height as f32;
-        let light = glam::Vec3::new(0.3, -0.5, 0.8).normalize();
+        // A low key light (about 40 degrees up, from the south-west): slopes read by shade.
+        let light = glam::Vec3::new(0.45, -0.6, 0.66).normalize();
         let globals = Globals {
             view_proj: self.camera.view_proj(aspect).to_cols_array_2d(),
             viewport: [width as f32, self.config.height as f32, self.bar_width, self.bar_fade],
