@@ -202,8 +202,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let path = a.positional("NETWORK.json")?;
             a.finish()?;
             let text = read(&path)?;
-            let file: crate::relax::NetworkFile =
-                serde_json::from_str(&text).map_err(|e| input(&path, e))?;
+            let file = crate::relax::NetworkFile::parse(&text).map_err(|e| input(&path, e))?;
             let net = file.to_network().map_err(|e| input(&path, e))?;
             let (r, p) = crate::relax::relax(&net, &settings).map_err(|e| input(&path, e))?;
             let result = crate::relax::NetworkResult {

@@ -4,6 +4,7 @@
 mod cli;
 mod determinism;
 mod frame;
+mod inputs;
 mod relax;
 mod scenario;
 mod smooth;

@@ -91,6 +91,20 @@ pub struct NetworkFile {
 }
 
 impl NetworkFile {
+    /// Parses NETWORK.json; a syntax or type error names the field by its path
+    /// (`nodes[1][2]: invalid type ...`).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            if path == "." {
+                e.into_inner().to_string()
+            } else {
+                format!("{path}: {}", e.into_inner())
+            }
+        })
+    }
+
     /// Converts to the solver's model, checking lengths (full validation is `Network::validate`).
     pub fn to_network(&self) -> Result<Network, NetworkError> {
         let m = self.bars.len();
