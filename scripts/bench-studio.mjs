@@ -18,6 +18,7 @@ try {
     await page.waitForFunction(() => window.studio?.runs > 0 && window.studio.frames > 0, null, { timeout: 900_000 });
     const first = Date.now() - t0;
     const s = await page.evaluate(() => ({ backend: window.studio.backend, bars: window.studio.model.counts.bars, solve: window.studio.model.ms, checksum: window.studio.model.checksum,
+      wasmBytes: window.studio.model.wasmBytes,
       heap: performance.memory ? performance.memory.usedJSHeapSize : null }));
     out.backend = s.backend;
     const frames = await page.evaluate(() => window.studio.frames);
@@ -60,6 +61,7 @@ try {
       bars: s.bars, load_to_first_frame_ms: first, worker_solve_ms: Math.round(s.solve), edit_to_frame_ms: edit, orbit_frame_ms: Math.round(orbitMs),
       orbit_thinned: thinned.thinned, orbit_bars_drawn: thinned.thinned ? thinned.interactiveBars : s.bars,
       orbit_frame_all_bars_ms: Math.round(orbitFullMs), full_frame_ms: Math.round(fullFrameMs),
+      worker_wasm_peak_mib: Math.round(s.wasmBytes / 2 ** 20),
       native_solve_ms: Math.round(base.total_ms), worker_over_native: +(s.solve / base.total_ms).toFixed(2), same_checksum: base.checksum === s.checksum,
     };
     await page.close();

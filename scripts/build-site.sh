@@ -18,5 +18,8 @@ touch dist/.nojekyll
 if [ "${PREBUILT:-0}" = 1 ]; then
   cargo build --release --locked --bin spaceframe
   ./target/release/spaceframe run --level review --out dist/default.glb --quiet >/dev/null
+  # The page asks for the prebuilt model only when its <meta> names it.
+  sed -i 's#</head>#  <meta name="spaceframe-prebuilt" content="default.glb">\n</head>#' dist/index.html
+  grep -q spaceframe-prebuilt dist/index.html
 fi
 echo "[site] dist/: $(find dist -type f | wc -l) files, $(du -sh dist | cut -f1)"

@@ -48,6 +48,8 @@ commands:\n  \
   the whole pipeline (steps 1-10) on the scenario (default: the airport); prints counts and times;\n                  \
   the GLB has line bars or instanced tubes (EXT_mesh_gpu_instancing), meshopt-compressed on request;\n                  \
   warns of unconverged form finding and violated clearances (--strict: exit 1 on any)\n  \
+  compare-topology [SCENARIO.json] [--level review|full|K] [--markdown]\n                  \
+  the plan by PTQ against the Voronoi alternative at a matched node count (JSON or a table)\n  \
   schema scenario|network|result  JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json\n  \
   bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
   frame MESH.obj [--depth D] [--depth-max M --span-ratio R --supports X,Y;X,Y...] [--color type|length|force]\n        \
@@ -57,10 +59,45 @@ commands:\n  \
   demo [RINGS [RISE]] [--obj OUT.obj]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
   version         print the version";
 
+/// `--level review|full|K` (default review).
+fn level_arg(a: &mut Args) -> Result<crate::pipeline::Level, CliError> {
+    Ok(match a.value("--level")?.as_deref() {
+        None | Some("review") => crate::pipeline::Level::Review,
+        Some("full") => crate::pipeline::Level::Full,
+        Some(k) => {
+            crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(
+                || CliError::Usage(format!("--level must be review, full or 0 to 6, not {k:?}")),
+            )?)
+        }
+    })
+}
+
 /// Runs one command line (without the program name), writing results to `out`.
 pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
     match args.first().map(String::as_str) {
         Some("version") => writeln!(out, "spaceframe {}", env!("CARGO_PKG_VERSION"))?,
+        Some("compare-topology") => {
+            let mut a = Args::new(&args[1..]);
+            let level = level_arg(&mut a)?;
+            let markdown = a.flag("--markdown");
+            let file = a.optional_positional();
+            a.finish()?;
+            let sc = match &file {
+                Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
+                None => crate::scenario::airport(),
+            };
+            let c = crate::compare::ptq_vs_voronoi(&sc, level.levels(&sc)).map_err(|e| {
+                CliError::Input {
+                    path: file.clone().unwrap_or("(default scenario)".into()),
+                    message: e,
+                }
+            })?;
+            if markdown {
+                write!(out, "{}", c.table())?;
+            } else {
+                writeln!(out, "{}", serde_json::to_string_pretty(&c).expect("figures serialise"))?;
+            }
+        }
         Some("demo") => {
             let mut a = Args::new(&args[1..]);
             let obj = a.value("--obj")?;
@@ -287,17 +324,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         }
         Some("run") => {
             let mut a = Args::new(&args[1..]);
-            let level = match a.value("--level")?.as_deref() {
-                None | Some("review") => crate::pipeline::Level::Review,
-                Some("full") => crate::pipeline::Level::Full,
-                Some(k) => crate::pipeline::Level::Levels(
-                    k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(|| {
-                        CliError::Usage(format!(
-                            "--level must be review, full or 0 to 6, not {k:?}"
-                        ))
-                    })?,
-                ),
-            };
+            let level = level_arg(&mut a)?;
             let glb = a.value("--out")?;
             let members = match a.value("--members")?.as_deref() {
                 None => crate::export::Members::Lines,

@@ -17,6 +17,7 @@ pub mod buffers;
 pub mod clearance;
 pub mod cli;
 pub mod colormap;
+pub mod compare;
 pub mod demo;
 pub mod envelope;
 pub mod export;

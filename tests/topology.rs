@@ -182,3 +182,28 @@ fn ptq_with_a_hole_keeps_the_rim_on_its_circle() {
         .to_string()
         .contains("column 0"));
 }
+
+/// PTQ against Voronoi on the airport (the README's table comes from this command): both
+/// plans at a node count within 5 %, every figure measured, and the table has both rows.
+#[test]
+fn ptq_and_voronoi_compare_at_a_matched_node_count() {
+    let sc = spaceframe::scenario::airport();
+    let c = spaceframe::compare::ptq_vs_voronoi(&sc, 1).unwrap();
+    let (p, v) = (&c.ptq, &c.voronoi);
+    let off = (v.nodes as f64 - p.nodes as f64).abs() / p.nodes as f64;
+    assert!(off <= spaceframe::compare::MATCH_TOLERANCE, "{} vs {} nodes", p.nodes, v.nodes);
+    for f in [p, v] {
+        assert!(f.odd_valence > 0 && f.odd_valence_share < 1.0, "{f:?}");
+        assert!(f.angle_dev_deg > 0.0 && f.angle_dev_deg < 30.0, "{f:?}");
+        assert!(f.edge_length_cv > 0.0 && f.strut_lengths > 10, "{f:?}");
+    }
+    let table = c.table();
+    assert_eq!(table.lines().count(), 4, "{table}");
+    assert!(table.contains("| ptq | ") && table.contains("| voronoi | "), "{table}");
+    // The command prints the same table.
+    let mut out = Vec::new();
+    let args: Vec<String> =
+        ["compare-topology", "--level", "1", "--markdown"].iter().map(|s| s.to_string()).collect();
+    spaceframe::cli::run(&args, &mut out).unwrap();
+    assert_eq!(String::from_utf8(out).unwrap(), table);
+}

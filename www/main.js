@@ -435,7 +435,7 @@ function showModel(msg) {
   studio.model = {
     warm: msg.warm, relaxIterations: msg.relaxIterations,
     counts: { nodes: r.nodes, bars: r.bars, faces: msg.triangles.length / 3 },
-    checksum: msg.checksum, ms: msg.ms, report: r, legend: studio.legend,
+    checksum: msg.checksum, ms: msg.ms, report: r, legend: studio.legend, wasmBytes: msg.wasmBytes,
   };
   const rows = [
     ['scenario', r.scenario.split(':')[0]], ['PTQ levels', r.levels],
@@ -458,6 +458,7 @@ function showModel(msg) {
     ...r.envelope.seams.map((s) => [`seam ${s.name}`,
       `max ${s.seam.max_deg.toFixed(1)}°, excess ${s.excess_mean_deg.toFixed(1)}°`]),
     ['solve time', `${(msg.ms / 1000).toFixed(2)} s`], ['checksum', msg.checksum],
+    ['solver memory (peak)', `${(msg.wasmBytes / 2 ** 20).toFixed(0)} MiB`],
   ];
   $('metrics').tBodies[0].replaceChildren(...rows.map(([k, v]) => {
     const tr = document.createElement('tr');
@@ -608,6 +609,7 @@ async function openModel(bytes, name) {
 // A static site may ship the default airport prebuilt (scripts/build-site.sh PREBUILT=1):
 // shown at once, while the worker solves the live model that replaces it.
 async function showPrebuilt() {
+  if (!PREBUILT_MODEL) return;
   try {
     const res = await fetch(PREBUILT_MODEL);
     if (!res.ok || !(res.headers.get('content-type') || '').includes('gltf')) return;
@@ -616,7 +618,8 @@ async function showPrebuilt() {
   } catch { /* no prebuilt model: solve as usual */ }
 }
 
-const PREBUILT_MODEL = 'default.glb';
+// Named by the site build in a <meta> tag, so a server without one is never asked for it.
+const PREBUILT_MODEL = document.querySelector('meta[name="spaceframe-prebuilt"]')?.content;
 
 async function openUrl(url) {
   try {

@@ -12,7 +12,8 @@
 //                   {type: 'progress', id, step, ms}                 a step starts
 //                   {type: 'progress', id, iteration, residual, relative, ms}  form finding
 //                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
-//                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations, ms}
+//                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations, ms,
+//                    wasmBytes (the worker's wasm memory: its peak, memory never shrinks)}
 //                    (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
 //                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms,
@@ -21,7 +22,8 @@
 // Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
 import init, { version, default_scenario, run_scenario, open_gltf } from './pkg/spaceframe.js';
 
-const ready = init().then(() => postMessage({ type: 'ready', version: version() }));
+let wasm = null; // the module's exports: its linear memory only grows, so its size is the peak
+const ready = init().then((exports) => { wasm = exports; postMessage({ type: 'ready', version: version() }); });
 let last = null; // the last successful ScenarioRun, for exports
 
 self.onmessage = async (event) => {
@@ -47,6 +49,7 @@ self.onmessage = async (event) => {
         angleDev: run.take_angle_dev(), valence: run.take_valence(), dihedral: run.take_dihedral(),
       };
       out.ms = performance.now() - t0;
+      out.wasmBytes = wasm.memory.buffer.byteLength;
       last?.free();
       last = run;
       postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,

@@ -18,8 +18,8 @@ struct Globals {
 };
 
 // Bars shorter than FADE_PX on screen are as dense as the pixels that draw them: they fade
-// into the surface tone (and the cladding turns opaque there) so the form reads from afar;
-// at FULL_PX and longer every bar is drawn in its own colour.
+// into the surface tone and thin out (and the cladding turns opaque there) so the form
+// reads from afar; at FULL_PX and longer every bar is drawn in its own colour and width.
 const FADE_PX: f32 = 3.0;
 const FULL_PX: f32 = 14.0;
 
@@ -123,7 +123,9 @@ fn vs_bar(
     let s = select(-1.0, 1.0, vi == 2u || vi == 4u || vi == 5u);
     var c = select(ca, cb, t > 0.5);
     out.world = select(a, b, t > 0.5);
-    let px = (nrm * s + dir * (2.0 * t - 1.0)) * (0.5 * g.viewport.z * mix(0.6, 1.0, k));
+    // Thinned with the fade, to nothing where bars are denser than the pixels: there the
+    // shaded cladding carries the form.
+    let px = (nrm * s + dir * (2.0 * t - 1.0)) * (0.5 * g.viewport.z * k);
     c = vec4<f32>(c.xy + px / half_vp * c.w, c.z, c.w);
     out.clip = c;
     return out;
