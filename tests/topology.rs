@@ -188,7 +188,7 @@ fn ptq_with_a_hole_keeps_the_rim_on_its_circle() {
 #[test]
 fn ptq_and_voronoi_compare_at_a_matched_node_count() {
     let sc = spaceframe::scenario::airport();
-    let c = spaceframe::compare::ptq_vs_voronoi(&sc, 1).unwrap();
+    let c = spaceframe::compare::ptq_vs_voronoi(&sc, 0).unwrap();
     let (p, v) = (&c.ptq, &c.voronoi);
     let off = (v.nodes as f64 - p.nodes as f64).abs() / p.nodes as f64;
     assert!(off <= spaceframe::compare::MATCH_TOLERANCE, "{} vs {} nodes", p.nodes, v.nodes);
@@ -203,7 +203,7 @@ fn ptq_and_voronoi_compare_at_a_matched_node_count() {
     // The command prints the same table.
     let mut out = Vec::new();
     let args: Vec<String> =
-        ["compare-topology", "--level", "1", "--markdown"].iter().map(|s| s.to_string()).collect();
+        ["compare-topology", "--level", "0", "--markdown"].iter().map(|s| s.to_string()).collect();
     spaceframe::cli::run(&args, &mut out).unwrap();
     assert_eq!(String::from_utf8(out).unwrap(), table);
 }
