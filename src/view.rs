@@ -92,13 +92,16 @@ impl OrbitCamera {
         self.distance = radius / (0.5 * self.fov_y).sin() * 1.05;
     }
 
-    /// Looks along a standard direction: "top", "front", "side" or "iso".
+    /// Looks along a standard direction: "top", "front", "side", "iso" or "overview".
     pub fn standard_view(&mut self, name: &str) -> bool {
         let (yaw, pitch) = match name {
             "top" => (-std::f32::consts::FRAC_PI_2, Self::MAX_PITCH),
             "front" => (-std::f32::consts::FRAC_PI_2, 0.0),
             "side" => (0.0, 0.0),
             "iso" => (-0.9, 0.55),
+            // From the north-north-east, lower: the landside facade, its entry arches and
+            // the canopy face the eye, the funnels and the hall dome read by their shading.
+            "overview" => (1.2, 0.42),
             _ => return false,
         };
         self.yaw = yaw;

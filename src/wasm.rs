@@ -581,7 +581,7 @@ impl Viewer {
     pub fn fit(&mut self) {
         self.0.fit()
     }
-    /// A standard view: "top", "front", "side" or "iso"; false if the name is unknown.
+    /// A standard view: "top", "front", "side", "iso" or "overview"; false if unknown.
     pub fn standard_view(&mut self, name: &str) -> bool {
         self.0.camera.standard_view(name)
     }

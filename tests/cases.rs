@@ -45,3 +45,51 @@ pub fn glb_sha256(m: &spaceframe::pipeline::Model) -> String {
         })
         .join("\n")
 }
+
+/// SplitMix64: a tiny deterministic generator for the property cases (the same sequence
+/// natively and in wasm).
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [a, b).
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.unit()
+    }
+}
+
+/// Property case `i`: a random valid-looking variation of the small scenario (levels 0 to 2)
+/// or, one case in four, of the airport (level 0): a funnel moved, loads, depths and a shape
+/// point varied within their ranges.
+pub fn variation(i: u64) -> (spaceframe::scenario::Scenario, spaceframe::pipeline::Level) {
+    let mut r = Rng(0x5eed_0000 + i);
+    let airport = i % 4 == 3;
+    let mut sc =
+        if airport { spaceframe::scenario::airport() } else { spaceframe::scenario::small() };
+    let k = (r.next_u64() % sc.funnels.len() as u64) as usize;
+    let reach = 0.4 * sc.funnels[k].roof_radius;
+    sc.funnels[k].centre[0] += r.range(-reach, reach);
+    sc.funnels[k].centre[1] += r.range(-reach, reach);
+    sc.loads.gravity *= r.range(0.5, 1.5);
+    sc.loads.side_pressure *= r.range(0.0, 2.0);
+    sc.frame.min = r.range(1.0, 3.0);
+    sc.frame.max = sc.frame.min + r.range(0.0, 2.0);
+    let p = &mut sc.shape.z_p.p;
+    p[1] = p[0] + r.range(0.1, 0.9) * (p[2] - p[0]);
+    sc.shape.z_p.d_max *= r.range(0.8, 1.2);
+    let level = if airport { 0 } else { (r.next_u64() % 3) as u32 };
+    (sc, spaceframe::pipeline::Level::Levels(level))
+}

@@ -29,8 +29,9 @@ fn pier_plan_checksum_is_the_golden_one() {
     );
 }
 
+#[allow(dead_code)] // each test binary uses part of the shared cases
 #[path = "cases.rs"]
-mod cases;
+pub mod cases;
 
 #[test]
 fn smoothed_pier_checksum_is_the_golden_one() {

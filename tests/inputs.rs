@@ -142,6 +142,17 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
         ("gltf external buffer", Gltf(br#"{"asset": {"version": "2.0"}, "buffers": [{"byteLength": 12, "uri": "x.bin"}]}"#.to_vec()), "buffer 0"),
         ("gltf buffer shorter than declared", Gltf(glb(TRIANGLE, &triangle_bin()[..24])), "buffer 0"),
         ("gltf too big", Gltf(vec![0u8; (1 << 20) + 1]), "more than"),
+        // Found by fuzzing (the gltf crate panicked on both).
+        (
+            "gltf stride shorter than an element",
+            Gltf(include_bytes!("golden/fuzz/gltf-short-stride.glb").to_vec()),
+            "stride 4 is shorter",
+        ),
+        (
+            "glb header shorter than a header",
+            Gltf(include_bytes!("golden/fuzz/gltf-short-header.glb").to_vec()),
+            "GLB: header says 0 bytes",
+        ),
         ("gltf nothing to draw", Gltf(br#"{"asset": {"version": "2.0"}}"#.to_vec()), "no triangle or line"),
         ("outline with one point", Outline(r#"{"points": [[0, 0]]}"#), "outline"),
         ("outline not json", Outline("points: 3"), "outline"),

@@ -5,6 +5,7 @@ mod cli;
 mod determinism;
 mod frame;
 mod inputs;
+mod property;
 mod relax;
 mod scenario;
 mod smooth;

@@ -61,6 +61,7 @@ fn worker_relaxes_the_chain_step_by_step() {
     );
 }
 
+#[allow(dead_code)] // each test binary uses part of the shared cases
 #[path = "cases.rs"]
 mod cases;
 
@@ -86,5 +87,17 @@ fn worker_runs_both_scenarios_bit_identical_to_native() {
             include_str!("golden/airport_review.glb.sha256")
         };
         assert_eq!(cases::glb_sha256(&m), digest.trim(), "GLB bytes of {}", sc.name);
+    }
+}
+
+/// The first property cases (`tests/property.rs`) build the same frames as natively.
+#[wasm_bindgen_test]
+fn worker_runs_the_property_cases_bit_identical_to_native() {
+    let want: Vec<&str> = include_str!("golden/property.checksums").lines().collect();
+    for (i, golden) in want.iter().enumerate() {
+        let (sc, level) = cases::variation(i as u64);
+        let m = spaceframe::pipeline::run(&sc, level, &mut |_| {}).unwrap();
+        let c = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum;
+        assert_eq!(format!("{c:016x}"), *golden, "property case {i}");
     }
 }

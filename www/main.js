@@ -315,8 +315,7 @@ function namedView(name) {
   const funnels = (() => { try { return JSON.parse(scenarioText).funnels || []; } catch { return []; } })();
   viewer.fit();
   if (name === 'overview' || !r || !funnels.length) {
-    viewer.standard_view('iso');
-    viewer.orbit(0, -0.05 * canvas.height);
+    viewer.standard_view('overview');
     viewer.zoom(1.6);
     studio.view = r ? name : 'overview';
     return true;
@@ -338,6 +337,13 @@ function namedView(name) {
       < Math.hypot(a.centre[0] - sx, a.centre[1] - sy) ? f : a));
     const [x, y] = near.centre;
     viewer.set_camera(x, y, 0.5 * near.height, 3 * near.roof_radius, Math.atan2(sy - y, sx - x), 0.12);
+  } else if (name === 'arches') {
+    // The central entry arch from the road, at eye level.
+    const arches = (() => { try { return JSON.parse(scenarioText).arches || []; } catch { return []; } })();
+    if (!arches.length) return false;
+    const a = arches[Math.floor(arches.length / 2)];
+    const [x, y] = a.centre;
+    viewer.set_camera(x, y, 0.6 * a.clear_height, 1.3 * a.span, Math.atan2(y, x), Math.asin((eye - 0.6 * a.clear_height) / (1.3 * a.span)));
   } else return false;
   studio.view = name;
   return true;
@@ -700,7 +706,7 @@ function bindControls() {
     requestFrame();
   }, { passive: false });
   const views = { 1: 'iso', 2: 'top', 3: 'front', 4: 'side' };
-  const named = { 5: 'overview', 6: 'hall', 7: 'pier', 8: 'funnel' };
+  const named = { 5: 'overview', 6: 'hall', 7: 'pier', 8: 'funnel', 9: 'arches' };
   window.addEventListener('keydown', (e) => {
     if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || !viewer) return;
     if (e.key === '?' || e.key === 'h') { $('help').hidden = !$('help').hidden; return; }

@@ -72,6 +72,7 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
     if bytes.len() > limit {
         return Err(ReadError::TooLarge { bytes: bytes.len(), limit });
     }
+    super::read_ext::check_glb(bytes)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ReadError::Invalid(e.to_string()))?;
     let mut buffers = Vec::new();
     for b in gltf.document.buffers() {
@@ -151,6 +152,9 @@ pub(super) fn read_primitive(
     use gltf::mesh::Mode;
     if prim.mode() == gltf::mesh::Mode::Points {
         return Ok(());
+    }
+    for a in prim.attributes().map(|(_, a)| a).chain(prim.indices()) {
+        super::read_ext::check_accessor(&a, buffers)?;
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let Some(positions) = reader.read_positions() else { return Ok(()) };

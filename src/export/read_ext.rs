@@ -28,6 +28,63 @@ fn view_bytes<'a>(
     Ok((bytes, v.stride()))
 }
 
+/// Checks what the `gltf` crate's reader takes on trust (it panics, or wraps around, on a
+/// stride shorter than an element, an empty or sparse accessor, or one that runs past its
+/// view): found by fuzzing.
+pub fn check_accessor(a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<(), ReadError> {
+    let i = a.index();
+    if a.sparse().is_some() {
+        return Err(invalid(format!("accessor {i} is sparse, which the studio does not read")));
+    }
+    let view = a.view().ok_or_else(|| invalid(format!("accessor {i} has no bufferView")))?;
+    let (size, count) = (a.size(), a.count());
+    let stride = view.stride().unwrap_or(size);
+    if count == 0 || size == 0 {
+        return Err(invalid(format!("accessor {i} has no elements")));
+    }
+    if stride < size {
+        return Err(invalid(format!(
+            "accessor {i}: stride {stride} is shorter than its {size}-byte elements"
+        )));
+    }
+    let end = stride.checked_mul(count - 1).and_then(|n| n.checked_add(a.offset() + size));
+    if end.is_none_or(|e| e > view.length()) {
+        return Err(invalid(format!("accessor {i} runs past bufferView {}", view.index())));
+    }
+    view_bytes(&view, buffers).map(|_| ())
+}
+
+/// Checks a GLB container before the `gltf` crate splits it (it subtracts without checking
+/// when the header's length is shorter than the header: found by fuzzing).
+pub fn check_glb(bytes: &[u8]) -> Result<(), ReadError> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let word = |at: usize| {
+        bytes.get(at..at + 4).map(|b| u32::from_le_bytes(b.try_into().expect("4")) as usize)
+    };
+    let (Some(length), Some(json)) = (word(8), word(12)) else {
+        return Err(invalid("GLB: shorter than its 20-byte header"));
+    };
+    if length < 20 || length > bytes.len() {
+        return Err(invalid(format!(
+            "GLB: header says {length} bytes, the file has {}",
+            bytes.len()
+        )));
+    }
+    if json.checked_add(20).is_none_or(|end| end > length) {
+        return Err(invalid(format!("GLB: a JSON chunk of {json} bytes runs past the file")));
+    }
+    let bin_at = 20 + json.div_ceil(4) * 4;
+    if bin_at + 8 <= length {
+        let bin = word(bin_at).unwrap_or(usize::MAX);
+        if bin.checked_add(bin_at + 8).is_none_or(|end| end > length) {
+            return Err(invalid(format!("GLB: a BIN chunk of {bin} bytes runs past the file")));
+        }
+    }
+    Ok(())
+}
+
 /// Any accessor's values as f32, components flattened (normalised integers scaled as
 /// glTF says); sparse accessors are refused.
 pub fn accessor_f32(
