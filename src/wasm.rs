@@ -14,6 +14,23 @@ pub fn start() {
     console_error_panic_hook::set_once();
 }
 
+/// Fault injection for the studio's fault tests (`tests/e2e/faults.test.mjs`): "panic"
+/// panics, "oom" allocates until the linear memory cannot grow (an abort); anything else is
+/// an error. No other code calls it.
+#[wasm_bindgen]
+pub fn fault(kind: &str) -> Result<(), JsError> {
+    match kind {
+        "panic" => panic!("fault injected: panic"),
+        "oom" => {
+            let mut hog: Vec<Vec<u8>> = Vec::new();
+            loop {
+                hog.push(vec![0u8; 256 << 20]);
+            }
+        }
+        other => Err(JsError::new(&format!("no fault {other:?} (panic or oom)"))),
+    }
+}
+
 /// The crate version, to tell the page which solver it talks to.
 #[wasm_bindgen]
 pub fn version() -> String {

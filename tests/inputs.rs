@@ -153,6 +153,11 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
             Gltf(include_bytes!("golden/fuzz/gltf-short-header.glb").to_vec()),
             "GLB: header says 0 bytes",
         ),
+        (
+            "gltf positions of the wrong type",
+            Gltf(include_bytes!("golden/fuzz/gltf-wrong-type.glb").to_vec()),
+            "is not VEC3 float",
+        ),
         ("gltf nothing to draw", Gltf(br#"{"asset": {"version": "2.0"}}"#.to_vec()), "no triangle or line"),
         ("outline with one point", Outline(r#"{"points": [[0, 0]]}"#), "outline"),
         ("outline not json", Outline("points: 3"), "outline"),

@@ -117,9 +117,23 @@ function startWorker() {
     if (!p) return;
     if (msg.type === 'progress') { p.onProgress?.(msg); return; }
     pending.delete(msg.id);
-    if (msg.type === 'error') p.reject(new Error(msg.message)); else p.resolve(msg);
+    if (msg.type !== 'error') { p.resolve(msg); return; }
+    p.reject(new Error(msg.message));
+    if (msg.fatal) restartWorker('the solver crashed');
   };
 }
+
+// A fresh worker (after a cancel or a crash); requests still waiting are rejected.
+function restartWorker(why) {
+  worker.terminate();
+  for (const p of pending.values()) p.reject(new Error(why));
+  pending.clear();
+  startWorker();
+  studio.workerRestarts = (studio.workerRestarts || 0) + 1;
+}
+
+// Fault injection for the fault tests (never called by the page itself).
+studio.fault = (kind) => ask({ type: 'fault', kind });
 
 function ask(message, onProgress) {
   const id = nextId++;
@@ -131,10 +145,7 @@ function ask(message, onProgress) {
 
 function cancel() {
   // A run is one call inside the worker: cancelling terminates it and starts a fresh one.
-  worker.terminate();
-  for (const p of pending.values()) p.reject(new Error('cancelled'));
-  pending.clear();
-  startWorker();
+  restartWorker('cancelled');
   setState(current ? 'ready' : 'error', current ? 'cancelled; the last model stays' : 'cancelled');
 }
 
@@ -184,7 +195,10 @@ function showProgress(done, active) {
   })));
 }
 
+let runSerial = 0; // the newest run: an older one that finishes later is never drawn
+
 async function run(text, { push = true, expectChecksum = null, warm = false } = {}) {
+  const serial = ++runSerial;
   const level = $('level').value;
   setState('solving', `${studio.backend}: solving at level ${level}…`);
   studio.progress = [];
@@ -202,6 +216,7 @@ async function run(text, { push = true, expectChecksum = null, warm = false } = 
       showProgress(studio.progress.length - 1, true);
       statusEl.textContent = `${studio.backend}: ${p.step} (${(p.ms / 1000).toFixed(1)} s)`;
     });
+    if (serial !== runSerial) { studio.superseded = (studio.superseded || 0) + 1; return; }
     showProgress(STEPS.length, false);
     if (push && scenarioText !== null) { undoStack.push(scenarioText); redoStack.length = 0; }
     scenarioText = text;
@@ -214,7 +229,7 @@ async function run(text, { push = true, expectChecksum = null, warm = false } = 
         : `link checksum ${expectChecksum} differs from this result ${msg.checksum}`;
     }
   } catch (err) {
-    fail(String(err && err.message || err));
+    if (serial === runSerial) fail(String(err && err.message || err));
   }
 }
 

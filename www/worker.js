@@ -7,6 +7,7 @@
 //                                                                  members 'lines' | 'tubes'
 //                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
 //                   {type: 'stage', id, name}                      one stage of the last run
+//                   {type: 'fault', id, kind}                      'panic' | 'oom' (fault tests)
 //   worker -> page  {type: 'ready', version}
 //                   {type: 'scenario', id, text}
 //                   {type: 'progress', id, step, ms}                 a step starts
@@ -18,9 +19,9 @@
 //                   {type: 'file', id, name, mime, bytes}
 //                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms,
 //                    barProps: {columns, enums, values}}  (the file's bar table, if any)
-//                   {type: 'error', id, message}
+//                   {type: 'error', id, message, fatal}  fatal: the worker must be restarted
 // Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
-import init, { version, default_scenario, run_scenario, open_gltf } from './pkg/spaceframe.js';
+import init, { version, default_scenario, run_scenario, open_gltf, fault } from './pkg/spaceframe.js';
 
 let wasm = null; // the module's exports: its linear memory only grows, so its size is the peak
 const ready = init().then((exports) => { wasm = exports; postMessage({ type: 'ready', version: version() }); });
@@ -65,6 +66,9 @@ self.onmessage = async (event) => {
       out.ms = performance.now() - t0;
       postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
         out.barProps.values.buffer]);
+    } else if (msg.type === 'fault') {
+      fault(msg.kind); // fault injection for the fault tests
+      postMessage({ type: 'done', id: msg.id });
     } else if (msg.type === 'stage') {
       if (!last) throw new Error('run a scenario first');
       const m = last.stage(msg.name);
@@ -84,6 +88,10 @@ self.onmessage = async (event) => {
       throw new Error(`unknown message type ${JSON.stringify(msg.type)}`);
     }
   } catch (err) {
-    postMessage({ type: 'error', id: msg.id, message: String(err && err.message || err) });
+    // A trap (a Rust panic or an abort, e.g. out of memory) leaves the module unusable:
+    // the page restarts this worker.
+    const fatal = err instanceof WebAssembly.RuntimeError;
+    const message = fatal ? `the solver crashed (${err.message}); it was restarted` : String(err && err.message || err);
+    postMessage({ type: 'error', id: msg.id, message, fatal });
   }
 };

@@ -153,6 +153,7 @@ pub(super) fn read_primitive(
     if prim.mode() == gltf::mesh::Mode::Points {
         return Ok(());
     }
+    super::read_ext::check_primitive_types(prim)?;
     for a in prim.attributes().map(|(_, a)| a).chain(prim.indices()) {
         super::read_ext::check_accessor(&a, buffers)?;
     }

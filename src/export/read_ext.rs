@@ -54,6 +54,32 @@ pub fn check_accessor(a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<(), Rea
     view_bytes(&view, buffers).map(|_| ())
 }
 
+/// The types the reader asks the `gltf` crate for: POSITION as VEC3 floats, indices as
+/// unsigned scalars (it asserts rather than checks that a file's types match: found by
+/// fuzzing).
+pub fn check_primitive_types(prim: &gltf::Primitive) -> Result<(), ReadError> {
+    use gltf::accessor::{DataType as D, Dimensions};
+    let m = prim.index();
+    if let Some(p) = prim.get(&gltf::Semantic::Positions) {
+        if p.dimensions() != Dimensions::Vec3 || p.data_type() != D::F32 || p.normalized() {
+            return Err(invalid(format!(
+                "primitive {m}: POSITION (accessor {}) is not VEC3 float",
+                p.index()
+            )));
+        }
+    }
+    if let Some(i) = prim.indices() {
+        let unsigned = matches!(i.data_type(), D::U8 | D::U16 | D::U32);
+        if i.dimensions() != Dimensions::Scalar || !unsigned {
+            return Err(invalid(format!(
+                "primitive {m}: indices (accessor {}) are not unsigned scalars",
+                i.index()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Checks a GLB container before the `gltf` crate splits it (it subtracts without checking
 /// when the header's length is shorter than the header: found by fuzzing).
 pub fn check_glb(bytes: &[u8]) -> Result<(), ReadError> {
