@@ -131,7 +131,8 @@ pub fn ptq_vs_voronoi(sc: &Scenario, levels: u32) -> Result<Comparison, String> 
     let (hv, vm) = best;
     if off(&vm) > MATCH_TOLERANCE {
         return Err(format!(
-            "no Voronoi plan within {:.0} % of PTQ's {} nodes (closest: {} at coarse edge {hv:.2} m)",
+            "no Voronoi plan within {:.0} % of PTQ's {} nodes \
+             (closest: {} at coarse edge {hv:.2} m)",
             100.0 * MATCH_TOLERANCE,
             pm.vertices,
             vm.vertices

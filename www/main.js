@@ -119,7 +119,7 @@ function startWorker() {
     pending.delete(msg.id);
     if (msg.type !== 'error') { p.resolve(msg); return; }
     p.reject(new Error(msg.message));
-    if (msg.fatal) restartWorker('the solver crashed');
+    if (msg.fatal) { restartWorker('the solver crashed'); fail(msg.message); }
   };
 }
 

@@ -22,7 +22,10 @@ pub enum ReadError {
     #[error("not a valid glTF 2.0 file: {0}")]
     Invalid(String),
     /// A buffer lives in another file.
-    #[error("buffer {index} refers to the external file {uri:?}; open a .glb or a .gltf with embedded buffers")]
+    #[error(
+        "buffer {index} refers to the external file {uri:?}; \
+         open a .glb or a .gltf with embedded buffers"
+    )]
     External {
         /// The buffer.
         index: usize,
