@@ -158,6 +158,11 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
             Gltf(include_bytes!("golden/fuzz/gltf-wrong-type.glb").to_vec()),
             "is not VEC3 float",
         ),
+        (
+            "gltf POSITION accessor missing",
+            Gltf(include_bytes!("golden/fuzz/gltf-missing-position-accessor.glb").to_vec()),
+            "POSITION is accessor",
+        ),
         ("gltf nothing to draw", Gltf(br#"{"asset": {"version": "2.0"}}"#.to_vec()), "no triangle or line"),
         ("outline with one point", Outline(r#"{"points": [[0, 0]]}"#), "outline"),
         ("outline not json", Outline("points: 3"), "outline"),

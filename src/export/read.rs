@@ -76,6 +76,7 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
         return Err(ReadError::TooLarge { bytes: bytes.len(), limit });
     }
     super::read_ext::check_glb(bytes)?;
+    super::read_ext::check_json(bytes)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ReadError::Invalid(e.to_string()))?;
     let mut buffers = Vec::new();
     for b in gltf.document.buffers() {

@@ -80,6 +80,32 @@ pub fn check_primitive_types(prim: &gltf::Primitive) -> Result<(), ReadError> {
     Ok(())
 }
 
+/// Checks what `gltf-json`'s validation indexes without checking: every primitive's
+/// POSITION accessor exists (it panics otherwise, in every build: found by fuzzing).
+pub fn check_json(bytes: &[u8]) -> Result<(), ReadError> {
+    let text = if bytes.starts_with(b"glTF") {
+        let json = u32::from_le_bytes(bytes[12..16].try_into().expect("checked by check_glb"));
+        &bytes[20..20 + json as usize]
+    } else {
+        bytes
+    };
+    let Ok(root) = serde_json::from_slice::<Value>(text) else { return Ok(()) };
+    let accessors = root.get("accessors").and_then(Value::as_array).map_or(0, Vec::len);
+    let meshes = root.get("meshes").and_then(Value::as_array).into_iter().flatten();
+    for (m, mesh) in meshes.enumerate() {
+        let prims = mesh.get("primitives").and_then(Value::as_array).into_iter().flatten();
+        for (k, prim) in prims.enumerate() {
+            let pos = prim.get("attributes").and_then(|a| a.get("POSITION"));
+            if let Some(i) = pos.and_then(Value::as_u64).filter(|i| *i as usize >= accessors) {
+                return Err(invalid(format!(
+                    "meshes[{m}].primitives[{k}]: POSITION is accessor {i}, of {accessors}"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Checks a GLB container before the `gltf` crate splits it (it subtracts without checking
 /// when the header's length is shorter than the header: found by fuzzing).
 pub fn check_glb(bytes: &[u8]) -> Result<(), ReadError> {
