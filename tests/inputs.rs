@@ -163,6 +163,11 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
             Gltf(include_bytes!("golden/fuzz/gltf-missing-position-accessor.glb").to_vec()),
             "POSITION is accessor",
         ),
+        (
+            "gltf node that is its own child",
+            Gltf(include_bytes!("golden/fuzz/gltf-node-cycle.glb").to_vec()),
+            "appears twice in the scene graph",
+        ),
         ("gltf nothing to draw", Gltf(br#"{"asset": {"version": "2.0"}}"#.to_vec()), "no triangle or line"),
         ("outline with one point", Outline(r#"{"points": [[0, 0]]}"#), "outline"),
         ("outline not json", Outline("points: 3"), "outline"),

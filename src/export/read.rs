@@ -112,12 +112,26 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let roots: Vec<gltf::Node> = match scene {
         Some(s) => s.nodes().collect(),
-        None => gltf.document.nodes().collect(),
+        // No scene: every node that is nobody's child.
+        None => {
+            let mut child = vec![false; gltf.document.nodes().len()];
+            gltf.document.nodes().flat_map(|n| n.children()).for_each(|c| child[c.index()] = true);
+            gltf.document.nodes().filter(|n| !child[n.index()]).collect()
+        }
     };
     // Depth first in document order (children pushed reversed onto the stack).
     let mut stack: Vec<(gltf::Node, DMat4)> =
         roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY)).collect();
+    // glTF nodes form a forest; a file whose nodes repeat (a cycle, or a node under two
+    // parents) is refused instead of walked forever (found by fuzzing).
+    let mut seen = vec![false; gltf.document.nodes().len()];
     while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut seen[node.index()], true) {
+            return Err(ReadError::Invalid(format!(
+                "node {} appears twice in the scene graph (a cycle or two parents)",
+                node.index()
+            )));
+        }
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
         if let Some(mesh) = node.mesh() {

@@ -144,6 +144,7 @@ pub fn accessor_f32(
     buffers: &[Vec<u8>],
 ) -> Result<(Vec<f32>, usize), ReadError> {
     use gltf::accessor::DataType as D;
+    check_accessor(a, buffers)?; // bounds the count by the data, before allocating
     let index = a.index();
     let view = a.view().ok_or_else(|| invalid(format!("accessor {index} has no bufferView")))?;
     let (bytes, stride) = view_bytes(&view, buffers)?;
