@@ -21,7 +21,9 @@ cp fuzz/seeds/"$target"/* "$corpus"/
 log="target/fuzz-$target.log"
 # Inputs up to 64 KiB (the seeds include a GLB); the pipeline target caps each run itself.
 status=0
-cargo +nightly fuzz run --fuzz-dir fuzz "$target" "$corpus" -- \
+# FUZZ_BUILD=--dev builds without optimisation (the test command's smoke: a faster build).
+# shellcheck disable=SC2086
+cargo +nightly fuzz run ${FUZZ_BUILD:-} --fuzz-dir fuzz "$target" "$corpus" -- \
   -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=4096 -timeout=30 \
   -print_final_stats=1 > "$log" 2>&1 || status=$?
 grep -E "^#[0-9]+ +DONE|^stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)|cov: " \

@@ -37,7 +37,9 @@ step "fuzz smoke (cargo-fuzz on nightly, ${FUZZ_SECONDS:=5} s per target)"
 # The long runs are made by hand (scripts/fuzz.sh TARGET SECONDS) and recorded in the issues.
 if rustup toolchain list 2>/dev/null | grep -q '^nightly' \
   || rustup toolchain install nightly --profile minimal; then
-  for t in scenario network obj gltf pipeline; do bash scripts/fuzz.sh "$t" "$FUZZ_SECONDS"; done
+  for t in scenario network obj gltf pipeline; do
+    FUZZ_BUILD=--dev bash scripts/fuzz.sh "$t" "$FUZZ_SECONDS"
+  done
 else
   echo "no nightly toolchain can be installed here: fuzz smoke skipped"
 fi
