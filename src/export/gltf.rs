@@ -138,9 +138,9 @@ impl Builder {
             name: None,
             target: target.map(Valid),
         };
+        pad(&mut self.bin, 8);
         match (self.fallback, encode(bytes, codec)?) {
             (Some((fb, used)), Some((encoded, ext))) => {
-                pad(&mut self.bin, 8);
                 let mut ext = ext;
                 ext["buffer"] = self.buffer.value().into();
                 ext["byteOffset"] = self.bin.len().into();
@@ -155,7 +155,6 @@ impl Builder {
                 view.extensions = Some(json::extensions::buffer::View { others });
             }
             _ => {
-                pad(&mut self.bin, 8);
                 view.byte_offset = Some(USize64::from(self.bin.len()));
                 self.bin.extend_from_slice(bytes);
             }
@@ -701,6 +700,16 @@ fn layers(frame: &Frame) -> [(&'static str, std::ops::Range<usize>); 2] {
     [("top_nodes", 0..frame.top_count), ("bottom_nodes", frame.top_count..frame.nodes.len())]
 }
 
+/// A layer's node positions (local frame) and their feature ids (rows of the node table).
+fn layer_items(
+    frame: &Frame,
+    range: &std::ops::Range<usize>,
+    local: &Local,
+) -> (Vec<[f32; 3]>, Vec<f32>) {
+    let pos = frame.nodes[range.clone()].iter().map(|p| local.of(*p)).collect();
+    (pos, range.clone().map(|i| i as f32).collect())
+}
+
 /// Nodes as POINTS per layer, with feature ids into the node table.
 fn point_nodes(
     b: &mut Builder,
@@ -713,8 +722,7 @@ fn point_nodes(
         if range.is_empty() {
             continue;
         }
-        let pos: Vec<[f32; 3]> = frame.nodes[range.clone()].iter().map(|p| local.of(*p)).collect();
-        let ids: Vec<f32> = range.clone().map(|i| i as f32).collect();
+        let (pos, ids) = layer_items(frame, &range, local);
         let p_acc = b.positions(&pos)?;
         let f_acc = b.scalars(&ids, Some(json::buffer::Target::ArrayBuffer))?;
         let mut prim = primitive(
@@ -857,8 +865,7 @@ fn ball_nodes(
         if range.is_empty() {
             continue;
         }
-        let t: Vec<[f32; 3]> = frame.nodes[range.clone()].iter().map(|p| local.of(*p)).collect();
-        let ids: Vec<f32> = range.clone().map(|i| i as f32).collect();
+        let (t, ids) = layer_items(frame, &range, local);
         let t_acc = b.vec3(&t, false, TRANSLATION)?;
         let f_acc = b.scalars(&ids, None)?;
         let attrs = vec![("TRANSLATION", t_acc), ("_FEATURE_ID_0", f_acc)];
