@@ -141,7 +141,7 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
         ("gltf truncated glb", Gltf(glb(TRIANGLE, &triangle_bin())[..40].to_vec()), "not a valid glTF"),
         ("gltf external buffer", Gltf(br#"{"asset": {"version": "2.0"}, "buffers": [{"byteLength": 12, "uri": "x.bin"}]}"#.to_vec()), "buffer 0"),
         ("gltf buffer shorter than declared", Gltf(glb(TRIANGLE, &triangle_bin()[..24])), "buffer 0"),
-        ("gltf too big", Gltf(vec![0u8; (1 << 20) + 1]), "more than"),
+        ("gltf too big", Gltf(vec![0u8; (1 << 20) + 1]), "bytes or more, over the"),
         // Found by fuzzing (the gltf crate panicked on both).
         (
             "gltf stride shorter than an element",
@@ -167,6 +167,11 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
             "gltf node that is its own child",
             Gltf(include_bytes!("golden/fuzz/gltf-node-cycle.glb").to_vec()),
             "appears twice in the scene graph",
+        ),
+        (
+            "gltf number out of range in an unknown field",
+            Gltf(include_bytes!("golden/fuzz/gltf-number-out-of-range.glb").to_vec()),
+            "JSON: number out of range",
         ),
         ("gltf nothing to draw", Gltf(br#"{"asset": {"version": "2.0"}}"#.to_vec()), "no triangle or line"),
         ("outline with one point", Outline(r#"{"points": [[0, 0]]}"#), "outline"),

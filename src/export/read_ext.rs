@@ -89,7 +89,10 @@ pub fn check_json(bytes: &[u8]) -> Result<(), ReadError> {
     } else {
         bytes
     };
-    let Ok(root) = serde_json::from_slice::<Value>(text) else { return Ok(()) };
+    // Refused when serde_json cannot hold it as a value (a number out of f64's range, say):
+    // gltf-json skips unknown fields without reading their numbers, so such a file would
+    // pass to its validation unchecked (found by fuzzing).
+    let root = serde_json::from_slice::<Value>(text).map_err(|e| invalid(format!("JSON: {e}")))?;
     let accessors = root.get("accessors").and_then(Value::as_array).map_or(0, Vec::len);
     let meshes = root.get("meshes").and_then(Value::as_array).into_iter().flatten();
     for (m, mesh) in meshes.enumerate() {
