@@ -41,7 +41,8 @@ pub fn topology(runs: usize) -> serde_json::Value {
     serde_json::json!({
         "bars": counts.0, "vertices": counts.1,
         "build_ms": median(build), "metrics_ms": median(metrics), "runs": runs,
-        "workload": {"outline": TOPOLOGY_OUTLINE, "levels": TOPOLOGY_LEVELS, "coarse_edge": TOPOLOGY_COARSE_EDGE},
+        "workload": {"outline": TOPOLOGY_OUTLINE, "levels": TOPOLOGY_LEVELS,
+            "coarse_edge": TOPOLOGY_COARSE_EDGE},
     })
 }
 
@@ -290,15 +291,19 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     }
     let ms_mg = median(mg_runs);
     serde_json::json!({
-        "multigrid": {"cycles": mg.cycles(), "fine_iterations": mg.finest().iterations(), "ms": ms_mg, "settings": mg_settings,
+        "multigrid": {"cycles": mg.cycles(), "fine_iterations": mg.finest().iterations(),
+            "ms": ms_mg, "settings": mg_settings,
                       "max_deviation_over_span": dev_mg / span, "reached": dev_mg < 1e-5 * span},
         "nodes": fine.nodes.len(), "bars": bars, "coarse_cells": coarse_cells, "levels": levels,
         "ns_per_bar_iteration": per_iter * 1e9 / bars as f64,
         "ns_per_bar_iteration_best": best * 1e9 / bars as f64,
         "ms_per_iteration": per_iter * 1e3,
-        "single_level": {"iterations": single.iterations(), "ms": ms_single, "max_deviation_over_span": dev_single / span, "reached": dev_single < 1e-5 * span},
-        "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms, "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,
-                           "max_deviation_over_span": dev_c2f / span, "reached": dev_c2f < 1e-5 * span},
+        "single_level": {"iterations": single.iterations(), "ms": ms_single,
+            "max_deviation_over_span": dev_single / span, "reached": dev_single < 1e-5 * span},
+        "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms,
+            "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,
+                           "max_deviation_over_span": dev_c2f / span,
+                               "reached": dev_c2f < 1e-5 * span},
     })
 }
 
@@ -340,7 +345,9 @@ pub fn smooth(sweeps: usize) -> serde_json::Value {
     serde_json::json!({
         "bars": before.bars, "vertices": before.vertices, "sweeps": sweeps,
         "setup_ms": setup_ms, "ms_per_sweep": per_sweep,
-        "cv_before": before.edge_length_cv, "cv_after": after.edge_length_cv, "last_max_move": p.max_move,
-        "checksum": format!("{:016x}", crate::buffers::geometry_checksum(smoother.positions(), &[])),
+        "cv_before": before.edge_length_cv, "cv_after": after.edge_length_cv,
+            "last_max_move": p.max_move,
+        "checksum": format!("{:016x}", crate::buffers::geometry_checksum(smoother.positions(),
+            &[])),
     })
 }

@@ -30,12 +30,17 @@ pub struct Budget {
     pub bars: f64,
     /// Peak memory, MiB.
     pub memory_mib: f64,
+    /// The largest glTF/GLB file opened, bytes (the page refuses a larger download before
+    /// it is read, from its length or while it streams).
+    pub model_bytes: usize,
 }
 
 /// Natively: about ten times the default's full level.
-pub const NATIVE: Budget = Budget { bars: 10.0e6, memory_mib: 8192.0 };
+pub const NATIVE: Budget = Budget { bars: 10.0e6, memory_mib: 8192.0, model_bytes: 2 << 30 };
 /// In the browser's worker (wasm32: 4 GiB address space, one tab).
-pub const BROWSER: Budget = Budget { bars: 2.5e6, memory_mib: 1024.0 };
+/// A model file: three times the default's full-level GLB (82 MB of lines), so that the
+/// file, its decoded arrays and the drawn buffers stay within the memory budget.
+pub const BROWSER: Budget = Budget { bars: 2.5e6, memory_mib: 1024.0, model_bytes: 256 << 20 };
 /// The budget of this build's target.
 pub const DEFAULT: Budget = if cfg!(target_arch = "wasm32") { BROWSER } else { NATIVE };
 

@@ -30,7 +30,8 @@ pub struct ClearanceReport {
 ///
 /// ```
 /// use spaceframe::scenario::{Clearance, PlanRegion};
-/// let c = Clearance { name: "hall".into(), region: PlanRegion::Circle { centre: [0.0, 0.0], radius: 5.0 },
+/// let c = Clearance { name: "hall".into(), region: PlanRegion::Circle { centre: [0.0, 0.0],
+/// radius: 5.0 },
 ///     min_height: Some(3.0), max_height: None };
 /// let s = spaceframe::topology::hex_patch(2, 1.0).unwrap();
 /// let x: Vec<_> = s.positions.iter().map(|p| *p + glam::DVec3::Z * 4.0).collect();

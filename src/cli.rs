@@ -32,31 +32,41 @@ pub enum CliError {
     Io(#[from] std::io::Error),
 }
 
-const USAGE: &str = "usage: spaceframe <command> [args]\n\
-commands:\n  \
-  mesh-metrics MESH.obj [--tolerance M] [--weld M]\n                  \
-  quality metrics of a triangle mesh as JSON (bins at M metres, default 0.005)\n  \
-  topology --outline OUTLINE.json --levels K [--coarse-edge H] [--voronoi] --out PLAN.obj\n                  \
-  plan mesh by PTQ (or Voronoi seeds around the outline's columns); prints its metrics\n  \
-  relax NETWORK.json [--out RESULT.json] [--tolerance N] [--max-iterations N]\n                  \
-  form finding by dynamic relaxation (format: README, schema: `schema network`)\n  \
-  smooth MESH.obj --method odt|laplacian --iterations N [--gamma G] [--fix-boundary] --out OUT.obj\n                  \
-  ODT or Laplacian smoothing on the mesh's own form; prints metrics before and after\n  \
-  init [FILE] [--small]  write the default (airport) scenario, or the small test one, to FILE or stdout\n  \
-  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json] [--csv PREFIX] [--stages DIR] [--strict]\n        \
-        [--members lines|tubes] [--meshopt]\n                  \
-  the whole pipeline (steps 1-10) on the scenario (default: the airport); prints counts and times;\n                  \
-  the GLB has line bars or instanced tubes (EXT_mesh_gpu_instancing), meshopt-compressed on request;\n                  \
-  warns of unconverged form finding and violated clearances (--strict: exit 1 on any)\n  \
-  compare-topology [SCENARIO.json] [--level review|full|K] [--markdown]\n                  \
-  the plan by PTQ against the Voronoi alternative at a matched node count (JSON or a table)\n  \
-  schema scenario|network|result  JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json\n  \
-  bench topology|relax [LEVELS]|smooth  benchmark JSON (see scripts/bench.sh)\n  \
-  frame MESH.obj [--depth D] [--depth-max M --span-ratio R --supports X,Y;X,Y...] [--color type|length|force]\n        \
-        [--out FRAME.glb] [--csv PREFIX] [--tolerance M]\n                  \
-  tetrahedral double layer under the mesh at least D deep (deeper with span); prints frame metrics;\n                  \
-  writes GLB and PREFIXnodes.csv, PREFIXbars.csv\n  \
-  demo [RINGS [RISE]] [--obj OUT.obj]  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON\n  \
+const USAGE: &str = "\
+usage: spaceframe <command> [args]
+commands:
+  mesh-metrics MESH.obj [--tolerance M] [--weld M]
+                  quality metrics of a triangle mesh as JSON (bins at M metres, default 0.005)
+  topology --outline OUTLINE.json --levels K [--coarse-edge H] [--voronoi] --out PLAN.obj
+                  plan mesh by PTQ (or Voronoi seeds around the outline's columns); prints its
+                  metrics
+  relax NETWORK.json [--out RESULT.json] [--tolerance N] [--max-iterations N]
+                  form finding by dynamic relaxation (format: README, schema: `schema network`)
+  smooth MESH.obj --method odt|laplacian --iterations N [--gamma G] [--fix-boundary]
+        --out OUT.obj
+                  ODT or Laplacian smoothing on the mesh's own form; prints metrics before and
+                  after
+  init [FILE] [--small]
+                  write the default (airport) scenario, or the small test one, to FILE or stdout
+  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json]
+        [--csv PREFIX] [--stages DIR] [--strict] [--members lines|tubes] [--meshopt]
+                  the whole pipeline (steps 1-10) on the scenario (default: the airport);
+                  prints counts and times; the GLB has line bars or instanced tubes
+                  (EXT_mesh_gpu_instancing), meshopt-compressed on request; warns of
+                  unconverged form finding and violated clearances (--strict: exit 1 on any)
+  compare-topology [SCENARIO.json] [--level review|full|K] [--markdown]
+                  the plan by PTQ against the Voronoi alternative at a matched node count
+                  (JSON or a table)
+  schema scenario|network|result
+                  JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json
+  bench topology|relax [LEVELS]|smooth
+                  benchmark JSON (see scripts/bench.sh)
+  frame MESH.obj [--depth D] [--depth-max M --span-ratio R --supports X,Y;X,Y...]
+        [--color type|length|force] [--out FRAME.glb] [--csv PREFIX] [--tolerance M]
+                  tetrahedral double layer under the mesh at least D deep (deeper with span);
+                  prints frame metrics; writes GLB and PREFIXnodes.csv, PREFIXbars.csv
+  demo [RINGS [RISE]] [--obj OUT.obj]
+                  the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON
   version         print the version";
 
 /// `--level review|full|K` (default review).
@@ -257,7 +267,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                     writeln!(
                         out,
                         "{}",
-                        serde_json::json!({"iterations": p.iteration, "residual": p.residual, "converged": r.is_converged(), "out": o})
+                        serde_json::json!({"iterations": p.iteration, "residual": p.residual,
+                            "converged": r.is_converged(), "out": o})
                     )?;
                 }
                 None => writeln!(out, "{json}")?,
@@ -306,7 +317,8 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             let smoothed = crate::topology::Surface { mesh: s.mesh, positions: x };
             std::fs::write(&out_path, crate::obj::write_obj(&smoothed))
                 .map_err(|source| CliError::File { path: out_path.clone(), source })?;
-            let report = serde_json::json!({"before": before, "after": after, "progress": progress, "settings": settings});
+            let report = serde_json::json!({"before": before, "after": after,
+                "progress": progress, "settings": settings});
             writeln!(out, "{}", serde_json::to_string_pretty(&report).expect("reports serialise"))?;
         }
         Some("init") => {
@@ -344,7 +356,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
                 Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
                 None => crate::scenario::airport(),
             };
-            let mut log = |e: crate::pipeline::Event<'_>| {
+            let mut log = |e: crate::pipeline::Event| {
                 if let (false, crate::pipeline::Event::Step(step)) = (quiet, e) {
                     eprintln!("spaceframe run: {step}");
                 }
@@ -387,7 +399,10 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
             }
             let checksum =
                 crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
-            let mut summary = serde_json::json!({ "scenario": sc.name, "checksum": format!("{checksum:016x}"), "levels": model.report.levels, "funnels": model.report.funnels, "bridges": model.report.bridges, "nodes": model.report.nodes, "bars": model.report.bars });
+            let mut summary = serde_json::json!({ "scenario": sc.name,
+                "checksum": format!("{checksum:016x}"), "levels": model.report.levels,
+                "funnels": model.report.funnels, "bridges": model.report.bridges,
+                "nodes": model.report.nodes, "bars": model.report.bars });
             if let Some(o) = &glb {
                 let options = crate::export::GlbOptions { members, meshopt, ..Default::default() };
                 let bytes = crate::export::model_glb(&model, options).map_err(|e| input(o, e))?;

@@ -72,7 +72,8 @@ pub fn count_bins(lengths: &mut [f64], tol: f64) -> usize {
 /// The sizes of the bins [`count_bins`] forms (sorts `lengths`), shortest bin first.
 ///
 /// ```
-/// assert_eq!(spaceframe::metrics::bin_sizes(&mut vec![2.0, 1.0, 1.004, 1.006], 0.005), vec![2, 1, 1]);
+/// assert_eq!(spaceframe::metrics::bin_sizes(&mut vec![2.0, 1.0, 1.004, 1.006], 0.005), vec![2, 1,
+/// 1]);
 /// ```
 pub fn bin_sizes(lengths: &mut [f64], tol: f64) -> Vec<usize> {
     lengths.sort_unstable_by(f64::total_cmp);

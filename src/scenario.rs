@@ -339,14 +339,27 @@ impl Scenario {
                 return Err(err(format!("arches[{i}].span"), "must be positive"));
             }
             if !(a.clear_height > 0.0 && a.clear_height <= top - 2.0) {
-                return Err(err(format!("arches[{i}].clear_height"), format!("{} must be positive and at least 2 m below the interface height shape.z_p.p[0] = {top}", a.clear_height)));
+                return Err(err(
+                    format!("arches[{i}].clear_height"),
+                    format!(
+                        "{} must be positive and at least 2 m below the interface height \
+                    shape.z_p.p[0] = {top}",
+                        a.clear_height
+                    ),
+                ));
             }
             let f = ArchFrame::new(a, boundary, self.perimeter.width)
                 .map_err(|e| err(format!("arches[{i}]"), e))?;
             for (j, g) in frames.iter().enumerate() {
                 let gap = (f.centre - g.centre).length() - f.half_span - g.half_span;
                 if f.segment == g.segment && gap < self.perimeter.width {
-                    return Err(err(format!("arches[{i}]"), format!("overlaps arches[{j}] (spans {gap:.1} m apart, need at least perimeter.width)")));
+                    return Err(err(
+                        format!("arches[{i}]"),
+                        format!(
+                            "overlaps arches[{j}] (spans {gap:.1} m apart, need at least \
+                        perimeter.width)"
+                        ),
+                    ));
                 }
             }
             for (k, gate) in self.gates.iter().enumerate() {
@@ -460,12 +473,25 @@ impl Scenario {
                 ));
             }
             if !region_ok(c, f.roof_radius + self.topology.coarse_edge) {
-                return Err(err(format!("funnels[{i}].centre"), format!("({}, {}) lies outside the outline or within roof_radius + coarse_edge of it", c.x, c.y)));
+                return Err(err(
+                    format!("funnels[{i}].centre"),
+                    format!(
+                        "({}, {}) lies outside the outline or within roof_radius + coarse_edge \
+                    of it",
+                        c.x, c.y
+                    ),
+                ));
             }
             for (j, g) in self.funnels.iter().enumerate().take(i) {
                 let gap = c.distance(DVec2::from(g.centre)) - f.roof_radius - g.roof_radius;
                 if gap < self.topology.coarse_edge {
-                    return Err(err(format!("funnels[{i}]"), format!("overlaps funnels[{j}] (rims {gap:.2} m apart, need at least coarse_edge)")));
+                    return Err(err(
+                        format!("funnels[{i}]"),
+                        format!(
+                            "overlaps funnels[{j}] (rims {gap:.2} m apart, need at least \
+                        coarse_edge)"
+                        ),
+                    ));
                 }
             }
         }
@@ -490,7 +516,14 @@ impl Scenario {
                 return Err(err(format!("{name}.d_max"), "must exceed d_min"));
             }
             if let Some(t) = z.turning_point() {
-                return Err(err(format!("{name}.p"), format!("control points {:?} make a non-monotone shape function (it turns back near t = {t:.2})", z.p)));
+                return Err(err(
+                    format!("{name}.p"),
+                    format!(
+                        "control points {:?} make a non-monotone shape function (it turns back \
+                    near t = {t:.2})",
+                        z.p
+                    ),
+                ));
             }
         }
         if !(self.shape.ridge_d_max > self.shape.ridge_d_min) {
@@ -514,7 +547,13 @@ impl Scenario {
         let mut last = 0.0;
         for (i, z) in p.floor_plates.iter().enumerate() {
             if !(*z > last && *z < top) {
-                return Err(err(format!("perimeter.floor_plates[{i}]"), format!("{z} must be ascending, above the ground and below the interface height shape.z_p.p[0] = {top}")));
+                return Err(err(
+                    format!("perimeter.floor_plates[{i}]"),
+                    format!(
+                        "{z} must be ascending, above the ground and below the interface \
+                    height shape.z_p.p[0] = {top}"
+                    ),
+                ));
             }
             last = *z;
         }
@@ -566,7 +605,11 @@ impl Scenario {
             && b.floor >= 0.0
             && b.floor + b.height < top)
         {
-            return Err(err("bridge", "length, width, height and cladding_offset must be positive, and floor + height below the interface height"));
+            return Err(err(
+                "bridge",
+                "length, width, height and cladding_offset must be positive, \
+                and floor + height below the interface height",
+            ));
         }
         if !(self.topology.coarse_edge > 0.0)
             || self.topology.full_level > 6

@@ -31,6 +31,13 @@ pub fn fault(kind: &str) -> Result<(), JsError> {
     }
 }
 
+/// The pipeline's step labels in the order they run (`pipeline::Step::ALL`): the page's
+/// progress list.
+#[wasm_bindgen]
+pub fn step_labels() -> Vec<String> {
+    crate::pipeline::Step::ALL.iter().map(|s| s.label().to_string()).collect()
+}
+
 /// The crate version, to tell the page which solver it talks to.
 #[wasm_bindgen]
 pub fn version() -> String {
@@ -297,7 +304,7 @@ fn run_scenario_from(
     scenario_json: &str,
     level: &str,
     progress: &js_sys::Function,
-    warm: Option<crate::pipeline::Warm<'_>>,
+    prev: Option<crate::pipeline::Previous<'_>>,
 ) -> Result<ScenarioRun, JsError> {
     let sc = crate::scenario::Scenario::parse(scenario_json)
         .map_err(|e| JsError::new(&format!("scenario: {e}")))?;
@@ -309,10 +316,10 @@ fn run_scenario_from(
         )?),
     };
     // progress(step) as a step starts; progress(iteration, residual, relative) while relaxing.
-    let mut report = |e: crate::pipeline::Event<'_>| {
+    let mut report = |e: crate::pipeline::Event| {
         let _ = match e {
             crate::pipeline::Event::Step(step) => {
-                progress.call1(&JsValue::NULL, &JsValue::from_str(step))
+                progress.call1(&JsValue::NULL, &JsValue::from_str(step.label()))
             }
             crate::pipeline::Event::Relax { iteration, residual, relative } => progress.call3(
                 &JsValue::NULL,
@@ -322,7 +329,7 @@ fn run_scenario_from(
             ),
         };
     };
-    let model = crate::pipeline::run_from(&sc, level, warm, &mut report)
+    let model = crate::pipeline::run_from(&sc, level, prev, &mut report)
         .map_err(|e| JsError::new(&e.to_string()))?;
     let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
     Ok(ScenarioRun { model, flat })
@@ -330,19 +337,22 @@ fn run_scenario_from(
 
 #[wasm_bindgen]
 impl ScenarioRun {
-    /// Runs an edited scenario, form finding warm-started from this run's relaxed torso
-    /// when the topology allows it (see `pipeline::run_from`).
+    /// Runs an edited scenario on this run: the steps whose inputs are unchanged are
+    /// taken from it, and with `warm` form finding starts from its form when the plan
+    /// allows it (see `pipeline::run_from`).
     pub fn rerun(
         &self,
         scenario_json: &str,
         level: &str,
+        warm: bool,
         progress: &js_sys::Function,
     ) -> Result<ScenarioRun, JsError> {
-        let warm = crate::pipeline::Warm {
-            torso: &self.model.torso.surface.positions,
-            relaxed: &self.model.relaxed.positions,
-        };
-        run_scenario_from(scenario_json, level, progress, Some(warm))
+        let prev = crate::pipeline::Previous { model: &self.model, warm_start: warm };
+        run_scenario_from(scenario_json, level, progress, Some(prev))
+    }
+    /// The labels of the steps that ran (the others were taken from the previous run).
+    pub fn steps_ran(&self) -> Vec<String> {
+        self.model.report.steps.iter().filter(|s| s.ran).map(|s| s.step.clone()).collect()
     }
     /// One stage of the run as drawable buffers: "plan" (M_2D), "torso" (M_3D + M_F),
     /// "relaxed" (M_DR), "sides" (M_s), "stitched" (M), "smoothed" or "bridges" (M_FLB).
@@ -364,12 +374,15 @@ impl ScenarioRun {
     }
     /// Whether this run's form finding was warm-started.
     pub fn warm_started(&self) -> bool {
-        self.model.report.steps.iter().any(|s| s.details["warm_start"] == true)
+        self.model.details.relax.warm_start
+    }
+    /// Whether this run's form finding converged.
+    pub fn relax_converged(&self) -> bool {
+        self.model.details.relax.converged
     }
     /// Relaxation iterations this run took.
     pub fn relax_iterations(&self) -> u32 {
-        self.model.report.steps.iter().find_map(|s| s.details["iterations"].as_u64()).unwrap_or(0)
-            as u32
+        self.model.details.relax.iterations as u32
     }
     /// Node positions of both layers, 3 floats per node.
     pub fn take_positions(&mut self) -> Vec<f32> {
@@ -455,11 +468,32 @@ impl ScenarioRun {
     }
 }
 
+/// The largest model file the studio opens, bytes (`budget::BROWSER.model_bytes`): the
+/// page refuses a larger file or download before reading it.
+#[wasm_bindgen]
+pub fn model_limit_bytes() -> usize {
+    crate::budget::BROWSER.model_bytes
+}
+
+/// Refuses a model file of `bytes` (its length, or a download's length so far) over
+/// [`model_limit_bytes`], with the reader's message.
+#[wasm_bindgen]
+pub fn check_model_size(bytes: f64) -> Result<(), JsError> {
+    let limit = crate::budget::BROWSER.model_bytes;
+    if bytes > limit as f64 {
+        let e = crate::export::ReadError::TooLarge { bytes: bytes as usize, limit };
+        return Err(JsError::new(&e.to_string()));
+    }
+    Ok(())
+}
+
 /// Opens a glTF 2.0 file from any tool (GLB, or .gltf with embedded buffers; at most
-/// 512 MiB): triangles as cladding, lines as bars, in model (z-up) coordinates.
+/// [`model_limit_bytes`]): triangles as cladding, lines as bars, in model (z-up)
+/// coordinates.
 #[wasm_bindgen]
 pub fn open_gltf(bytes: &[u8]) -> Result<ModelBuffers, JsError> {
-    let m = crate::export::read_gltf(bytes, 512 << 20).map_err(|e| JsError::new(&e.to_string()))?;
+    let m = crate::export::read_gltf(bytes, crate::budget::BROWSER.model_bytes)
+        .map_err(|e| JsError::new(&e.to_string()))?;
     Ok(ModelBuffers(FlatModel::from_imported(&m), crate::buffers::BarProps::from_imported(&m)))
 }
 

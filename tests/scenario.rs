@@ -321,24 +321,22 @@ fn funnel_feet_are_graded_and_round() {
 
 #[test]
 fn a_load_edit_warm_starts_from_the_previous_form() {
+    use spaceframe::pipeline::{run_from, Previous, Step};
     let sc = small();
     let cold = small_model();
     let mut edit = sc.clone();
     edit.loads.side_pressure *= 1.2;
-    let iterations = |m: &spaceframe::pipeline::Model| {
-        m.report.steps.iter().find(|s| s.step.starts_with('6')).unwrap().details.clone()
-    };
     let fresh = run(&edit, Level::Review, &mut |_| {}).unwrap();
-    let prev = spaceframe::pipeline::Warm {
-        torso: &cold.torso.surface.positions,
-        relaxed: &cold.relaxed.positions,
-    };
-    let warm =
-        spaceframe::pipeline::run_from(&edit, Level::Review, Some(prev), &mut |_| {}).unwrap();
-    let (f, w) = (iterations(&fresh), iterations(&warm));
-    assert_eq!(w["warm_start"], true);
-    assert_eq!(w["converged"], true);
-    assert!(w["iterations"].as_u64() < f["iterations"].as_u64(), "warm {w} vs cold {f}");
+    let prev = Previous { model: &cold, warm_start: true };
+    let warm = run_from(&edit, Level::Review, Some(prev), &mut |_| {}).unwrap();
+    let (f, w) = (&fresh.details.relax, &warm.details.relax);
+    assert!(w.warm_start && w.converged, "{w:?}");
+    assert!(w.iterations < f.iterations, "warm {w:?} vs cold {f:?}");
+    // A load edit re-runs form finding and what follows it, nothing before.
+    let ran: Vec<&str> =
+        warm.report.steps.iter().filter(|s| s.ran).map(|s| s.step.as_str()).collect();
+    let after: Vec<&str> = Step::ALL[Step::Relax.index()..].iter().map(|s| s.label()).collect();
+    assert_eq!(ran, after);
     // Same equilibrium within the tolerance's reach.
     let d = warm
         .relaxed
@@ -350,15 +348,70 @@ fn a_load_edit_warm_starts_from_the_previous_form() {
     assert!(d < 0.05, "warm and cold forms differ by {d} m");
     eprintln!(
         "side pressure +20 %: cold {} iterations, warm {}; forms within {d:.4} m",
-        f["iterations"], w["iterations"]
+        f.iterations, w.iterations
     );
     // A plan change (the funnel moved) starts cold, and still converges.
     let mut moved = sc.clone();
     moved.funnels[0].centre[0] += 7.0;
-    let m = spaceframe::pipeline::run_from(&moved, Level::Review, Some(prev), &mut |_| {}).unwrap();
-    let d = iterations(&m);
-    assert_eq!(d["warm_start"], false);
-    assert_eq!(d["converged"], true);
+    let m = run_from(&moved, Level::Review, Some(prev), &mut |_| {}).unwrap();
+    assert!(!m.details.relax.warm_start && m.details.relax.converged);
+    assert!(m.report.steps.iter().all(|s| s.ran));
+}
+
+/// Every kind of edit, run on the previous model without warm starts, equals a cold run
+/// of the edited scenario bit for bit, and re-runs exactly the steps whose inputs it
+/// changed (the keys are right: no step reads a field it does not declare).
+#[test]
+fn an_incremental_run_equals_a_cold_run_and_reruns_only_what_changed() {
+    use spaceframe::pipeline::{run_from, Previous, Step};
+    let sc = small();
+    let base = run(&sc, Level::Levels(1), &mut |_| {}).unwrap();
+    type Edit = fn(&mut spaceframe::scenario::Scenario);
+    let edits: [(&str, Edit, Option<Step>); 12] = [
+        ("frame depth", |s| s.frame.min *= 1.3, Some(Step::Frame)),
+        ("smoothing", |s| s.smooth.iterations += 3, Some(Step::Smooth)),
+        ("side pressure", |s| s.loads.side_pressure *= 1.2, Some(Step::Relax)),
+        ("relax stiffness", |s| s.relax.stiffness *= 1.1, Some(Step::Relax)),
+        ("bridge offset", |s| s.bridge.cladding_offset *= 0.9, Some(Step::Bridges)),
+        ("blend width", |s| s.perimeter.blend_width *= 1.2, Some(Step::Sides)),
+        ("shape", |s| s.shape.z_p.p[1] += 0.3, Some(Step::Torso)),
+        ("funnel move", |s| s.funnels[0].centre[0] += 2.0, Some(Step::Plan)),
+        ("coarse edge", |s| s.topology.coarse_edge *= 0.95, Some(Step::Plan)),
+        ("clearances", |s| s.clearances.clear(), None),
+        ("arch height", |s| s.arches[0].clear_height += 0.5, Some(Step::Sides)),
+        ("name", |s| s.name.push('!'), None),
+    ];
+    for (what, edit, first) in edits {
+        let mut e = sc.clone();
+        edit(&mut e);
+        let cold = run(&e, Level::Levels(1), &mut |_| {}).unwrap();
+        let prev = Previous { model: &base, warm_start: false };
+        let inc = run_from(&e, Level::Levels(1), Some(prev), &mut |_| {}).unwrap();
+        assert_eq!(inc.frame.nodes, cold.frame.nodes, "{what}: nodes");
+        assert_eq!(inc.frame.bars, cold.frame.bars, "{what}: bars");
+        assert_eq!(inc.smoothed.positions, cold.smoothed.positions, "{what}: M");
+        assert_eq!(inc.report.envelope, cold.report.envelope, "{what}: envelope");
+        let ran: Vec<bool> = inc.report.steps.iter().map(|s| s.ran).collect();
+        let changed: Vec<bool> =
+            Step::ALL.iter().map(|s| base.keys.of(*s) != inc.keys.of(*s)).collect();
+        assert_eq!(ran, changed, "{what}");
+        assert_eq!(inc.details, cold.details, "{what}: details");
+        // The first step to re-run is the first that reads the field; none for a field only
+        // the report reads.
+        assert_eq!(ran.iter().position(|r| *r), first.map(|s| s.index()), "{what}: {ran:?}");
+        eprintln!("{what}: re-ran {}", inc.report.steps.iter().filter(|s| s.ran).count());
+    }
+    // The canopies (only the airport has one) are built in step 7.
+    let sc = spaceframe::scenario::airport();
+    let base = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
+    let mut e = sc.clone();
+    e.canopies[0].height += 0.5;
+    let cold = run(&e, Level::Levels(0), &mut |_| {}).unwrap();
+    let prev = Previous { model: &base, warm_start: false };
+    let inc = run_from(&e, Level::Levels(0), Some(prev), &mut |_| {}).unwrap();
+    assert_eq!(inc.frame.nodes, cold.frame.nodes, "canopy height");
+    let ran: Vec<bool> = inc.report.steps.iter().map(|s| s.ran).collect();
+    assert_eq!(ran.iter().position(|r| *r), Some(Step::Stitch.index()), "{ran:?}");
 }
 
 /// Step 9's weld (not yet in the pipeline, see `blend::weld`): on the small scenario M_s is

@@ -1,5 +1,7 @@
 // The studio page: owns the DOM and the renderer; all geometry comes from the worker.
-import init, { create_viewer, bar_colours, bar_displacement } from './pkg/spaceframe.js';
+import init, {
+  create_viewer, bar_colours, bar_displacement, model_limit_bytes, check_model_size, step_labels,
+} from './pkg/spaceframe.js';
 import { encodeLink, decodeLink } from './share.js';
 import { createPlanEditor } from './plan.js';
 import { decodeMeshopt } from './meshopt.js';
@@ -185,13 +187,19 @@ for (const id of ['funnel', 'funnel-dx', 'funnel-dy']) {
   $(id).addEventListener('input', () => plan.select(Number($('funnel').value), Number($('funnel-dx').value), Number($('funnel-dy').value)));
 }
 
-const STEPS = ['1 M_2D', '4-5 M_3D + M_F', '2 M_s', '3 M_FLB', '6 M_DR', '7 M', '8 ODT', '9 blend', '10 frame'];
+let STEPS = []; // the pipeline's step labels, from the library (pipeline::Step::ALL) once loaded
 
-function showProgress(done, active) {
+// Steps before `done` are done; with `ran` (the labels of the steps that ran) the others
+// are marked as kept from the previous run.
+function showProgress(done, active, ran = null) {
   $('progress').value = done;
   $('progress').max = STEPS.length;
+  const state = (s, i) => {
+    if (i >= done) return i === done && active ? 'active' : '';
+    return ran && !ran.includes(s) ? 'done kept' : 'done';
+  };
   $('steps').replaceChildren(...STEPS.map((s, i) => Object.assign(document.createElement('li'), {
-    textContent: s, className: i < done ? 'done' : (i === done && active ? 'active' : ''),
+    textContent: s, className: state(s, i), title: state(s, i).includes('kept') ? 'unchanged: kept from the previous run' : '',
   })));
 }
 
@@ -217,9 +225,9 @@ async function run(text, { push = true, expectChecksum = null, warm = false } = 
       statusEl.textContent = `${studio.backend}: ${p.step} (${(p.ms / 1000).toFixed(1)} s)`;
     });
     if (serial !== runSerial) { studio.superseded = (studio.superseded || 0) + 1; return; }
-    showProgress(STEPS.length, false);
+    showProgress(STEPS.length, false, msg.ran);
     if (push && scenarioText !== null) { undoStack.push(scenarioText); redoStack.length = 0; }
-    scenarioText = text;
+    scenarioText = studio.scenarioText = text;
     fillControls(text);
     showModel(msg);
     if (expectChecksum) {
@@ -451,10 +459,10 @@ function showModel(msg) {
   if (first) namedView('overview');
   const r = current.reportData;
   const f = r.frame;
-  const dr = r.steps.find((s) => s.step.startsWith('6')).details;
+  const dr = { iterations: msg.relaxIterations, warm_start: msg.warm, converged: msg.relaxConverged };
   studio.runs += 1;
   studio.model = {
-    warm: msg.warm, relaxIterations: msg.relaxIterations,
+    warm: msg.warm, relaxIterations: msg.relaxIterations, ran: msg.ran,
     counts: { nodes: r.nodes, bars: r.bars, faces: msg.triangles.length / 3 },
     checksum: msg.checksum, ms: msg.ms, report: r, legend: studio.legend, wasmBytes: msg.wasmBytes,
   };
@@ -596,10 +604,13 @@ function describeImported(p) {
     ` · ⌀ ${(p.section * 1000).toFixed(0)} mm` + (p.force === null ? '' : ` · ${(p.force / 1000).toFixed(1)} kN`);
 }
 
-const MAX_MODEL_BYTES = 512 << 20;
-
 async function openModel(bytes, name) {
-  if (bytes.byteLength > MAX_MODEL_BYTES) { fail(`${name} is ${bytes.byteLength} bytes, more than the ${MAX_MODEL_BYTES} the studio opens`); return; }
+  try {
+    check_model_size(bytes.byteLength);
+  } catch (err) {
+    fail(`${name}: ${err.message}`);
+    return;
+  }
   setState('solving', `opening ${name}…`);
   try {
     const msg = await ask({ type: 'open', bytes: await decodeMeshopt(bytes), name });
@@ -632,9 +643,10 @@ async function openModel(bytes, name) {
 async function showPrebuilt() {
   if (!PREBUILT_MODEL) return;
   try {
-    const res = await fetch(PREBUILT_MODEL);
+    const abort = new AbortController();
+    const res = await fetch(PREBUILT_MODEL, { signal: abort.signal });
     if (!res.ok || !(res.headers.get('content-type') || '').includes('gltf')) return;
-    await openModel(await res.arrayBuffer(), `${PREBUILT_MODEL} (prebuilt; solving the live model…)`);
+    await openModel(await readCapped(res, abort), `${PREBUILT_MODEL} (prebuilt; solving the live model…)`);
     studio.prebuilt = true;
   } catch { /* no prebuilt model: solve as usual */ }
 }
@@ -642,13 +654,40 @@ async function showPrebuilt() {
 // Named by the site build in a <meta> tag, so a server without one is never asked for it.
 const PREBUILT_MODEL = document.querySelector('meta[name="spaceframe-prebuilt"]')?.content;
 
+// A download's body, refused from its stated length, or stopped as soon as it streams past
+// the studio's limit (a server may send no length, or a wrong one); either way the
+// download is aborted, so nothing more is fetched.
+async function readCapped(res, abort) {
+  const limit = model_limit_bytes();
+  const chunks = [];
+  let total = Number(res.headers.get('content-length') || 0);
+  try {
+    check_model_size(total);
+    const reader = res.body.getReader();
+    for (total = 0; ;) {
+      const { done, value } = await reader.read();
+      if (done) break;
+      total += value.byteLength;
+      if (total > limit) check_model_size(total);
+      chunks.push(value);
+    }
+  } catch (err) {
+    abort.abort();
+    throw err;
+  }
+  const out = new Uint8Array(total);
+  let at = 0;
+  for (const c of chunks) { out.set(c, at); at += c.byteLength; }
+  return out.buffer;
+}
+
 async function openUrl(url) {
   try {
-    const res = await fetch(url);
+    const abort = new AbortController();
+    const res = await fetch(url, { signal: abort.signal });
     if (!res.ok) throw new Error(`HTTP ${res.status}`);
-    const size = Number(res.headers.get('content-length') || 0);
-    if (size > MAX_MODEL_BYTES) throw new Error(`${size} bytes, more than the ${MAX_MODEL_BYTES} the studio opens`);
-    await openModel(await res.arrayBuffer(), url.startsWith('data:') ? 'model from a data URL' : url.split('/').pop());
+    const name = url.startsWith('data:') ? 'model from a data URL' : url.split('/').pop();
+    await openModel(await readCapped(res, abort), name);
   } catch (err) {
     fail(`could not open ${url.slice(0, 60)}: ${err.message}`);
   }
@@ -784,7 +823,9 @@ function bindControls() {
     e.preventDefault();
     view.classList.remove('drop');
     const file = e.dataTransfer.files[0];
-    if (file) await openModel(await file.arrayBuffer(), file.name);
+    if (!file) return;
+    try { check_model_size(file.size); } catch (err) { fail(`${file.name}: ${err.message}`); return; }
+    await openModel(await file.arrayBuffer(), file.name);
   });
 }
 
@@ -792,6 +833,7 @@ let baseText = null;
 
 async function main() {
   await init();
+  STEPS = step_labels();
   viewer = await createViewer();
   studio.backend = viewer.backend();
   studio.adapter = viewer.adapter();
@@ -800,7 +842,14 @@ async function main() {
   startWorker();
   const params = new URLSearchParams(location.search);
   if (params.get('level')) $('level').value = params.get('level');
-  if (params.get('model')) { await openUrl(params.get('model')); return; }
+  const which = params.get('scenario') || 'airport';
+  if (params.get('model')) {
+    // The model is shown as it is; the scenario's controls are ready for a run (also when
+    // the link failed: its message stays on screen, and Run solves the default).
+    await openUrl(params.get('model'));
+    await loadDefaults(which);
+    return;
+  }
   if (location.hash.length > 1) {
     try {
       const { scenario, checksum } = await decodeLink(location.hash);
@@ -814,13 +863,18 @@ async function main() {
       // Nothing lost: the studio opens the default scenario instead.
     }
   }
-  const which = params.get('scenario') || 'airport';
-  $('scenario').value = which;
   if (which === 'airport' && !params.get('level')) await showPrebuilt();
+  await run(await loadDefaults(which), { push: false });
+}
+
+// The preset scenario `which` into the controls, as the base that Run edits.
+async function loadDefaults(which) {
+  $('scenario').value = which;
   const msg = await ask({ type: 'defaults', which });
   baseText = msg.text;
   fillControls(msg.text);
-  await run(msg.text, { push: false });
+  studio.scenarioReady = which;
+  return msg.text;
 }
 
 main().catch((err) => fail(String(err && err.message || err)));

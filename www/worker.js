@@ -1,8 +1,10 @@
 // The solver worker: loads the wasm package and answers one message at a time, so the page
 // never blocks on geometry. Protocol (mirrored in main.js):
 //   page -> worker  {type: 'defaults', id, which}                 'airport' | 'small'
-//                   {type: 'run', id, scenario, level, warm}       scenario JSON text; warm: start
-//                                                                  form finding from the last result
+//                   {type: 'run', id, scenario, level, warm}       scenario JSON text; the steps whose
+//                                                                  inputs are unchanged are taken from the
+//                                                                  last result; warm: form finding starts
+//                                                                  from its form
 //                   {type: 'export', id, format, colorBy, members} 'glb' | 'nodes.csv' | 'bars.csv';
 //                                                                  members 'lines' | 'tubes'
 //                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
@@ -13,7 +15,8 @@
 //                   {type: 'progress', id, step, ms}                 a step starts
 //                   {type: 'progress', id, iteration, residual, relative, ms}  form finding
 //                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
-//                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations, ms,
+//                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations,
+//                    relaxConverged, ran (labels of the steps that ran), ms,
 //                    wasmBytes (the worker's wasm memory: its peak, memory never shrinks)}
 //                    (arrays transferred)
 //                   {type: 'file', id, name, mime, bytes}
@@ -39,12 +42,14 @@ self.onmessage = async (event) => {
       const onStep = (step, residual, relative) => postMessage(typeof step === 'string'
         ? { type: 'progress', id: msg.id, step, ms: performance.now() - t0 }
         : { type: 'progress', id: msg.id, iteration: step, residual, relative, ms: performance.now() - t0 });
-      // What-if edits warm-start form finding from the last result (same topology only).
-      const run = msg.warm && last ? last.rerun(msg.scenario, String(msg.level), onStep)
+      // What-if edits build on the last result: unchanged steps are kept (exactly), and form
+      // finding warm-starts from its form on request (same plan only).
+      const run = last ? last.rerun(msg.scenario, String(msg.level), !!msg.warm, onStep)
         : run_scenario(msg.scenario, String(msg.level), onStep);
       const out = {
         type: 'model', id: msg.id, checksum: run.checksum(), report: run.report_json(),
         warm: run.warm_started(), relaxIterations: run.relax_iterations(),
+        relaxConverged: run.relax_converged(), ran: run.steps_ran(),
         positions: run.take_positions(), bars: run.take_bars(), triangles: run.take_triangles(),
         lengths: run.take_lengths(), kinds: run.take_kinds(), forces: run.take_forces(), nodeUids: run.take_node_uids(),
         angleDev: run.take_angle_dev(), valence: run.take_valence(), dihedral: run.take_dihedral(),

@@ -10,8 +10,12 @@ use thiserror::Error;
 /// Why a file cannot be opened.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ReadError {
-    /// Larger than the limit.
-    #[error("the file is {bytes} bytes, more than the {limit} the studio opens")]
+    /// Larger than the limit (`bytes` is what was seen: the whole size, or a download's
+    /// length so far when it was stopped).
+    #[error(
+        "the file has {bytes} bytes or more, over the {limit} bytes ({} MiB) the studio opens",
+        limit >> 20
+    )]
     TooLarge {
         /// Its size.
         bytes: usize,

@@ -103,7 +103,10 @@ pub enum FrameError {
         face: FaceId,
     },
     /// The faces around a vertex turn so far that no offset along the averaged normal works.
-    #[error("the mesh folds at vertex {vertex} (averaged normal at cos {cos:.3} to a face normal); no offset along it keeps the distance")]
+    #[error(
+        "the mesh folds at vertex {vertex} (averaged normal at cos {cos:.3} to a face normal); \
+        no offset along it keeps the distance"
+    )]
     TooSharp {
         /// The vertex.
         vertex: VertexId,
@@ -112,7 +115,10 @@ pub enum FrameError {
     },
     /// Increasing the offset did not restore the minimum distance (an offset face passes
     /// too close to another part of the mesh, e.g. inside a tight concave fold).
-    #[error("offset face {face} stays {distance:.4} m from the mesh, less than the required {required:.4} m")]
+    #[error(
+        "offset face {face} stays {distance:.4} m from the mesh, less than the required \
+        {required:.4} m"
+    )]
     OffsetInfeasible {
         /// The offset face.
         face: FaceId,

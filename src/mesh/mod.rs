@@ -46,7 +46,10 @@ pub enum MeshError {
     },
     /// Two faces traverse the edge in the same direction: the mesh is inconsistently
     /// oriented there, or more than two faces meet at the edge.
-    #[error("faces {first} and {second} both use edge {a} -> {b} in the same direction (inconsistent orientation or non-manifold edge)")]
+    #[error(
+        "faces {first} and {second} both use edge {a} -> {b} in the same direction \
+        (inconsistent orientation or non-manifold edge)"
+    )]
     InconsistentOrientation {
         /// The earlier face using the directed edge.
         first: usize,

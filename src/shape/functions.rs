@@ -40,7 +40,8 @@ impl BezierShape {
     /// Eq. 2 at parameter t.
     ///
     /// ```
-    /// let z = spaceframe::shape::functions::BezierShape { p: [0.0, 1.0, 2.0, 3.0], d_min: 0.0, d_max: 1.0 };
+    /// let z = spaceframe::shape::functions::BezierShape { p: [0.0, 1.0, 2.0, 3.0], d_min: 0.0,
+    /// d_max: 1.0 };
     /// assert!((z.at(0.5) - 1.5).abs() < 1e-15); // evenly spaced controls give a straight line
     /// ```
     pub fn at(&self, t: f64) -> f64 {
@@ -61,7 +62,8 @@ impl BezierShape {
         let (a, b, c) = (p1 - p0, p2 - p1, p3 - p2);
         let scale = a.abs().max(b.abs()).max(c.abs()).max(1e-300);
         let mut samples = vec![(0.0, a), (1.0, c)];
-        // Extremum of the derivative: d/dt of quadratic(a, b, c) = 2[(b - a)(1 - t) + (c - b)t] = 0.
+        // Extremum of the derivative: d/dt of quadratic(a, b, c) = 2[(b - a)(1 - t) + (c - b)t] =
+        // 0.
         let den = a - 2.0 * b + c;
         if den.abs() > 1e-15 * scale {
             let t = (a - b) / den;
@@ -145,7 +147,8 @@ mod tests {
         assert_eq!(ridge_scale(0.5), 1.0);
         assert_eq!(ridge_scale(0.0), 0.0);
         assert!((ridge_scale(0.25) - 0.75).abs() < 1e-15);
-        // d = 5 in (0, 20): t = 0.25; p = 0.25: R = 0.75; Z_max = -4: z_r = -(0.75)(-4)(0.75) = 2.25.
+        // d = 5 in (0, 20): t = 0.25; p = 0.25: R = 0.75; Z_max = -4: z_r = -(0.75)(-4)(0.75) =
+        // 2.25.
         assert!((ridge_term(5.0, 0.25, 0.0, 20.0, -4.0) - 2.25).abs() < 1e-12);
         assert_eq!(ridge_term(25.0, 0.5, 0.0, 20.0, -4.0), 0.0);
         let (d, p) = closest_on_polyline(

@@ -66,7 +66,11 @@ impl ArchFrame {
         let (s0, s1) =
             ((centre - p).dot(tangent) - half_span, (q - centre).dot(tangent) - half_span);
         if s0.min(s1) < margin {
-            return Err(format!("span {} m does not fit on its side: it must keep {margin} m from the segment's ends", a.span));
+            return Err(format!(
+                "span {} m does not fit on its side: it must keep {margin} m from \
+                the segment's ends",
+                a.span
+            ));
         }
         Ok(Self { centre, tangent, half_span, clear_height: a.clear_height, segment })
     }

@@ -455,7 +455,8 @@ impl<'m> Smoother<'m> {
                 if matches!(self.constraints.kind[i], Kind::Free | Kind::Mesh(_)) {
                     d -= normal * d.dot(normal); // tangent plane
                 }
-                // Shorten a move that would flip or collapse a triangle; refuse it after four halvings.
+                // Shorten a move that would flip or collapse a triangle; refuse it after four
+                // halvings.
                 let mut accepted = None;
                 for halvings in 0..5 {
                     let q = self.constrain(i, p, p + d);

@@ -32,7 +32,10 @@ pub enum OutlineError {
     #[error("outline point {0} has a non-finite coordinate")]
     NonFinite(usize),
     /// A bulge is not finite or makes an arc of 360 degrees or more.
-    #[error("outline bulge {0} must be finite with |bulge| < 1 (an arc under 180 degrees each side), got {1}")]
+    #[error(
+        "outline bulge {0} must be finite with |bulge| < 1 (an arc under 180 degrees each \
+        side), got {1}"
+    )]
     BadBulge(usize, f64),
     /// The bulge list has the wrong length.
     #[error("outline has {points} points but {bulges} bulges (give one per segment or none)")]

@@ -5,7 +5,8 @@
 //! vertices exist only where the coarse mesh has them.
 //!
 //! Counts per level: V' = V + E, E' = 2E + 3F, F' = 4F, hence after k levels
-//! F_k = 4^k F, E_k = 2^k E + 3F 2^(k-1) (2^k - 1), V_k = V + (2^k - 1) E + F (4^k - 3 2^k + 2) / 2.
+//! F_k = 4^k F, E_k = 2^k E + 3F 2^(k-1) (2^k - 1), V_k = V + (2^k - 1) E + F (4^k - 3 2^k + 2) /
+//! 2.
 
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};

@@ -1,10 +1,11 @@
 // Faults in the studio, each as a stakeholder would meet it: the solver panics, the solver
-// runs out of memory, a ?model= link that is 404 or not glTF, a cancel during each step of
+// runs out of memory, a ?model= link that is 404, not glTF or too big, a cancel during each step of
 // a run, ten quick edits in a row. Each time there is a clear message, the last good model
 // stays on screen, and the next run works.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
+import { createServer } from 'node:http';
 import { launch, openStudio } from './harness.mjs';
 
 let env;
@@ -82,7 +83,7 @@ test('panic, out of memory, bad links, cancel in every step, ten quick edits', {
   await cold.page.close();
   console.log(`ten quick edits: ${edited.superseded} superseded results never drawn; the newest (${edited.checksum}) equals a fresh run of it`);
 
-  // Bad ?model= links: a clear message each, the default opens instead of nothing.
+  // Bad ?model= links: a clear message each, and Run then solves the default.
   for (const [path, want, route] of [
     ['models/missing.glb', /HTTP 404/, (r) => r.fulfill({ status: 404, body: 'not found' })],
     ['models/junk.glb', /not a valid glTF/, (r) => r.fulfill({ body: 'this is not a glTF file', contentType: 'model/gltf-binary' })],
@@ -93,7 +94,60 @@ test('panic, out of memory, bad links, cancel in every step, ten quick edits', {
     await p.waitForFunction(() => window.studio?.state === 'error', null, { timeout: 60_000 });
     const st = await state(p);
     assert.match(st.status, want, st.status);
+    await runsAfterABadLink(p);
     await p.close();
   }
+  await tooBig();
   await page.close();
 });
+
+// A model server elsewhere (CORS), for links too big to open: one states a length over the
+// limit, one streams without a length and never ends. Counts what it sent.
+async function bigServer() {
+  const sent = { declared: 0, stream: 0 };
+  const server = createServer((req, res) => {
+    const which = req.url.includes('declared') ? 'declared' : 'stream';
+    const head = { 'access-control-allow-origin': '*', 'content-type': 'model/gltf-binary' };
+    if (which === 'declared') head['content-length'] = String(3 * 2 ** 30);
+    res.writeHead(200, head);
+    const chunk = Buffer.alloc(1 << 20);
+    const pump = () => {
+      while (!res.destroyed && res.write(chunk)) sent[which] += chunk.length;
+      if (!res.destroyed) res.once('drain', () => { sent[which] += chunk.length; pump(); });
+    };
+    req.socket.on('close', () => res.destroy());
+    pump();
+  });
+  await new Promise((r) => server.listen(0, '127.0.0.1', r));
+  return { server, sent, url: `http://127.0.0.1:${server.address().port}/` };
+}
+
+async function tooBig() {
+  const big = await bigServer();
+  const limit = 256 << 20; // budget::BROWSER.model_bytes, read back from the page below
+  for (const which of ['declared', 'stream']) {
+    const p = await env.browser.newPage({ viewport: { width: 1280, height: 720 } });
+    const t0 = Date.now();
+    await p.goto(`${env.url}?model=${encodeURIComponent(`${big.url}${which}.glb`)}`);
+    await p.waitForFunction(() => window.studio?.state === 'error', null, { timeout: 120_000 });
+    const st = await state(p);
+    assert.match(st.status, /bytes or more, over the 268435456 bytes \(256 MiB\) the studio opens/, st.status);
+    const pageLimit = await p.evaluate(async () => (await import('./pkg/spaceframe.js')).model_limit_bytes());
+    assert.equal(pageLimit, limit, 'the page reads the limit from the library');
+    await new Promise((r) => setTimeout(r, 500));
+    const mib = big.sent[which] / 1048576;
+    // Refused from the length at once; or stopped within a few MiB past the limit.
+    const most = which === 'declared' ? 64 : 256 + 64;
+    assert.ok(mib < most, `${which}: the server sent ${mib} MiB before the studio stopped it`);
+    console.log(`too big (${which}): refused after ${mib.toFixed(0)} MiB sent, ${Date.now() - t0} ms: ${st.status}`);
+    await runsAfterABadLink(p);
+    await p.close();
+  }
+  big.server.close();
+}
+
+async function runsAfterABadLink(p) {
+  await p.waitForFunction(() => window.studio.scenarioReady === 'airport');
+  await p.click('#run');
+  await ready(p, golden);
+}

@@ -6,9 +6,20 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync } from 'node:fs';
+import { execFileSync } from 'node:child_process';
 import { join } from 'node:path';
 import validator from 'gltf-validator';
 import { launch, openStudio, pixelStats, artifacts } from './harness.mjs';
+
+// The checksum of a cold native run of a scenario at review level (the CLI).
+function coldChecksum(text) {
+  const root = new URL('../..', import.meta.url).pathname;
+  execFileSync('cargo', ['build', '--quiet', '--bin', 'spaceframe'], { cwd: root, stdio: 'inherit' });
+  const file = join(artifacts, 'cold.json');
+  writeFileSync(file, text);
+  const out = execFileSync(join(root, 'target', 'debug', 'spaceframe'), ['run', file, '--level', 'review'], { encoding: 'utf8' });
+  return JSON.parse(out).checksum;
+}
 
 let env;
 before(async () => { env = await launch(); });
@@ -69,6 +80,8 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   assert.match(await page.textContent('#pick'), new RegExp(`bar ${picked.bar} \\((top chord|diagonal|bottom chord)\\)`));
   assert.ok(picked.length > 0);
 
+  const labels = await page.evaluate(async () => (await import('./pkg/spaceframe.js')).step_labels());
+  assert.equal(labels.length, 9);
   // What-if: drag funnel 3 on the plan and let go; it re-solves, the checksum changes,
   // undo brings it back.
   const before = studio.model.checksum;
@@ -89,17 +102,28 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   const moved = await page.evaluate(() => window.studio.model);
   console.log(`edit to updated frame: ${editMs} ms; checksum ${before} -> ${moved.checksum}`);
   assert.equal(moved.warm, false, 'a moved funnel changes the plan: no warm start');
+  assert.deepEqual(moved.ran, labels, 'a moved funnel re-runs every step');
   await page.click('#undo');
   await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
+  // A depth edit re-runs step 10 only, and equals a cold run of the edited scenario.
+  await page.fill('#depth-min', '2.2');
+  const tDeeper = Date.now();
+  await page.click('#run');
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, before, { timeout: 120_000 });
+  const deeper = await page.evaluate(() => ({ ...window.studio.model, text: window.studio.scenarioText }));
+  console.log(`depth edit to updated frame: ${Date.now() - tDeeper} ms; ran ${deeper.ran.join(', ')}`);
+  assert.deepEqual(deeper.ran, [labels[labels.length - 1]], 'a depth edit re-runs the frame only');
+  assert.equal(deeper.checksum, coldChecksum(deeper.text), 'the depth edit equals a cold run of it');
   // A load edit keeps the plan: form finding warm-starts from the form on screen.
   const coldIterations = (await page.evaluate(() => window.studio.model)).relaxIterations;
   await page.fill('#side-pressure', '1.8');
   const tLoad = Date.now();
   await page.click('#run');
-  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, before, { timeout: 120_000 });
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, deeper.checksum, { timeout: 120_000 });
   const loaded = await page.evaluate(() => window.studio.model);
   console.log(`load edit to updated frame: ${Date.now() - tLoad} ms; relaxation ${coldIterations} -> ${loaded.relaxIterations} iterations (warm)`);
   assert.equal(loaded.warm, true);
+  assert.deepEqual(loaded.ran, labels.slice(labels.indexOf('6 M_DR')), 'a load edit re-runs steps 6 to 10');
   assert.ok(loaded.relaxIterations < coldIterations, `${loaded.relaxIterations} vs ${coldIterations}`);
   // The residual curve was drawn while relaxing; compare the variants by displacement.
   assert.ok((await page.evaluate(() => window.studio.residuals.length)) > 0, 'no residual curve');

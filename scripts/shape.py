@@ -1,0 +1,59 @@
+#!/usr/bin/env python3
+"""The code's shape, as the brief asks it: no line over 100 characters in src/ and www/, no
+Rust function in src/ over 80 lines. Prints each offence; exits 1 when there is any (with
+--report it only prints the counts)."""
+import pathlib
+import re
+import sys
+
+MAX_LINE, MAX_FN = 100, 80
+root = pathlib.Path(__file__).resolve().parent.parent
+FN = re.compile(r'^\s*(pub(\([a-z]+\))?\s+)?(const\s+)?(async\s+)?(unsafe\s+)?fn\s+(\w+)')
+
+
+def functions(path):
+    """(name, first line, length) of every fn with a body, by brace matching (strings and
+    comments are rare enough in signatures not to matter; braces inside them are balanced
+    in this code base)."""
+    lines = path.read_text().split('\n')
+    out = []
+    for i, line in enumerate(lines):
+        m = FN.match(line)
+        if not m:
+            continue
+        depth, opened = 0, False
+        for j in range(i, len(lines)):
+            code = re.sub(r'//.*', '', re.sub(r"'.'|\"(\\.|[^\"\\])*\"", '""', lines[j]))
+            depth += code.count('{') - code.count('}')
+            opened = opened or '{' in code
+            if opened and depth <= 0:
+                out.append((m.group(6), i + 1, j - i + 1))
+                break
+            if not opened and code.rstrip().endswith(';'):
+                break
+    return out
+
+
+def main():
+    report = '--report' in sys.argv
+    long_lines, long_fns = [], []
+    for path in sorted(root.glob('src/**/*.rs')) + sorted(root.glob('www/*.*')):
+        if path.suffix not in ('.rs', '.js', '.html', '.css', '.wgsl', '.mjs'):
+            continue
+        rel = path.relative_to(root)
+        for n, line in enumerate(path.read_text().split('\n'), 1):
+            if len(line) > MAX_LINE:
+                long_lines.append(f'{rel}:{n}: {len(line)} characters')
+        if path.suffix == '.rs':
+            for name, start, length in functions(path):
+                if length > MAX_FN:
+                    long_fns.append(f'{rel}:{start}: fn {name} is {length} lines')
+    if not report:
+        print('\n'.join(long_lines + long_fns))
+    print(f'[shape] {len(long_lines)} lines over {MAX_LINE} characters, '
+          f'{len(long_fns)} functions over {MAX_FN} lines')
+    return 1 if (long_lines or long_fns) else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,299 @@
+//! The checks a run reports beside its steps: parts and smoothness of the envelope, odd
+//! valence by cause, clear spans, openings, floor plates, the funnel conditions, lean and
+//! negative slope, and the warnings an engineer must read.
+
+use glam::{DVec2, DVec3};
+
+use super::details::{Opening, RelaxDetails, RimCheck, StitchDetails};
+use super::FunnelReport;
+use crate::envelope::{self, EnvelopeReport, Part, PartReport};
+use crate::geom::det;
+use crate::mesh::VertexId;
+use crate::scenario::Scenario;
+use crate::shape::sides::Sides;
+use crate::shape::torso::Torso;
+use crate::topology::ptq::Plan;
+use crate::topology::Surface;
+
+/// The part of every face of M (faces: roof, funnels, sides, then the canopies, whose
+/// vertices start at the first canopy range).
+pub fn face_parts(torso: &Torso, m: &Surface, canopies: &[std::ops::Range<usize>]) -> Vec<Part> {
+    let torso_faces = torso.surface.mesh.face_count();
+    let canopy_start = canopies.first().map_or(m.positions.len(), |r| r.start);
+    m.mesh
+        .faces()
+        .map(|f| match f.index() {
+            i if i < torso.roof_faces => Part::Roof,
+            i if i < torso_faces => Part::Funnel,
+            _ if m.mesh.face_vertices(f)[0].index() < canopy_start => Part::Side,
+            _ => Part::Canopy,
+        })
+        .collect()
+}
+
+/// The envelope's smoothness on M (faces: roof, funnels, sides, then the canopies): the
+/// dihedral across every edge, per part (the funnel feet, below a quarter of the funnel's
+/// height, on their own) and across the seams between sides and roof and at the funnel rims.
+pub fn envelope_report(torso: &Torso, m: &Surface, face_part: &[Part]) -> EnvelopeReport {
+    let d = envelope::dihedral_deg(m);
+    let is_foot = |f: crate::mesh::FaceId| {
+        torso.funnels.iter().filter(|fp| fp.faces.contains(&f.index())).any(|fp| {
+            let rim = m.positions[fp.rim[0].index()].z;
+            m.mesh.face_vertices(f).iter().all(|v| m.positions[v.index()].z < 0.25 * rim)
+        })
+    };
+    let mut parts = Vec::new();
+    let names = [(Part::Roof, "roof"), (Part::Funnel, "funnels"), (Part::Side, "sides")];
+    for (kind, name) in names.into_iter().chain([(Part::Canopy, "canopies")]) {
+        let in_part = move |f: crate::mesh::FaceId| face_part[f.index()] == kind;
+        let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
+        let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
+        parts.push(PartReport { name: name.into(), faces, dihedral });
+    }
+    let faces = m.mesh.faces().filter(|f| is_foot(*f)).count();
+    let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &is_foot));
+    parts.push(PartReport { name: "funnel feet".into(), faces, dihedral });
+    let rims: Vec<[VertexId; 2]> =
+        torso.funnels.iter().flat_map(|f| envelope::loop_pairs(&f.rim)).collect();
+    let seams = vec![
+        envelope::seam_report("sides/roof", m, &d, &envelope::loop_pairs(&torso.interface)),
+        envelope::seam_report("roof/funnel rims", m, &d, &rims),
+    ];
+    EnvelopeReport {
+        components: envelope::components(m),
+        dihedral: envelope::dihedral_stats(m, &d, m.mesh.edges()),
+        parts,
+        seams,
+    }
+}
+
+/// Form finding (the torso's and each canopy's) that stopped at its cap before reaching
+/// its tolerance, and clearances the frame breaks.
+pub fn warnings(
+    relax: &RelaxDetails,
+    stitch: &StitchDetails,
+    clearances: &[crate::clearance::ClearanceReport],
+    cap: usize,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    if !relax.converged {
+        out.push(format!(
+            "form finding did not converge: residual {} N after {} iterations (the cap, \
+             relax.max_iterations = {cap})",
+            relax.residual, relax.iterations
+        ));
+    }
+    for (i, c) in stitch.canopies.iter().enumerate().filter(|(_, c)| !c.converged) {
+        out.push(format!(
+            "canopies[{i}]: form finding did not converge in {} iterations",
+            c.iterations
+        ));
+    }
+    for c in clearances.iter().filter(|c| c.violations > 0) {
+        out.push(format!(
+            "clearance {:?}: {} of {} nodes inside, the deepest {:.3} m at ({:.1}, {:.1}, {:.1})",
+            c.name, c.violations, c.nodes_inside, c.max_intrusion_m, c.at[0], c.at[1], c.at[2]
+        ));
+    }
+    out
+}
+
+/// Odd valence on M by cause: funnel vertices and rims are hoop transitions, interface
+/// nodes part boundaries, roof nodes that were coarse-mesh vertices coarse irregulars.
+pub fn odd_valence_report(
+    sc: &Scenario,
+    plan: &Plan,
+    torso: &Torso,
+    m: &Surface,
+) -> crate::quality::OddValence {
+    use crate::quality::Part;
+    let coarse = plan.levels.first().map_or(0, |l| l.positions.len());
+    let mut seam = vec![false; m.positions.len()];
+    for v in &torso.interface {
+        seam[v.index()] = true;
+    }
+    let part = |v: VertexId| {
+        let i = v.index();
+        if torso.funnels.iter().any(|f| f.vertices.contains(&i))
+            || plan.hole_of.get(i).is_some_and(|h| h.is_some())
+        {
+            Part::Funnel
+        } else if seam[i] {
+            Part::Seam
+        } else if i < coarse {
+            Part::CoarseRoof
+        } else if i < torso.roof_vertices {
+            Part::Roof
+        } else {
+            Part::Other
+        }
+    };
+    let funnels: Vec<(DVec2, f64)> =
+        sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
+    crate::quality::odd_valence(m, part, &funnels)
+}
+
+/// The largest [`support_distance`] over the plan's nodes, and where.
+pub fn largest_support_distance(sc: &Scenario, plan: &Plan) -> (f64, [f64; 2]) {
+    plan.surface().positions.iter().fold((0.0, [0.0; 2]), |best, p| {
+        let d = support_distance(sc, plan, p.truncate());
+        if d > best.0 {
+            (d, p.truncate().to_array())
+        } else {
+            best
+        }
+    })
+}
+
+/// The plan distance from q to the nearest support: the edge or a funnel rim.
+pub fn support_distance(sc: &Scenario, plan: &Plan, q: DVec2) -> f64 {
+    let edge = plan.boundary.closest(q).0;
+    sc.funnels
+        .iter()
+        .map(|f| (q.distance(DVec2::from(f.centre)) - f.roof_radius).max(0.0))
+        .fold(edge, f64::min)
+}
+
+/// The openings of the ground line as built: each run of ground nodes off the ground,
+/// with the plan distance between the grounded nodes either side (the clear span), the
+/// highest point (the crown) and where it is.
+pub fn openings(s: &Sides) -> Vec<Opening> {
+    let x = &s.surface.positions;
+    let g: Vec<DVec3> = s.ground.iter().map(|v| x[v.index()]).collect();
+    let n = g.len();
+    let Some(start) = (0..n).find(|i| g[*i].z <= 1e-9) else { return vec![] };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < n {
+        let i = (start + k) % n;
+        if g[i].z <= 1e-9 {
+            k += 1;
+            continue;
+        }
+        let from = (i + n - 1) % n;
+        let mut crown = g[i];
+        while g[(start + k) % n].z > 1e-9 {
+            crown = if g[(start + k) % n].z > crown.z { g[(start + k) % n] } else { crown };
+            k += 1;
+        }
+        let to = (start + k) % n;
+        out.push(Opening {
+            span_m: g[from].truncate().distance(g[to].truncate()),
+            crown_m: crown.z,
+            at: [crown.x, crown.y],
+        });
+    }
+    out
+}
+
+/// Largest |z - plate| over nodes meant to lie on a floor plate (None: a plate has no row).
+pub fn plate_alignment(floor_plates: &[f64], s: &Sides) -> Option<f64> {
+    let mut worst: f64 = 0.0;
+    for plate in floor_plates {
+        let r = s.rows_z.iter().position(|z| (z - plate).abs() < 1e-9)?;
+        for j in (0..s.columns).filter(|j| !s.lifted[r * s.columns + j]) {
+            worst = worst.max((s.surface.positions[r * s.columns + j].z - plate).abs());
+        }
+    }
+    Some(worst)
+}
+
+/// Before relaxation, per the paper's funnel conditions: the wall's angle to the ground at
+/// the foot (90 = perpendicular) and to the horizontal at the rim (0 = tangent to a level
+/// roof), each from a quadratic through the three end rings (exact for the profile to
+/// second order), and the radial slope of the roof (Eq. 1) just outside the rim.
+pub fn funnel_rim_check(sc: &Scenario, plan: &Plan, t: &Torso) -> RimCheck {
+    let x = &t.surface.positions;
+    let (mut foot_min, mut wall_max, mut roof_max): (f64, f64, f64) = (90.0, 0.0, 0.0);
+    for (k, f) in t.funnels.iter().enumerate() {
+        let c = DVec2::from(sc.funnels[k].centre);
+        // (radius, height) of each ring: rim, then the funnel's rings in order.
+        let mut rings = vec![(x[f.rim[0].index()].truncate().distance(c), x[f.rim[0].index()].z)];
+        let mut start = f.vertices.start;
+        for &n in &f.ring_sizes[1..] {
+            let p = x[start];
+            rings.push((p.truncate().distance(c), p.z));
+            start += n;
+        }
+        let m = rings.len();
+        // d rho / dz at the foot from rings m-1, m-2, m-3 (rho as a quadratic in z).
+        let slope_at = |pts: [(f64, f64); 3], at: f64| {
+            let [(x0, y0), (x1, y1), (x2, y2)] = pts;
+            // Derivative of the Lagrange interpolant at `at`.
+            y0 * ((at - x1) + (at - x2)) / ((x0 - x1) * (x0 - x2))
+                + y1 * ((at - x0) + (at - x2)) / ((x1 - x0) * (x1 - x2))
+                + y2 * ((at - x0) + (at - x1)) / ((x2 - x0) * (x2 - x1))
+        };
+        let foot = [rings[m - 1], rings[m - 2], rings[m - 3]].map(|(r, z)| (z, r));
+        let drho_dz = slope_at(foot, rings[m - 1].1);
+        foot_min = foot_min.min(libm::atan2(1.0, drho_dz.abs()).to_degrees());
+        let top = [rings[0], rings[1], rings[2]];
+        let dz_drho = slope_at(top, rings[0].0);
+        wall_max = wall_max.max(libm::atan(dz_drho.abs()).to_degrees());
+        // Roof: Eq. 1 along radial lines from the rim, 0.25 m out.
+        let r_t = sc.funnels[k].roof_radius;
+        for i in 0..16 {
+            let d = det::from_angle(std::f64::consts::TAU * i as f64 / 16.0);
+            let q0 = c + d * (r_t + 0.25);
+            let q1 = c + d * (r_t + 0.5);
+            let z0 = crate::shape::torso::eq1(
+                sc,
+                &crate::shape::torso::terms(sc, &plan.boundary, q0),
+                &t.drop,
+            );
+            let z1 = crate::shape::torso::eq1(
+                sc,
+                &crate::shape::torso::terms(sc, &plan.boundary, q1),
+                &t.drop,
+            );
+            roof_max = roof_max.max(libm::atan(((z1 - z0) / 0.25).abs()).to_degrees());
+        }
+    }
+    RimCheck {
+        foot_angle_to_ground_min_deg: foot_min,
+        wall_slope_at_rim_max_deg: wall_max,
+        roof_slope_at_rim_max_deg: roof_max,
+    }
+}
+
+pub fn funnel_report(sc: &Scenario, t: &Torso, relaxed: &Surface) -> Vec<FunnelReport> {
+    let x = &relaxed.positions;
+    t.funnels
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let mean =
+                |vs: &[VertexId]| vs.iter().map(|v| x[v.index()]).sum::<DVec3>() / vs.len() as f64;
+            let axis = mean(&f.rim) - mean(&f.ground);
+            let lean = libm::atan2(axis.truncate().length(), axis.z).to_degrees();
+            let dir = det::to_angle(axis.truncate()).to_degrees();
+            FunnelReport {
+                centre: sc.funnels[k].centre,
+                lean_deg: lean,
+                lean_direction_deg: dir,
+                negative_slope_area: negative_area(&t.surface, relaxed, f.faces.clone()),
+            }
+        })
+        .collect()
+}
+
+/// Area of the faces in `faces` that drained before form finding (upward normal) and
+/// overhang after it (normal pointing down by more than 0.01): the negative slope the
+/// funnels' lean creates.
+pub fn negative_area(before: &Surface, after: &Surface, faces: std::ops::Range<usize>) -> f64 {
+    let normal = |s: &Surface, f: usize| {
+        let [a, b, c] =
+            s.mesh.face_vertices(crate::mesh::FaceId::new(f)).map(|v| s.positions[v.index()]);
+        (b - a).cross(c - a)
+    };
+    faces
+        .map(|f| {
+            let (n0, n1) = (normal(before, f), normal(after, f));
+            if n0.z >= 0.0 && n1.z < -0.01 * n1.length() {
+                0.5 * n1.length()
+            } else {
+                0.0
+            }
+        })
+        .sum()
+}

@@ -1,0 +1,500 @@
+//! The paper's pipeline driven by one scenario: each step a function from the previous
+//! stages to a named stage kept in [`Model`] for inspection, each timed and measured in the
+//! [`Report`].
+//!
+//! 1 M_2D (PTQ with funnel openings) -> 2 M_s (standardised sides) -> 3 M_FLB (bridges at
+//! the gates, inner ends on M_s) -> 4/5 M_3D + M_F (Eq. 1 heights, funnels) -> 6 M_DR (form
+//! finding: reversed gravity, side pressure, pressure patches, interface and funnel feet
+//! locked) -> 7 M = M_s + M_DR (welded seams, checked closed, dihedral kink measured) ->
+//! 8 ODT smoothing (sides and feet fixed) -> 9 bridges re-checked against M -> 10 the
+//! tetrahedral double layer at the span-dependent depth.
+
+mod checks;
+pub mod details;
+mod parts;
+mod seams;
+mod step;
+pub mod steps;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+pub use self::checks::{face_parts, funnel_rim_check};
+pub use self::details::Details;
+pub use self::parts::network;
+pub use self::step::{Field, Keys, Step, REPORT_FIELDS};
+use self::steps::{Framed, Relaxed, Stitched};
+use crate::envelope::{self, EnvelopeReport, Part};
+use crate::frame::{Frame, FrameMetrics};
+use crate::metrics::{metrics, Metrics, DEFAULT_BIN_TOLERANCE};
+use crate::scenario::Scenario;
+use crate::shape::bridge::PlacedBridge;
+use crate::shape::sides::Sides;
+use crate::shape::torso::Torso;
+use crate::topology::ptq::Plan;
+use crate::topology::Surface;
+
+/// What a run reports as it goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// A step starts (or is taken from the previous run).
+    Step(Step),
+    /// Form finding has done `iteration` iterations; `residual` is the largest out-of-balance
+    /// force (N) and `relative` that over the largest applied load.
+    Relax {
+        /// Iterations so far.
+        iteration: usize,
+        /// Residual, N.
+        residual: f64,
+        /// Residual relative to the applied load.
+        relative: f64,
+    },
+}
+
+/// Form-finding iterations between [`Event::Relax`] reports.
+pub const RELAX_REPORT_EVERY: usize = 50;
+
+/// Which PTQ level to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Level {
+    /// The scenario's review level.
+    Review,
+    /// The scenario's full level.
+    Full,
+    /// An explicit number of PTQ levels.
+    Levels(u32),
+}
+
+impl Level {
+    /// PTQ levels for a scenario.
+    pub fn levels(self, sc: &Scenario) -> u32 {
+        match self {
+            Level::Review => sc.topology.review_level,
+            Level::Full => sc.topology.full_level,
+            Level::Levels(k) => k,
+        }
+    }
+}
+
+/// A failed step, named.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("step {step}: {message}")]
+pub struct PipelineError {
+    /// The step that failed.
+    pub step: &'static str,
+    /// Why.
+    pub message: String,
+}
+
+/// One step's record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepReport {
+    /// Step number and name ([`Step::label`], e.g. "1 M_2D").
+    pub step: String,
+    /// Whether it ran (false: its inputs were unchanged and the previous run's output was
+    /// kept).
+    pub ran: bool,
+    /// Wall time, ms.
+    pub time_ms: f64,
+    /// Mesh metrics of the stage's output, where it is a mesh.
+    pub metrics: Option<Metrics>,
+    /// Step-specific figures.
+    pub details: serde_json::Value,
+}
+
+/// Per funnel after form finding.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FunnelReport {
+    /// Plan centre, m.
+    pub centre: [f64; 2],
+    /// Angle between the funnel's axis (ground-ring centroid to rim centroid) and the
+    /// vertical, degrees.
+    pub lean_deg: f64,
+    /// Plan direction of the lean, degrees from +x.
+    pub lean_direction_deg: f64,
+    /// Area of its faces that drained before form finding and overhang after it (upward
+    /// cladding normal pointing down by more than 0.01): water there would not drain into
+    /// the funnel, m^2.
+    pub negative_slope_area: f64,
+}
+
+/// The whole run's report (JSON for `--report`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// Scenario name.
+    pub scenario: String,
+    /// PTQ levels used.
+    pub levels: u32,
+    /// Every step in order.
+    pub steps: Vec<StepReport>,
+    /// Number of funnels.
+    pub funnels: usize,
+    /// Number of bridges.
+    pub bridges: usize,
+    /// Number of canopies.
+    pub canopies: usize,
+    /// Nodes of the double-layer frame.
+    pub nodes: usize,
+    /// Bars of the double-layer frame.
+    pub bars: usize,
+    /// Per funnel.
+    pub funnel_report: Vec<FunnelReport>,
+    /// Negative-slope area created by form finding over the whole torso, m^2.
+    pub negative_slope_area: f64,
+    /// The frame's metrics.
+    pub frame: FrameMetrics,
+    /// The largest clear span: twice the largest plan distance from a roof node to the
+    /// nearest support (a funnel rim or the roof edge), m (the paper: about 130 m).
+    pub max_clear_span_m: f64,
+    /// Plan position of the roof node where it is largest, m.
+    pub max_clear_span_at: [f64; 2],
+    /// Highest point of the form-found roof, m.
+    pub max_roof_height_m: f64,
+    /// What an engineer must know before trusting the result: form finding that did not
+    /// converge, violated clearances (the command line prints them; `--strict` fails).
+    pub warnings: Vec<String>,
+    /// Odd-valence interior nodes of M with their causes.
+    pub odd_valence: crate::quality::OddValence,
+    /// Ponding points of the smoothed roof (interior local minima of z; the funnels and
+    /// the sides are not roof).
+    pub ponding: crate::envelope::Ponding,
+    /// Each clearance volume, checked against the frame.
+    pub clearances: Vec<crate::clearance::ClearanceReport>,
+    /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
+    pub envelope: EnvelopeReport,
+    /// Total time, ms.
+    pub total_ms: f64,
+}
+
+/// Every stage of a run.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Step 1: the plan topology.
+    pub plan: Plan,
+    /// Step 2: the standardised sides.
+    pub sides: Sides,
+    /// Step 3 and 9: the bridges.
+    pub bridges: Vec<PlacedBridge>,
+    /// Steps 4-5: roof with heights and funnels.
+    pub torso: Torso,
+    /// Step 6: the form-found torso.
+    pub relaxed: Surface,
+    /// Step 6: the relaxed network's bars and forces.
+    pub relax_forces: (Vec<[u32; 2]>, Vec<f64>),
+    /// Step 7: sides and torso welded.
+    pub stitched: Surface,
+    /// How many vertices of `stitched` come from the torso (the rest are sides).
+    pub torso_vertices: usize,
+    /// Each canopy's vertex range in `stitched` (and `smoothed`).
+    pub canopy_ranges: Vec<std::ops::Range<usize>>,
+    /// Step 8: smoothed.
+    pub smoothed: Surface,
+    /// Step 10: the frame.
+    pub frame: Frame,
+    /// The part of every face of M (by `FaceId` of `smoothed`).
+    pub face_part: Vec<Part>,
+    /// Member sections, from the scenario.
+    pub sections: crate::frame::Sections,
+    /// The report.
+    pub report: Report,
+    /// Every step's details, typed (the report holds them as JSON).
+    pub details: Details,
+    /// Every step's cache key.
+    pub keys: Keys,
+}
+
+/// Runs the pipeline; `progress` hears each step as it starts.
+pub fn run(
+    sc: &Scenario,
+    level: Level,
+    progress: &mut dyn FnMut(Event),
+) -> Result<Model, PipelineError> {
+    run_from(sc, level, None, progress)
+}
+
+/// A previous run to build on.
+#[derive(Clone, Copy, Debug)]
+pub struct Previous<'a> {
+    /// Its stages: every step whose [`Keys`] entry is unchanged is taken from here.
+    pub model: &'a Model,
+    /// Start form finding from its form when the plan is unchanged (faster; the form then
+    /// agrees with a cold run's within the tolerance, not bit for bit).
+    pub warm_start: bool,
+}
+
+/// Like [`run`], building on a previous run: a step whose inputs (its [`Keys`] entry: the
+/// scenario fields it reads and its upstream steps) are unchanged is not run again, its
+/// output is taken from the previous run (so the result equals a cold run's, bit for bit,
+/// unless form finding is warm-started). Form finding warm-starts (see [`Previous`]) when
+/// the plan is unchanged (same nodes at the same plan positions, as after an edit of the
+/// loads or the shape functions): it starts from the new M_3D plus the previous run's
+/// form-finding displacement (relaxed - M_3D).
+pub fn run_from(
+    sc: &Scenario,
+    level: Level,
+    prev: Option<Previous<'_>>,
+    progress: &mut dyn FnMut(Event),
+) -> Result<Model, PipelineError> {
+    let refuse = |e: String| PipelineError { step: "scenario", message: e };
+    sc.validate().map_err(|e| refuse(e.to_string()))?;
+    let levels = level.levels(sc);
+    let estimate = crate::budget::estimate(sc, levels);
+    crate::budget::DEFAULT.check(&estimate, levels).map_err(|e| refuse(e.to_string()))?;
+    let keys = Keys::new(sc, levels);
+    let t0 = web_time::Instant::now();
+    let mut c = Ctx { prev: prev.map(|p| p.model), keys, steps: vec![], progress };
+    let warm = prev.filter(|p| p.warm_start).map(|p| p.model);
+    let (plan, d_plan) = c.step(
+        Step::Plan,
+        |m| (m.plan.clone(), m.details.plan.clone()),
+        |_| steps::plan(sc, levels),
+    )?;
+    let edge = d_plan.mean_edge_m;
+    let (torso, d_torso) = c.step(
+        Step::Torso,
+        |m| (m.torso.clone(), m.details.torso.clone()),
+        |_| steps::torso(sc, &plan),
+    )?;
+    let (sides, d_sides) = c.step(
+        Step::Sides,
+        |m| (m.sides.clone(), m.details.sides.clone()),
+        |_| steps::sides(sc, &plan, &torso, edge),
+    )?;
+    let (bridges, d_bridges) = c.step(
+        Step::Bridges,
+        |m| (m.bridges.clone(), m.details.bridges.clone()),
+        |_| steps::bridges(sc, &plan, &sides, edge),
+    )?;
+    let (relaxed, d_relax) = c.step(Step::Relax, reuse_relaxed, |progress| {
+        steps::relax(sc, &plan, &torso, warm, progress)
+    })?;
+    let (stitched, d_stitch) = c.step(Step::Stitch, reuse_stitched, |_| {
+        steps::stitch(sc, levels, &plan, &torso, &sides, &relaxed)
+    })?;
+    let (smoothed, d_smooth) = c.step(
+        Step::Smooth,
+        |m| (m.smoothed.clone(), m.details.smooth),
+        |_| steps::smooth(sc, &torso, &stitched),
+    )?;
+    let ((), d_blend) = c.step(
+        Step::Blend,
+        |m| ((), m.details.blend.clone()),
+        |_| steps::blend(sc, edge, &bridges, &smoothed),
+    )?;
+    let (framed, d_frame) = c.step(Step::Frame, reuse_framed, |_| {
+        steps::frame(sc, &plan, &torso, &relaxed, &stitched, &smoothed)
+    })?;
+    let details = Details {
+        plan: d_plan,
+        torso: d_torso,
+        sides: d_sides,
+        bridges: d_bridges,
+        relax: d_relax,
+        stitch: d_stitch,
+        smooth: d_smooth,
+        blend: d_blend,
+        frame: d_frame,
+    };
+    let stages = Stages { plan, sides, bridges, torso, relaxed, stitched, smoothed, framed };
+    let steps = std::mem::take(&mut c.steps);
+    Ok(assemble(sc, levels, stages, details, keys, steps, t0))
+}
+
+fn reuse_relaxed(m: &Model) -> (Relaxed, details::RelaxDetails) {
+    let (bars, forces) = m.relax_forces.clone();
+    (Relaxed { surface: m.relaxed.clone(), bars, forces }, m.details.relax.clone())
+}
+
+fn reuse_stitched(m: &Model) -> (Stitched, details::StitchDetails) {
+    let st = Stitched {
+        surface: m.stitched.clone(),
+        torso_vertices: m.torso_vertices,
+        canopies: m.canopy_ranges.clone(),
+    };
+    (st, m.details.stitch.clone())
+}
+
+fn reuse_framed(m: &Model) -> (Framed, details::FrameDetails) {
+    let f = Framed {
+        frame: m.frame.clone(),
+        metrics: m.report.frame.clone(),
+        face_part: m.face_part.clone(),
+    };
+    (f, m.details.frame.clone())
+}
+
+/// The driver's state: the previous run, the keys, the steps' records so far.
+struct Ctx<'a, 'p> {
+    prev: Option<&'a Model>,
+    keys: Keys,
+    steps: Vec<StepReport>,
+    progress: &'p mut dyn FnMut(Event),
+}
+
+impl Ctx<'_, '_> {
+    /// One step: announced, then taken from the previous run when its key is unchanged
+    /// (`reuse`), else run (`run`, which may report form-finding progress); timed and
+    /// recorded either way.
+    fn step<T: Outcome, D: Serialize>(
+        &mut self,
+        step: Step,
+        reuse: impl FnOnce(&Model) -> (T, D),
+        run: impl FnOnce(&mut dyn FnMut(Event)) -> Result<(T, D), String>,
+    ) -> Result<(T, D), PipelineError> {
+        (self.progress)(Event::Step(step));
+        let start = web_time::Instant::now();
+        let kept = self.prev.filter(|m| m.keys.of(step) == self.keys.of(step));
+        let (out, report) = match kept {
+            Some(m) => {
+                let out = reuse(m);
+                (out, m.report.steps.get(step.index()).map(|r| (r.metrics.clone(), false)))
+            }
+            None => {
+                let out = run(self.progress)
+                    .map_err(|message| PipelineError { step: step.label(), message })?;
+                (out, None)
+            }
+        };
+        let (metrics, ran) = report.unwrap_or_else(|| (out.0.metrics(), true));
+        self.steps.push(StepReport {
+            step: step.label().into(),
+            ran,
+            time_ms: (web_time::Instant::now() - start).as_secs_f64() * 1e3,
+            metrics,
+            details: serde_json::to_value(&out.1).unwrap_or_default(),
+        });
+        Ok(out)
+    }
+}
+
+/// A step's output: the mesh whose metrics the report gives, if it is one.
+trait Outcome {
+    fn metrics(&self) -> Option<Metrics>;
+}
+
+fn mesh_metrics(s: &Surface) -> Option<Metrics> {
+    Some(metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE))
+}
+
+impl Outcome for Plan {
+    fn metrics(&self) -> Option<Metrics> {
+        mesh_metrics(self.surface())
+    }
+}
+impl Outcome for Torso {
+    fn metrics(&self) -> Option<Metrics> {
+        mesh_metrics(&self.surface)
+    }
+}
+impl Outcome for Sides {
+    fn metrics(&self) -> Option<Metrics> {
+        mesh_metrics(&self.surface)
+    }
+}
+impl Outcome for Vec<PlacedBridge> {
+    fn metrics(&self) -> Option<Metrics> {
+        None
+    }
+}
+impl Outcome for Relaxed {
+    fn metrics(&self) -> Option<Metrics> {
+        mesh_metrics(&self.surface)
+    }
+}
+impl Outcome for Stitched {
+    fn metrics(&self) -> Option<Metrics> {
+        mesh_metrics(&self.surface)
+    }
+}
+impl Outcome for Surface {
+    fn metrics(&self) -> Option<Metrics> {
+        mesh_metrics(self)
+    }
+}
+impl Outcome for () {
+    fn metrics(&self) -> Option<Metrics> {
+        None
+    }
+}
+impl Outcome for Framed {
+    fn metrics(&self) -> Option<Metrics> {
+        None
+    }
+}
+
+/// Every step's output, for [`assemble`].
+struct Stages {
+    plan: Plan,
+    sides: Sides,
+    bridges: Vec<PlacedBridge>,
+    torso: Torso,
+    relaxed: Relaxed,
+    stitched: Stitched,
+    smoothed: Surface,
+    framed: Framed,
+}
+
+/// The model and its report (recomputed on every run: the checks read clearances and
+/// other fields no step reads).
+fn assemble(
+    sc: &Scenario,
+    levels: u32,
+    st: Stages,
+    details: Details,
+    keys: Keys,
+    steps: Vec<StepReport>,
+    t0: web_time::Instant,
+) -> Model {
+    let (torso, relaxed, smoothed) = (&st.torso, &st.relaxed.surface, &st.smoothed);
+    let frame = &st.framed.frame;
+    let span = checks::largest_support_distance(sc, &st.plan);
+    let clearances = crate::clearance::check(&sc.clearances, frame);
+    let warnings =
+        checks::warnings(&details.relax, &details.stitch, &clearances, sc.relax.max_iterations);
+    let roof_vertices = torso.roof_vertices;
+    let report = Report {
+        odd_valence: checks::odd_valence_report(sc, &st.plan, torso, smoothed),
+        ponding: envelope::ponding(smoothed, |v| v.index() < roof_vertices),
+        warnings,
+        scenario: sc.name.clone(),
+        levels,
+        steps,
+        funnels: torso.funnels.len(),
+        bridges: st.bridges.len(),
+        canopies: st.stitched.canopies.len(),
+        nodes: frame.nodes.len(),
+        bars: frame.bars.len(),
+        funnel_report: checks::funnel_report(sc, torso, relaxed),
+        negative_slope_area: checks::negative_area(
+            &torso.surface,
+            relaxed,
+            0..relaxed.mesh.face_count(),
+        ),
+        frame: st.framed.metrics.clone(),
+        max_clear_span_m: 2.0 * span.0,
+        max_clear_span_at: span.1,
+        max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
+        clearances,
+        envelope: checks::envelope_report(torso, smoothed, &st.framed.face_part),
+        total_ms: (web_time::Instant::now() - t0).as_secs_f64() * 1e3,
+    };
+    Model {
+        plan: st.plan,
+        sides: st.sides,
+        bridges: st.bridges,
+        torso: st.torso,
+        relaxed: st.relaxed.surface,
+        relax_forces: (st.relaxed.bars, st.relaxed.forces),
+        stitched: st.stitched.surface,
+        torso_vertices: st.stitched.torso_vertices,
+        canopy_ranges: st.stitched.canopies,
+        smoothed: st.smoothed,
+        frame: st.framed.frame,
+        face_part: st.framed.face_part,
+        sections: sc.sections,
+        report,
+        details,
+        keys,
+    }
+}

@@ -1,0 +1,127 @@
+//! Step 7's seams: the sides welded onto the form-found torso, and the dihedral across the
+//! interface measured.
+
+use glam::DVec3;
+
+use super::details::StitchDetails;
+use crate::geom::det;
+use crate::mesh::StableId;
+use crate::shape::sides::Sides;
+use crate::shape::torso::Torso;
+use crate::topology::Surface;
+
+/// Welds the sides onto a torso surface (torso vertices keep their indices and ids).
+fn weld_parts(dr: &Surface, s: &Sides) -> Result<Surface, String> {
+    let n = dr.positions.len();
+    let mut positions = dr.positions.clone();
+    positions.extend_from_slice(&s.surface.positions);
+    let mut tris = dr.mesh.triangles();
+    tris.extend(s.surface.mesh.triangles().iter().map(|t| t.map(|i| i + n as u32)));
+    let welded = crate::mesh::weld::weld(&positions, &tris, 1e-6);
+    if welded.map[..n].iter().enumerate().any(|(i, m)| *m as usize != i) {
+        return Err("two torso nodes coincide".into());
+    }
+    let mut v_uid: Vec<StableId> = dr.mesh.vertex_uids().to_vec();
+    let next = v_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
+    v_uid.extend((0..(welded.positions.len() - n) as u64).map(|k| StableId(next + k)));
+    let mut f_uid: Vec<StableId> = dr.mesh.face_uids().to_vec();
+    let next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
+    f_uid.extend((0..s.surface.mesh.face_count() as u64).map(|k| StableId(next_f + k)));
+    let mesh = crate::mesh::Mesh::from_triangles_with_ids(
+        welded.positions.len(),
+        &welded.triangles,
+        v_uid,
+        f_uid,
+    )
+    .map_err(|e| e.to_string())?;
+    let m = Surface { mesh, positions: welded.positions };
+    Ok(m)
+}
+
+/// Seam edges (consecutive interface nodes): how many are open, and the dihedral angle
+/// across each closed one, degrees.
+fn seam_kinks(m: &Surface, torso: &Torso) -> (usize, Vec<f64>) {
+    let mut open = 0;
+    let mut kinks = Vec::new();
+    let k = torso.interface.len();
+    for i in 0..k {
+        let (a, b) = (torso.interface[i], torso.interface[(i + 1) % k]);
+        let Some(h) = m.mesh.outgoing(a).find(|h| m.mesh.head(*h) == b) else {
+            open += 1;
+            continue;
+        };
+        match (m.mesh.face(h), m.mesh.face(h.twin())) {
+            (Some(f), Some(g)) => {
+                kinks.push(det::angle_between(face_normal(m, f), face_normal(m, g)).to_degrees())
+            }
+            _ => open += 1,
+        }
+    }
+    (open, kinks)
+}
+
+/// Welds M_s onto M_DR and checks the seams: every interface edge must have a face on each
+/// side, and the dihedral kink across them is measured. Returns M, the number of its
+/// vertices that come from the torso, and the seam's figures.
+pub fn stitch(
+    dr: &Surface,
+    s: &Sides,
+    torso: &Torso,
+) -> Result<(Surface, usize, StitchDetails), String> {
+    let n = dr.positions.len();
+    let m = weld_parts(dr, s)?;
+    let merged = dr.positions.len() + s.surface.positions.len() - m.positions.len();
+
+    let (open, kinks) = seam_kinks(&m, torso);
+    if open > 0 {
+        return Err(format!("{open} seam edges left open"));
+    }
+    // For scale: the same dihedral across M_s's own row edges (the faceting of the smooth
+    // profile between rows); a seam kink near it means the seam is as smooth as the parts
+    // it joins. And the seam before form finding, where z_p's P1 makes it tangent.
+    let before = weld_parts(&torso.surface, s)?;
+    let (_, before_kinks) = seam_kinks(&before, torso);
+    let before_mean = before_kinks.iter().sum::<f64>() / before_kinks.len().max(1) as f64;
+    let before_max = before_kinks.iter().copied().fold(0.0, f64::max);
+    let sm = &s.surface;
+    let side_kinks: Vec<f64> = sm
+        .mesh
+        .edges()
+        .filter(|e| {
+            let [a, b] = sm.mesh.edge_vertices(*e);
+            !sm.mesh.is_boundary_edge(*e)
+                && (sm.positions[a.index()].z - sm.positions[b.index()].z).abs() < 1e-9
+        })
+        .map(|e| {
+            let h = e.halfedge();
+            let (f, g) =
+                (sm.mesh.face(h).expect("interior"), sm.mesh.face(h.twin()).expect("interior"));
+            det::angle_between(face_normal(sm, f), face_normal(sm, g)).to_degrees()
+        })
+        .collect();
+    let side_mean = side_kinks.iter().sum::<f64>() / side_kinks.len().max(1) as f64;
+    let side_max = side_kinks.iter().copied().fold(0.0, f64::max);
+    let loops = m.mesh.boundary_loops().len();
+    let max = kinks.iter().copied().fold(0.0, f64::max);
+    let mean = kinks.iter().sum::<f64>() / kinks.len().max(1) as f64;
+    let details = StitchDetails {
+        welded_nodes: merged,
+        seam_edges: kinks.len(),
+        open_seam_edges: open,
+        boundary_loops: loops,
+        max_seam_kink_deg: max,
+        mean_seam_kink_deg: mean,
+        sides_row_max_kink_deg: side_max,
+        sides_row_mean_kink_deg: side_mean,
+        mean_seam_kink_before_relaxation_deg: before_mean,
+        max_seam_kink_before_relaxation_deg: before_max,
+        ..Default::default()
+    };
+    Ok((m, n, details))
+}
+
+/// The unit normal of face `f`.
+pub fn face_normal(s: &Surface, f: crate::mesh::FaceId) -> DVec3 {
+    let [a, b, c] = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
+    (b - a).cross(c - a).normalize_or_zero()
+}

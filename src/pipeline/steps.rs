@@ -1,0 +1,339 @@
+//! One function per step: typed inputs (the scenario and the upstream stages it reads, as
+//! declared in [`Step::reads`](super::Step::reads)), a typed output with its details, and
+//! a message on failure (the driver names the step).
+
+use std::ops::Range;
+
+use glam::{DVec2, DVec3};
+
+use super::details::*;
+use super::{checks, parts, seams, Event, Model, RELAX_REPORT_EVERY};
+use crate::frame::{double_layer, frame_metrics, BarKind, Frame, FrameMetrics};
+use crate::metrics::DEFAULT_BIN_TOLERANCE;
+use crate::scenario::Scenario;
+use crate::shape::bridge::{place, template, PlacedBridge, Template};
+use crate::shape::sides::Sides;
+use crate::shape::torso::{mean_edge, Torso};
+use crate::smooth::{Constraints, Kind};
+use crate::topology::ptq::{ptq_with_holes, Plan, PlanSettings};
+use crate::topology::Surface;
+
+/// Step 6's output: the form-found torso and the relaxed force of every network bar.
+#[derive(Clone, Debug)]
+pub struct Relaxed {
+    /// M_DR.
+    pub surface: Surface,
+    /// The network's bars (the torso's edges).
+    pub bars: Vec<[u32; 2]>,
+    /// Their relaxed forces, N.
+    pub forces: Vec<f64>,
+}
+
+/// Step 7's output.
+#[derive(Clone, Debug)]
+pub struct Stitched {
+    /// M = M_s + M_DR, then the canopies.
+    pub surface: Surface,
+    /// How many vertices come from the torso (they keep their indices).
+    pub torso_vertices: usize,
+    /// Each canopy's vertex range.
+    pub canopies: Vec<Range<usize>>,
+}
+
+/// Step 10's output.
+#[derive(Clone, Debug)]
+pub struct Framed {
+    /// The double layer.
+    pub frame: Frame,
+    /// Its metrics.
+    pub metrics: FrameMetrics,
+    /// The part of every face of M.
+    pub face_part: Vec<crate::envelope::Part>,
+}
+
+/// Step 1: M_2D by PTQ with the funnels' roof circles as openings.
+pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
+    let holes: Vec<(DVec2, f64)> =
+        sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
+    let settings =
+        PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+    let plan = ptq_with_holes(&sc.outline, &holes, &settings).map_err(|e| e.to_string())?;
+    let mean_edge_m = mean_edge(&plan.surface().mesh, &plan.surface().positions);
+    Ok((plan, PlanDetails { ptq_levels: levels, mean_edge_m }))
+}
+
+/// Steps 4-5: heights by Eq. 1 and the funnels.
+pub fn torso(sc: &Scenario, plan: &Plan) -> Result<(Torso, TorsoDetails), String> {
+    let torso = crate::shape::torso::torso(sc, plan).map_err(|e| e.to_string())?;
+    let details = TorsoDetails {
+        funnels: torso.funnels.len(),
+        hoop_rings: torso.funnels.iter().map(|f| f.rings).collect(),
+        funnel_rim: checks::funnel_rim_check(sc, plan, &torso),
+    };
+    Ok((torso, details))
+}
+
+/// Step 2: the standardised sides on the interface loop.
+pub fn sides(
+    sc: &Scenario,
+    plan: &Plan,
+    torso: &Torso,
+    edge: f64,
+) -> Result<(Sides, SidesDetails), String> {
+    let s = crate::shape::sides::sides(
+        sc,
+        &plan.boundary,
+        &torso.surface.positions,
+        &torso.interface,
+        &plan.boundary_param,
+        edge,
+    )
+    .map_err(|e| e.to_string())?;
+    let details = SidesDetails {
+        rows: s.rows_z.len(),
+        columns: s.columns,
+        panels: s.panels,
+        distinct_panel_shapes: s.distinct_panels,
+        floor_plate_error_m: checks::plate_alignment(&sc.perimeter.floor_plates, &s),
+        cap_columns: s.cap_columns.iter().filter(|c| **c).count(),
+        openings: checks::openings(&s),
+    };
+    Ok((s, details))
+}
+
+/// The bridge template at the plan's edge length (steps 3 and 9).
+fn bridge_template(sc: &Scenario, edge: f64) -> Template {
+    template(&sc.bridge, edge.min(2.0 * sc.bridge.width / 3.0))
+}
+
+/// Step 3: the template placed at every gate, its inner section on M_s.
+pub fn bridges(
+    sc: &Scenario,
+    plan: &Plan,
+    s: &Sides,
+    edge: f64,
+) -> Result<(Vec<PlacedBridge>, BridgeDetails), String> {
+    let tpl = bridge_template(sc, edge);
+    let side_tris: Vec<[DVec3; 3]> = s
+        .surface
+        .mesh
+        .faces()
+        .map(|f| s.surface.mesh.face_vertices(f).map(|v| s.surface.positions[v.index()]))
+        .collect();
+    let mut bridges = Vec::new();
+    for (i, g) in sc.gates.iter().enumerate() {
+        let (_, param) = plan.boundary.closest(DVec2::from(*g));
+        let at = plan.boundary.point_at(param);
+        let t = (plan.boundary.point_at(param + 1e-4) - plan.boundary.point_at(param - 1e-4))
+            .normalize();
+        let axis = DVec2::new(t.y, -t.x);
+        let reach = sc.bridge.length + sc.bridge.width + sc.perimeter.width + 10.0;
+        let near: Vec<[DVec3; 3]> = side_tris
+            .iter()
+            .filter(|tri| tri[0].truncate().distance(at) < reach)
+            .copied()
+            .collect();
+        bridges.push(
+            place(&tpl, &sc.bridge, at, axis, &near).map_err(|e| format!("gates[{i}]: {e}"))?,
+        );
+    }
+    let offsets = bridges.iter().map(|b| b.offset.min_distance);
+    let details = BridgeDetails {
+        bridges: bridges.len(),
+        template_nodes: tpl.local.len(),
+        template_faces: tpl.triangles.len(),
+        max_mirror_error_m: bridges.iter().map(|b| b.mirror_error).fold(0.0, f64::max),
+        max_gap_to_sides_m: bridges.iter().map(|b| b.gap).fold(0.0, f64::max),
+        min_cladding_offset_m: offsets.reduce(f64::min),
+        required_cladding_offset_m: sc.bridge.cladding_offset,
+    };
+    Ok((bridges, details))
+}
+
+/// The start of form finding from a previous run with the same plan (same nodes at the same
+/// plan positions): the new M_3D plus the previous run's displacement (relaxed - M_3D),
+/// supports where the new network puts them.
+fn warm_start(net: &crate::relax::Network, prev: &Model) -> Option<Vec<DVec3>> {
+    let (torso, relaxed) = (&prev.torso.surface.positions, &prev.relaxed.positions);
+    let same_plan = torso.len() == net.nodes.len()
+        && relaxed.len() == net.nodes.len()
+        && torso.iter().zip(&net.nodes).all(|(a, b)| a.x == b.x && a.y == b.y);
+    if !same_plan {
+        return None;
+    }
+    let mut start: Vec<DVec3> = net
+        .nodes
+        .iter()
+        .zip(torso.iter().zip(relaxed))
+        .map(|(new, (old, relaxed))| *new + (*relaxed - *old))
+        .collect();
+    for sup in &net.supports {
+        start[sup.node as usize] = net.nodes[sup.node as usize];
+    }
+    Some(start)
+}
+
+/// Step 6: M_DR by dynamic relaxation (Barnes 1999), stepped in chunks so the page can draw
+/// the residual; warm-started from `warm` when its plan is this one.
+pub fn relax(
+    sc: &Scenario,
+    plan: &Plan,
+    torso: &Torso,
+    warm: Option<&Model>,
+    progress: &mut dyn FnMut(Event),
+) -> Result<(Relaxed, RelaxDetails), String> {
+    let net = parts::network(sc, plan, torso);
+    let settings = crate::relax::Settings {
+        max_iterations: sc.relax.max_iterations,
+        tolerance: 0.0,
+        relative_tolerance: sc.relax.relative_tolerance,
+        ..Default::default()
+    };
+    let err = |e: crate::relax::RelaxError| e.to_string();
+    let mut r = crate::relax::Relaxation::new(&net, &settings).map_err(err)?;
+    let start = warm.and_then(|m| warm_start(&net, m));
+    if let Some(x) = &start {
+        r.set_positions(x).map_err(err)?;
+    }
+    let mut p = r.step(0).map_err(err)?;
+    while !r.is_converged() && r.iterations() < settings.max_iterations {
+        p = r.step(RELAX_REPORT_EVERY).map_err(err)?;
+        let (iteration, residual, relative) = (p.iteration, p.residual, p.relative_residual);
+        progress(Event::Relax { iteration, residual, relative });
+    }
+    let surface = Surface { mesh: torso.surface.mesh.clone(), positions: r.positions().to_vec() };
+    let moved = surface
+        .positions
+        .iter()
+        .zip(&torso.surface.positions)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f64::max);
+    let details = RelaxDetails {
+        iterations: p.iteration,
+        residual: p.residual,
+        converged: r.is_converged(),
+        bars: net.bars.len(),
+        largest_move_m: moved,
+        warm_start: start.is_some(),
+    };
+    Ok((Relaxed { surface, forces: r.bar_forces(), bars: net.bars }, details))
+}
+
+/// Step 7: the interface band blended into the sides, the sides welded on, the seams
+/// checked, then the canopies (each its own PTQ plan, form-found with its edge fixed)
+/// appended as separate components.
+pub fn stitch(
+    sc: &Scenario,
+    levels: u32,
+    plan: &Plan,
+    torso: &Torso,
+    s: &Sides,
+    relaxed: &Relaxed,
+) -> Result<(Stitched, StitchDetails), String> {
+    let mut blended = relaxed.surface.clone();
+    let band = crate::blend::blend_roof_into_sides(
+        &mut blended.positions,
+        torso.roof_vertices,
+        &torso.interface,
+        s,
+        &plan.boundary,
+        sc.perimeter.blend_width,
+    );
+    let (m, torso_vertices, mut details) = seams::stitch(&blended, s, torso)?;
+    details.interface_blend = band;
+    let (surface, canopies) = parts::add_canopies(sc, levels, m)?;
+    details.canopies = canopies.details;
+    Ok((Stitched { surface, torso_vertices, canopies: canopies.ranges }, details))
+}
+
+/// Step 8: ODT smoothing (Chen and Xu 2004) with the sides, the interface, the funnel feet
+/// and the canopies' edges fixed; the rest slides on M.
+pub fn smooth(
+    sc: &Scenario,
+    torso: &Torso,
+    st: &Stitched,
+) -> Result<(Surface, Option<crate::smooth::SmoothProgress>), String> {
+    let m = &st.surface;
+    let mut constraints = Constraints::free(m.positions.len());
+    for v in st.torso_vertices..m.positions.len() {
+        constraints.kind[v] = Kind::Fixed;
+    }
+    for v in torso.interface.iter().chain(torso.funnels.iter().flat_map(|f| f.ground.iter())) {
+        constraints.kind[v.index()] = Kind::Fixed;
+    }
+    for r in &st.canopies {
+        for v in r.clone() {
+            constraints.kind[v] = Kind::Free;
+        }
+    }
+    for v in m.mesh.boundary_loops().iter().flatten() {
+        if st.canopies.iter().any(|r| r.contains(&v.index())) {
+            constraints.kind[v.index()] = Kind::Fixed;
+        }
+    }
+    let (x, p) = crate::smooth::smooth(&m.mesh, &m.positions, constraints, &sc.smooth_settings())
+        .map_err(|e| e.to_string())?;
+    Ok((Surface { mesh: m.mesh.clone(), positions: x }, Some(p)))
+}
+
+/// Step 9: the bridges' inner sections against the smoothed M.
+pub fn blend(
+    sc: &Scenario,
+    edge: f64,
+    bridges: &[PlacedBridge],
+    smoothed: &Surface,
+) -> Result<((), BlendDetails), String> {
+    let reference = crate::smooth::ReferenceSurface::new(&smoothed.mesh, &smoothed.positions);
+    let m = bridge_template(sc, edge).arch + 1;
+    let gap = bridges
+        .iter()
+        .map(|b| (0..m).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let note = "bridges are separate parts whose inner ends lie on M_s; M_s is not cut open";
+    let details =
+        BlendDetails { bridges: bridges.len(), max_gap_to_envelope_m: gap, note: note.into() };
+    Ok(((), details))
+}
+
+/// Step 10: the double layer at the span-dependent depth (canopy nodes: the distance to
+/// their own edge), with the relaxed forces on the top chords that come from the torso
+/// (matched by end nodes: the torso keeps its vertex indices in M).
+pub fn frame(
+    sc: &Scenario,
+    plan: &Plan,
+    torso: &Torso,
+    relaxed: &Relaxed,
+    st: &Stitched,
+    smoothed: &Surface,
+) -> Result<(Framed, FrameDetails), String> {
+    let canopy_bounds: Vec<_> =
+        sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
+    let depth: Vec<f64> = smoothed
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let d = match canopy_bounds.iter().zip(&st.canopies).find(|(_, r)| r.contains(&i)) {
+                Some((b, _)) => b.closest(q.truncate()).0,
+                None => checks::support_distance(sc, plan, q.truncate()),
+            };
+            sc.frame.depth_at(d)
+        })
+        .collect();
+    let mut frame = double_layer(smoothed, &depth).map_err(|e| e.to_string())?;
+    let by_ends: std::collections::HashMap<[u32; 2], f64> = relaxed
+        .bars
+        .iter()
+        .zip(&relaxed.forces)
+        .map(|([a, b], f)| ([*a.min(b), *a.max(b)], *f))
+        .collect();
+    for (slot, ([i, j], kind)) in frame.force.iter_mut().zip(frame.bars.iter().zip(&frame.kind)) {
+        if *kind == BarKind::TopChord {
+            *slot = by_ends.get(&[i.0.min(j.0), i.0.max(j.0)]).copied();
+        }
+    }
+    let metrics = frame_metrics(&frame, smoothed, DEFAULT_BIN_TOLERANCE);
+    let face_part = checks::face_parts(torso, smoothed, &st.canopies);
+    let details = FrameDetails { bars: frame.bars.len(), nodes: frame.nodes.len() };
+    Ok((Framed { frame, metrics, face_part }, details))
+}
