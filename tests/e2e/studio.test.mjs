@@ -172,8 +172,12 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   assert.notDeepEqual(await page.locator('#canvas').screenshot(), noNodes, 'node glyphs changed nothing');
   await page.uncheck('#show-nodes');
   await page.selectOption('#colour-by', 'length');
-  await page.click('#undo');
-  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, before, { timeout: 120_000 });
+  // Undo twice: the load edit (back to the deeper frame, exactly: undo never warm-starts),
+  // then the depth edit.
+  for (const want of [deeper.checksum, before]) {
+    await page.click('#undo');
+    await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c, want, { timeout: 120_000 });
+  }
 
   // Export a GLB and validate it.
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('#export-glb')]);
