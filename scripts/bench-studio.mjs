@@ -1,10 +1,90 @@
 // Studio benchmark (not a test): page load to first frame, and an edit (side pressure +10 %)
 // to the updated frame, at review and full level, in the system Chromium; and, in the same
 // run, the native pipeline on the same scenario as the baseline (worker solve / native).
+// With BASELINE_DIR (a worktree of an earlier commit with its pkg/ built, see bench.sh),
+// the what-if edits (load, depth, a small funnel move) are timed on both, in the page
+// (click to the first frame drawn with the result; with SwiftShader, the software GPU here,
+// a frame of the review model costs most of a second either way) and in the worker (the
+// run alone), and given as ratios.
 // Prints JSON.
 // usage: node scripts/bench-studio.mjs [level ...]   (default: review full)
 import { execFileSync } from 'node:child_process';
 import { launch, openStudio, root } from '../tests/e2e/harness.mjs';
+
+// One edit, timed inside the page from the click on Run to the first frame drawn with the
+// new result (the same measure on any version of the page: it reads only window.studio).
+async function timedEdit(page, edit) {
+  await edit(page);
+  return page.evaluate(() => new Promise((done) => {
+    const s = window.studio;
+    const [c0, t0] = [s.model.checksum, performance.now()];
+    document.getElementById('run').click();
+    // Once the new model is set, the frame it requested is drawn before (or in) the next
+    // animation frame, whose callbacks run after the page's.
+    const tick = () => {
+      if (s.state === 'ready' && s.model.checksum !== c0) {
+        return requestAnimationFrame(() => done([performance.now() - t0, s.model.ms]));
+      }
+      setTimeout(tick, 1);
+    };
+    tick();
+  }));
+}
+
+const bump = (id, f) => async (page) => {
+  const v = Number(await page.inputValue(id));
+  await page.fill(id, String(f(v)));
+};
+const EDITS = {
+  load: bump('#side-pressure', (v) => +(v * 1.1).toFixed(3)),
+  depth: bump('#depth-min', (v) => +(v + 0.1).toFixed(2)),
+  funnel_move: async (page) => {
+    await page.fill('#funnel', '3');
+    await bump('#funnel-dx', (v) => v + 2)(page);
+  },
+};
+
+// The what-if edits on the studio at `url`, three of each (the median), after a cold load.
+async function edits(browser, url, level, which) {
+  const { page } = await openStudio(browser, `${url}?level=${level}`);
+  const t0 = Date.now();
+  await page.waitForFunction(() => window.studio?.runs > 0 && window.studio.frames > 0, null, { timeout: 900_000 });
+  const out = { cold_ms: Date.now() - t0, worker_cold_ms: Math.round(await page.evaluate(() => window.studio.model.ms)) };
+  // Each edit to the updated frame (page), and the worker's part of it (the run alone).
+  const median = (xs) => Math.round(xs.sort((a, b) => a - b)[1]);
+  for (const name of which) {
+    const times = [];
+    for (let i = 0; i < 3; i++) times.push(await timedEdit(page, EDITS[name]));
+    out[`${name}_ms`] = median(times.map((t) => t[0]));
+    out[`${name}_worker_ms`] = median(times.map((t) => t[1]));
+  }
+  await page.close();
+  return out;
+}
+
+async function compare(level, which) {
+  const base = await import(`${process.env.BASELINE_DIR}/scripts/serve.mjs`);
+  const server = await base.startServer(0);
+  const baseUrl = `http://127.0.0.1:${server.address().port}/`;
+  const env = await launch();
+  try {
+    const now = await edits(env.browser, env.url, level, which);
+    const then = await edits(env.browser, baseUrl, level, which);
+    const ratios = Object.fromEntries(Object.keys(now).map((k) => [k.replace(/_ms$/, '_ratio'), +(now[k] / then[k]).toFixed(2)]));
+    return { now, baseline: then, ratios };
+  } finally {
+    await env.close();
+    server.close();
+  }
+}
+
+if (process.env.BASELINE_DIR) {
+  const out = { baseline: process.env.BASELINE_REV || process.env.BASELINE_DIR, levels: {} };
+  out.levels.review = await compare('review', ['load', 'depth', 'funnel_move']);
+  if (!process.env.BENCH_REVIEW_ONLY) out.levels.full = await compare('full', ['load']);
+  console.log(JSON.stringify(out, null, 2));
+  process.exit(0);
+}
 
 const native = (level) => JSON.parse(execFileSync(`${root}/target/release/spaceframe`, ['run', '--level', level, '--quiet'], { encoding: 'utf8' }));
 

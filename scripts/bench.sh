@@ -4,7 +4,9 @@
 # net (a venv with compas_dr and compas_fd is made in target/bench-venv on first use).
 # `studio` times the page in Chromium (load to first frame, edit to frame, orbit) at review
 # and full level, and `pipeline` the native pipeline on the default scenario at both levels.
-# Usage: scripts/bench.sh [topology|relax|smooth|pipeline|studio]
+# `studio BASELINE` (a commit) also builds that commit in a worktree (target/bench-baseline)
+# and times the what-if edits on both pages in the same run, with ratios.
+# Usage: scripts/bench.sh [topology|relax|smooth|pipeline|studio [BASELINE]]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
@@ -19,6 +21,18 @@ fi
 if [ "$what" = studio ]; then
   if [ ! -f pkg/spaceframe_bg.wasm ] || [ -n "$(find src Cargo.toml -newer pkg/spaceframe_bg.wasm -print -quit)" ]; then
     bash scripts/build-wasm.sh >&2
+  fi
+  if [ -n "${2:-}" ]; then
+    dir="$PWD/target/bench-baseline"
+    rev=$(git rev-parse "$2")
+    if [ "$(git -C "$dir" rev-parse HEAD 2>/dev/null)" != "$rev" ]; then
+      git worktree remove --force "$dir" 2>/dev/null || rm -rf "$dir"
+      git worktree add --detach "$dir" "$rev" >&2
+    fi
+    ln -sfn "$PWD/node_modules" "$dir/node_modules"
+    (cd "$dir" && bash scripts/build-wasm.sh >&2)
+    BASELINE_DIR="$dir" BASELINE_REV="$rev" node scripts/bench-studio.mjs
+    exit 0
   fi
   node scripts/bench-studio.mjs
   exit 0

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The code's shape, as the brief asks it: no line over 100 characters in src/ and www/, no
-Rust function in src/ over 80 lines. Prints each offence; exits 1 when there is any (with
---report it only prints the counts)."""
+Rust function in src/ over 80 lines. Prints each offence and the counts; exits 1 when there
+is any, or with `--at-most LINES FUNCTIONS` (the test command's ratchet while the old
+offences are being paid off) when there are more than that. `--report`: the counts only."""
 import pathlib
 import re
 import sys
@@ -52,6 +53,14 @@ def main():
         print('\n'.join(long_lines + long_fns))
     print(f'[shape] {len(long_lines)} lines over {MAX_LINE} characters, '
           f'{len(long_fns)} functions over {MAX_FN} lines')
+    if '--at-most' in sys.argv:
+        k = sys.argv.index('--at-most')
+        lines_max, fns_max = int(sys.argv[k + 1]), int(sys.argv[k + 2])
+        worse = len(long_lines) > lines_max or len(long_fns) > fns_max
+        if worse:
+            print(f'[shape] more than the {lines_max} long lines / {fns_max} long functions '
+                  'allowed: shorten the new ones')
+        return 1 if worse else 0
     return 1 if (long_lines or long_fns) else 0
 
 

@@ -21,6 +21,9 @@ else
   echo "clippy is not part of the active toolchain: skipped"
 fi
 
+step "code shape (lines within 100 characters, functions within 80 lines: no new offences)"
+python3 scripts/shape.py --report --at-most 118 17
+
 step "cargo test (native)"
 cargo test --locked
 

@@ -180,9 +180,49 @@ function fillControls(text) {
 
 // Dragging a funnel on the plan fills the numeric fields; letting go re-solves.
 const plan = (studio.plan = createPlanEditor($('plan'), {
-  onMove: (k, dx, dy) => { $('funnel').value = k; $('funnel-dx').value = dx; $('funnel-dy').value = dy; },
-  onCommit: () => $('run').click(),
+  onMove: (k, dx, dy) => {
+    $('funnel').value = k; $('funnel-dx').value = dx; $('funnel-dy').value = dy;
+    previewDrag();
+  },
+  onCommit: () => {
+    preview.lastDrag = { drawn: preview.drawn, perSecond: preview.perSecond };
+    preview.drawn = 0;
+    preview.pending = false; // no preview after the commit (it would supersede it)
+    runEdit();
+  },
 }));
+
+// Run the scenario as the controls edit it (form finding warm-started where it can).
+function runEdit() {
+  if (baseText) run(edited(scenarioText ?? baseText), { warm: true });
+}
+
+// Live drag: while a funnel moves, a coarse preview (one PTQ level below the one on screen)
+// re-solves and redraws as soon as the last one is drawn, always with the newest position;
+// letting go runs the level on screen (a newer run: a preview still solving is not drawn).
+const preview = (studio.preview = { busy: false, pending: false, drawn: 0, startedAt: 0 });
+async function previewDrag() {
+  if (!baseText) return;
+  if (preview.busy) { preview.pending = true; return; }
+  preview.busy = true;
+  if (!preview.drawn) preview.startedAt = performance.now();
+  try {
+    do {
+      preview.pending = false;
+      await run(edited(scenarioText ?? baseText), { push: false, preview: true });
+    } while (preview.pending);
+  } finally {
+    preview.busy = false;
+  }
+}
+
+// One PTQ level below the level on screen.
+function previewLevel() {
+  const level = $('level').value;
+  const topo = JSON.parse(scenarioText ?? baseText).topology;
+  const k = { review: topo.review_level, full: topo.full_level }[level] ?? Number(level);
+  return String(Math.max(0, k - 1));
+}
 for (const id of ['funnel', 'funnel-dx', 'funnel-dy']) {
   $(id).addEventListener('input', () => plan.select(Number($('funnel').value), Number($('funnel-dx').value), Number($('funnel-dy').value)));
 }
@@ -205,19 +245,23 @@ function showProgress(done, active, ran = null) {
 
 let runSerial = 0; // the newest run: an older one that finishes later is never drawn
 
-async function run(text, { push = true, expectChecksum = null, warm = false } = {}) {
+async function run(text, options = {}) {
+  const { push = true, expectChecksum = null, warm = false, preview = false } = options;
   const serial = ++runSerial;
-  const level = $('level').value;
+  const level = preview ? previewLevel() : $('level').value;
   setState('solving', `${studio.backend}: solving at level ${level}…`);
   studio.progress = [];
   showProgress(0, true);
   try {
     studio.residuals = [];
+    const t0 = performance.now();
     const msg = await ask({ type: 'run', scenario: text, level, warm }, (p) => {
       if (p.step === undefined) {
         studio.residuals.push([p.iteration, p.residual]);
         drawResiduals();
-        statusEl.textContent = `${studio.backend}: 6 M_DR iteration ${p.iteration}, residual ${p.residual.toExponential(2)} N`;
+        const step = studio.progress.at(-1); // form finding's label
+        statusEl.textContent = `${studio.backend}: ${step} iteration ${p.iteration}, ` +
+          `residual ${p.residual.toExponential(2)} N`;
         return;
       }
       studio.progress.push(p.step);
@@ -226,10 +270,18 @@ async function run(text, { push = true, expectChecksum = null, warm = false } = 
     });
     if (serial !== runSerial) { studio.superseded = (studio.superseded || 0) + 1; return; }
     showProgress(STEPS.length, false, msg.ran);
+    if (preview) { showPreview(msg); return; }
     if (push && scenarioText !== null) { undoStack.push(scenarioText); redoStack.length = 0; }
     scenarioText = studio.scenarioText = text;
     fillControls(text);
+    const received = performance.now();
     showModel(msg);
+    // Where an edit's time goes: the worker's run, the message to the page, showing it,
+    // and the first frame drawn with it.
+    const edit = (studio.lastEdit = {
+      worker_ms: msg.ms, received_ms: received - t0, shown_ms: performance.now() - t0,
+    });
+    requestAnimationFrame(() => { edit.frame_ms = performance.now() - t0; });
     if (expectChecksum) {
       studio.linkCheck = { expected: expectChecksum, got: msg.checksum, matches: expectChecksum === msg.checksum };
       $('share-status').textContent = studio.linkCheck.matches
@@ -446,6 +498,17 @@ function drawResiduals() {
   g.fillStyle = '#1d2733';
   g.font = '10px system-ui';
   g.fillText(`residual 1e${hi.toFixed(1)} → 1e${lo.toFixed(1)} N over ${last} iterations`, 2, c.height - 2);
+}
+
+// A drag preview: drawn like a model, but the scenario, the controls and undo stay.
+function showPreview(msg) {
+  showModel(msg);
+  studio.model.preview = true;
+  preview.drawn += 1;
+  const s = (performance.now() - preview.startedAt) / 1000;
+  preview.perSecond = preview.drawn / s;
+  statusEl.textContent = `preview at PTQ level ${current.reportData.levels}` +
+    ` (${preview.perSecond.toFixed(1)} a second); let go to solve the level on screen`;
 }
 
 function showModel(msg) {
@@ -796,7 +859,7 @@ function bindControls() {
     baseText = msg.text;
     run(msg.text, { push: false });
   });
-  $('run').addEventListener('click', () => { if (baseText) run(edited(scenarioText ?? baseText), { warm: true }); });
+  $('run').addEventListener('click', runEdit);
   $('cancel').addEventListener('click', cancel);
   // Undo and redo move the scenario on screen from one stack to the other and re-solve.
   const travel = (from, to) => {

@@ -95,9 +95,20 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   const dx = Number(await page.inputValue('#funnel-dx'));
   assert.ok(Math.abs(dx - 2 * mpp) <= 0.26, `dragged 2 px = ${2 * mpp} m, field says ${dx}`);
   assert.equal(Number(await page.inputValue('#funnel-dy')), 0);
+  // Live drag: coarse previews (one PTQ level below) redraw while the funnel moves.
+  for (let i = 0; i < 20; i++) {
+    await page.mouse.move(fx3 + 1 + (i % 3), fy3); // to and fro within 3 px
+    await page.waitForTimeout(100);
+  }
+  await page.waitForFunction(() => window.studio.model.preview && window.studio.state === 'ready', null, { timeout: 60_000 });
+  const pv = await page.evaluate(() => ({ levels: window.studio.model.report.levels, ...window.studio.preview }));
+  console.log(`live drag: ${pv.drawn} previews at PTQ level ${pv.levels} drawn while dragging, ${pv.perSecond.toFixed(1)} a second`);
+  assert.ok(pv.drawn >= 2, `${pv.drawn} previews`);
+  assert.equal(pv.levels, JSON.parse(await page.evaluate(() => window.studio.scenarioText)).topology.review_level - 1);
+  await page.mouse.move(fx3 + 2, fy3); // back to 2 px
   const tEdit = Date.now();
   await page.mouse.up();
-  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, before, { timeout: 120_000 });
+  await page.waitForFunction((c) => window.studio.state === 'ready' && !window.studio.model.preview && !window.studio.preview.busy && window.studio.model.checksum !== c, before, { timeout: 120_000 });
   const editMs = Date.now() - tEdit;
   const moved = await page.evaluate(() => window.studio.model);
   console.log(`edit to updated frame: ${editMs} ms; checksum ${before} -> ${moved.checksum}`);
