@@ -69,8 +69,10 @@ pub struct BarProps {
 
 impl BarProps {
     /// The columns, in order (the names `export::metadata` writes).
-    pub const COLUMNS: [&'static str; 8] =
-        ["id", "kind", "part", "node_a", "node_b", "length", "force", "section"];
+    pub const COLUMNS: [&'static str; 8] = {
+        use crate::export::metadata::bar_column as c;
+        [c::ID, c::KIND, c::PART, c::NODE_A, c::NODE_B, c::LENGTH, c::FORCE, c::SECTION]
+    };
 
     /// The properties of an imported model's bars (empty without a bar table).
     pub fn from_imported(m: &crate::export::Imported) -> Self {

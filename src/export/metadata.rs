@@ -129,6 +129,28 @@ pub fn bar_parts(frame: &Frame, cladding: &Surface, node_part: &[Part]) -> Vec<P
         .collect()
 }
 
+/// The bar table's column names: written here, read back by `read` and `buffers::BarProps`.
+pub mod bar_column {
+    /// Bar index (bars.csv id).
+    pub const ID: &str = "id";
+    /// Uid of the first node.
+    pub const NODE_A: &str = "node_a";
+    /// Uid of the second node.
+    pub const NODE_B: &str = "node_b";
+    /// Member type.
+    pub const KIND: &str = "kind";
+    /// Envelope part.
+    pub const PART: &str = "part";
+    /// Length, m.
+    pub const LENGTH: &str = "length";
+    /// Length bin within its kind.
+    pub const LENGTH_BIN: &str = "length_bin";
+    /// Relaxed axial force, N.
+    pub const FORCE: &str = "force";
+    /// Section diameter, m.
+    pub const SECTION: &str = "section";
+}
+
 /// The bar table: id, end node uids, kind, part, length, length bin (5 mm bins within its
 /// kind, as the metrics count them), relaxed force and section diameter; enums `wide` or
 /// not (see [`enums`]).
@@ -153,51 +175,56 @@ pub fn bar_table(
     let mut force = scalar("FLOAT32", "relaxed axial force, N, tension positive");
     force["noData"] = json!(NO_FORCE);
     let columns = vec![
-        column("id", scalar("UINT32", "bar index (bars.csv id)"), 0..n as u32, u32::to_le_bytes),
         column(
-            "node_a",
+            bar_column::ID,
+            scalar("UINT32", "bar index (bars.csv id)"),
+            0..n as u32,
+            u32::to_le_bytes,
+        ),
+        column(
+            bar_column::NODE_A,
             scalar("UINT32", "uid of the first node"),
             frame.bars.iter().map(uid(0)),
             u32::to_le_bytes,
         ),
         column(
-            "node_b",
+            bar_column::NODE_B,
             scalar("UINT32", "uid of the second node"),
             frame.bars.iter().map(uid(1)),
             u32::to_le_bytes,
         ),
         enum_column(
-            "kind",
+            bar_column::KIND,
             enumerated("bar_kind", "member type"),
             frame.kind.iter().map(|k| kind_value(*k)),
             wide,
         ),
         enum_column(
-            "part",
+            bar_column::PART,
             enumerated("part", "envelope part"),
             parts.iter().map(|p| *p as u8),
             wide,
         ),
         column(
-            "length",
+            bar_column::LENGTH,
             scalar("FLOAT32", "length, m"),
             lengths.iter().map(|l| *l as f32),
             f32::to_le_bytes,
         ),
         column(
-            "length_bin",
+            bar_column::LENGTH_BIN,
             scalar("UINT32", "length bin within its kind"),
             bins.into_iter(),
             u32::to_le_bytes,
         ),
         column(
-            "force",
+            bar_column::FORCE,
             force,
             frame.force.iter().map(|f| f.map_or(NO_FORCE, |f| f as f32)),
             f32::to_le_bytes,
         ),
         column(
-            "section",
+            bar_column::SECTION,
             scalar("FLOAT32", "outer diameter, m"),
             frame.kind.iter().map(|k| sections.diameter(*k) as f32),
             f32::to_le_bytes,

@@ -299,7 +299,7 @@ mod tests {
                 let kind = table.columns["kind"][row] as i64;
                 assert_eq!(table.enum_names["kind"][&kind], frame.kind[row].name());
                 assert_eq!(table.columns["id"][row], row as f64);
-                let a_uid = table.columns["node_a"][row];
+                let a_uid = table.columns[crate::export::metadata::bar_column::NODE_A][row];
                 assert_eq!(a_uid, frame.node_uid[frame.bars[row][0].index()].0 as f64);
                 assert!(table.columns["force"][row].is_nan(), "no forces on a bare frame");
             }
