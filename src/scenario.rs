@@ -460,6 +460,19 @@ impl Scenario {
         let boundary = self.outline.validate().map_err(|e| err("outline", e.to_string()))?;
         let region = crate::topology::region::Region::new(&boundary);
 
+        self.validate_plan(&boundary, &region)?;
+        self.validate_shape()?;
+        self.validate_perimeter()?;
+        self.validate_canopies(&boundary, &region)?;
+        self.validate_settings()
+    }
+
+    /// Funnels inside the outline and apart, gates on the perimeter, ridges.
+    fn validate_plan(
+        &self,
+        boundary: &crate::topology::outline::Boundary,
+        region: &crate::topology::region::Region,
+    ) -> Result<(), ScenarioError> {
         let region_ok = |p: DVec2, clearance: f64| {
             let (d, _) = boundary.closest(p);
             region.inside(p) && d >= clearance
@@ -504,13 +517,18 @@ impl Scenario {
                 ));
             }
         }
-        self.validate_arches(&boundary)?;
+        self.validate_arches(boundary)?;
         self.validate_clearances()?;
         for (i, r) in self.ridges.iter().enumerate() {
             if r.points.len() < 2 {
                 return Err(err(format!("ridges[{i}].points"), "needs at least two points"));
             }
         }
+        Ok(())
+    }
+
+    /// Monotone shape functions and the ridge range.
+    fn validate_shape(&self) -> Result<(), ScenarioError> {
         for (name, z) in [("shape.z_p", &self.shape.z_p), ("shape.z_f", &self.shape.z_f)] {
             if !(z.d_max > z.d_min) {
                 return Err(err(format!("{name}.d_max"), "must exceed d_min"));
@@ -529,6 +547,11 @@ impl Scenario {
         if !(self.shape.ridge_d_max > self.shape.ridge_d_min) {
             return Err(err("shape.ridge_d_max", "must exceed ridge_d_min"));
         }
+        Ok(())
+    }
+
+    /// The perimeter profile: width, angles, blend band, floor plates, end caps.
+    fn validate_perimeter(&self) -> Result<(), ScenarioError> {
         let p = &self.perimeter;
         let top = self.shape.z_p.p[0];
         if !(p.width > 0.0 && p.ground_angle_deg > 0.0 && p.ground_angle_deg <= 90.0) {
@@ -575,6 +598,15 @@ impl Scenario {
                 "too shallow for the side's width and height (no arc profile rises inwards)",
             ));
         }
+        Ok(())
+    }
+
+    /// Canopies outside the terminal and clear of it.
+    fn validate_canopies(
+        &self,
+        boundary: &crate::topology::outline::Boundary,
+        region: &crate::topology::region::Region,
+    ) -> Result<(), ScenarioError> {
         for (i, c) in self.canopies.iter().enumerate() {
             let cb = c
                 .outline
@@ -597,6 +629,13 @@ impl Scenario {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The bridge, topology, relaxation, smoothing, load, depth and section settings, each
+    /// within its range (every iterative step capped).
+    fn validate_settings(&self) -> Result<(), ScenarioError> {
+        let top = self.shape.z_p.p[0];
         let b = &self.bridge;
         if !(b.length > 0.0
             && b.width > 0.0
