@@ -791,146 +791,199 @@ pub fn small() -> Scenario {
     }
 }
 
-/// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
-/// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with
-/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides,
-/// geodesic end caps at the four tips and a canopy over the road in front of the facade.
-pub fn airport() -> Scenario {
-    let w = 60.0; // pier half-width
-    let arm = 740.0; // centre of the tip arc from the crossing (tips at 800 m)
-    let facade_s = 356.0; // where the facade meets the northern piers
-    let fillet = 30.0;
-    let angles = [30.0f64, 150.0, 210.0, 330.0].map(f64::to_radians);
-    let dir = |a: f64| det::from_angle(a);
-    let left = |a: f64, s: f64| dir(a) * s + dir(a).perp() * w;
-    let right = |a: f64, s: f64| dir(a) * s - dir(a).perp() * w;
+/// The default airport's plan geometry: four piers on the diagonals, crossing at the origin.
+struct AirportPlan {
+    /// Pier half-width, m.
+    w: f64,
+    /// Centre of the tip arc from the crossing, m (tips at 800 m).
+    arm: f64,
+    /// Where the facade meets the northern piers, m along them.
+    facade_s: f64,
+    /// Radius of the rounded concave corners, m.
+    fillet: f64,
+    /// The piers' directions.
+    angles: [f64; 4],
+}
 
-    // Walk the outline counter-clockwise: each point with the bulge of the segment that
-    // starts at it.
-    let mut pts: Vec<(DVec2, f64)> = Vec::new();
-    let mut end_caps = Vec::new();
-    let quarter = bulge(std::f64::consts::FRAC_PI_2);
-    for k in 0..4 {
-        let (a, b) = (angles[k], angles[(k + 1) % 4]);
-        // Out along the right side of arm a to the tip; the tip is two quarter arcs (the
-        // sides there are geodesic-dome end caps); back along the left side.
-        end_caps.push(pts.len());
-        pts.push((right(a, arm), quarter));
-        end_caps.push(pts.len());
-        pts.push((dir(a) * (arm + w), quarter));
-        pts.push((left(a, arm), 0.0));
-        if k == 0 {
-            // The landside facade between the northern piers; its two concave corners are
-            // rounded like the others (a sharp one pinches the sides into slivers).
-            let (p, q) = (left(a, facade_s), right(b, facade_s));
-            let along = (q - p).normalize();
-            for (corner, d1, d2) in [(p, -dir(a), along), (q, along, dir(b))] {
-                let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
-                let tau = fillet * det::tan(phi.abs() / 2.0);
-                pts.push((corner - d1 * tau, bulge(phi)));
-                pts.push((corner + d2 * tau, 0.0));
-            }
-        } else {
-            // A concave corner between the left side of arm a (coming in, direction d1)
-            // and the right side of arm b (going out, d2), rounded by an arc of radius
-            // `fillet` tangent to both.
-            let (d1, d2) = (-dir(a), dir(b));
-            let (p1, p2) = (left(a, 0.0), right(b, 0.0));
-            // Solve p1 - d1 s = p2 + d2 t for the corner.
-            let st = glam::DMat2::from_cols(-d1, -d2).inverse() * (p2 - p1);
-            let corner = p1 - d1 * st.x;
-            let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
-            let tau = fillet * det::tan(phi.abs() / 2.0);
-            pts.push((corner - d1 * tau, bulge(phi)));
-            pts.push((corner + d2 * tau, 0.0));
-        }
+impl AirportPlan {
+    fn new() -> Self {
+        let angles = [30.0f64, 150.0, 210.0, 330.0].map(f64::to_radians);
+        AirportPlan { w: 60.0, arm: 740.0, facade_s: 356.0, fillet: 30.0, angles }
     }
-    let outline = Outline {
-        points: pts.iter().map(|(p, _)| p.to_array()).collect(),
-        bulges: pts.iter().map(|(_, b)| *b).collect(),
-        columns: vec![],
-    };
-
-    // Funnels (paper, Fig. 19: no span over about 130 m between funnels): one at the
-    // crossing, six in the landside hall between the northern piers (a grid found by
-    // minimising the largest clear span, mirror-symmetric about x = 0), three along each
-    // northern pier beyond the facade and four along each southern pier. The piers are
-    // 120 m wide, so their edges bound every span there.
-    let funnel = |c: DVec2| Funnel {
-        centre: c.to_array(),
-        roof_radius: 18.0,
-        ground_radius: 3.5,
-        height: 20.0,
-    };
-    let mut funnels =
-        vec![Funnel { centre: [0.0, 0.0], roof_radius: 22.0, ground_radius: 4.5, height: 22.0 }];
-    for (x, y) in [(198.0, 173.0), (98.0, 88.0)] {
-        funnels.push(funnel(DVec2::new(x, y)));
-        funnels.push(funnel(DVec2::new(-x, y)));
+    fn dir(&self, a: f64) -> DVec2 {
+        det::from_angle(a)
     }
-    funnels.extend([86.0, 163.0].map(|y| funnel(DVec2::new(0.0, y))));
-    let stations = |k: usize| -> Vec<f64> {
+    fn left(&self, a: f64, s: f64) -> DVec2 {
+        self.dir(a) * s + self.dir(a).perp() * self.w
+    }
+    fn right(&self, a: f64, s: f64) -> DVec2 {
+        self.dir(a) * s - self.dir(a).perp() * self.w
+    }
+    /// Funnel stations along pier k (the northern piers start beyond the facade).
+    fn stations(&self, k: usize) -> Vec<f64> {
         if k < 2 {
             vec![400.0, 520.0, 650.0]
         } else {
             vec![130.0, 300.0, 470.0, 640.0]
         }
-    };
-    for (k, &a) in angles.iter().enumerate() {
-        funnels.extend(stations(k).into_iter().map(|s| funnel(dir(a) * s)));
     }
-    // Ridges: along each pier between consecutive funnels (x; on the southern piers from
-    // the crossing), across it at mid-span (y).
-    let mut ridges = Vec::new();
-    for (k, &a) in angles.iter().enumerate() {
-        let mut st = stations(k);
-        if k >= 2 {
-            st.insert(0, 0.0);
-        }
-        for w in st.windows(2) {
-            // Ending ridge_d_max short of the rims keeps the roof level where it meets them.
-            let rim0 = if w[0] == 0.0 { 22.0 } else { 18.0 };
-            let (s0, s1) = (w[0] + rim0 + 20.0, w[1] - 18.0 - 20.0);
-            ridges.push(Ridge {
-                points: vec![(dir(a) * s0).to_array(), (dir(a) * s1).to_array()],
-                group: RidgeGroup::X,
-            });
-            let s = 0.5 * (w[0] + w[1]);
-            if s > 100.0 {
-                ridges.push(Ridge {
-                    points: vec![right(a, s).to_array(), left(a, s).to_array()],
-                    group: RidgeGroup::Y,
-                });
+
+    /// The outline and the indices of its end-cap segments.
+    fn outline(&self) -> (Outline, Vec<usize>) {
+        let g = self;
+        // Walk the outline counter-clockwise: each point with the bulge of the segment that
+        // starts at it.
+        let mut pts: Vec<(DVec2, f64)> = Vec::new();
+        let mut end_caps = Vec::new();
+        let quarter = bulge(std::f64::consts::FRAC_PI_2);
+        for k in 0..4 {
+            let (a, b) = (g.angles[k], g.angles[(k + 1) % 4]);
+            // Out along the right side of arm a to the tip; the tip is two quarter arcs (the
+            // sides there are geodesic-dome end caps); back along the left side.
+            end_caps.push(pts.len());
+            pts.push((g.right(a, g.arm), quarter));
+            end_caps.push(pts.len());
+            pts.push((g.dir(a) * (g.arm + g.w), quarter));
+            pts.push((g.left(a, g.arm), 0.0));
+            if k == 0 {
+                // The landside facade between the northern piers; its two concave corners are
+                // rounded like the others (a sharp one pinches the sides into slivers).
+                let (p, q) = (g.left(a, g.facade_s), g.right(b, g.facade_s));
+                let along = (q - p).normalize();
+                for (corner, d1, d2) in [(p, -g.dir(a), along), (q, along, g.dir(b))] {
+                    let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
+                    let tau = g.fillet * det::tan(phi.abs() / 2.0);
+                    pts.push((corner - d1 * tau, bulge(phi)));
+                    pts.push((corner + d2 * tau, 0.0));
+                }
+            } else {
+                // A concave corner between the left side of arm a (coming in, direction d1)
+                // and the right side of arm b (going out, d2), rounded by an arc of radius
+                // `g.fillet` tangent to both.
+                let (d1, d2) = (-g.dir(a), g.dir(b));
+                let (p1, p2) = (g.left(a, 0.0), g.right(b, 0.0));
+                // Solve p1 - d1 s = p2 + d2 t for the corner.
+                let st = glam::DMat2::from_cols(-d1, -d2).inverse() * (p2 - p1);
+                let corner = p1 - d1 * st.x;
+                let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
+                let tau = g.fillet * det::tan(phi.abs() / 2.0);
+                pts.push((corner - d1 * tau, bulge(phi)));
+                pts.push((corner + d2 * tau, 0.0));
             }
         }
-    }
-    // Gates: six on each pier side, five on the two sides the facade shortens.
-    let mut gates = Vec::new();
-    for (k, &a) in angles.iter().enumerate() {
-        let right_s: Vec<f64> = if k == 1 {
-            (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
-        } else {
-            (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+        let outline = Outline {
+            points: pts.iter().map(|(p, _)| p.to_array()).collect(),
+            bulges: pts.iter().map(|(_, b)| *b).collect(),
+            columns: vec![],
         };
-        let left_s: Vec<f64> = if k == 0 {
-            (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
-        } else {
-            (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
-        };
-        gates.extend(right_s.iter().map(|s| right(a, *s).to_array()));
-        gates.extend(left_s.iter().map(|s| left(a, *s).to_array()));
-    }
-    // The three entry arches: openings of 115 m in the landside facade, 12 m clear.
-    let facade_a = left(angles[0], facade_s);
-    let facade_b = right(angles[1], facade_s);
-    let arches = (0..3)
-        .map(|i| Arch {
-            centre: facade_a.lerp(facade_b, (i as f64 + 0.5) / 3.0).to_array(),
-            span: 115.0,
-            clear_height: 12.0,
-        })
-        .collect();
 
+        (outline, end_caps)
+    }
+
+    fn funnels(&self) -> Vec<Funnel> {
+        let g = self;
+        // Funnels (paper, Fig. 19: no span over about 130 m between funnels): one at the
+        // crossing, six in the landside hall between the northern piers (a grid found by
+        // minimising the largest clear span, mirror-symmetric about x = 0), three along each
+        // northern pier beyond the facade and four along each southern pier. The piers are
+        // 120 m wide, so their edges bound every span there.
+        let funnel = |c: DVec2| Funnel {
+            centre: c.to_array(),
+            roof_radius: 18.0,
+            ground_radius: 3.5,
+            height: 20.0,
+        };
+        let mut funnels = vec![Funnel {
+            centre: [0.0, 0.0],
+            roof_radius: 22.0,
+            ground_radius: 4.5,
+            height: 22.0,
+        }];
+        for (x, y) in [(198.0, 173.0), (98.0, 88.0)] {
+            funnels.push(funnel(DVec2::new(x, y)));
+            funnels.push(funnel(DVec2::new(-x, y)));
+        }
+        funnels.extend([86.0, 163.0].map(|y| funnel(DVec2::new(0.0, y))));
+        for (k, &a) in g.angles.iter().enumerate() {
+            funnels.extend(g.stations(k).into_iter().map(|s| funnel(g.dir(a) * s)));
+        }
+        funnels
+    }
+
+    fn ridges(&self) -> Vec<Ridge> {
+        let g = self;
+        // Ridges: along each pier between consecutive funnels (x; on the southern piers from
+        // the crossing), across it at mid-span (y).
+        let mut ridges = Vec::new();
+        for (k, &a) in g.angles.iter().enumerate() {
+            let mut st = g.stations(k);
+            if k >= 2 {
+                st.insert(0, 0.0);
+            }
+            for w in st.windows(2) {
+                // Ending ridge_d_max short of the rims keeps the roof level where it meets them.
+                let rim0 = if w[0] == 0.0 { 22.0 } else { 18.0 };
+                let (s0, s1) = (w[0] + rim0 + 20.0, w[1] - 18.0 - 20.0);
+                ridges.push(Ridge {
+                    points: vec![(g.dir(a) * s0).to_array(), (g.dir(a) * s1).to_array()],
+                    group: RidgeGroup::X,
+                });
+                let s = 0.5 * (w[0] + w[1]);
+                if s > 100.0 {
+                    ridges.push(Ridge {
+                        points: vec![g.right(a, s).to_array(), g.left(a, s).to_array()],
+                        group: RidgeGroup::Y,
+                    });
+                }
+            }
+        }
+        ridges
+    }
+
+    fn gates(&self) -> Vec<[f64; 2]> {
+        let g = self;
+        // Gates: six on each pier side, five on the two sides the facade shortens.
+        let mut gates = Vec::new();
+        for (k, &a) in g.angles.iter().enumerate() {
+            let right_s: Vec<f64> = if k == 1 {
+                (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+            } else {
+                (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+            };
+            let left_s: Vec<f64> = if k == 0 {
+                (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+            } else {
+                (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+            };
+            gates.extend(right_s.iter().map(|s| g.right(a, *s).to_array()));
+            gates.extend(left_s.iter().map(|s| g.left(a, *s).to_array()));
+        }
+        gates
+    }
+
+    fn arches(&self) -> Vec<Arch> {
+        let g = self;
+        // The three entry arches: openings of 115 m in the landside facade, 12 m clear.
+        let facade_a = g.left(g.angles[0], g.facade_s);
+        let facade_b = g.right(g.angles[1], g.facade_s);
+        (0..3)
+            .map(|i| Arch {
+                centre: facade_a.lerp(facade_b, (i as f64 + 0.5) / 3.0).to_array(),
+                span: 115.0,
+                clear_height: 12.0,
+            })
+            .collect()
+    }
+}
+
+/// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
+/// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with
+/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides,
+/// geodesic end caps at the four tips and a canopy over the road in front of the facade.
+pub fn airport() -> Scenario {
+    let g = AirportPlan::new();
+    let (outline, end_caps) = g.outline();
+    let (funnels, ridges, gates, arches) = (g.funnels(), g.ridges(), g.gates(), g.arches());
     let perimeter = Perimeter {
         width: 14.0,
         ground_angle_deg: 80.0,
