@@ -308,16 +308,32 @@ impl Network {
         if let Some(i) = self.nodes.iter().position(|p| !p.is_finite()) {
             return Err(NetworkError::NonFinite { field: "nodes", element: i });
         }
-        let idx = |field: &'static str, element: usize, index: u32| {
-            if index as usize >= n {
-                Err(NetworkError::IndexOutOfRange { field, element, index, count: n })
-            } else {
-                Ok(())
-            }
-        };
+        self.validate_bars()?;
+        self.validate_supports()?;
+        self.validate_constraints()?;
+        self.validate_loads()?;
+        self.check_supported()
+    }
+
+    /// `index` (of `field`'s `element`) names a node.
+    fn index_ok(
+        &self,
+        field: &'static str,
+        element: usize,
+        index: u32,
+    ) -> Result<(), NetworkError> {
+        let n = self.nodes.len();
+        if index as usize >= n {
+            return Err(NetworkError::IndexOutOfRange { field, element, index, count: n });
+        }
+        Ok(())
+    }
+
+    /// Bars between two distinct nodes; one finite, non-negative value per bar.
+    fn validate_bars(&self) -> Result<(), NetworkError> {
         for (b, &[i, j]) in self.bars.iter().enumerate() {
-            idx("bars", b, i)?;
-            idx("bars", b, j)?;
+            self.index_ok("bars", b, i)?;
+            self.index_ok("bars", b, j)?;
             if i == j {
                 return Err(NetworkError::SelfBar { bar: b, node: i });
             }
@@ -341,11 +357,16 @@ impl Network {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Supports and anchors on nodes, anchors finite and not negative.
+    fn validate_supports(&self) -> Result<(), NetworkError> {
         for (s, sup) in self.supports.iter().enumerate() {
-            idx("supports", s, sup.node)?;
+            self.index_ok("supports", s, sup.node)?;
         }
         for (a, anc) in self.anchors.iter().enumerate() {
-            idx("anchors", a, anc.node)?;
+            self.index_ok("anchors", a, anc.node)?;
             if !(anc.stiffness.is_finite() && DVec3::from(anc.target).is_finite()) {
                 return Err(NetworkError::NonFinite { field: "anchors", element: a });
             }
@@ -357,6 +378,11 @@ impl Network {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Constraint geometry well formed; sliding nodes on one that exists.
+    fn validate_constraints(&self) -> Result<(), NetworkError> {
         for (g, geom) in self.constraint_geometry.iter().enumerate() {
             let ok = match geom {
                 Constraint::Plane { normal, point } => {
@@ -376,7 +402,7 @@ impl Network {
             }
         }
         for (s, &(node, g)) in self.sliding.iter().enumerate() {
-            idx("sliding", s, node)?;
+            self.index_ok("sliding", s, node)?;
             if g as usize >= self.constraint_geometry.len() {
                 return Err(NetworkError::Length {
                     field: "constraint_geometry",
@@ -385,6 +411,12 @@ impl Network {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Point loads per node, area-load faces on nodes and patches on faces, all finite.
+    fn validate_loads(&self) -> Result<(), NetworkError> {
+        let n = self.nodes.len();
         if !self.loads.is_empty() && self.loads.len() != n {
             return Err(NetworkError::Length {
                 field: "loads",
@@ -398,7 +430,7 @@ impl Network {
         if let Some(al) = &self.area_loads {
             for (f, t) in al.faces.iter().enumerate() {
                 for &i in t {
-                    idx("area_loads.faces", f, i)?;
+                    self.index_ok("area_loads.faces", f, i)?;
                 }
             }
             if !(DVec3::from(al.gravity).is_finite() && al.pressure.is_finite()) {
@@ -415,7 +447,7 @@ impl Network {
                 }
             }
         }
-        self.check_supported()
+        Ok(())
     }
 
     /// Every connected part must contain a support axis or an anchor, or it would drift.
