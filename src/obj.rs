@@ -72,6 +72,69 @@ pub fn write_obj(s: &Surface) -> String {
     out
 }
 
+/// A `v` line's three finite coordinates (`index`: the vertices before it).
+fn vertex<'a>(
+    mut it: impl Iterator<Item = &'a str>,
+    index: usize,
+    syntax: &dyn Fn(String) -> ObjError,
+) -> Result<DVec3, ObjError> {
+    let mut c = [0.0; 3];
+    for (i, slot) in c.iter_mut().enumerate() {
+        let tok =
+            it.next().ok_or_else(|| syntax(format!("vertex needs 3 coordinates, found {i}")))?;
+        let x: f64 = tok.parse().map_err(|_| syntax(format!("{tok:?} is not a number")))?;
+        if !x.is_finite() {
+            return Err(syntax(format!("vertex {index} has a non-finite coordinate {tok}")));
+        }
+        *slot = x;
+    }
+    Ok(DVec3::from(c))
+}
+
+/// An `f` line's triangle, 0-based (`n`: the vertices defined so far; negative indices
+/// count back from there, as OBJ allows).
+fn face<'a>(
+    it: impl Iterator<Item = &'a str>,
+    n: usize,
+    syntax: &dyn Fn(String) -> ObjError,
+) -> Result<[u32; 3], ObjError> {
+    let corners: Vec<&str> = it.collect();
+    if corners.len() != 3 {
+        return Err(syntax(format!(
+            "face has {} corners; only triangles are supported",
+            corners.len()
+        )));
+    }
+    let mut t = [0u32; 3];
+    for (slot, tok) in t.iter_mut().zip(&corners) {
+        let idx = tok.split('/').next().unwrap_or("");
+        let i: i64 = idx.parse().map_err(|_| syntax(format!("{tok:?} is not a vertex index")))?;
+        let n = n as i64;
+        let z = if i > 0 { i - 1 } else { n + i };
+        if i == 0 || z < 0 || z >= n {
+            return Err(syntax(format!(
+                "vertex index {i} is out of range (1..={n} defined so far)"
+            )));
+        }
+        *slot = z as u32;
+    }
+    Ok(t)
+}
+
+/// No triangle of three distinct vertices has zero area.
+fn check_areas(positions: &[DVec3], tris: &[[u32; 3]], lines: &[usize]) -> Result<(), ObjError> {
+    for (f, t) in tris.iter().enumerate() {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let area2 = (b - a).cross(c - a).length();
+        let scale =
+            (b - a).length_squared().max((c - a).length_squared()).max((c - b).length_squared());
+        if area2 <= 1e-12 * scale && t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            return Err(ObjError::ZeroArea { face: f, line: lines[f] });
+        }
+    }
+    Ok(())
+}
+
 /// Reads an OBJ triangle mesh (`v` and `f` lines; texture and normal indices are ignored;
 /// negative indices count from the end). Stable ids are restored when present.
 pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
@@ -85,48 +148,9 @@ pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
         let syntax = |what: String| ObjError::Syntax { line, what };
         let mut it = raw.split_whitespace();
         match it.next() {
-            Some("v") => {
-                let mut c = [0.0; 3];
-                for (i, slot) in c.iter_mut().enumerate() {
-                    let tok = it
-                        .next()
-                        .ok_or_else(|| syntax(format!("vertex needs 3 coordinates, found {i}")))?;
-                    let x: f64 =
-                        tok.parse().map_err(|_| syntax(format!("{tok:?} is not a number")))?;
-                    if !x.is_finite() {
-                        return Err(syntax(format!(
-                            "vertex {} has a non-finite coordinate {tok}",
-                            positions.len()
-                        )));
-                    }
-                    *slot = x;
-                }
-                positions.push(DVec3::from(c));
-            }
+            Some("v") => positions.push(vertex(it, positions.len(), &syntax)?),
             Some("f") => {
-                let corners: Vec<&str> = it.collect();
-                if corners.len() != 3 {
-                    return Err(syntax(format!(
-                        "face has {} corners; only triangles are supported",
-                        corners.len()
-                    )));
-                }
-                let mut t = [0u32; 3];
-                for (slot, tok) in t.iter_mut().zip(&corners) {
-                    let idx = tok.split('/').next().unwrap_or("");
-                    let i: i64 = idx
-                        .parse()
-                        .map_err(|_| syntax(format!("{tok:?} is not a vertex index")))?;
-                    let n = positions.len() as i64;
-                    let z = if i > 0 { i - 1 } else { n + i };
-                    if i == 0 || z < 0 || z >= n {
-                        return Err(syntax(format!(
-                            "vertex index {i} is out of range (1..={n} defined so far)"
-                        )));
-                    }
-                    *slot = z as u32;
-                }
-                tris.push(t);
+                tris.push(face(it, positions.len(), &syntax)?);
                 face_lines.push(line);
             }
             Some("#sf-v") | Some("#sf-f") => {
@@ -145,15 +169,7 @@ pub fn read_obj(text: &str) -> Result<Surface, ObjError> {
     if tris.is_empty() {
         return Err(ObjError::Empty);
     }
-    for (f, t) in tris.iter().enumerate() {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        let area2 = (b - a).cross(c - a).length();
-        let scale =
-            (b - a).length_squared().max((c - a).length_squared()).max((c - b).length_squared());
-        if area2 <= 1e-12 * scale && t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
-            return Err(ObjError::ZeroArea { face: f, line: face_lines[f] });
-        }
-    }
+    check_areas(&positions, &tris, &face_lines)?;
     let mesh = if vids.is_empty() && fids.is_empty() {
         Mesh::from_triangles(positions.len(), &tris)?
     } else {
