@@ -113,104 +113,11 @@ impl Mesh {
     ) -> Result<Self, MeshError> {
         assert_eq!(v_uid.len(), vertex_count, "one stable id per vertex");
         assert_eq!(f_uid.len(), triangles.len(), "one stable id per face");
-        if triangles.is_empty() {
-            return Err(MeshError::Empty);
-        }
-        for (f, t) in triangles.iter().enumerate() {
-            for (corner, &i) in t.iter().enumerate() {
-                if i as usize >= vertex_count {
-                    return Err(MeshError::IndexOutOfRange {
-                        face: f,
-                        corner,
-                        index: i,
-                        count: vertex_count,
-                    });
-                }
-            }
-            if t[0] == t[1] || t[0] == t[2] {
-                return Err(MeshError::DegenerateFace { face: f, vertex: t[0] });
-            }
-            if t[1] == t[2] {
-                return Err(MeshError::DegenerateFace { face: f, vertex: t[1] });
-            }
-        }
-
-        let n_he_max = triangles.len() * 3 + 6;
-        let mut he_next = Vec::with_capacity(n_he_max);
-        let mut he_tail = Vec::with_capacity(n_he_max);
-        let mut he_face = Vec::with_capacity(n_he_max);
-        // Directed edge (a, b) -> (half-edge, face that uses it).
-        let mut directed: HashMap<u64, (HalfedgeId, usize)> =
-            HashMap::with_capacity(triangles.len() * 3);
-        let key = |a: u32, b: u32| ((a as u64) << 32) | b as u64;
-        let mut f_he = Vec::with_capacity(triangles.len());
-
-        for (f, t) in triangles.iter().enumerate() {
-            let mut hs = [HalfedgeId::INVALID; 3];
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                if let Some(&(_, first)) = directed.get(&key(a, b)) {
-                    return Err(MeshError::InconsistentOrientation { first, second: f, a, b });
-                }
-                let h = match directed.get(&key(b, a)) {
-                    // The opposite direction exists: we are its twin (still a boundary slot).
-                    Some(&(g, _)) => g.twin(),
-                    None => {
-                        let h = HalfedgeId::new(he_next.len());
-                        he_next.extend([HalfedgeId::INVALID; 2]);
-                        he_tail.extend([VertexId(a), VertexId(b)]);
-                        he_face.extend([FaceId::INVALID; 2]);
-                        h
-                    }
-                };
-                he_face[h.index()] = FaceId::new(f);
-                directed.insert(key(a, b), (h, f));
-                hs[k] = h;
-            }
-            for k in 0..3 {
-                he_next[hs[k].index()] = hs[(k + 1) % 3];
-            }
-            f_he.push(hs[0]);
-        }
-
-        // Link boundary half-edges into loops; a vertex with two outgoing boundary
-        // half-edges is a bow tie.
-        let mut boundary_out = vec![HalfedgeId::INVALID; vertex_count];
-        for h in 0..he_face.len() {
-            if !he_face[h].is_valid() {
-                let v = he_tail[h].index();
-                if boundary_out[v].is_valid() {
-                    return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
-                }
-                boundary_out[v] = HalfedgeId::new(h);
-            }
-        }
-        for h in 0..he_face.len() {
-            if !he_face[h].is_valid() {
-                let head = he_tail[h ^ 1];
-                he_next[h] = boundary_out[head.index()];
-            }
-        }
-
-        // One outgoing half-edge per vertex: the boundary one where there is one.
-        let mut v_out = vec![HalfedgeId::INVALID; vertex_count];
-        let mut out_count = vec![0u32; vertex_count];
-        for (h, tail) in he_tail.iter().enumerate() {
-            let v = tail.index();
-            out_count[v] += 1;
-            if !v_out[v].is_valid() {
-                v_out[v] = HalfedgeId::new(h);
-            }
-        }
-        for v in 0..vertex_count {
-            if boundary_out[v].is_valid() {
-                v_out[v] = boundary_out[v];
-            }
-            if !v_out[v].is_valid() {
-                return Err(MeshError::IsolatedVertex { vertex: v as u32 });
-            }
-        }
-
+        check_triangles(vertex_count, triangles)?;
+        let (mut he, f_he) = face_halfedges(triangles)?;
+        let boundary_out = link_boundary(&mut he, vertex_count)?;
+        let (v_out, out_count) = vertex_out(&he, &boundary_out)?;
+        let Halfedges { next: he_next, tail: he_tail, face: he_face } = he;
         let mesh = Mesh { he_next, he_tail, he_face, v_out, f_he, v_uid, f_uid };
         // A vertex whose rotation does not reach all its outgoing half-edges has several fans.
         for (v, count) in out_count.iter().enumerate() {
@@ -436,6 +343,132 @@ impl Mesh {
         }
         Ok(())
     }
+}
+
+/// Half-edge arrays under construction (twins are `h ^ 1`).
+struct Halfedges {
+    next: Vec<HalfedgeId>,
+    tail: Vec<VertexId>,
+    face: Vec<FaceId>,
+}
+
+/// Every corner names a vertex; no face repeats one.
+fn check_triangles(vertex_count: usize, triangles: &[[u32; 3]]) -> Result<(), MeshError> {
+    if triangles.is_empty() {
+        return Err(MeshError::Empty);
+    }
+    for (f, t) in triangles.iter().enumerate() {
+        for (corner, &i) in t.iter().enumerate() {
+            if i as usize >= vertex_count {
+                return Err(MeshError::IndexOutOfRange {
+                    face: f,
+                    corner,
+                    index: i,
+                    count: vertex_count,
+                });
+            }
+        }
+        if t[0] == t[1] || t[0] == t[2] {
+            return Err(MeshError::DegenerateFace { face: f, vertex: t[0] });
+        }
+        if t[1] == t[2] {
+            return Err(MeshError::DegenerateFace { face: f, vertex: t[1] });
+        }
+    }
+    Ok(())
+}
+
+/// The faces' half-edges, each edge a twin pair, with each face's first half-edge;
+/// refuses an edge used twice in the same direction.
+fn face_halfedges(triangles: &[[u32; 3]]) -> Result<(Halfedges, Vec<HalfedgeId>), MeshError> {
+    let n_he_max = triangles.len() * 3 + 6;
+    let mut he = Halfedges {
+        next: Vec::with_capacity(n_he_max),
+        tail: Vec::with_capacity(n_he_max),
+        face: Vec::with_capacity(n_he_max),
+    };
+    // Directed edge (a, b) -> (half-edge, face that uses it).
+    let mut directed: HashMap<u64, (HalfedgeId, usize)> =
+        HashMap::with_capacity(triangles.len() * 3);
+    let key = |a: u32, b: u32| ((a as u64) << 32) | b as u64;
+    let mut f_he = Vec::with_capacity(triangles.len());
+    for (f, t) in triangles.iter().enumerate() {
+        let mut hs = [HalfedgeId::INVALID; 3];
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if let Some(&(_, first)) = directed.get(&key(a, b)) {
+                return Err(MeshError::InconsistentOrientation { first, second: f, a, b });
+            }
+            let h = match directed.get(&key(b, a)) {
+                // The opposite direction exists: we are its twin (still a boundary slot).
+                Some(&(g, _)) => g.twin(),
+                None => {
+                    let h = HalfedgeId::new(he.next.len());
+                    he.next.extend([HalfedgeId::INVALID; 2]);
+                    he.tail.extend([VertexId(a), VertexId(b)]);
+                    he.face.extend([FaceId::INVALID; 2]);
+                    h
+                }
+            };
+            he.face[h.index()] = FaceId::new(f);
+            directed.insert(key(a, b), (h, f));
+            hs[k] = h;
+        }
+        for k in 0..3 {
+            he.next[hs[k].index()] = hs[(k + 1) % 3];
+        }
+        f_he.push(hs[0]);
+    }
+    Ok((he, f_he))
+}
+
+/// Links the boundary half-edges into loops and returns each vertex's outgoing boundary
+/// half-edge; a vertex with two is a bow tie.
+fn link_boundary(he: &mut Halfedges, vertex_count: usize) -> Result<Vec<HalfedgeId>, MeshError> {
+    let mut boundary_out = vec![HalfedgeId::INVALID; vertex_count];
+    for h in 0..he.face.len() {
+        if !he.face[h].is_valid() {
+            let v = he.tail[h].index();
+            if boundary_out[v].is_valid() {
+                return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
+            }
+            boundary_out[v] = HalfedgeId::new(h);
+        }
+    }
+    for h in 0..he.face.len() {
+        if !he.face[h].is_valid() {
+            let head = he.tail[h ^ 1];
+            he.next[h] = boundary_out[head.index()];
+        }
+    }
+    Ok(boundary_out)
+}
+
+/// One outgoing half-edge per vertex (the boundary one where there is one) and how many
+/// each has; refuses an isolated vertex.
+fn vertex_out(
+    he: &Halfedges,
+    boundary_out: &[HalfedgeId],
+) -> Result<(Vec<HalfedgeId>, Vec<u32>), MeshError> {
+    let vertex_count = boundary_out.len();
+    let mut v_out = vec![HalfedgeId::INVALID; vertex_count];
+    let mut out_count = vec![0u32; vertex_count];
+    for (h, tail) in he.tail.iter().enumerate() {
+        let v = tail.index();
+        out_count[v] += 1;
+        if !v_out[v].is_valid() {
+            v_out[v] = HalfedgeId::new(h);
+        }
+    }
+    for v in 0..vertex_count {
+        if boundary_out[v].is_valid() {
+            v_out[v] = boundary_out[v];
+        }
+        if !v_out[v].is_valid() {
+            return Err(MeshError::IsolatedVertex { vertex: v as u32 });
+        }
+    }
+    Ok((v_out, out_count))
 }
 
 /// Iterator over the half-edges leaving a vertex; see [`Mesh::outgoing`].
