@@ -387,7 +387,8 @@ function shownBars(model, c) {
 function namedView(name) {
   if (!viewer) return false;
   const r = current && !current.imported && studio.model && studio.model.report;
-  const funnels = (() => { try { return JSON.parse(scenarioText).funnels || []; } catch { return []; } })();
+  const sc = (() => { try { return JSON.parse(scenarioText) || {}; } catch { return {}; } })();
+  const funnels = sc.funnels || [];
   viewer.fit();
   if (name === 'overview' || !r || !funnels.length) {
     viewer.standard_view('overview');
@@ -414,7 +415,7 @@ function namedView(name) {
     viewer.set_camera(x, y, 0.5 * near.height, 3 * near.roof_radius, Math.atan2(sy - y, sx - x), 0.12);
   } else if (name === 'arches') {
     // The central entry arch from the road, at eye level.
-    const arches = (() => { try { return JSON.parse(scenarioText).arches || []; } catch { return []; } })();
+    const arches = sc.arches || [];
     if (!arches.length) return false;
     const a = arches[Math.floor(arches.length / 2)];
     const [x, y] = a.centre;
