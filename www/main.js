@@ -167,6 +167,10 @@ function edited(text) {
   return JSON.stringify(sc, null, 1);
 }
 
+// The edit controls' values, to tell whether the user changed them while a run solved.
+const EDIT_CONTROLS = ['gravity', 'side-pressure', 'depth-min', 'funnel', 'funnel-dx', 'funnel-dy'];
+const controlValues = () => EDIT_CONTROLS.map((id) => $(id).value).join('|');
+
 function fillControls(text) {
   const sc = JSON.parse(text);
   $('gravity').value = sc.loads.gravity / 1000;
@@ -255,6 +259,7 @@ async function run(text, options = {}) {
   try {
     studio.residuals = [];
     const t0 = performance.now();
+    const sent = controlValues();
     const msg = await ask({ type: 'run', scenario: text, level, warm }, (p) => {
       if (p.step === undefined) {
         studio.residuals.push([p.iteration, p.residual]);
@@ -273,7 +278,9 @@ async function run(text, options = {}) {
     if (preview) { showPreview(msg); return; }
     if (push && scenarioText !== null) { undoStack.push(scenarioText); redoStack.length = 0; }
     scenarioText = studio.scenarioText = text;
-    fillControls(text);
+    // A result never overwrites what was typed while it solved (the next run takes that).
+    if (controlValues() === sent) fillControls(text);
+    else plan.setScenario(JSON.parse(text));
     const received = performance.now();
     showModel(msg);
     // Where an edit's time goes: the worker's run, the message to the page, showing it,
