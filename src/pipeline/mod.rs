@@ -370,58 +370,47 @@ impl Ctx<'_, '_> {
 
 /// A step's output: the mesh whose metrics the report gives, if it is one.
 trait Outcome {
-    fn metrics(&self) -> Option<Metrics>;
-}
-
-fn mesh_metrics(s: &Surface) -> Option<Metrics> {
-    Some(metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE))
+    fn mesh(&self) -> Option<&Surface> {
+        None
+    }
+    fn metrics(&self) -> Option<Metrics> {
+        self.mesh().map(|s| metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE))
+    }
 }
 
 impl Outcome for Plan {
-    fn metrics(&self) -> Option<Metrics> {
-        mesh_metrics(self.surface())
+    fn mesh(&self) -> Option<&Surface> {
+        Some(self.surface())
     }
 }
 impl Outcome for Torso {
-    fn metrics(&self) -> Option<Metrics> {
-        mesh_metrics(&self.surface)
+    fn mesh(&self) -> Option<&Surface> {
+        Some(&self.surface)
     }
 }
 impl Outcome for Sides {
-    fn metrics(&self) -> Option<Metrics> {
-        mesh_metrics(&self.surface)
-    }
-}
-impl Outcome for Vec<PlacedBridge> {
-    fn metrics(&self) -> Option<Metrics> {
-        None
+    fn mesh(&self) -> Option<&Surface> {
+        Some(&self.surface)
     }
 }
 impl Outcome for Relaxed {
-    fn metrics(&self) -> Option<Metrics> {
-        mesh_metrics(&self.surface)
+    fn mesh(&self) -> Option<&Surface> {
+        Some(&self.surface)
     }
 }
 impl Outcome for Stitched {
-    fn metrics(&self) -> Option<Metrics> {
-        mesh_metrics(&self.surface)
+    fn mesh(&self) -> Option<&Surface> {
+        Some(&self.surface)
     }
 }
 impl Outcome for Surface {
-    fn metrics(&self) -> Option<Metrics> {
-        mesh_metrics(self)
+    fn mesh(&self) -> Option<&Surface> {
+        Some(self)
     }
 }
-impl Outcome for () {
-    fn metrics(&self) -> Option<Metrics> {
-        None
-    }
-}
-impl Outcome for Framed {
-    fn metrics(&self) -> Option<Metrics> {
-        None
-    }
-}
+impl Outcome for Vec<PlacedBridge> {}
+impl Outcome for () {}
+impl Outcome for Framed {}
 
 /// Every step's output, for [`assemble`].
 struct Stages {
