@@ -428,6 +428,7 @@ fn write_stages(model: &crate::pipeline::Model, dir: &str) -> Result<(), CliErro
         ("6-relaxed", &model.relaxed),
         ("7-stitched", &model.stitched),
         ("8-smoothed", &model.smoothed),
+        ("9-cladding", model.cladding()),
     ] {
         let path = format!("{dir}/{name}.obj");
         std::fs::write(&path, crate::obj::write_obj(s))
@@ -456,7 +457,7 @@ fn write_stages(model: &crate::pipeline::Model, dir: &str) -> Result<(), CliErro
 
 /// The figures `spaceframe run` prints.
 fn run_summary(name: &str, model: &crate::pipeline::Model) -> serde_json::Value {
-    let checksum = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
+    let checksum = crate::buffers::FlatFrame::new(&model.frame, model.cladding()).model.checksum;
     let mut summary = serde_json::json!({ "scenario": name,
             "checksum": format!("{checksum:016x}"), "levels": model.report.levels,
             "funnels": model.report.funnels, "bridges": model.report.bridges,

@@ -12,8 +12,8 @@ use crate::geom::det;
 use crate::mesh::{EdgeId, FaceId, VertexId};
 use crate::topology::Surface;
 
-/// The part of the envelope an element belongs to: a face of M lies in one of the first
-/// four; a vertex, node or bar shared by two parts is on a seam.
+/// The part of the envelope an element belongs to: a face of M lies in one of the parts
+/// but `Seam`; a vertex, node or bar shared by two parts is on a seam.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Part {
@@ -27,13 +27,16 @@ pub enum Part {
     Canopy,
     /// Between two parts.
     Seam,
+    /// A fixed link bridge (with its fillet into the sides).
+    Bridge,
 }
 
 impl Part {
-    /// Every part, in file order (the index is the value files store).
-    pub const ALL: [Part; 5] = [Part::Roof, Part::Funnel, Part::Side, Part::Canopy, Part::Seam];
+    /// Every part, in file order (the index is the value files store; bridges came last).
+    pub const ALL: [Part; 6] =
+        [Part::Roof, Part::Funnel, Part::Side, Part::Canopy, Part::Seam, Part::Bridge];
 
-    /// The name files use (`roof`, `funnel`, `side`, `canopy`, `seam`).
+    /// The name files use (`roof`, `funnel`, `side`, `canopy`, `seam`, `bridge`).
     pub fn name(self) -> &'static str {
         match self {
             Part::Roof => "roof",
@@ -41,6 +44,7 @@ impl Part {
             Part::Side => "side",
             Part::Canopy => "canopy",
             Part::Seam => "seam",
+            Part::Bridge => "bridge",
         }
     }
 

@@ -331,7 +331,7 @@ fn run_scenario_from(
     };
     let model = crate::pipeline::run_from(&sc, level, prev, &mut report)
         .map_err(|e| JsError::new(&e.to_string()))?;
-    let flat = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed);
+    let flat = crate::buffers::FlatFrame::new(&model.frame, model.cladding());
     Ok(ScenarioRun { model, flat })
 }
 

@@ -43,7 +43,7 @@ fn smoothed_pier_checksum_is_the_golden_one() {
 fn scenario_checksum(sc: &spaceframe::scenario::Scenario) -> (String, String) {
     let m =
         spaceframe::pipeline::run(sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
-    let c = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum;
+    let c = spaceframe::buffers::FlatFrame::new(&m.frame, m.cladding()).model.checksum;
     (format!("{c:016x}"), cases::glb_sha256(&m))
 }
 

@@ -21,17 +21,17 @@ fn check(i: u64) -> Result<String, String> {
         Err(e) => return Ok(format!("refused: {e}")),
     };
     m.smoothed.mesh.validate().map_err(|e| format!("mesh: {e}"))?;
-    if !m.frame.nodes.iter().chain(&m.smoothed.positions).all(|p| p.is_finite()) {
+    if !m.frame.nodes.iter().chain(&m.cladding().positions).all(|p| p.is_finite()) {
         return Err("a non-finite position".into());
     }
     if m.frame.offset.min_ratio < 1.0 - 1e-9 {
         return Err(format!("offset not kept: {:?}", m.frame.offset));
     }
-    if m.frame.bars.len() != 6 * m.smoothed.mesh.face_count() {
+    if m.frame.bars.len() != 6 * m.cladding().mesh.face_count() {
         return Err(format!(
             "{} bars for {} faces",
             m.frame.bars.len(),
-            m.smoothed.mesh.face_count()
+            m.cladding().mesh.face_count()
         ));
     }
     let glb = spaceframe::export::model_glb(&m, Default::default()).map_err(|e| e.to_string())?;
@@ -39,7 +39,7 @@ fn check(i: u64) -> Result<String, String> {
     if back.bars.len() != m.frame.bars.len() {
         return Err(format!("GLB has {} bars of {}", back.bars.len(), m.frame.bars.len()));
     }
-    let c = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum;
+    let c = spaceframe::buffers::FlatFrame::new(&m.frame, m.cladding()).model.checksum;
     Ok(format!("{c:016x}"))
 }
 

@@ -138,9 +138,11 @@ fn steps_on_the_small_scenario() {
     );
     assert!(seam_mean < 1.5 * side_mean + 1.0, "seam {seam_mean} vs sides {side_mean}");
 
-    // 10: the frame has 6F bars and keeps its minimum depth.
-    assert_eq!(r.bars, 6 * m.smoothed.mesh.face_count());
-    assert!(r.frame.depth.min >= sc.frame.min * (1.0 - 1e-9));
+    // 10: the frame has 6F bars and keeps its minimum depth (the bridges beyond their
+    // fillets their own, shallower one).
+    assert_eq!(r.bars, 6 * m.cladding().mesh.face_count());
+    let tube = spaceframe::shape::bridge::tube_depth(&sc.bridge);
+    assert!(r.frame.depth.min >= sc.frame.min.min(tube) * (1.0 - 1e-9));
     assert!(r.frame.offset.min_ratio >= 1.0 - 1e-9);
     assert_eq!(r.funnels, 1);
     assert!(r.funnel_report[0].lean_deg < 10.0);
@@ -414,43 +416,49 @@ fn an_incremental_run_equals_a_cold_run_and_reruns_only_what_changed() {
     assert_eq!(ran.iter().position(|r| *r), Some(Step::Stitch.index()), "{ran:?}");
 }
 
-/// Step 9's weld (not yet in the pipeline, see `blend::weld`): on the small scenario M_s is
-/// cut open at both gates and the bridges welded in, giving one valid mesh in which every
-/// bridge keeps the template's triangulation, its inner section is shared with the sides
-/// (no open seam edge), and the only new boundary is each bridge's open floor and end.
+/// Step 9: on the small scenario M_s is cut open at both gates and the bridges welded in,
+/// giving one valid cladding in which every bridge keeps the template's triangulation and
+/// its placed positions, its wall ring is shared with the sides (no open seam edge), the
+/// only new boundary is each bridge's open floor and end, and the frame, its parts and the
+/// bars' table include the bridges.
 #[test]
 fn bridges_weld_into_the_sides_as_one_mesh() {
-    use spaceframe::blend::weld::weld_bridges;
-    use spaceframe::shape::torso::mean_edge;
     let sc = small();
     let m = small_model();
-    let edge = mean_edge(&m.plan.surface().mesh, &m.plan.surface().positions);
-    let tpl = template(&sc.bridge, edge.min(2.0 * sc.bridge.width / 3.0));
-    let w =
-        weld_bridges(&m.smoothed, m.torso_vertices, &m.sides, &m.bridges, &tpl, &sc.bridge, edge)
-            .unwrap();
-    let s = &w.surface;
-    s.mesh.validate().unwrap();
-    assert_eq!(w.bridges.len(), sc.gates.len());
-    assert_eq!(w.bridge_faces.len(), sc.gates.len() * tpl.triangles.len());
-    assert_eq!(spaceframe::envelope::components(s), 1);
+    let c = m.cladding();
+    c.mesh.validate().unwrap();
+    let b = &m.blended;
+    assert_eq!(b.bridges.len(), sc.gates.len());
+    let tpl_faces = m.bridges[0].surface.mesh.face_count();
+    assert_eq!(b.bridge_faces.len(), sc.gates.len() * tpl_faces);
+    assert_eq!(spaceframe::envelope::components(c), 1);
     // Torso vertices keep their indices and positions.
-    assert_eq!(&s.positions[..m.torso_vertices], &m.smoothed.positions[..m.torso_vertices]);
-    // Every bridge node is the placed template's, in order.
-    for (r, b) in w.bridges.iter().zip(&m.bridges) {
-        assert_eq!(
-            &s.positions[r.start..r.start + b.surface.positions.len()],
-            &b.surface.positions[..]
-        );
+    let tv = m.torso_vertices;
+    assert_eq!(&c.positions[..tv], &m.smoothed.positions[..tv]);
+    // Every bridge node is the placed template's, in order, and its faces are the template's.
+    for (r, pb) in b.bridges.iter().zip(&m.bridges) {
+        let n = pb.surface.positions.len();
+        assert_eq!(&c.positions[r.start..r.start + n], &pb.surface.positions[..]);
     }
-    let d = spaceframe::envelope::dihedral_deg(s);
-    let seam = spaceframe::envelope::seam_report("bridge/sides", s, &d, &w.seams);
+    let d = spaceframe::envelope::dihedral_deg(c);
+    let seam = spaceframe::envelope::seam_report("bridge/sides", c, &d, &b.seams);
     assert_eq!(seam.open_edges, 0);
-    assert_eq!(seam.edges, sc.gates.len() * tpl.arch);
     // Ground line, funnel feet, and one loop per bridge (its floor, outer end and the lip
     // of the opening).
-    assert_eq!(s.mesh.boundary_loops().len(), 1 + sc.funnels.len() + sc.gates.len());
-    assert!(!w.transition.is_empty() && w.dropped > 0);
+    assert_eq!(c.mesh.boundary_loops().len(), 1 + sc.funnels.len() + sc.gates.len());
+    assert!(!b.transition.is_empty());
+    // The frame is built on the cladding, bridges included: 6 bars per face, and the
+    // bridges' faces are their own part.
+    assert_eq!(m.frame.bars.len(), 6 * c.mesh.face_count());
+    let bridge_part = m.face_part.iter().filter(|p| **p == spaceframe::envelope::Part::Bridge);
+    assert_eq!(bridge_part.count(), b.bridge_faces.len());
+    // The bridges are smooth and meet the sides without a visible seam.
+    let report = &m.report.envelope;
+    let bridges = report.parts.iter().find(|p| p.name == "bridges").unwrap();
+    assert!(bridges.faces == b.bridge_faces.len() && bridges.dihedral.max_deg < 46.0);
+    let seam = report.seams.iter().find(|s| s.name == "bridges/sides").unwrap();
+    assert_eq!(seam.open_edges, 0);
+    assert!(seam.excess_mean_deg < 1.0, "{seam:?}");
 }
 
 /// Clearances: the default keeps its road and hall clearances; a services zone set higher

@@ -79,7 +79,7 @@ fn worker_runs_both_scenarios_bit_identical_to_native() {
     ] {
         let m = spaceframe::pipeline::run(&sc, spaceframe::pipeline::Level::Review, &mut |_| {})
             .unwrap();
-        let flat = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed);
+        let flat = spaceframe::buffers::FlatFrame::new(&m.frame, m.cladding());
         assert_eq!(format!("{:016x}", flat.model.checksum), golden.trim(), "{}", sc.name);
         let digest = if sc.name.starts_with("small") {
             include_str!("golden/small_review.glb.sha256")
@@ -97,7 +97,7 @@ fn worker_runs_the_property_cases_bit_identical_to_native() {
     for (i, golden) in want.iter().enumerate() {
         let (sc, level) = cases::variation(i as u64);
         let m = spaceframe::pipeline::run(&sc, level, &mut |_| {}).unwrap();
-        let c = spaceframe::buffers::FlatFrame::new(&m.frame, &m.smoothed).model.checksum;
+        let c = spaceframe::buffers::FlatFrame::new(&m.frame, m.cladding()).model.checksum;
         assert_eq!(format!("{c:016x}"), *golden, "property case {i}");
     }
 }

@@ -74,131 +74,368 @@ impl Chart {
     }
 }
 
-/// The rows of the patch: from the first row above the arch (with `margin`) down to one
-/// row below the floor plate `floor`.
+/// The rows of the patch: from the first row above the opening's crown `top` (with
+/// `margin`; the interface row 0 if no other is high enough) down to the first row at
+/// least `margin` below its lowest point `bottom` (else the ground row). `floor` must be a
+/// floor plate (a row), for the bridge's feet.
 fn patch_rows(
     sides: &Sides,
     floor: f64,
-    top: f64,
+    (top, bottom): (f64, f64),
     margin: f64,
 ) -> Result<(usize, usize), WeldError> {
-    let r_floor = sides
-        .rows_z
-        .iter()
-        .position(|z| (z - floor).abs() < 1e-9)
-        .ok_or(WeldError::FloorNotAPlate(floor))?;
+    let z = &sides.rows_z;
+    let r_floor =
+        z.iter().position(|z| (z - floor).abs() < 1e-9).ok_or(WeldError::FloorNotAPlate(floor))?;
     // The nearest row at least `margin` above the crown, else at least a tenth of it.
-    let above = |m: f64| (1..r_floor).rev().find(|r| sides.rows_z[*r] >= top + m);
+    let above = |m: f64| (0..r_floor).rev().find(|r| z[*r] >= top + m);
     let r_top = above(margin).or_else(|| above(0.1 * margin)).ok_or(WeldError::TooTall(top))?;
-    Ok((r_top, (r_floor + 1).min(sides.rows_z.len() - 1)))
+    let r_bot = (r_floor + 1..z.len()).find(|r| z[*r] <= bottom - margin).unwrap_or(z.len() - 1);
+    Ok((r_top, r_bot))
+}
+
+/// The patch's columns: a contiguous run (modulo `cols`) from column `j0` (the nearest the
+/// gate) outwards while the lateral chart coordinate |w(j)| grows and stays <= `half`, so
+/// the patch is a rectangle of the sides' grid (a disc) on the gate's side of the outline.
+fn patch_columns(cols: usize, j0: usize, w: impl Fn(usize) -> f64, half: f64) -> Vec<usize> {
+    let mut out = vec![j0];
+    for dir in [1, cols - 1] {
+        let (mut j, mut last) = (j0, w(j0).abs());
+        for _ in 0..cols / 2 {
+            j = (j + dir) % cols;
+            // Stop at the reach, and at a corner (where the side turns away, |w| stops
+            // growing).
+            if w(j).abs() > half || w(j).abs() <= last {
+                break;
+            }
+            last = w(j).abs();
+            out.push(j);
+        }
+    }
+    out
+}
+
+/// Where the patches are cut: M, its sides' grid and the patch rows.
+struct Site<'a> {
+    m: &'a Surface,
+    torso_vertices: usize,
+    side_index: &'a dyn Fn(usize, usize) -> usize,
+    cols: usize,
+    rows: (usize, usize),
+}
+
+impl Site<'_> {
+    /// The side patch around a gate: its faces. The columns reach `half` to
+    /// either side, widened by an edge at a time (up to four) until the opening (chart
+    /// polygon) lies inside the rim and the rim, at the opening's heights, at least 0.35 edge
+    /// to the side of it (the staggered rows zigzag).
+    fn patch(
+        &self,
+        chart: &Chart,
+        gate: DVec2,
+        half: f64,
+        edge: f64,
+        opening: &[DVec2],
+    ) -> Result<Vec<usize>, String> {
+        let (m, idx) = (self.m, self.side_index);
+        let top = |j: usize| m.positions[idx(0, j)];
+        let near = |j: usize| top(j).truncate().distance(gate);
+        let j0 = (0..self.cols).min_by(|a, b| near(*a).total_cmp(&near(*b))).unwrap_or(0);
+        for grow in 0..5 {
+            let mut in_patch = vec![false; m.positions.len()];
+            let reach = half + grow as f64 * edge;
+            let pc = patch_columns(self.cols, j0, |j| chart.of(top(j)).x, reach);
+            for j in pc {
+                for r in self.rows.0..=self.rows.1 {
+                    in_patch[idx(r, j)] = true;
+                }
+            }
+            // Side faces only (a roof face along the interface may have all three corners
+            // on it).
+            let faces: Vec<usize> = m
+                .mesh
+                .faces()
+                .filter(|f| {
+                    let v = m.mesh.face_vertices(*f);
+                    v.iter().any(|v| v.index() >= self.torso_vertices)
+                        && v.iter().all(|v| in_patch[v.index()])
+                })
+                .map(|f| f.index())
+                .collect();
+            let Ok(rim) = rim_loop(&m.mesh, &faces) else { continue };
+            let rim2: Vec<DVec2> = rim.iter().map(|i| chart.of(m.positions[*i as usize])).collect();
+            // The rim beside the opening (at its heights) at least 0.35 edge beyond it (the
+            // distance within which patch nodes are dropped).
+            let (lo, hi) = opening
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| (l.min(q.y), h.max(q.y)));
+            let wide = opening.iter().map(|q| q.x.abs()).fold(0.0, f64::max) + 0.35 * edge;
+            let fits = opening.iter().all(|q| point_in_polygon(&rim2, *q))
+                && rim2.iter().all(|q| !(lo..=hi).contains(&q.y) || q.x.abs() >= wide);
+            if fits {
+                return Ok(faces);
+            }
+        }
+        Err("the opening does not fit in the sides there (a corner or the outline's end?)".into())
+    }
+}
+
+impl Site<'_> {
+    /// The point of M_s at chart position `c` (lateral w, height z): a ray along `axis`
+    /// from 2 m inside the gate's interface against the side faces of the patch rows.
+    fn on_sides(&self, chart: &Chart, c: DVec2, axis: DVec3) -> DVec3 {
+        let o = (chart.gate + chart.lateral * c.x).extend(c.y) - axis * 2.0;
+        let hit = self
+            .m
+            .mesh
+            .faces()
+            .filter(|f| {
+                self.m.mesh.face_vertices(*f).iter().any(|v| v.index() >= self.torso_vertices)
+            })
+            .filter_map(|f| {
+                let t = self.m.mesh.face_vertices(f).map(|v| self.m.positions[v.index()]);
+                let near = t.iter().any(|p| p.truncate().distance(chart.gate) < 50.0 + c.x.abs());
+                near.then(|| crate::shape::bridge::ray_triangle(o, axis, t)).flatten()
+            })
+            .fold(f64::INFINITY, f64::min);
+        o + axis * if hit.is_finite() { hit } else { 2.0 }
+    }
+}
+
+/// The index in M of the sides' row-r, column-j node: rows r >= 1 follow the torso's
+/// vertices, row 0 was welded onto the interface (column j is interface vertex j).
+fn side_indices<'a>(
+    torso_vertices: usize,
+    sides: &Sides,
+    interface: &'a [VertexId],
+) -> impl Fn(usize, usize) -> usize + 'a {
+    let cols = sides.columns;
+    move |r, j| if r == 0 { interface[j].index() } else { torso_vertices + (r - 1) * cols + j }
 }
 
 /// Welds every bridge into `m` (torso + sides, `torso_vertices` first; the sides' row r,
-/// column j node, r >= 1, at `torso_vertices + (r - 1) * columns + j`).
+/// column j node, r >= 1, at `torso_vertices + (r - 1) * columns + j`, row 0 on the
+/// `interface`). Gates whose patches overlap (close gates on a coarse level) share one
+/// patch with an opening per bridge.
+#[allow(clippy::too_many_arguments)]
 pub fn weld_bridges(
     m: &Surface,
     torso_vertices: usize,
+    interface: &[VertexId],
     sides: &Sides,
     bridges: &[PlacedBridge],
     tpl: &Template,
     b: &crate::scenario::Bridge,
     edge: f64,
 ) -> Result<Welded, WeldError> {
-    let cols = sides.columns;
-    let side_index = |r: usize, j: usize| torso_vertices + (r - 1) * cols + j;
-    let (r_top, r_bot) = patch_rows(sides, b.floor, b.floor + b.height, 0.5 * edge)?;
-    let mut removed_face = vec![false; m.mesh.face_count()];
-    let mut dropped = vec![false; m.positions.len()];
-    let mut new_faces: Vec<[u32; 3]> = Vec::new();
+    let side_index = side_indices(torso_vertices, sides, interface);
+    let (half_opening, crown) = crate::shape::bridge::opening(b);
+    let bottom = b.floor - crate::shape::bridge::deck_depth(b);
+    let rows = patch_rows(sides, b.floor, (crown, bottom), 0.35 * edge)?;
+    let site = Site { m, torso_vertices, side_index: &side_index, cols: sides.columns, rows };
+    let base = m.positions.len();
     let mut extra: Vec<DVec3> = Vec::new();
     let mut out_bridges = Vec::new();
-    let mut transition = Vec::new();
-    let mut seams = Vec::new();
-    let mut kinds = Vec::new(); // per new face: 0 transition, 1 bridge
-    let base = m.positions.len();
+    let mut gates = Vec::new();
     for (g, br) in bridges.iter().enumerate() {
         let chart = Chart { gate: br.gate, lateral: br.axis.normalize().perp() };
-        let half = 0.5 * b.width + 1.5 * edge;
-        let mut in_patch = vec![false; m.positions.len()];
-        for r in r_top..=r_bot {
-            for j in 0..cols {
-                let k = side_index(r, j);
-                in_patch[k] = chart.of(m.positions[k]).x.abs() <= half
-                    && m.positions[k].truncate().distance(br.gate) < 4.0 * half;
-            }
-        }
-        let faces: Vec<usize> = m
-            .mesh
-            .faces()
-            .filter(|f| m.mesh.face_vertices(*f).iter().all(|v| in_patch[v.index()]))
-            .map(|f| f.index())
-            .collect();
-        if faces.is_empty() || faces.iter().any(|f| removed_face[*f]) {
-            return Err(WeldError::Patch(g, "no faces, or overlaps another gate's".into()));
-        }
-        let rim = rim_loop(&m.mesh, &faces).map_err(|e| WeldError::Patch(g, e))?;
-        let sigma = chart_orientation(m, &chart, faces[0]);
-        for f in &faces {
-            removed_face[*f] = true;
-        }
-        // The bridge's nodes and the floor line between its feet (new nodes).
+        let opening: Vec<DVec2> =
+            (0..=tpl.arch).map(|j| chart.of(br.surface.positions[j])).collect();
+        let faces = site
+            .patch(&chart, br.gate, half_opening + 0.5 * edge, edge, &opening)
+            .map_err(|e| WeldError::Patch(g, e))?;
+        // The bridge's nodes, then the floor line between its feet (new nodes).
         let b0 = base + extra.len();
         extra.extend_from_slice(&br.surface.positions);
         let section: Vec<u32> = (0..=tpl.arch).map(|j| (b0 + j) as u32).collect();
-        let (foot_a, foot_b) = (br.surface.positions[tpl.arch], br.surface.positions[0]);
-        let gaps = ((b.width / edge).round() as usize).max(1);
-        let mut lip = Vec::new();
-        for k in 1..gaps {
-            lip.push((base + extra.len()) as u32);
-            extra.push(foot_a.lerp(foot_b, k as f64 / gaps as f64));
+        // The opening: the section from foot 0 over the arch to foot `arch`, down by the
+        // deck's depth, then the lip along the wall back under foot 0.
+        let mut hole = section.clone();
+        for p in lip(&site, &chart, br, tpl, b, edge) {
+            hole.push((base + extra.len()) as u32);
+            extra.push(p);
         }
         out_bridges.push(b0..base + extra.len());
-        // The opening: the section from foot 0 over the arch to foot `arch`, then the lip.
-        let mut hole: Vec<u32> = section.clone();
-        hole.extend(&lip);
-        let pos = |i: u32| -> DVec3 {
-            let i = i as usize;
-            if i < base {
-                m.positions[i]
+        gates.push(GatePatch { index: g, faces, chart, section, hole });
+    }
+    let mut acc = Joined::new(m);
+    let pos = |i: u32| {
+        if (i as usize) < base {
+            m.positions[i as usize]
+        } else {
+            extra[i as usize - base]
+        }
+    };
+    for group in overlapping(&gates, m.mesh.face_count()) {
+        let group: Vec<&GatePatch> = group.iter().map(|k| &gates[*k]).collect();
+        acc.weld_group(m, &group, bridges, &pos, edge)
+            .map_err(|e| WeldError::Patch(group[0].index, e))?;
+    }
+    assemble(m, acc, extra, out_bridges)
+}
+
+/// The new nodes of an opening's lower edge, from under foot `arch` to under foot 0: down
+/// the wall by the deck's depth (`shape::bridge::deck_depth`), then along it, about an
+/// edge apart, each on M_s (the side faces of the patch rows, by a ray along the axis).
+fn lip(
+    site: &Site<'_>,
+    chart: &Chart,
+    br: &PlacedBridge,
+    tpl: &Template,
+    b: &crate::scenario::Bridge,
+    edge: f64,
+) -> Vec<DVec3> {
+    let deck = crate::shape::bridge::deck_depth(b);
+    let (a, z0) = (chart.of(br.surface.positions[tpl.arch]), b.floor - deck);
+    let w0 = chart.of(br.surface.positions[0]).x;
+    let down = ((deck / edge).round() as usize).max(1);
+    let along = ((((w0 - a.x).abs()) / edge).round() as usize).max(1);
+    let mut q: Vec<DVec2> =
+        (1..=down).map(|k| DVec2::new(a.x, b.floor - deck * k as f64 / down as f64)).collect();
+    q.extend((1..along).map(|k| DVec2::new(a.x + (w0 - a.x) * k as f64 / along as f64, z0)));
+    q.extend((0..=down).rev().map(|k| DVec2::new(w0, b.floor - deck * k as f64 / down as f64)));
+    q.pop(); // foot 0 itself
+    let axis = br.axis.normalize().extend(0.0);
+    q.into_iter().map(|c| site.on_sides(chart, c, axis)).collect()
+}
+
+/// One gate's patch and opening.
+struct GatePatch {
+    /// The gate's index.
+    index: usize,
+    /// The side faces removed around it.
+    faces: Vec<usize>,
+    /// Its chart.
+    chart: Chart,
+    /// The bridge's wall ring (indices in the joined numbering).
+    section: Vec<u32>,
+    /// The opening: the wall ring, then the lip.
+    hole: Vec<u32>,
+}
+
+/// Groups of gates whose patches share a face, in gate order.
+fn overlapping(gates: &[GatePatch], faces: usize) -> Vec<Vec<usize>> {
+    let mut owner = vec![usize::MAX; faces];
+    let mut parent: Vec<usize> = (0..gates.len()).collect();
+    fn root(p: &mut [usize], mut k: usize) -> usize {
+        while p[k] != k {
+            p[k] = p[p[k]];
+            k = p[k];
+        }
+        k
+    }
+    for (k, g) in gates.iter().enumerate() {
+        for f in &g.faces {
+            if owner[*f] == usize::MAX {
+                owner[*f] = k;
             } else {
-                extra[i - base]
+                let (a, b) = (root(&mut parent, owner[*f]), root(&mut parent, k));
+                parent[a.max(b)] = a.min(b);
             }
-        };
-        let hole2: Vec<DVec2> = hole.iter().map(|i| chart.of(pos(*i))).collect();
-        let interior: Vec<u32> = (0..m.positions.len())
-            .filter(|k| in_patch[*k] && !rim.contains(&(*k as u32)))
-            .map(|k| k as u32)
+        }
+    }
+    let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for k in 0..gates.len() {
+        groups.entry(root(&mut parent, k)).or_default().push(k);
+    }
+    groups.into_values().collect()
+}
+
+/// What the welds add up to: faces removed, nodes dropped, the new faces and their kinds.
+struct Joined {
+    removed_face: Vec<bool>,
+    dropped: Vec<bool>,
+    new_faces: Vec<[u32; 3]>,
+    /// Per new face: 0 transition, 1 bridge.
+    kinds: Vec<u8>,
+    transition: Vec<VertexId>,
+    seams: Vec<[u32; 2]>,
+}
+
+impl Joined {
+    fn new(m: &Surface) -> Self {
+        Joined {
+            removed_face: vec![false; m.mesh.face_count()],
+            dropped: vec![false; m.positions.len()],
+            new_faces: Vec::new(),
+            kinds: Vec::new(),
+            transition: Vec::new(),
+            seams: Vec::new(),
+        }
+    }
+
+    /// Cuts one group's patch out (the union of its gates' faces, in the first gate's
+    /// chart), drops the patch nodes in or near an opening, triangulates the transition
+    /// (CDT, the other patch nodes as Steiner points) and appends the bridges' faces.
+    fn weld_group(
+        &mut self,
+        m: &Surface,
+        group: &[&GatePatch],
+        bridges: &[PlacedBridge],
+        pos: &dyn Fn(u32) -> DVec3,
+        edge: f64,
+    ) -> Result<(), String> {
+        let chart = group[0].chart;
+        if group.iter().any(|g| g.chart.lateral.dot(chart.lateral) < 0.999) {
+            return Err("too close to a gate on another side for separate openings".into());
+        }
+        let mut faces: Vec<usize> = group.iter().flat_map(|g| g.faces.iter().copied()).collect();
+        faces.sort_unstable();
+        faces.dedup();
+        let rim = rim_loop(&m.mesh, &faces)?;
+        let sigma = chart_orientation(m, &chart, faces[0]);
+        for f in &faces {
+            self.removed_face[*f] = true;
+        }
+        let holes: Vec<Vec<DVec2>> =
+            group.iter().map(|g| g.hole.iter().map(|i| chart.of(pos(*i))).collect()).collect();
+        // The patch's own nodes off its rim.
+        let mut interior: Vec<u32> = faces
+            .iter()
+            .flat_map(|f| m.mesh.face_vertices(crate::mesh::FaceId::new(*f)).map(|v| v.0))
+            .filter(|k| !rim.contains(k))
             .collect();
+        interior.sort_unstable();
+        interior.dedup();
         let mut steiner = Vec::new();
         for k in interior {
             let q = chart.of(m.positions[k as usize]);
-            if point_in_polygon(&hole2, q) || polygon_boundary_distance(&hole2, q) < 0.35 * edge {
-                dropped[k as usize] = true;
+            let near = |h: &Vec<DVec2>| {
+                point_in_polygon(h, q) || polygon_boundary_distance(h, q) < 0.35 * edge
+            };
+            if holes.iter().any(near) {
+                self.dropped[k as usize] = true;
             } else {
                 steiner.push(k);
-                transition.push(VertexId::new(k as usize));
+                self.transition.push(VertexId::new(k as usize));
             }
         }
-        let tris = triangulate(&rim, &hole, &steiner, |i| chart.of(pos(i)))
-            .map_err(|e| WeldError::Patch(g, e))?;
-        for t in tris {
+        let hole_loops: Vec<&[u32]> = group.iter().map(|g| g.hole.as_slice()).collect();
+        for t in triangulate(&rim, &hole_loops, &steiner, |i| chart.of(pos(i)))? {
             let a = crate::shape::signed_area(&t.map(|i| chart.of(pos(i))));
-            new_faces.push(if (a > 0.0) == (sigma > 0.0) { t } else { [t[0], t[2], t[1]] });
-            kinds.push(0u8);
+            self.new_faces.push(if (a > 0.0) == (sigma > 0.0) { t } else { [t[0], t[2], t[1]] });
+            self.kinds.push(0);
         }
-        // The bridge's faces, oriented against the transition along the shared section.
+        for g in group {
+            self.add_bridge(&bridges[g.index], &g.section);
+        }
+        Ok(())
+    }
+
+    /// A bridge's faces, oriented against the transition along its wall ring.
+    fn add_bridge(&mut self, br: &PlacedBridge, section: &[u32]) {
+        let b0 = section[0];
         let mut bt: Vec<[u32; 3]> =
-            br.surface.mesh.triangles().iter().map(|t| t.map(|i| i + b0 as u32)).collect();
-        if same_direction(&new_faces, &bt, section[0], section[1]) {
+            br.surface.mesh.triangles().iter().map(|t| t.map(|i| i + b0)).collect();
+        if same_direction(&self.new_faces, &bt, section[0], section[1]) {
             for t in &mut bt {
                 t.swap(1, 2);
             }
         }
-        kinds.extend(std::iter::repeat_n(1u8, bt.len()));
-        new_faces.extend(bt);
-        seams.extend(section.windows(2).map(|w| [w[0], w[1]]));
+        self.kinds.extend(std::iter::repeat_n(1u8, bt.len()));
+        self.new_faces.extend(bt);
+        self.seams.extend(section.windows(2).map(|w| [w[0], w[1]]));
     }
-    assemble(m, &removed_face, &dropped, new_faces, kinds, extra, out_bridges, transition, seams)
 }
 
 /// The boundary of a set of faces as one closed loop of vertex indices.
@@ -249,7 +486,7 @@ fn same_direction(a: &[[u32; 3]], b: &[[u32; 3]], p: u32, q: u32) -> bool {
 /// inside `hole` are excluded (spade counts constraint crossings).
 fn triangulate(
     outer: &[u32],
-    hole: &[u32],
+    holes: &[&[u32]],
     steiner: &[u32],
     at: impl Fn(u32) -> DVec2,
 ) -> Result<Vec<[u32; 3]>, String> {
@@ -263,10 +500,14 @@ fn triangulate(
         }
         Ok(h)
     };
-    for lp in [outer, hole] {
+    for lp in std::iter::once(outer).chain(holes.iter().copied()) {
         let hs: Vec<_> = lp.iter().map(|i| add(&mut cdt, *i)).collect::<Result<_, _>>()?;
         for k in 0..hs.len() {
-            cdt.add_constraint(hs[k], hs[(k + 1) % hs.len()]);
+            let (a, b) = (hs[k], hs[(k + 1) % hs.len()]);
+            if !cdt.can_add_constraint(a, b) {
+                return Err("the opening crosses the patch's rim".into());
+            }
+            cdt.add_constraint(a, b);
         }
     }
     for i in steiner {
@@ -294,18 +535,13 @@ fn triangulate(
 /// The joined surface: kept faces of `m`, then the new ones; dropped vertices removed
 /// (indices compacted in order, so torso vertices keep theirs), stable ids kept and new
 /// ones numbered after the largest.
-#[allow(clippy::too_many_arguments)]
 fn assemble(
     m: &Surface,
-    removed_face: &[bool],
-    dropped: &[bool],
-    new_faces: Vec<[u32; 3]>,
-    kinds: Vec<u8>,
+    j: Joined,
     extra: Vec<DVec3>,
     bridges: Vec<std::ops::Range<usize>>,
-    transition: Vec<VertexId>,
-    seams: Vec<[u32; 2]>,
 ) -> Result<Welded, WeldError> {
+    let Joined { removed_face, dropped, new_faces, kinds, transition, seams } = j;
     let base = m.positions.len();
     let mut map = vec![u32::MAX; base + extra.len()];
     let mut positions = Vec::with_capacity(base + extra.len());

@@ -451,14 +451,14 @@ pub fn model_glb(
     options: GlbOptions,
 ) -> Result<Vec<u8>, ExportError> {
     let r = &model.report;
-    let checksum = crate::buffers::FlatFrame::new(&model.frame, &model.smoothed).model.checksum;
+    let checksum = crate::buffers::FlatFrame::new(&model.frame, model.cladding()).model.checksum;
     let summary = serde_json::json!({
         "scenario": r.scenario, "checksum": format!("{checksum:016x}"), "levels": r.levels,
         "funnels": r.funnels, "bridges": r.bridges, "nodes": r.nodes, "bars": r.bars,
     });
     let m = GlbModel {
         frame: &model.frame,
-        cladding: &model.smoothed,
+        cladding: model.cladding(),
         metrics: &r.frame,
         sections: model.sections,
         face_part: Some(&model.face_part),

@@ -314,8 +314,18 @@ impl Frame {
 /// assert!((f.length(42) - 1.0).abs() < 1e-12); // the first diagonal
 /// ```
 pub fn double_layer(cladding: &Surface, depth: &[f64]) -> Result<Frame, FrameError> {
+    double_layer_apart(cladding, depth, &|_, _| false)
+}
+
+/// [`double_layer`], the offset not checked between the pairs of faces `apart` names (see
+/// [`offset::Apart`]).
+pub fn double_layer_apart(
+    cladding: &Surface,
+    depth: &[f64],
+    apart: offset::Apart<'_>,
+) -> Result<Frame, FrameError> {
     let (mesh, x) = (&cladding.mesh, &cladding.positions);
-    let (offset_positions, offset) = offset::variable_offset(mesh, x, depth, -1.0)?;
+    let (offset_positions, offset) = offset::variable_offset_apart(mesh, x, depth, -1.0, apart)?;
     let (v, f, e) = (mesh.vertex_count(), mesh.face_count(), mesh.edge_count());
 
     let mut nodes = Vec::with_capacity(v + f);

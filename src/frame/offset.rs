@@ -79,6 +79,22 @@ pub fn variable_offset(
     required: &[f64],
     sign: f64,
 ) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
+    variable_offset_apart(mesh, x, required, sign, &|_, _| false)
+}
+
+/// Pairs of faces (offset face, original face) the offset need not keep apart, because
+/// something the cladding does not model separates them (a bridge's floor deck between the
+/// bridge and the facade below it).
+pub type Apart<'a> = &'a dyn Fn(FaceId, FaceId) -> bool;
+
+/// [`variable_offset`], not checking the pairs `apart` names.
+pub fn variable_offset_apart(
+    mesh: &Mesh,
+    x: &[DVec3],
+    required: &[f64],
+    sign: f64,
+    apart: Apart<'_>,
+) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
     if required.len() != x.len() {
         return Err(FrameError::DepthCount { expected: x.len(), found: required.len() });
     }
@@ -114,7 +130,7 @@ pub fn variable_offset(
     let mut corrections = 0;
     loop {
         let y: Vec<DVec3> = (0..x.len()).map(|i| x[i] + vnorm[i] * (sign * dist[i])).collect();
-        let check = verify(mesh, &tree, &y, &face_req);
+        let check = verify_apart(mesh, &tree, &y, &face_req, apart);
         let short: Vec<(FaceId, f64)> = check
             .ratios
             .iter()
@@ -174,6 +190,17 @@ pub struct Verification {
 /// the exact distance to every original face whose box comes within its requirement
 /// (pairs require the smaller of the two faces' requirements).
 pub fn verify(mesh: &Mesh, tree: &RTree<Tri>, y: &[DVec3], face_req: &[f64]) -> Verification {
+    verify_apart(mesh, tree, y, face_req, &|_, _| false)
+}
+
+/// [`verify`], skipping the pairs `apart` names.
+pub fn verify_apart(
+    mesh: &Mesh,
+    tree: &RTree<Tri>,
+    y: &[DVec3],
+    face_req: &[f64],
+    apart: Apart<'_>,
+) -> Verification {
     let mut ratios = vec![f64::INFINITY; mesh.face_count()];
     let mut min_distance = f64::INFINITY;
     for f in mesh.faces() {
@@ -187,6 +214,9 @@ pub fn verify(mesh: &Mesh, tree: &RTree<Tri>, y: &[DVec3], face_req: &[f64]) -> 
         for g in
             tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array()))
         {
+            if apart(f, g.face) {
+                continue;
+            }
             let d = triangle_distance(t, g.corners);
             min_distance = min_distance.min(d);
             ratio = ratio.min(d / r.min(face_req[g.face.index()]));

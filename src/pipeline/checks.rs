@@ -5,6 +5,7 @@
 use glam::{DVec2, DVec3};
 
 use super::details::{Opening, RelaxDetails, RimCheck, StitchDetails};
+use super::steps::Blended;
 use super::FunnelReport;
 use crate::envelope::{self, EnvelopeReport, Part, PartReport};
 use crate::geom::det;
@@ -15,26 +16,33 @@ use crate::shape::torso::Torso;
 use crate::topology::ptq::Plan;
 use crate::topology::Surface;
 
-/// The part of every face of M (faces: roof, funnels, sides, then the canopies, whose
-/// vertices start at the first canopy range).
-pub fn face_parts(torso: &Torso, m: &Surface, canopies: &[std::ops::Range<usize>]) -> Vec<Part> {
+/// The part of every face of the cladding (faces: roof, funnels, sides, canopies, then
+/// per gate the transition zone, a side, and the bridge).
+pub fn face_parts(torso: &Torso, b: &Blended) -> Vec<Part> {
+    let m = &b.surface;
     let torso_faces = torso.surface.mesh.face_count();
-    let canopy_start = canopies.first().map_or(m.positions.len(), |r| r.start);
-    m.mesh
+    let canopy = |v: usize| b.canopies.iter().any(|r| r.contains(&v));
+    let mut parts: Vec<Part> = m
+        .mesh
         .faces()
         .map(|f| match f.index() {
             i if i < torso.roof_faces => Part::Roof,
             i if i < torso_faces => Part::Funnel,
-            _ if m.mesh.face_vertices(f)[0].index() < canopy_start => Part::Side,
-            _ => Part::Canopy,
+            _ if canopy(m.mesh.face_vertices(f)[0].index()) => Part::Canopy,
+            _ => Part::Side,
         })
-        .collect()
+        .collect();
+    for f in &b.bridge_faces {
+        parts[*f] = Part::Bridge;
+    }
+    parts
 }
 
-/// The envelope's smoothness on M (faces: roof, funnels, sides, then the canopies): the
-/// dihedral across every edge, per part (the funnel feet, below a quarter of the funnel's
-/// height, on their own) and across the seams between sides and roof and at the funnel rims.
-pub fn envelope_report(torso: &Torso, m: &Surface, face_part: &[Part]) -> EnvelopeReport {
+/// The envelope's smoothness on the cladding: the dihedral across every edge, per part
+/// (the funnel feet, below a quarter of the funnel's height, on their own) and across the
+/// seams between sides and roof, at the funnel rims and where the bridges meet the sides.
+pub fn envelope_report(torso: &Torso, b: &Blended, face_part: &[Part]) -> EnvelopeReport {
+    let m = &b.surface;
     let d = envelope::dihedral_deg(m);
     let is_foot = |f: crate::mesh::FaceId| {
         torso.funnels.iter().filter(|fp| fp.faces.contains(&f.index())).any(|fp| {
@@ -43,8 +51,14 @@ pub fn envelope_report(torso: &Torso, m: &Surface, face_part: &[Part]) -> Envelo
         })
     };
     let mut parts = Vec::new();
-    let names = [(Part::Roof, "roof"), (Part::Funnel, "funnels"), (Part::Side, "sides")];
-    for (kind, name) in names.into_iter().chain([(Part::Canopy, "canopies")]) {
+    let names = [
+        (Part::Roof, "roof"),
+        (Part::Funnel, "funnels"),
+        (Part::Side, "sides"),
+        (Part::Canopy, "canopies"),
+        (Part::Bridge, "bridges"),
+    ];
+    for (kind, name) in names {
         let in_part = move |f: crate::mesh::FaceId| face_part[f.index()] == kind;
         let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
         let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
@@ -58,6 +72,7 @@ pub fn envelope_report(torso: &Torso, m: &Surface, face_part: &[Part]) -> Envelo
     let seams = vec![
         envelope::seam_report("sides/roof", m, &d, &envelope::loop_pairs(&torso.interface)),
         envelope::seam_report("roof/funnel rims", m, &d, &rims),
+        envelope::seam_report("bridges/sides", m, &d, &b.seams),
     ];
     EnvelopeReport {
         components: envelope::components(m),
@@ -98,18 +113,21 @@ pub fn warnings(
     out
 }
 
-/// Odd valence on M by cause: funnel vertices and rims are hoop transitions, interface
-/// nodes part boundaries, roof nodes that were coarse-mesh vertices coarse irregulars.
+/// Odd valence on the cladding by cause: funnel vertices and rims are hoop transitions;
+/// interface nodes, bridge wall rings and their transition zones part boundaries; roof
+/// nodes that were coarse-mesh vertices coarse irregulars.
 pub fn odd_valence_report(
     sc: &Scenario,
     plan: &Plan,
     torso: &Torso,
-    m: &Surface,
+    b: &Blended,
 ) -> crate::quality::OddValence {
     use crate::quality::Part;
+    let m = &b.surface;
     let coarse = plan.levels.first().map_or(0, |l| l.positions.len());
     let mut seam = vec![false; m.positions.len()];
-    for v in &torso.interface {
+    let bridge_seams = b.seams.iter().flatten();
+    for v in torso.interface.iter().chain(&b.transition).chain(bridge_seams) {
         seam[v.index()] = true;
     }
     let part = |v: VertexId| {

@@ -147,12 +147,20 @@ pub struct StitchDetails {
 /// Step 9.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BlendDetails {
-    /// Bridges checked.
+    /// Bridges welded into M.
     pub bridges: usize,
-    /// Largest distance of a bridge's inner section from M, m.
+    /// Largest distance of a bridge's wall ring from the smoothed M before the weld, m.
     pub max_gap_to_envelope_m: f64,
-    /// What the step does not do yet.
-    pub note: String,
+    /// Side nodes left in the transition zones (they slide on M_s).
+    pub transition_nodes: usize,
+    /// Faces of the transition zones.
+    pub transition_faces: usize,
+    /// Side nodes removed (inside the openings).
+    pub side_nodes_removed: usize,
+    /// Largest move of a transition node in the last smoothing sweep, m.
+    pub transition_largest_move_m: f64,
+    /// Depth of the bridges' double layer beyond their fillets, m.
+    pub bridge_depth_m: f64,
 }
 
 /// Step 10.

@@ -23,7 +23,7 @@ pub use self::checks::{face_parts, funnel_rim_check};
 pub use self::details::Details;
 pub use self::parts::network;
 pub use self::step::{Field, Keys, Step, REPORT_FIELDS};
-use self::steps::{Framed, Relaxed, Stitched};
+use self::steps::{Blended, Framed, Relaxed, Stitched};
 use crate::envelope::{self, EnvelopeReport, Part};
 use crate::frame::{Frame, FrameMetrics};
 use crate::metrics::{metrics, Metrics, DEFAULT_BIN_TOLERANCE};
@@ -190,9 +190,11 @@ pub struct Model {
     pub canopy_ranges: Vec<std::ops::Range<usize>>,
     /// Step 8: smoothed.
     pub smoothed: Surface,
+    /// Step 9: the bridges welded in; its surface is the cladding (see [`Model::cladding`]).
+    pub blended: Blended,
     /// Step 10: the frame.
     pub frame: Frame,
-    /// The part of every face of M (by `FaceId` of `smoothed`).
+    /// The part of every face of the cladding (by `FaceId`).
     pub face_part: Vec<Part>,
     /// Member sections, from the scenario.
     pub sections: crate::frame::Sections,
@@ -202,6 +204,14 @@ pub struct Model {
     pub details: Details,
     /// Every step's cache key.
     pub keys: Keys,
+}
+
+impl Model {
+    /// The cladding: M with the bridges welded in (step 9), the frame's top layer (top node
+    /// i is its vertex i) and what the files and the studio show.
+    pub fn cladding(&self) -> &Surface {
+        &self.blended.surface
+    }
 }
 
 /// Runs the pipeline; `progress` hears each step as it starts.
@@ -277,13 +287,13 @@ pub fn run_from(
         |m| (m.smoothed.clone(), m.details.smooth),
         |_| steps::smooth(sc, &torso, &stitched),
     )?;
-    let ((), d_blend) = c.step(
+    let (blended, d_blend) = c.step(
         Step::Blend,
-        |m| ((), m.details.blend.clone()),
-        |_| steps::blend(sc, edge, &bridges, &smoothed),
+        |m| (m.blended.clone(), m.details.blend.clone()),
+        |_| steps::blend(sc, edge, &torso, &sides, &bridges, &stitched, &smoothed),
     )?;
     let (framed, d_frame) = c.step(Step::Frame, reuse_framed, |_| {
-        steps::frame(sc, &plan, &torso, &relaxed, &stitched, &smoothed)
+        steps::frame(sc, &plan, &torso, &relaxed, edge, &blended)
     })?;
     let details = Details {
         plan: d_plan,
@@ -296,7 +306,8 @@ pub fn run_from(
         blend: d_blend,
         frame: d_frame,
     };
-    let stages = Stages { plan, sides, bridges, torso, relaxed, stitched, smoothed, framed };
+    let stages =
+        Stages { plan, sides, bridges, torso, relaxed, stitched, smoothed, blended, framed };
     let steps = std::mem::take(&mut c.steps);
     Ok(assemble(sc, levels, stages, details, keys, steps, t0))
 }
@@ -408,8 +419,12 @@ impl Outcome for Surface {
         Some(self)
     }
 }
+impl Outcome for Blended {
+    fn mesh(&self) -> Option<&Surface> {
+        Some(&self.surface)
+    }
+}
 impl Outcome for Vec<PlacedBridge> {}
-impl Outcome for () {}
 impl Outcome for Framed {}
 
 /// Every step's output, for [`assemble`].
@@ -421,6 +436,7 @@ struct Stages {
     relaxed: Relaxed,
     stitched: Stitched,
     smoothed: Surface,
+    blended: Blended,
     framed: Framed,
 }
 
@@ -435,7 +451,7 @@ fn assemble(
     steps: Vec<StepReport>,
     t0: web_time::Instant,
 ) -> Model {
-    let (torso, relaxed, smoothed) = (&st.torso, &st.relaxed.surface, &st.smoothed);
+    let (torso, relaxed, cladding) = (&st.torso, &st.relaxed.surface, &st.blended);
     let frame = &st.framed.frame;
     let span = checks::largest_support_distance(sc, &st.plan);
     let clearances = crate::clearance::check(&sc.clearances, frame);
@@ -443,8 +459,8 @@ fn assemble(
         checks::warnings(&details.relax, &details.stitch, &clearances, sc.relax.max_iterations);
     let roof_vertices = torso.roof_vertices;
     let report = Report {
-        odd_valence: checks::odd_valence_report(sc, &st.plan, torso, smoothed),
-        ponding: envelope::ponding(smoothed, |v| v.index() < roof_vertices),
+        odd_valence: checks::odd_valence_report(sc, &st.plan, torso, cladding),
+        ponding: envelope::ponding(&cladding.surface, |v| v.index() < roof_vertices),
         warnings,
         scenario: sc.name.clone(),
         levels,
@@ -465,7 +481,7 @@ fn assemble(
         max_clear_span_at: span.1,
         max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
         clearances,
-        envelope: checks::envelope_report(torso, smoothed, &st.framed.face_part),
+        envelope: checks::envelope_report(torso, cladding, &st.framed.face_part),
         total_ms: (web_time::Instant::now() - t0).as_secs_f64() * 1e3,
     };
     Model {
@@ -479,6 +495,7 @@ fn assemble(
         torso_vertices: st.stitched.torso_vertices,
         canopy_ranges: st.stitched.canopies,
         smoothed: st.smoothed,
+        blended: st.blended,
         frame: st.framed.frame,
         face_part: st.framed.face_part,
         sections: sc.sections,

@@ -25,7 +25,7 @@ pub enum Step {
     Stitch,
     /// 8 ODT smoothing.
     Smooth,
-    /// 9 blending the bridges against M.
+    /// 9 the bridges welded into M and blended.
     Blend,
     /// 10 the tetrahedral double layer.
     Frame,
@@ -142,8 +142,8 @@ impl Step {
             Step::Relax => &[F::Loads, F::Relax],
             Step::Stitch => &[F::Perimeter, F::Canopies, F::Topology, F::Loads, F::Relax],
             Step::Smooth => &[F::Smooth],
-            Step::Blend => &[F::Bridge],
-            Step::Frame => &[F::Frame, F::Canopies, F::Funnels],
+            Step::Blend => &[F::Bridge, F::Smooth],
+            Step::Frame => &[F::Frame, F::Canopies, F::Funnels, F::Bridge],
         }
     }
 
@@ -157,8 +157,10 @@ impl Step {
             Step::Relax => &[Step::Plan, Step::Torso],
             Step::Stitch => &[Step::Plan, Step::Torso, Step::Sides, Step::Relax],
             Step::Smooth => &[Step::Torso, Step::Stitch],
-            Step::Blend => &[Step::Plan, Step::Bridges, Step::Smooth],
-            Step::Frame => &[Step::Plan, Step::Torso, Step::Relax, Step::Stitch, Step::Smooth],
+            Step::Blend => {
+                &[Step::Plan, Step::Torso, Step::Sides, Step::Bridges, Step::Stitch, Step::Smooth]
+            }
+            Step::Frame => &[Step::Plan, Step::Torso, Step::Relax, Step::Blend],
         }
     }
 }

@@ -8,7 +8,7 @@ use glam::{DVec2, DVec3};
 
 use super::details::*;
 use super::{checks, parts, seams, Event, Model, RELAX_REPORT_EVERY};
-use crate::frame::{double_layer, frame_metrics, BarKind, Frame, FrameMetrics};
+use crate::frame::{double_layer_apart, frame_metrics, BarKind, Frame, FrameMetrics};
 use crate::metrics::DEFAULT_BIN_TOLERANCE;
 use crate::scenario::Scenario;
 use crate::shape::bridge::{place, template, PlacedBridge, Template};
@@ -101,9 +101,9 @@ pub fn sides(
     Ok((s, details))
 }
 
-/// The bridge template at the plan's edge length (steps 3 and 9).
+/// The bridge template at the plan's edge length (steps 3, 9 and 10).
 fn bridge_template(sc: &Scenario, edge: f64) -> Template {
-    template(&sc.bridge, edge.min(2.0 * sc.bridge.width / 3.0))
+    template(&sc.bridge, edge)
 }
 
 /// Step 3: the template placed at every gate, its inner section on M_s.
@@ -276,51 +276,156 @@ pub fn smooth(
     Ok((Surface { mesh: m.mesh.clone(), positions: x }, Some(p)))
 }
 
-/// Step 9: the bridges' inner sections against the smoothed M.
+/// Step 9's output: M with the bridges welded in, the cladding the frame is built on.
+#[derive(Clone, Debug)]
+pub struct Blended {
+    /// The cladding: torso, sides (cut open at the gates), canopies, then the bridges.
+    pub surface: Surface,
+    /// Each canopy's vertex range.
+    pub canopies: Vec<Range<usize>>,
+    /// Each bridge's vertex range (template nodes, then the opening's lip).
+    pub bridges: Vec<Range<usize>>,
+    /// Faces of the bridges.
+    pub bridge_faces: Vec<usize>,
+    /// The bridge/sides seams (each fillet's wall ring).
+    pub seams: Vec<[crate::mesh::VertexId; 2]>,
+    /// The transition zones' nodes (side nodes re-triangulated around the openings).
+    pub transition: Vec<crate::mesh::VertexId>,
+}
+
+/// Step 9: every bridge welded into M (`blend::weld`), then the transition zones between
+/// a bridge's wall ring and the sides' rows smoothed by ODT (as in step 8), their nodes
+/// sliding on M_s while the bridges and the rest of M stay locked.
 pub fn blend(
     sc: &Scenario,
     edge: f64,
-    bridges: &[PlacedBridge],
-    smoothed: &Surface,
-) -> Result<((), BlendDetails), String> {
-    let reference = crate::smooth::ReferenceSurface::new(&smoothed.mesh, &smoothed.positions);
-    let m = bridge_template(sc, edge).arch + 1;
-    let gap = bridges
-        .iter()
-        .map(|b| (0..m).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max))
-        .fold(0.0, f64::max);
-    let note = "bridges are separate parts whose inner ends lie on M_s; M_s is not cut open";
-    let details =
-        BlendDetails { bridges: bridges.len(), max_gap_to_envelope_m: gap, note: note.into() };
-    Ok(((), details))
-}
-
-/// Step 10: the double layer at the span-dependent depth (canopy nodes: the distance to
-/// their own edge), with the relaxed forces on the top chords that come from the torso
-/// (matched by end nodes: the torso keeps its vertex indices in M).
-pub fn frame(
-    sc: &Scenario,
-    plan: &Plan,
     torso: &Torso,
-    relaxed: &Relaxed,
+    s: &Sides,
+    bridges: &[PlacedBridge],
     st: &Stitched,
     smoothed: &Surface,
-) -> Result<(Framed, FrameDetails), String> {
+) -> Result<(Blended, BlendDetails), String> {
+    let tpl = bridge_template(sc, edge);
+    let reference = crate::smooth::ReferenceSurface::new(&smoothed.mesh, &smoothed.positions);
+    let ring = tpl.arch + 1;
+    let gap = bridges
+        .iter()
+        .map(|b| (0..ring).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let w = crate::blend::weld::weld_bridges(
+        smoothed,
+        st.torso_vertices,
+        &torso.interface,
+        s,
+        bridges,
+        &tpl,
+        &sc.bridge,
+        edge,
+    )
+    .map_err(|e| e.to_string())?;
+    let n = w.surface.positions.len();
+    let mut constraints = Constraints::free(n);
+    constraints.kind.iter_mut().for_each(|k| *k = Kind::Fixed);
+    constraints.meshes.push(
+        s.surface
+            .mesh
+            .faces()
+            .map(|f| s.surface.mesh.face_vertices(f).map(|v| s.surface.positions[v.index()]))
+            .collect(),
+    );
+    for v in &w.transition {
+        constraints.kind[v.index()] = Kind::Mesh(0);
+    }
+    let (x, p) = crate::smooth::smooth(
+        &w.surface.mesh,
+        &w.surface.positions,
+        constraints,
+        &sc.smooth_settings(),
+    )
+    .map_err(|e| e.to_string())?;
+    let canopies = st.canopies.iter().map(|r| r.start - w.dropped..r.end - w.dropped).collect();
+    let details = BlendDetails {
+        bridges: bridges.len(),
+        max_gap_to_envelope_m: gap,
+        transition_nodes: w.transition.len(),
+        transition_faces: w.transition_faces.len(),
+        side_nodes_removed: w.dropped,
+        transition_largest_move_m: p.max_move,
+        bridge_depth_m: crate::shape::bridge::tube_depth(&sc.bridge),
+    };
+    let surface = Surface { mesh: w.surface.mesh, positions: x };
+    let out = Blended {
+        surface,
+        canopies,
+        bridges: w.bridges,
+        bridge_faces: w.bridge_faces,
+        seams: w.seams,
+        transition: w.transition,
+    };
+    Ok((out, details))
+}
+
+/// The double layer's depth at every vertex of the cladding: the span-dependent rule
+/// (canopy nodes: the distance to their own edge); on a bridge at most its deck's depth
+/// ([`deck_depth`](crate::shape::bridge::deck_depth)), graded along the fillet down to the
+/// tube's ([`tube_depth`](crate::shape::bridge::tube_depth)).
+fn depths(sc: &Scenario, plan: &Plan, tpl: &Template, b: &Blended) -> Vec<f64> {
     let canopy_bounds: Vec<_> =
         sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
-    let depth: Vec<f64> = smoothed
+    let mut depth: Vec<f64> = b
+        .surface
         .positions
         .iter()
         .enumerate()
         .map(|(i, q)| {
-            let d = match canopy_bounds.iter().zip(&st.canopies).find(|(_, r)| r.contains(&i)) {
-                Some((b, _)) => b.closest(q.truncate()).0,
+            let d = match canopy_bounds.iter().zip(&b.canopies).find(|(_, r)| r.contains(&i)) {
+                Some((c, _)) => c.closest(q.truncate()).0,
                 None => checks::support_distance(sc, plan, q.truncate()),
             };
             sc.frame.depth_at(d)
         })
         .collect();
-    let mut frame = double_layer(smoothed, &depth).map_err(|e| e.to_string())?;
+    let tube = crate::shape::bridge::tube_depth(&sc.bridge);
+    let deck = crate::shape::bridge::deck_depth(&sc.bridge);
+    for r in &b.bridges {
+        for (k, d) in depth[r.clone()].iter_mut().enumerate() {
+            *d = d.min(deck);
+            if k < tpl.local.len() {
+                let s = tpl.fillet_fraction(k);
+                *d += s * s * (3.0 - 2.0 * s) * (tube.min(*d) - *d);
+            }
+        }
+    }
+    depth
+}
+
+/// Step 10: the double layer on the cladding (see [`depths`]), with the relaxed forces on
+/// the top chords that come from the torso (matched by end nodes: the torso keeps its
+/// vertex indices in M).
+pub fn frame(
+    sc: &Scenario,
+    plan: &Plan,
+    torso: &Torso,
+    relaxed: &Relaxed,
+    edge: f64,
+    b: &Blended,
+) -> Result<(Framed, FrameDetails), String> {
+    let depth = depths(sc, plan, &bridge_template(sc, edge), b);
+    // A bridge stands on its floor deck (not clad): its layers are not checked against the
+    // facade below the deck, which the deck separates them from.
+    let mut on_bridge = vec![false; b.surface.mesh.face_count()];
+    for f in &b.bridge_faces {
+        on_bridge[*f] = true;
+    }
+    let m = &b.surface;
+    let below_deck = |f: crate::mesh::FaceId| {
+        m.mesh.face_vertices(f).iter().all(|v| m.positions[v.index()].z <= sc.bridge.floor + 1e-9)
+    };
+    let apart = |f: crate::mesh::FaceId, g: crate::mesh::FaceId| {
+        let (a, b) = (on_bridge[f.index()], on_bridge[g.index()]);
+        (a && !b && below_deck(g)) || (b && !a && below_deck(f))
+    };
+    let mut frame = double_layer_apart(m, &depth, &apart).map_err(|e| e.to_string())?;
     let by_ends: std::collections::HashMap<[u32; 2], f64> = relaxed
         .bars
         .iter()
@@ -332,8 +437,8 @@ pub fn frame(
             *slot = by_ends.get(&[i.0.min(j.0), i.0.max(j.0)]).copied();
         }
     }
-    let metrics = frame_metrics(&frame, smoothed, DEFAULT_BIN_TOLERANCE);
-    let face_part = checks::face_parts(torso, smoothed, &st.canopies);
+    let metrics = frame_metrics(&frame, &b.surface, DEFAULT_BIN_TOLERANCE);
+    let face_part = checks::face_parts(torso, b);
     let details = FrameDetails { bars: frame.bars.len(), nodes: frame.nodes.len() };
     Ok((Framed { frame, metrics, face_part }, details))
 }

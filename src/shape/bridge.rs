@@ -14,18 +14,22 @@ use crate::geom::det;
 use crate::scenario::Bridge;
 use crate::topology::Surface;
 
-/// The template in local coordinates (a along the axis, w lateral, z absolute height),
-/// `sections` + 1 cross-sections of `arch` + 1 nodes (arch even).
+/// The template in local coordinates (a along the axis from the wall, w lateral, z absolute
+/// height), `sections` + 1 cross-sections of `arch` + 1 nodes (arch even): the first
+/// `rings` + 1 are the fillet, the rest the tube. At placement every node's a is measured
+/// from the side surface at its own (w, z) (see [`place`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Template {
     /// Local (a, w, z) per node; node (i, j) is i * (arch + 1) + j.
     pub local: Vec<DVec3>,
     /// Triangles.
     pub triangles: Vec<[u32; 3]>,
-    /// Cross-sections along the axis.
+    /// Cross-sections along the axis after the first.
     pub sections: usize,
     /// Segments of the arch.
     pub arch: usize,
+    /// Cross-sections of the fillet after the first (section `rings` is the tube's first).
+    pub rings: usize,
 }
 
 impl Template {
@@ -34,26 +38,102 @@ impl Template {
         let m = self.arch + 1;
         (k / m) * m + (self.arch - k % m)
     }
+
+    /// How far node k lies along the fillet: 0 on the wall, 1 on the tube and beyond.
+    pub fn fillet_fraction(&self, k: usize) -> f64 {
+        ((k / (self.arch + 1)) as f64 / self.rings as f64).min(1.0)
+    }
 }
 
-/// Builds the template with segments about `edge` long.
+/// The radius of the fillet where a bridge meets the sides: half the bridge's width. The
+/// opening it cuts in the sides is [`opening`].
+pub fn fillet_radius(b: &Bridge) -> f64 {
+    0.5 * b.width
+}
+
+/// The opening a bridge cuts in the sides (the fillet's wall ring): its half-width and the
+/// height of its crown, m.
+pub fn opening(b: &Bridge) -> (f64, f64) {
+    let r = fillet_radius(b);
+    (0.5 * b.width + r, b.floor + b.height + r)
+}
+
+/// The depth of a bridge's floor structure under its deck (not clad), half its arch's
+/// height: the opening in the sides reaches this far below the floor, and no part of the
+/// bridge's double layer is deeper, so its bottom layer stays clear of the facade below
+/// the deck.
+pub fn deck_depth(b: &Bridge) -> f64 {
+    0.5 * b.height
+}
+
+/// The depth of a bridge's double layer beyond its fillet: half the smallest radius of
+/// curvature of its semi-elliptic section (at the crown, or at the feet of a flat arch), so
+/// the bottom layer cannot fold inside the tube.
+pub fn tube_depth(b: &Bridge) -> f64 {
+    let (a, h) = (0.5 * b.width, b.height);
+    0.5 * (a * a / h).min(h * h / a)
+}
+
+/// The largest angle, degrees, between neighbouring segments of the template at plan edge
+/// `edge`: about 4 degrees per metre of edge, within [12, 45] (12 at the default's full
+/// level, so the bridge is as smooth as the roof around it).
+fn max_turn_deg(edge: f64) -> f64 {
+    (4.0 * edge).clamp(12.0, 45.0)
+}
+
+/// The section's point and unit outward normal at parameter s in [0, 1] (foot at w = +a,
+/// crown, foot at w = -a): the normal's angle is the mean of pi s and its angle at the
+/// ellipse parameter pi s, so the segments neither crowd at the crown (as equal normal
+/// steps would) nor turn sharply there (as equal parameter steps would).
+fn section(a: f64, h: f64, s: f64) -> (DVec2, DVec2) {
+    let phi = std::f64::consts::PI * s;
+    let (c, sn) = (det::cos(phi), det::sin(phi));
+    let psi = 0.5 * phi + 0.5 * det::to_angle(DVec2::new(h * c, a * sn));
+    let n = det::from_angle(psi);
+    // The ellipse point whose normal is n: (a^2 n_w, h^2 n_z) / |(a n_w, h n_z)|.
+    let p = DVec2::new(a * a * n.x, h * h * n.y) / DVec2::new(a * n.x, h * n.y).length();
+    (p, n)
+}
+
+/// Builds the template for plan edge `edge`: the semi-elliptic arch (half-width a, height
+/// h above the floor) swept along the axis, flared into the sides by a quarter-circle
+/// fillet of radius r (at fillet angle theta the section is offset outwards by
+/// r (1 - sin theta) and lies r (1 - cos theta) from the wall), so the tube meets the wall
+/// tangentially instead of square.
 pub fn template(b: &Bridge, edge: f64) -> Template {
-    let half_perimeter =
-        std::f64::consts::PI * (0.5 * (0.25 * b.width * b.width + b.height * b.height)).sqrt();
-    let arch = ((half_perimeter / edge).round() as usize).max(2).div_ceil(2) * 2;
-    let sections = ((b.length / edge).round() as usize).max(1);
-    let mut local = Vec::new();
+    use std::f64::consts::FRAC_PI_2;
+    let turn = max_turn_deg(edge).to_radians();
+    let (a, h, r) = (0.5 * b.width, b.height, fillet_radius(b));
+    // The section turns fastest at the crown (or the feet), by 0.5 (1 + max(h/a, a/h))
+    // times the mean.
+    let k = 0.5 * (1.0 + (h / a).max(a / h));
+    let arch = ((k * std::f64::consts::PI / turn).ceil() as usize).max(2).div_ceil(2) * 2;
+    let rings = ((FRAC_PI_2 / turn).ceil() as usize).max(1);
+    let half_perimeter = std::f64::consts::PI * (0.5 * (a * a + h * h)).sqrt();
+    let spacing = 1.5 * half_perimeter / arch as f64;
+    let tube = (((b.length - r) / spacing).round() as usize).max(1);
+    let sections = rings + tube;
+    let mut local = Vec::with_capacity((sections + 1) * (arch + 1));
     for i in 0..=sections {
-        let a = b.length * i as f64 / sections as f64;
+        let (offset, along) = if i <= rings {
+            let theta = FRAC_PI_2 * i as f64 / rings as f64;
+            (r * (1.0 - det::sin(theta)), r * (1.0 - det::cos(theta)))
+        } else {
+            (0.0, r + (b.length - r) * (i - rings) as f64 / tube as f64)
+        };
         for j in 0..=arch {
-            let phi = std::f64::consts::PI * j as f64 / arch as f64;
-            local.push(DVec3::new(
-                a,
-                0.5 * b.width * det::cos(phi),
-                b.floor + b.height * det::sin(phi),
-            ));
+            let (p, n) = section(a, h, j as f64 / arch as f64);
+            let q = p + n * offset;
+            local.push(DVec3::new(along, q.x, b.floor + q.y));
         }
     }
+    let triangles = grid_triangles(sections, arch, &local);
+    Template { local, triangles, sections, arch, rings }
+}
+
+/// The template's triangles: each quad split along the diagonal that mirrors the other
+/// half's, faces pointing out of the tube (checked at the crown).
+fn grid_triangles(sections: usize, arch: usize, local: &[DVec3]) -> Vec<[u32; 3]> {
     let m = (arch + 1) as u32;
     let id = |i: usize, j: usize| i as u32 * m + j as u32;
     let mut triangles = Vec::new();
@@ -67,16 +147,14 @@ pub fn template(b: &Bridge, edge: f64) -> Template {
             }
         }
     }
-    // Faces point out of the tube (the cladding's outside): check at the crown, flip if not.
-    let crown = triangles[arch / 2];
+    let crown = triangles[(sections - 1) * 2 * arch + arch];
     let [p, q, r] = crown.map(|i| local[i as usize]);
-    let n = (q - p).cross(r - p);
-    if n.z < 0.0 {
+    if (q - p).cross(r - p).z < 0.0 {
         for t in &mut triangles {
             t.swap(1, 2);
         }
     }
-    Template { local, triangles, sections, arch }
+    triangles
 }
 
 /// A placed bridge.
@@ -111,27 +189,34 @@ pub fn place(
     let axis = axis.normalize();
     let lateral = axis.perp();
     let m = t.arch + 1;
-    // Where each inner-section node meets the side: a ray from 2 m inside the interface.
-    let mut start = vec![0.0; m];
-    for (j, s) in start.iter_mut().enumerate() {
-        let l = t.local[j];
-        let o = (gate + lateral * l.y - axis * 2.0).extend(l.z);
-        let dir = axis.extend(0.0);
-        let hit =
-            side.iter().filter_map(|tri| ray_triangle(o, dir, *tri)).fold(f64::INFINITY, f64::min);
-        *s = if hit.is_finite() { hit - 2.0 } else { 0.0 };
-    }
-    // Keep the bridge mirror-symmetric: a node and its mirror partner move by the mean of
-    // their two hits (the side's triangulation need not be symmetric about the gate); the
-    // gap this leaves to M_s is measured below.
-    let sym: Vec<f64> = (0..m).map(|j| 0.5 * (start[j] + start[t.arch - j])).collect();
-    let start = sym;
+    // Where the side lies behind each node's (w, z): a ray along the axis from 2 m inside
+    // the interface; the fillet's wall ring is then on M_s and the fillet tangent to it.
+    let wall: Vec<f64> = t
+        .local
+        .iter()
+        .map(|l| {
+            let o = (gate + lateral * l.y - axis * 2.0).extend(l.z);
+            let dir = axis.extend(0.0);
+            let hit = side
+                .iter()
+                .filter_map(|tri| ray_triangle(o, dir, *tri))
+                .fold(f64::INFINITY, f64::min);
+            if hit.is_finite() {
+                hit - 2.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    // Keep the bridge mirror-symmetric: a node and its mirror partner use the mean of their
+    // two hits (the side's triangulation need not be symmetric about the gate); the gap
+    // this leaves to M_s is measured below.
     let x: Vec<DVec3> = t
         .local
         .iter()
         .enumerate()
         .map(|(k, l)| {
-            let a = start[k % m] + l.x;
+            let a = 0.5 * (wall[k] + wall[t.mirror(k)]) + l.x;
             (gate + axis * a + lateral * l.y).extend(l.z)
         })
         .collect();
