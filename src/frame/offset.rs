@@ -88,6 +88,10 @@ pub fn variable_offset(
 pub type Apart<'a> = &'a dyn Fn(FaceId, FaceId) -> bool;
 
 /// [`variable_offset`], not checking the pairs `apart` names.
+///
+/// After the closed form, every offset face is measured once; a correction then moves only
+/// the corners of the short faces, so only the faces around them are measured again (the
+/// original faces do not move): the cost of a correction is proportional to what it moved.
 pub fn variable_offset_apart(
     mesh: &Mesh,
     x: &[DVec3],
@@ -95,49 +99,21 @@ pub fn variable_offset_apart(
     sign: f64,
     apart: Apart<'_>,
 ) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
-    if required.len() != x.len() {
-        return Err(FrameError::DepthCount { expected: x.len(), found: required.len() });
-    }
-    if let Some(v) = required.iter().position(|r| !(r.is_finite() && *r > 0.0)) {
-        return Err(FrameError::BadDepth { vertex: VertexId::new(v), value: required[v] });
-    }
-    let fnorm = face_normals(mesh, x);
-    if let Some(f) = fnorm.iter().position(|n| *n == DVec3::ZERO) {
-        return Err(FrameError::DegenerateFace { face: FaceId::new(f) });
-    }
-    let vnorm = vertex_normals(mesh, &fnorm);
-    let face_req: Vec<f64> = mesh
-        .faces()
-        .map(|f| mesh.face_vertices(f).iter().map(|v| required[v.index()]).sum::<f64>() / 3.0)
-        .collect();
-
-    // Closed form: d_v = max_f r_f / (n_v . n_f).
-    let mut dist = vec![0.0; x.len()];
-    for v in mesh.vertices() {
-        let n = vnorm[v.index()];
-        let mut d: f64 = 0.0;
-        for f in mesh.vertex_faces(v) {
-            let c = n.dot(fnorm[f.index()]);
-            if c < 0.05 {
-                return Err(FrameError::TooSharp { vertex: v, cos: c });
-            }
-            d = d.max(face_req[f.index()] / c);
-        }
-        dist[v.index()] = d;
-    }
-
+    let (vnorm, face_req, mut dist) = closed_form(mesh, x, required)?;
     let tree = triangle_tree(mesh, x);
+    let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
+    let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
+    let mut measured: Vec<(f64, f64)> =
+        mesh.faces().map(|f| face_check(mesh, &tree, &y, &face_req, apart, f)).collect();
     let mut corrections = 0;
     loop {
-        let y: Vec<DVec3> = (0..x.len()).map(|i| x[i] + vnorm[i] * (sign * dist[i])).collect();
-        let check = verify_apart(mesh, &tree, &y, &face_req, apart);
-        let short: Vec<(FaceId, f64)> = check
-            .ratios
+        let short: Vec<(FaceId, f64)> = measured
             .iter()
             .enumerate()
-            .filter(|(_, r)| **r < 1.0 - 1e-9)
-            .map(|(f, r)| (FaceId::new(f), *r))
+            .filter(|(_, (r, _))| *r < 1.0 - 1e-9)
+            .map(|(f, (r, _))| (FaceId::new(f), *r))
             .collect();
+        let check = summary(&measured);
         if short.is_empty() || corrections == 20 {
             if !short.is_empty() {
                 let (face, ratio) = (check.worst_face, check.min_ratio);
@@ -160,17 +136,63 @@ pub fn variable_offset_apart(
             return Ok((y, report));
         }
         corrections += 1;
-        let mut scale = vec![1.0_f64; x.len()];
+        let mut scale: std::collections::BTreeMap<usize, f64> = Default::default();
         for (f, r) in short {
             let s = (1.0 / r.max(0.25)).min(2.0) * (1.0 + 1e-6);
             for v in mesh.face_vertices(f) {
-                scale[v.index()] = scale[v.index()].max(s);
+                let slot = scale.entry(v.index()).or_insert(1.0);
+                *slot = slot.max(s);
             }
         }
-        for (d, s) in dist.iter_mut().zip(&scale) {
-            *d *= s;
+        let mut again = std::collections::BTreeSet::new();
+        for (v, s) in scale {
+            dist[v] *= s;
+            y[v] = at(v, dist[v]);
+            again.extend(mesh.vertex_faces(VertexId::new(v)).map(|f| f.index()));
+        }
+        for f in again {
+            measured[f] = face_check(mesh, &tree, &y, &face_req, apart, FaceId::new(f));
         }
     }
+}
+
+/// The closed form d_v = max_f r_f / (n_v . n_f) over the faces around each vertex, with
+/// the averaged vertex normals and the faces' requirements (the mean of their corners').
+#[allow(clippy::type_complexity)]
+fn closed_form(
+    mesh: &Mesh,
+    x: &[DVec3],
+    required: &[f64],
+) -> Result<(Vec<DVec3>, Vec<f64>, Vec<f64>), FrameError> {
+    if required.len() != x.len() {
+        return Err(FrameError::DepthCount { expected: x.len(), found: required.len() });
+    }
+    if let Some(v) = required.iter().position(|r| !(r.is_finite() && *r > 0.0)) {
+        return Err(FrameError::BadDepth { vertex: VertexId::new(v), value: required[v] });
+    }
+    let fnorm = face_normals(mesh, x);
+    if let Some(f) = fnorm.iter().position(|n| *n == DVec3::ZERO) {
+        return Err(FrameError::DegenerateFace { face: FaceId::new(f) });
+    }
+    let vnorm = vertex_normals(mesh, &fnorm);
+    let face_req: Vec<f64> = mesh
+        .faces()
+        .map(|f| mesh.face_vertices(f).iter().map(|v| required[v.index()]).sum::<f64>() / 3.0)
+        .collect();
+    let mut dist = vec![0.0; x.len()];
+    for v in mesh.vertices() {
+        let n = vnorm[v.index()];
+        let mut d: f64 = 0.0;
+        for f in mesh.vertex_faces(v) {
+            let c = n.dot(fnorm[f.index()]);
+            if c < 0.05 {
+                return Err(FrameError::TooSharp { vertex: v, cos: c });
+            }
+            d = d.max(face_req[f.index()] / c);
+        }
+        dist[v.index()] = d;
+    }
+    Ok((vnorm, face_req, dist))
 }
 
 /// The measured distances of an offset: per offset face, its smallest distance to any
@@ -201,28 +223,42 @@ pub fn verify_apart(
     face_req: &[f64],
     apart: Apart<'_>,
 ) -> Verification {
-    let mut ratios = vec![f64::INFINITY; mesh.face_count()];
-    let mut min_distance = f64::INFINITY;
-    for f in mesh.faces() {
-        let t = mesh.face_vertices(f).map(|v| y[v.index()]);
-        let r = face_req[f.index()];
-        let (lo, hi) = (
-            t[0].min(t[1]).min(t[2]) - DVec3::splat(r),
-            t[0].max(t[1]).max(t[2]) + DVec3::splat(r),
-        );
-        let mut ratio = f64::INFINITY;
-        for g in
-            tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array()))
-        {
-            if apart(f, g.face) {
-                continue;
-            }
-            let d = triangle_distance(t, g.corners);
-            min_distance = min_distance.min(d);
-            ratio = ratio.min(d / r.min(face_req[g.face.index()]));
+    let measured: Vec<(f64, f64)> =
+        mesh.faces().map(|f| face_check(mesh, tree, y, face_req, apart, f)).collect();
+    summary(&measured)
+}
+
+/// One offset face measured: (achieved / required, smallest distance) against every
+/// original face whose box comes within its requirement.
+fn face_check(
+    mesh: &Mesh,
+    tree: &RTree<Tri>,
+    y: &[DVec3],
+    face_req: &[f64],
+    apart: Apart<'_>,
+    f: FaceId,
+) -> (f64, f64) {
+    let t = mesh.face_vertices(f).map(|v| y[v.index()]);
+    let r = face_req[f.index()];
+    let (lo, hi) =
+        (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
+    let (mut ratio, mut min_distance) = (f64::INFINITY, f64::INFINITY);
+    for g in tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array()))
+    {
+        if apart(f, g.face) {
+            continue;
         }
-        ratios[f.index()] = ratio;
+        let d = triangle_distance(t, g.corners);
+        min_distance = min_distance.min(d);
+        ratio = ratio.min(d / r.min(face_req[g.face.index()]));
     }
+    (ratio, min_distance)
+}
+
+/// The per-face measurements as a [`Verification`].
+fn summary(measured: &[(f64, f64)]) -> Verification {
+    let ratios: Vec<f64> = measured.iter().map(|m| m.0).collect();
+    let min_distance = measured.iter().map(|m| m.1).fold(f64::INFINITY, f64::min);
     let (worst, min_ratio) = ratios
         .iter()
         .enumerate()
