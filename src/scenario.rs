@@ -94,6 +94,37 @@ pub struct Bridge {
     pub cladding_offset: f64,
 }
 
+impl Bridge {
+    /// The radius of the fillet where a bridge meets the sides: half the bridge's width. The
+    /// opening it cuts in the sides is [`Bridge::opening`].
+    pub fn fillet_radius(&self) -> f64 {
+        0.5 * self.width
+    }
+
+    /// The opening a bridge cuts in the sides (the fillet's wall ring): its half-width and the
+    /// height of its crown, m.
+    pub fn opening(&self) -> (f64, f64) {
+        let r = self.fillet_radius();
+        (0.5 * self.width + r, self.floor + self.height + r)
+    }
+
+    /// The depth of a bridge's floor structure under its deck (not clad), half its arch's
+    /// height: the opening in the sides reaches this far below the floor, and no part of the
+    /// bridge's double layer is deeper, so its bottom layer stays clear of the facade below
+    /// the deck.
+    pub fn deck_depth(&self) -> f64 {
+        0.5 * self.height
+    }
+
+    /// The depth of a bridge's double layer beyond its fillet: half the smallest radius of
+    /// curvature of its semi-elliptic section (at the crown, or at the feet of a flat arch), so
+    /// the bottom layer cannot fold inside the tube.
+    pub fn tube_depth(&self) -> f64 {
+        let (a, h) = (0.5 * self.width, self.height);
+        0.5 * (a * a / h).min(h * h / a)
+    }
+}
+
 /// A free-standing canopy (the one over the road): its own plan outline, an edge beam at
 /// `height` carried on its perimeter, form found under the same reversed gravity, framed
 /// with the rest.
@@ -508,12 +539,25 @@ impl Scenario {
                 }
             }
         }
+        let apart = 2.0 * self.bridge.opening().0 + 2.0;
         for (i, g) in self.gates.iter().enumerate() {
             let (d, _) = boundary.closest(DVec2::from(*g));
             if d > 0.5 {
                 return Err(err(
                     format!("gates[{i}]"),
                     format!("({}, {}) is {d:.2} m off the perimeter (at most 0.5 m)", g[0], g[1]),
+                ));
+            }
+            let near = self.gates[..i]
+                .iter()
+                .position(|h| DVec2::from(*h).distance(DVec2::from(*g)) < apart);
+            if let Some(k) = near {
+                return Err(err(
+                    format!("gates[{i}]"),
+                    format!(
+                        "its bridge's opening overlaps gates[{k}]'s (gates at least {apart} m \
+                        apart)"
+                    ),
                 ));
             }
         }
@@ -632,24 +676,55 @@ impl Scenario {
         Ok(())
     }
 
+    /// The bridge: positive sizes, its opening in the sides (with the fillet) below the
+    /// interface, its floor a floor plate with room for the deck below it.
+    fn validate_bridge(&self) -> Result<(), ScenarioError> {
+        let top = self.shape.z_p.p[0];
+        let b = &self.bridge;
+        if !(b.length > 0.0 && b.width > 0.0 && b.height > 0.0 && b.cladding_offset > 0.0) {
+            return Err(err(
+                "bridge",
+                "length, width, height and cladding_offset must be positive",
+            ));
+        }
+        let (_, crown) = b.opening();
+        if !(crown < top && b.length > b.fillet_radius()) {
+            return Err(err(
+                "bridge.height",
+                format!(
+                    "the opening in the sides (floor + height + a fillet of half the width) \
+                    reaches {crown} m, not below the interface at {top} m, or the bridge is \
+                    no longer than its fillet"
+                ),
+            ));
+        }
+        if !self.perimeter.floor_plates.contains(&b.floor) {
+            return Err(err(
+                "bridge.floor",
+                format!(
+                    "{} m is not one of perimeter.floor_plates {:?} (the bridge's deck meets \
+                    the sides at a floor plate)",
+                    b.floor, self.perimeter.floor_plates
+                ),
+            ));
+        }
+        if !(b.floor - b.deck_depth() > 0.0) {
+            return Err(err(
+                "bridge.floor",
+                format!(
+                    "{} m leaves no room for the deck ({} m) above the ground",
+                    b.floor,
+                    b.deck_depth()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The bridge, topology, relaxation, smoothing, load, depth and section settings, each
     /// within its range (every iterative step capped).
     fn validate_settings(&self) -> Result<(), ScenarioError> {
-        let top = self.shape.z_p.p[0];
-        let b = &self.bridge;
-        if !(b.length > 0.0
-            && b.width > 0.0
-            && b.height > 0.0
-            && b.cladding_offset > 0.0
-            && b.floor >= 0.0
-            && b.floor + b.height < top)
-        {
-            return Err(err(
-                "bridge",
-                "length, width, height and cladding_offset must be positive, \
-                and floor + height below the interface height",
-            ));
-        }
+        self.validate_bridge()?;
         if !(self.topology.coarse_edge > 0.0)
             || self.topology.full_level > 6
             || self.topology.review_level > self.topology.full_level

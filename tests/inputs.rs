@@ -120,6 +120,13 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
         ("smoothing 10^12", Scenario(|v| v["smooth"]["iterations"] = json!(1_000_000_000_000u64)), "smooth.iterations"),
         ("negative patch radius", Scenario(|v| v["loads"]["patches"] = json!([{"centre": [60.0, 60.0], "radius": -5.0, "pressure": 100.0}])), "loads.patches[0]"),
         ("frame depth inverted", Scenario(|v| v["frame"] = json!({"min": 3.0, "max": 1.0, "span_ratio": 25.0})), "frame"),
+        ("bridge opening above the interface", Scenario(|v| v["bridge"]["height"] = json!(8.0)), "bridge.height"),
+        ("bridge deck below the ground", Scenario(|v| {
+            v["bridge"]["floor"] = json!(1.5);
+            v["perimeter"]["floor_plates"] = json!([1.5, 12.3]);
+        }), "bridge.floor"),
+        ("bridge floor between plates", Scenario(|v| v["bridge"]["floor"] = json!(7.0)), "bridge.floor"),
+        ("gates too close", Scenario(|v| v["gates"][1] = json!([45.0, 0.0])), "gates[1]"),
         ("arch too wide", Scenario(|v| v["arches"][0]["span"] = json!(110.0)), "arches[0]"),
         ("arch over a gate", Scenario(|v| v["arches"][0]["centre"] = json!([60.0, 0.0])), "arches[0]"),
         ("blend wider than a cell", Scenario(|v| v["perimeter"]["blend_width"] = json!(40.0)), "perimeter.blend_width"),

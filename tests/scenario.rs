@@ -141,7 +141,7 @@ fn steps_on_the_small_scenario() {
     // 10: the frame has 6F bars and keeps its minimum depth (the bridges beyond their
     // fillets their own, shallower one).
     assert_eq!(r.bars, 6 * m.cladding().mesh.face_count());
-    let tube = spaceframe::shape::bridge::tube_depth(&sc.bridge);
+    let tube = sc.bridge.tube_depth();
     assert!(r.frame.depth.min >= sc.frame.min.min(tube) * (1.0 - 1e-9));
     assert!(r.frame.offset.min_ratio >= 1.0 - 1e-9);
     assert_eq!(r.funnels, 1);

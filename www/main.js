@@ -420,6 +420,14 @@ function namedView(name) {
       < Math.hypot(a.centre[0] - sx, a.centre[1] - sy) ? f : a));
     const [x, y] = near.centre;
     viewer.set_camera(x, y, 0.5 * near.height, 3 * near.roof_radius, Math.atan2(sy - y, sx - x), 0.12);
+  } else if (name === 'bridge') {
+    // The first bridge where its fillet meets the sides, from outside and a little above.
+    const placed = r.steps.map((s) => s.details && s.details.gates).find((g) => g && g.length);
+    if (!placed) return false;
+    const [x, y, ax, ay] = placed[0];
+    const [b, out] = [sc.bridge, sc.perimeter.width];
+    viewer.set_camera(x + out * ax, y + out * ay, b.floor + 0.5 * b.height, 5 * b.width,
+      Math.atan2(ay, ax) + 0.8, 0.3);
   } else if (name === 'arches') {
     // The central entry arch from the road, at eye level.
     const arches = sc.arches || [];
@@ -831,7 +839,7 @@ function bindControls() {
     requestFrame();
   }, { passive: false });
   const views = { 1: 'iso', 2: 'top', 3: 'front', 4: 'side' };
-  const named = { 5: 'overview', 6: 'hall', 7: 'pier', 8: 'funnel', 9: 'arches' };
+  const named = { 5: 'overview', 6: 'hall', 7: 'pier', 8: 'funnel', 9: 'arches', 0: 'bridge' };
   window.addEventListener('keydown', (e) => {
     if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || !viewer) return;
     if (e.key === '?' || e.key === 'h') { $('help').hidden = !$('help').hidden; return; }

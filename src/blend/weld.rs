@@ -229,8 +229,8 @@ pub fn weld_bridges(
     edge: f64,
 ) -> Result<Welded, WeldError> {
     let side_index = side_indices(torso_vertices, sides, interface);
-    let (half_opening, crown) = crate::shape::bridge::opening(b);
-    let bottom = b.floor - crate::shape::bridge::deck_depth(b);
+    let (half_opening, crown) = b.opening();
+    let bottom = b.floor - b.deck_depth();
     let rows = patch_rows(sides, b.floor, (crown, bottom), 0.35 * edge)?;
     let site = Site { m, torso_vertices, side_index: &side_index, cols: sides.columns, rows };
     let base = m.positions.len();
@@ -275,7 +275,7 @@ pub fn weld_bridges(
 }
 
 /// The new nodes of an opening's lower edge, from under foot `arch` to under foot 0: down
-/// the wall by the deck's depth (`shape::bridge::deck_depth`), then along it, about an
+/// the wall by the deck's depth (`Bridge::deck_depth`), then along it, about an
 /// edge apart, each on M_s (the side faces of the patch rows, by a ray along the axis).
 fn lip(
     site: &Site<'_>,
@@ -285,7 +285,7 @@ fn lip(
     b: &crate::scenario::Bridge,
     edge: f64,
 ) -> Vec<DVec3> {
-    let deck = crate::shape::bridge::deck_depth(b);
+    let deck = b.deck_depth();
     let (a, z0) = (chart.of(br.surface.positions[tpl.arch]), b.floor - deck);
     let w0 = chart.of(br.surface.positions[0]).x;
     let down = ((deck / edge).round() as usize).max(1);

@@ -81,6 +81,9 @@ pub struct BridgeDetails {
     pub min_cladding_offset_m: Option<f64>,
     /// The scenario's required offset, m.
     pub required_cladding_offset_m: f64,
+    /// Each bridge's gate on the outline and outward plan axis: [x, y, axis x, axis y] (the
+    /// studio's bridge view looks at the first).
+    pub gates: Vec<[f64; 4]>,
 }
 
 /// Step 6.

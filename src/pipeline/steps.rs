@@ -146,6 +146,7 @@ pub fn bridges(
         max_gap_to_sides_m: bridges.iter().map(|b| b.gap).fold(0.0, f64::max),
         min_cladding_offset_m: offsets.reduce(f64::min),
         required_cladding_offset_m: sc.bridge.cladding_offset,
+        gates: bridges.iter().map(|b| [b.gate.x, b.gate.y, b.axis.x, b.axis.y]).collect(),
     };
     Ok((bridges, details))
 }
@@ -351,7 +352,7 @@ pub fn blend(
         transition_faces: w.transition_faces.len(),
         side_nodes_removed: w.dropped,
         transition_largest_move_m: p.max_move,
-        bridge_depth_m: crate::shape::bridge::tube_depth(&sc.bridge),
+        bridge_depth_m: sc.bridge.tube_depth(),
     };
     let surface = Surface { mesh: w.surface.mesh, positions: x };
     let out = Blended {
@@ -367,8 +368,8 @@ pub fn blend(
 
 /// The double layer's depth at every vertex of the cladding: the span-dependent rule
 /// (canopy nodes: the distance to their own edge); on a bridge at most its deck's depth
-/// ([`deck_depth`](crate::shape::bridge::deck_depth)), graded along the fillet down to the
-/// tube's ([`tube_depth`](crate::shape::bridge::tube_depth)).
+/// ([`deck_depth`](crate::scenario::Bridge::deck_depth)), graded along the fillet down to the
+/// tube's ([`tube_depth`](crate::scenario::Bridge::tube_depth)).
 fn depths(sc: &Scenario, plan: &Plan, tpl: &Template, b: &Blended) -> Vec<f64> {
     let canopy_bounds: Vec<_> =
         sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
@@ -385,8 +386,8 @@ fn depths(sc: &Scenario, plan: &Plan, tpl: &Template, b: &Blended) -> Vec<f64> {
             sc.frame.depth_at(d)
         })
         .collect();
-    let tube = crate::shape::bridge::tube_depth(&sc.bridge);
-    let deck = crate::shape::bridge::deck_depth(&sc.bridge);
+    let tube = sc.bridge.tube_depth();
+    let deck = sc.bridge.deck_depth();
     for r in &b.bridges {
         for (k, d) in depth[r.clone()].iter_mut().enumerate() {
             *d = d.min(deck);

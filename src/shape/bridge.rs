@@ -45,35 +45,6 @@ impl Template {
     }
 }
 
-/// The radius of the fillet where a bridge meets the sides: half the bridge's width. The
-/// opening it cuts in the sides is [`opening`].
-pub fn fillet_radius(b: &Bridge) -> f64 {
-    0.5 * b.width
-}
-
-/// The opening a bridge cuts in the sides (the fillet's wall ring): its half-width and the
-/// height of its crown, m.
-pub fn opening(b: &Bridge) -> (f64, f64) {
-    let r = fillet_radius(b);
-    (0.5 * b.width + r, b.floor + b.height + r)
-}
-
-/// The depth of a bridge's floor structure under its deck (not clad), half its arch's
-/// height: the opening in the sides reaches this far below the floor, and no part of the
-/// bridge's double layer is deeper, so its bottom layer stays clear of the facade below
-/// the deck.
-pub fn deck_depth(b: &Bridge) -> f64 {
-    0.5 * b.height
-}
-
-/// The depth of a bridge's double layer beyond its fillet: half the smallest radius of
-/// curvature of its semi-elliptic section (at the crown, or at the feet of a flat arch), so
-/// the bottom layer cannot fold inside the tube.
-pub fn tube_depth(b: &Bridge) -> f64 {
-    let (a, h) = (0.5 * b.width, b.height);
-    0.5 * (a * a / h).min(h * h / a)
-}
-
 /// The largest angle, degrees, between neighbouring segments of the template at plan edge
 /// `edge`: about 4 degrees per metre of edge, within [12, 45] (12 at the default's full
 /// level, so the bridge is as smooth as the roof around it).
@@ -103,7 +74,7 @@ fn section(a: f64, h: f64, s: f64) -> (DVec2, DVec2) {
 pub fn template(b: &Bridge, edge: f64) -> Template {
     use std::f64::consts::FRAC_PI_2;
     let turn = max_turn_deg(edge).to_radians();
-    let (a, h, r) = (0.5 * b.width, b.height, fillet_radius(b));
+    let (a, h, r) = (0.5 * b.width, b.height, b.fillet_radius());
     // The section turns fastest at the crown (or the feet), by 0.5 (1 + max(h/a, a/h))
     // times the mean.
     let k = 0.5 * (1.0 + (h / a).max(a / h));
