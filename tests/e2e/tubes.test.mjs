@@ -114,7 +114,7 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
   }
   assert.ok(picked && picked.id !== undefined, `no bar with properties picked: ${JSON.stringify(picked)}`);
   const text = await studio.textContent('#pick');
-  assert.match(text, new RegExp(`^bar ${picked.id} \\((top_chord|diagonal|bottom_chord), (roof|funnel|side|canopy|seam)\\)`));
+  assert.match(text, new RegExp(`^bar ${picked.id} \\((top_chord|diagonal|bottom_chord), (roof|funnel|side|canopy|seam|bridge)\\)`));
   // The same id and length as bars.csv.
   const row = readFileSync(join(artifacts, 'airport-full-bars.csv'), 'utf8').split('\n')
     .find((l) => l.startsWith(`${picked.id},`)).split(',');
