@@ -446,7 +446,7 @@ fn bridges_weld_into_the_sides_as_one_mesh() {
     // Ground line, funnel feet, and one loop per bridge (its floor, outer end and the lip
     // of the opening).
     assert_eq!(c.mesh.boundary_loops().len(), 1 + sc.funnels.len() + sc.gates.len());
-    assert!(!b.transition.is_empty());
+    assert!(!b.transition_faces.is_empty());
     // The frame is built on the cladding, bridges included: 6 bars per face, and the
     // bridges' faces are their own part.
     assert_eq!(m.frame.bars.len(), 6 * c.mesh.face_count());

@@ -9,7 +9,7 @@ use super::steps::Blended;
 use super::FunnelReport;
 use crate::envelope::{self, EnvelopeReport, Part, PartReport};
 use crate::geom::det;
-use crate::mesh::VertexId;
+use crate::mesh::{FaceId, VertexId};
 use crate::scenario::Scenario;
 use crate::shape::sides::Sides;
 use crate::shape::torso::Torso;
@@ -44,7 +44,7 @@ pub fn face_parts(torso: &Torso, b: &Blended) -> Vec<Part> {
 pub fn envelope_report(torso: &Torso, b: &Blended, face_part: &[Part]) -> EnvelopeReport {
     let m = &b.surface;
     let d = envelope::dihedral_deg(m);
-    let is_foot = |f: crate::mesh::FaceId| {
+    let is_foot = |f: FaceId| {
         torso.funnels.iter().filter(|fp| fp.faces.contains(&f.index())).any(|fp| {
             let rim = m.positions[fp.rim[0].index()].z;
             m.mesh.face_vertices(f).iter().all(|v| m.positions[v.index()].z < 0.25 * rim)
@@ -59,7 +59,7 @@ pub fn envelope_report(torso: &Torso, b: &Blended, face_part: &[Part]) -> Envelo
         (Part::Bridge, "bridges"),
     ];
     for (kind, name) in names {
-        let in_part = move |f: crate::mesh::FaceId| face_part[f.index()] == kind;
+        let in_part = move |f: FaceId| face_part[f.index()] == kind;
         let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
         let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
         parts.push(PartReport { name: name.into(), faces, dihedral });
@@ -114,7 +114,8 @@ pub fn warnings(
 }
 
 /// Odd valence on the cladding by cause: funnel vertices and rims are hoop transitions;
-/// interface nodes, bridge wall rings and their transition zones part boundaries; roof
+/// interface nodes, bridge wall rings and the nodes of their transition zones (rim, inner
+/// and lip) part boundaries; roof
 /// nodes that were coarse-mesh vertices coarse irregulars.
 pub fn odd_valence_report(
     sc: &Scenario,
@@ -126,8 +127,8 @@ pub fn odd_valence_report(
     let m = &b.surface;
     let coarse = plan.levels.first().map_or(0, |l| l.positions.len());
     let mut seam = vec![false; m.positions.len()];
-    let bridge_seams = b.seams.iter().flatten();
-    for v in torso.interface.iter().chain(&b.transition).chain(bridge_seams) {
+    let zones = b.transition_faces.iter().flat_map(|f| m.mesh.face_vertices(FaceId::new(*f)));
+    for v in torso.interface.iter().copied().chain(zones).chain(b.seams.iter().flatten().copied()) {
         seam[v.index()] = true;
     }
     let part = |v: VertexId| {
@@ -300,8 +301,7 @@ pub fn funnel_report(sc: &Scenario, t: &Torso, relaxed: &Surface) -> Vec<FunnelR
 /// funnels' lean creates.
 pub fn negative_area(before: &Surface, after: &Surface, faces: std::ops::Range<usize>) -> f64 {
     let normal = |s: &Surface, f: usize| {
-        let [a, b, c] =
-            s.mesh.face_vertices(crate::mesh::FaceId::new(f)).map(|v| s.positions[v.index()]);
+        let [a, b, c] = s.mesh.face_vertices(FaceId::new(f)).map(|v| s.positions[v.index()]);
         (b - a).cross(c - a)
     };
     faces

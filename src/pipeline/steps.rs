@@ -290,8 +290,8 @@ pub struct Blended {
     pub bridge_faces: Vec<usize>,
     /// The bridge/sides seams (each fillet's wall ring).
     pub seams: Vec<[crate::mesh::VertexId; 2]>,
-    /// The transition zones' nodes (side nodes re-triangulated around the openings).
-    pub transition: Vec<crate::mesh::VertexId>,
+    /// Faces of the transition zones (re-triangulated around the openings).
+    pub transition_faces: Vec<usize>,
 }
 
 /// Step 9: every bridge welded into M (`blend::weld`), then the transition zones between
@@ -361,7 +361,7 @@ pub fn blend(
         bridges: w.bridges,
         bridge_faces: w.bridge_faces,
         seams: w.seams,
-        transition: w.transition,
+        transition_faces: w.transition_faces,
     };
     Ok((out, details))
 }
