@@ -12,7 +12,7 @@
 //! the bridge and the rim stay locked, so the bridge's triangulation is the template's at
 //! every gate and the sides keep their rows outside the transition.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
 use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -411,15 +411,67 @@ impl Joined {
             }
         }
         let hole_loops: Vec<&[u32]> = group.iter().map(|g| g.hole.as_slice()).collect();
-        for t in triangulate(&rim, &hole_loops, &steiner, |i| chart.of(pos(i)))? {
-            let a = crate::shape::signed_area(&t.map(|i| chart.of(pos(i))));
-            self.new_faces.push(if (a > 0.0) == (sigma > 0.0) { t } else { [t[0], t[2], t[1]] });
-            self.kinds.push(0);
-        }
+        let mut tris: Vec<[u32; 3]> =
+            triangulate(&rim, &hole_loops, &steiner, |i| chart.of(pos(i)))?
+                .into_iter()
+                .map(|t| {
+                    let a = crate::shape::signed_area(&t.map(|i| chart.of(pos(i))));
+                    if (a > 0.0) == (sigma > 0.0) {
+                        t
+                    } else {
+                        [t[0], t[2], t[1]]
+                    }
+                })
+                .collect();
+        let outside = self.around(m, &tris, group, bridges);
+        // Interior nodes of the cladding aim at valence 6; the lip, the feet and the
+        // ground row are on its boundary.
+        let on_boundary = |v: u32| {
+            (v as usize) < m.positions.len() && m.mesh.is_boundary_vertex(VertexId(v))
+                || group.iter().any(|g| {
+                    let k = g.hole.iter().position(|h| *h == v);
+                    k.is_some_and(|k| k == 0 || k + 1 >= g.section.len())
+                })
+        };
+        let sig = sigma.signum();
+        improve_valence(
+            &mut tris,
+            &outside,
+            |i| chart.of(pos(i)) * DVec2::new(1.0, sig),
+            on_boundary,
+        );
+        self.kinds.extend(std::iter::repeat_n(0u8, tris.len()));
+        self.new_faces.extend(tris);
         for g in group {
             self.add_bridge(&bridges[g.index], &g.section);
         }
         Ok(())
+    }
+
+    /// The faces around a zone's triangles `tris`: the kept faces of M and the bridges' own
+    /// faces that touch them (their edges count towards the zone nodes' valences).
+    fn around(
+        &self,
+        m: &Surface,
+        tris: &[[u32; 3]],
+        group: &[&GatePatch],
+        bridges: &[PlacedBridge],
+    ) -> Vec<[u32; 3]> {
+        let zone: HashSet<u32> = tris.iter().flatten().copied().collect();
+        let touches = |t: &[u32; 3]| t.iter().any(|v| zone.contains(v));
+        let mut outside: Vec<[u32; 3]> = m
+            .mesh
+            .faces()
+            .filter(|f| !self.removed_face[f.index()])
+            .map(|f| m.mesh.face_vertices(f).map(|v| v.0))
+            .filter(touches)
+            .collect();
+        for g in group {
+            let b0 = g.section[0];
+            let tpl = bridges[g.index].surface.mesh.triangles();
+            outside.extend(tpl.iter().map(|t| t.map(|i| i + b0)).filter(touches));
+        }
+        outside
     }
 
     /// A bridge's faces, oriented against the transition along its wall ring.
@@ -436,6 +488,104 @@ impl Joined {
         self.new_faces.extend(bt);
         self.seams.extend(section.windows(2).map(|w| [w[0], w[1]]));
     }
+}
+
+/// Edge flips inside a transition zone that bring the valences of the nodes around the
+/// flipped edge closer to 6: the sum of (valence - 6)^2 over the four corners (interior
+/// nodes of the cladding only) must fall, the new edge must not exist yet (in the zone or
+/// in `outside`, the faces around it), both new triangles must keep the orientation in the
+/// chart `at` (counter-clockwise) and their smallest angle at least 0.6 of the old pair's.
+/// Edges on the zone's boundary (its rim and openings) are never flipped. Deterministic:
+/// edges in index order, at most ten passes.
+fn improve_valence(
+    tris: &mut [[u32; 3]],
+    outside: &[[u32; 3]],
+    at: impl Fn(u32) -> DVec2,
+    on_boundary: impl Fn(u32) -> bool,
+) {
+    let mut nb: BTreeMap<u32, BTreeSet<u32>> = BTreeMap::new();
+    for t in tris.iter().chain(outside) {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            nb.entry(a).or_default().insert(b);
+            nb.entry(b).or_default().insert(a);
+        }
+    }
+    let cost = |v: u32, d: i64, nb: &BTreeMap<u32, BTreeSet<u32>>| {
+        if on_boundary(v) {
+            0
+        } else {
+            (nb[&v].len() as i64 + d - 6).pow(2)
+        }
+    };
+    let min_angle = |t: [u32; 3]| {
+        let p = t.map(&at);
+        (0..3)
+            .map(|k| {
+                let (u, w) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+                crate::geom::det::angle_between(u.extend(0.0), w.extend(0.0))
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    for _ in 0..10 {
+        let mut faces_of: BTreeMap<[u32; 2], Vec<usize>> = BTreeMap::new();
+        for (i, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                faces_of.entry([a.min(b), a.max(b)]).or_default().push(i);
+            }
+        }
+        let (mut touched, mut flipped) = (vec![false; tris.len()], false);
+        for (&[a, b], fs) in &faces_of {
+            let [i, j] = fs[..] else { continue };
+            if touched[i] || touched[j] {
+                continue;
+            }
+            let Some((t1, t2, c, d)) = flip(tris[i], tris[j], a, b, &at, &min_angle) else {
+                continue;
+            };
+            let before = cost(a, 0, &nb) + cost(b, 0, &nb) + cost(c, 0, &nb) + cost(d, 0, &nb);
+            let after = cost(a, -1, &nb) + cost(b, -1, &nb) + cost(c, 1, &nb) + cost(d, 1, &nb);
+            if after >= before || nb[&c].contains(&d) {
+                continue;
+            }
+            (tris[i], tris[j]) = (t1, t2);
+            (touched[i], touched[j], flipped) = (true, true, true);
+            nb.get_mut(&a).map(|s| s.remove(&b));
+            nb.get_mut(&b).map(|s| s.remove(&a));
+            nb.entry(c).or_default().insert(d);
+            nb.entry(d).or_default().insert(c);
+        }
+        if !flipped {
+            break;
+        }
+    }
+}
+
+/// The flip of edge a-b between triangles `ti` and `tj` (counter-clockwise in the chart
+/// `at`): the two new triangles and the new edge's ends c, d, if both new triangles stay
+/// counter-clockwise and keep at least 0.6 of the old pair's smallest angle.
+#[allow(clippy::type_complexity)]
+fn flip(
+    ti: [u32; 3],
+    tj: [u32; 3],
+    a: u32,
+    b: u32,
+    at: &impl Fn(u32) -> DVec2,
+    min_angle: &impl Fn([u32; 3]) -> f64,
+) -> Option<([u32; 3], [u32; 3], u32, u32)> {
+    let area = |t: [u32; 3]| crate::shape::signed_area(&t.map(at));
+    let c = ti.iter().copied().find(|v| *v != a && *v != b)?;
+    let d = tj.iter().copied().find(|v| *v != a && *v != b)?;
+    if c == d {
+        return None;
+    }
+    // (c, a, d) and (d, b, c) when (a, b, c) runs counter-clockwise, else mirrored.
+    let (t1, t2) =
+        if area([a, b, c]) > 0.0 { ([c, a, d], [d, b, c]) } else { ([c, b, d], [d, a, c]) };
+    let old = min_angle(ti).min(min_angle(tj));
+    let ok = |t: [u32; 3]| area(t) > 0.0 && min_angle(t) >= 0.6 * old;
+    (ok(t1) && ok(t2)).then_some((t1, t2, c, d))
 }
 
 /// The boundary of a set of faces as one closed loop of vertex indices.
