@@ -62,25 +62,26 @@ test('panic, out of memory, bad links, cancel in every step, ten quick edits', {
   await runsAgain(page);
   console.log(`cancelled in each of ${steps} steps; the model stayed and the next run solved`);
 
-  // Ten quick edits: only the newest is drawn, and it is what a cold run of it gives.
-  for (let i = 0; i < 10; i++) {
-    await page.fill('#depth-min', String(2 + 0.05 * i));
-    await page.click('#run');
-  }
-  await page.waitForFunction(() => window.studio.state === 'ready' && window.studio.model.report.frame.depth.min > 2.425,
-    null, { timeout: 180_000 });
-  await page.waitForTimeout(1500); // older runs still finishing must not replace it
-  const edited = await page.evaluate(() => ({ checksum: window.studio.model.checksum, superseded: window.studio.superseded || 0 }));
-  s = await state(page);
-  assert.equal(s.state, 'ready', s.status);
+  // Ten quick edits: only the newest is drawn, and it is what a cold run of it gives (a
+  // fresh page solves the tenth edit first, so the wait below knows what to wait for).
   const cold = await openStudio(env.browser, env.url);
   await ready(cold.page, golden);
   await cold.page.fill('#depth-min', '2.45');
   await cold.page.click('#run');
   await cold.page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum !== c, golden, { timeout: 120_000 });
   const coldChecksum = await cold.page.evaluate(() => window.studio.model.checksum);
-  assert.equal(edited.checksum, coldChecksum, 'the tenth edit equals a fresh run of it');
   await cold.page.close();
+  for (let i = 0; i < 10; i++) {
+    await page.fill('#depth-min', String(2 + 0.05 * i));
+    await page.click('#run');
+  }
+  await page.waitForFunction((c) => window.studio.state === 'ready' && window.studio.model.checksum === c,
+    coldChecksum, { timeout: 180_000 });
+  await page.waitForTimeout(1500); // older runs still finishing must not replace it
+  const edited = await page.evaluate(() => ({ checksum: window.studio.model.checksum, superseded: window.studio.superseded || 0 }));
+  s = await state(page);
+  assert.equal(s.state, 'ready', s.status);
+  assert.equal(edited.checksum, coldChecksum, 'the tenth edit equals a fresh run of it');
   console.log(`ten quick edits: ${edited.superseded} superseded results never drawn; the newest (${edited.checksum}) equals a fresh run of it`);
 
   // Bad ?model= links: a clear message each, and Run then solves the default.
