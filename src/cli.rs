@@ -199,7 +199,7 @@ fn cmd_frame(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
     }
     if let Some(prefix) = &csv {
-        write_csv(&frame, prefix)?;
+        write_csv(&frame, None, prefix)?;
     }
     writeln!(out, "{}", serde_json::to_string_pretty(&m).expect("metrics serialise"))?;
     Ok(())
@@ -401,7 +401,8 @@ fn cmd_run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         std::fs::write(o, bytes).map_err(|source| CliError::File { path: o.clone(), source })?;
     }
     if let Some(prefix) = &csv {
-        write_csv(&model.frame, prefix)?;
+        let parts = crate::export::model_parts(&model);
+        write_csv(&model.frame, Some((&parts.0, &parts.1)), prefix)?;
     }
     if let Some(r) = &report_path {
         std::fs::write(r, serde_json::to_string_pretty(&model.report).expect("reports serialise"))
@@ -531,17 +532,18 @@ fn cmd_bench(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Writes PREFIXnodes.csv and PREFIXbars.csv.
-fn write_csv(frame: &crate::frame::Frame, prefix: &str) -> Result<(), CliError> {
+/// Writes PREFIXnodes.csv and PREFIXbars.csv (with the parts of nodes and bars, if known).
+type Parts<'a> = Option<(&'a [crate::envelope::Part], &'a [crate::envelope::Part])>;
+fn write_csv(frame: &crate::frame::Frame, parts: Parts<'_>, prefix: &str) -> Result<(), CliError> {
     for (suffix, nodes) in [("nodes", true), ("bars", false)] {
         let name = format!("{prefix}{suffix}.csv");
         let file = std::fs::File::create(&name)
             .map_err(|source| CliError::File { path: name.clone(), source })?;
         let w = std::io::BufWriter::new(file);
         if nodes {
-            crate::export::write_nodes_csv(frame, w)
+            crate::export::write_nodes_csv(frame, parts.map(|p| p.0), w)
         } else {
-            crate::export::write_bars_csv(frame, w)
+            crate::export::write_bars_csv(frame, parts.map(|p| p.1), w)
         }
         .map_err(|e| input(&name, e))?;
     }

@@ -455,14 +455,16 @@ impl ScenarioRun {
     /// nodes.csv text.
     pub fn nodes_csv(&self) -> Result<String, JsError> {
         let mut out = Vec::new();
-        crate::export::write_nodes_csv(&self.model.frame, &mut out)
+        let (parts, _) = crate::export::model_parts(&self.model);
+        crate::export::write_nodes_csv(&self.model.frame, Some(&parts), &mut out)
             .map_err(|e| JsError::new(&e.to_string()))?;
         String::from_utf8(out).map_err(|e| JsError::new(&e.to_string()))
     }
     /// bars.csv text.
     pub fn bars_csv(&self) -> Result<String, JsError> {
         let mut out = Vec::new();
-        crate::export::write_bars_csv(&self.model.frame, &mut out)
+        let (_, parts) = crate::export::model_parts(&self.model);
+        crate::export::write_bars_csv(&self.model.frame, Some(&parts), &mut out)
             .map_err(|e| JsError::new(&e.to_string()))?;
         String::from_utf8(out).map_err(|e| JsError::new(&e.to_string()))
     }

@@ -204,7 +204,7 @@ fn frame_writes_glb_and_csv_and_deepens_with_span() {
     assert_eq!(bars.lines().count(), 1 + 6 * faces);
     assert!(std::fs::read_to_string(format!("{prefix}nodes.csv"))
         .unwrap()
-        .starts_with("uid,layer,source_uid,x,y,z\n0,top,0,"));
+        .starts_with("uid,layer,source_uid,x,y,z,part\n0,top,0,"));
 
     assert!(run_err(&["frame", obj.to_str().unwrap(), "--depth", "-1"]).contains("positive"));
     assert!(run_err(&["frame", obj.to_str().unwrap(), "--supports", "1;2"]).contains("not x,y"));

@@ -72,8 +72,9 @@ fn glb_and_csv_written_twice_are_identical() {
         )
         .unwrap();
         let (mut nodes, mut bars) = (Vec::new(), Vec::new());
-        spaceframe::export::write_nodes_csv(&m.frame, &mut nodes).unwrap();
-        spaceframe::export::write_bars_csv(&m.frame, &mut bars).unwrap();
+        let (np, bp) = spaceframe::export::model_parts(&m);
+        spaceframe::export::write_nodes_csv(&m.frame, Some(&np), &mut nodes).unwrap();
+        spaceframe::export::write_bars_csv(&m.frame, Some(&bp), &mut bars).unwrap();
         (
             spaceframe::export::model_glb(
                 &m,

@@ -304,10 +304,10 @@ fn csv_reads_back() {
     let mut frame = double_layer(&s, &vec![1.2; s.positions.len()]).unwrap();
     frame.set_top_chord_forces(&vec![-1250.5; s.mesh.edge_count()]).unwrap();
     let (mut nodes, mut bars) = (Vec::new(), Vec::new());
-    write_nodes_csv(&frame, &mut nodes).unwrap();
-    write_bars_csv(&frame, &mut bars).unwrap();
+    write_nodes_csv(&frame, None, &mut nodes).unwrap();
+    write_bars_csv(&frame, None, &mut bars).unwrap();
     let header = String::from_utf8(bars.clone()).unwrap();
-    assert!(header.starts_with("id,node_a,node_b,type,length,force\n0,"), "{}", &header[..60]);
+    assert!(header.starts_with("id,node_a,node_b,type,length,force,part\n0,"), "{}", &header[..60]);
     let n = read_nodes_csv(&nodes[..]).unwrap();
     let b = read_bars_csv(&bars[..]).unwrap();
     assert_eq!(n.len(), frame.nodes.len());

@@ -452,6 +452,11 @@ fn bridges_weld_into_the_sides_as_one_mesh() {
     assert_eq!(m.frame.bars.len(), 6 * c.mesh.face_count());
     let bridge_part = m.face_part.iter().filter(|p| **p == spaceframe::envelope::Part::Bridge);
     assert_eq!(bridge_part.count(), b.bridge_faces.len());
+    // bars.csv tags them: a bridge face's three diagonals and its bottom node are bridge.
+    let (nodes, bars) = spaceframe::export::model_parts(&m);
+    let is_bridge = |p: &&spaceframe::envelope::Part| **p == spaceframe::envelope::Part::Bridge;
+    assert!(bars.iter().filter(is_bridge).count() >= 3 * b.bridge_faces.len());
+    assert!(nodes.iter().filter(is_bridge).count() >= b.bridge_faces.len());
     // The bridges are smooth and meet the sides without a visible seam.
     let report = &m.report.envelope;
     let bridges = report.parts.iter().find(|p| p.name == "bridges").unwrap();

@@ -1,11 +1,12 @@
-//! CSV of a frame for structural tools: `nodes.csv` (uid, layer, source_uid, x, y, z) and
-//! `bars.csv` (id, node_a, node_b, type, length, force). Coordinates are metres in the
-//! model's own z-up frame; node columns of bars are node uids; force is empty where
-//! unknown.
+//! CSV of a frame for structural tools: `nodes.csv` (uid, layer, source_uid, x, y, z,
+//! part) and `bars.csv` (id, node_a, node_b, type, length, force, part). Coordinates are
+//! metres in the model's own z-up frame; node columns of bars are node uids; force is
+//! empty where unknown, part where the frame has no parts (a bare surface's).
 
 use serde::{Deserialize, Serialize};
 
 use super::ExportError;
+use crate::envelope::Part;
 use crate::frame::{BarKind, Frame, Layer};
 use crate::mesh::{NodeId, StableId};
 
@@ -24,6 +25,8 @@ pub struct NodeRow {
     pub y: f64,
     /// z, m.
     pub z: f64,
+    /// The part of the envelope it belongs to (roof, funnel, side, canopy, seam, bridge).
+    pub part: Option<Part>,
 }
 
 /// A row of `bars.csv`.
@@ -42,6 +45,17 @@ pub struct BarRow {
     pub length: f64,
     /// Axial force, N (tension positive), when known.
     pub force: Option<f64>,
+    /// The part of the envelope it belongs to.
+    pub part: Option<Part>,
+}
+
+/// The part of every node and every bar of a run's frame (the GLB's property tables hold
+/// the same).
+pub fn model_parts(model: &crate::pipeline::Model) -> (Vec<Part>, Vec<Part>) {
+    let (frame, cladding) = (&model.frame, model.cladding());
+    let nodes = super::metadata::node_parts(frame, cladding, Some(&model.face_part));
+    let bars = super::metadata::bar_parts(frame, cladding, &nodes);
+    (nodes, bars)
 }
 
 fn csv_err(e: ::csv::Error) -> ExportError {
@@ -49,9 +63,12 @@ fn csv_err(e: ::csv::Error) -> ExportError {
     ExportError::Csv { line, message: e.to_string() }
 }
 
-/// The node rows of a frame.
-pub fn node_rows(frame: &Frame) -> impl Iterator<Item = NodeRow> + '_ {
-    frame.nodes.iter().enumerate().map(|(i, p)| {
+/// The node rows of a frame, with each node's part when `parts` has them.
+pub fn node_rows<'a>(
+    frame: &'a Frame,
+    parts: Option<&'a [Part]>,
+) -> impl Iterator<Item = NodeRow> + 'a {
+    frame.nodes.iter().enumerate().map(move |(i, p)| {
         let uid = frame.node_uid[i].0;
         NodeRow {
             uid,
@@ -60,21 +77,30 @@ pub fn node_rows(frame: &Frame) -> impl Iterator<Item = NodeRow> + '_ {
             x: p.x,
             y: p.y,
             z: p.z,
+            part: parts.map(|q| q[i]),
         }
     })
 }
 
-/// Writes `nodes.csv`.
-pub fn write_nodes_csv<W: std::io::Write>(frame: &Frame, out: W) -> Result<(), ExportError> {
+/// Writes `nodes.csv` (`parts`: per node, from [`model_parts`], or none).
+pub fn write_nodes_csv<W: std::io::Write>(
+    frame: &Frame,
+    parts: Option<&[Part]>,
+    out: W,
+) -> Result<(), ExportError> {
     let mut w = ::csv::Writer::from_writer(out);
-    for row in node_rows(frame) {
+    for row in node_rows(frame, parts) {
         w.serialize(row).map_err(csv_err)?;
     }
     w.flush().map_err(|e| ExportError::Csv { line: 0, message: e.to_string() })
 }
 
-/// Writes `bars.csv`.
-pub fn write_bars_csv<W: std::io::Write>(frame: &Frame, out: W) -> Result<(), ExportError> {
+/// Writes `bars.csv` (`parts`: per bar, from [`model_parts`], or none).
+pub fn write_bars_csv<W: std::io::Write>(
+    frame: &Frame,
+    parts: Option<&[Part]>,
+    out: W,
+) -> Result<(), ExportError> {
     let mut w = ::csv::Writer::from_writer(out);
     for (id, [a, b]) in frame.bars.iter().enumerate() {
         let row = BarRow {
@@ -84,6 +110,7 @@ pub fn write_bars_csv<W: std::io::Write>(frame: &Frame, out: W) -> Result<(), Ex
             kind: frame.kind[id],
             length: frame.length(id),
             force: frame.force[id],
+            part: parts.map(|q| q[id]),
         };
         w.serialize(row).map_err(csv_err)?;
     }

@@ -13,7 +13,7 @@ pub mod read_ext;
 use thiserror::Error;
 
 pub use self::csv::{
-    read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, BarRow, NodeRow,
+    model_parts, read_bars_csv, read_nodes_csv, write_bars_csv, write_nodes_csv, BarRow, NodeRow,
 };
 pub use self::gltf::{frame_glb, model_glb, write_glb, ColorBy, GlbModel, GlbOptions, Members};
 pub use self::read::{read_gltf, Imported, PropertyTable, ReadError};

@@ -121,6 +121,7 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
     .find((l) => l.startsWith(`${picked.id},`)).split(',');
   assert.equal(Number(row[1]), picked.nodes[0]);
   assert.ok(Math.abs(Number(row[4]) - picked.length) < 1e-3, `${row[4]} vs ${picked.length}`);
+  assert.equal(row[6], picked.part, 'the same part in bars.csv and the GLB');
   console.log(`studio pick on the opened file: ${text}`);
   writeFileSync(join(artifacts, 'studio-opened-tubes.png'), await studio.screenshot());
   assert.deepEqual(errors, []);
