@@ -26,7 +26,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(sc) = spaceframe::scenario::Scenario::parse(&text) else { return };
     if let Ok(m) = run(&sc, Level::Levels(0), &mut |_| {}) {
         assert!(m.frame.nodes.iter().all(|p| p.is_finite()));
-        assert_eq!(m.frame.bars.len(), 6 * m.smoothed.mesh.face_count());
+        assert_eq!(m.frame.bars.len(), 6 * m.cladding().mesh.face_count());
         assert!(m.frame.offset.min_ratio >= 1.0 - 1e-9, "{:?}", m.frame.offset);
     }
 });
