@@ -182,20 +182,14 @@ impl Site<'_> {
 
 impl Site<'_> {
     /// The point of M_s at chart position `c` (lateral w, height z): a ray along `axis`
-    /// from 2 m inside the gate's interface against the side faces of the patch rows.
-    fn on_sides(&self, chart: &Chart, c: DVec2, axis: DVec3) -> DVec3 {
+    /// from 2 m inside the gate's interface against the faces of its patch.
+    fn on_sides(&self, chart: &Chart, patch: &[usize], c: DVec2, axis: DVec3) -> DVec3 {
         let o = (chart.gate + chart.lateral * c.x).extend(c.y) - axis * 2.0;
-        let hit = self
-            .m
-            .mesh
-            .faces()
-            .filter(|f| {
-                self.m.mesh.face_vertices(*f).iter().any(|v| v.index() >= self.torso_vertices)
-            })
+        let hit = patch
+            .iter()
             .filter_map(|f| {
-                let t = self.m.mesh.face_vertices(f).map(|v| self.m.positions[v.index()]);
-                let near = t.iter().any(|p| p.truncate().distance(chart.gate) < 50.0 + c.x.abs());
-                near.then(|| crate::shape::bridge::ray_triangle(o, axis, t)).flatten()
+                let v = self.m.mesh.face_vertices(crate::mesh::FaceId::new(*f));
+                crate::shape::bridge::ray_triangle(o, axis, v.map(|v| self.m.positions[v.index()]))
             })
             .fold(f64::INFINITY, f64::min);
         o + axis * if hit.is_finite() { hit } else { 2.0 }
@@ -251,7 +245,7 @@ pub fn weld_bridges(
         // The opening: the section from foot 0 over the arch to foot `arch`, down by the
         // deck's depth, then the lip along the wall back under foot 0.
         let mut hole = section.clone();
-        for p in lip(&site, &chart, br, tpl, b, edge) {
+        for p in lip(&site, &chart, &faces, br, tpl, b, edge) {
             hole.push((base + extra.len()) as u32);
             extra.push(p);
         }
@@ -276,10 +270,11 @@ pub fn weld_bridges(
 
 /// The new nodes of an opening's lower edge, from under foot `arch` to under foot 0: down
 /// the wall by the deck's depth (`Bridge::deck_depth`), then along it, about an
-/// edge apart, each on M_s (the side faces of the patch rows, by a ray along the axis).
+/// edge apart, each on M_s (the faces of the gate's patch, by a ray along the axis).
 fn lip(
     site: &Site<'_>,
     chart: &Chart,
+    patch: &[usize],
     br: &PlacedBridge,
     tpl: &Template,
     b: &crate::scenario::Bridge,
@@ -296,7 +291,7 @@ fn lip(
     q.extend((0..=down).rev().map(|k| DVec2::new(w0, b.floor - deck * k as f64 / down as f64)));
     q.pop(); // foot 0 itself
     let axis = br.axis.normalize().extend(0.0);
-    q.into_iter().map(|c| site.on_sides(chart, c, axis)).collect()
+    q.into_iter().map(|c| site.on_sides(chart, patch, c, axis)).collect()
 }
 
 /// One gate's patch and opening.
