@@ -99,9 +99,16 @@ pub fn estimate(sc: &Scenario, levels: u32) -> Estimate {
         .filter_map(|c| c.outline.validate().ok())
         .map(|b| b.signed_area().abs() / face_area)
         .sum();
+    // The bridges: the template's faces at every gate (a few hundred nodes to build).
+    let bridges = if sc.gates.is_empty() {
+        0.0
+    } else {
+        let tpl = crate::shape::bridge::template(&sc.bridge, edge);
+        (sc.gates.len() * tpl.triangles.len()) as f64
+    };
     // PTQ's refinement along the outline and the funnel rims adds about 30 % (measured on
     // both scenarios).
-    let faces = 1.3 * (roof + sides + funnels + canopies);
+    let faces = 1.3 * (roof + sides + funnels + canopies) + bridges;
     let bars = 6.0 * faces;
     Estimate { faces, nodes: 1.5 * faces, bars, memory_mib: bars * BYTES_PER_BAR / 1048576.0 }
 }

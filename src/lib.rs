@@ -33,6 +33,7 @@ pub mod render;
 pub mod scenario;
 pub mod shape;
 pub mod smooth;
+pub mod symmetry;
 pub mod topology;
 pub mod view;
 

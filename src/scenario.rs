@@ -339,6 +339,27 @@ pub struct Scenario {
     /// Member sections (for solid exports).
     #[serde(default)]
     pub sections: crate::frame::Sections,
+    /// A mirror axis the whole scenario is symmetric about: the plan is then built as one
+    /// half and mirrored, so every step keeps the symmetry (see `topology::mirror`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetry: Option<MirrorAxis>,
+}
+
+/// A mirror axis in plan.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MirrorAxis {
+    /// A point on the axis, m.
+    pub point: [f64; 2],
+    /// The axis's direction (any length but zero).
+    pub direction: [f64; 2],
+}
+
+impl MirrorAxis {
+    /// The axis as a mirror (`None` for a zero direction).
+    pub fn mirror(&self) -> Option<crate::topology::mirror::Mirror> {
+        crate::topology::mirror::Mirror::new(self.point.into(), self.direction.into())
+    }
 }
 
 /// What is wrong with a scenario, with the serde path of the field.
@@ -863,6 +884,7 @@ pub fn small() -> Scenario {
         smooth: SmoothStage { method: Method::Odt, iterations: 10, gamma: 0.5 },
         frame: DepthRule { min: 1.5, max: 3.0, span_ratio: 25.0 },
         sections: crate::frame::Sections::default(),
+        symmetry: None,
     }
 }
 
@@ -1122,5 +1144,7 @@ pub fn airport() -> Scenario {
         smooth: SmoothStage { method: Method::Odt, iterations: 5, gamma: 0.5 },
         frame: DepthRule { min: 2.0, max: 4.5, span_ratio: 25.0 },
         sections: crate::frame::Sections::default(),
+        // Mirror-symmetric about x = 0 (the landside axis).
+        symmetry: Some(MirrorAxis { point: [0.0, 0.0], direction: [0.0, 1.0] }),
     }
 }

@@ -12,7 +12,7 @@
 //! the bridge and the rim stay locked, so the bridge's triangulation is the template's at
 //! every gate and the sides keep their rows outside the transition.
 
-use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 
 use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -221,6 +221,7 @@ pub fn weld_bridges(
     tpl: &Template,
     b: &crate::scenario::Bridge,
     edge: f64,
+    mirror: Option<&crate::topology::mirror::Mirror>,
 ) -> Result<Welded, WeldError> {
     let side_index = side_indices(torso_vertices, sides, interface);
     let (half_opening, crown) = b.opening();
@@ -231,13 +232,34 @@ pub fn weld_bridges(
     let mut extra: Vec<DVec3> = Vec::new();
     let mut out_bridges = Vec::new();
     let mut gates = Vec::new();
+    let nodes: NodeTree = match mirror {
+        Some(_) => rstar::RTree::bulk_load(
+            (0..base as u32)
+                .map(|k| {
+                    rstar::primitives::GeomWithData::new(m.positions[k as usize].to_array(), k)
+                })
+                .collect(),
+        ),
+        None => rstar::RTree::new(),
+    };
     for (g, br) in bridges.iter().enumerate() {
         let chart = Chart { gate: br.gate, lateral: br.axis.normalize().perp() };
         let opening: Vec<DVec2> =
             (0..=tpl.arch).map(|j| chart.of(br.surface.positions[j])).collect();
-        let faces = site
-            .patch(&chart, br.gate, half_opening + 0.5 * edge, edge, &opening)
-            .map_err(|e| WeldError::Patch(g, e))?;
+        // A mirrored gate's patch is the image of its partner's (its own would lean the
+        // other way with the staggered rows), so mirrored gates weld alike.
+        let partner = mirror.and_then(|axis| {
+            let q = axis.reflect(br.gate);
+            let p = bridges.iter().position(|b| b.gate.distance(q) < 1e-3)?;
+            let pg: &GatePatch = gates.iter().find(|x: &&GatePatch| x.index == p)?;
+            image_faces(m, &pg.faces, &nodes, axis)
+        });
+        let faces = match partner {
+            Some(f) => f,
+            None => site
+                .patch(&chart, br.gate, half_opening + 0.5 * edge, edge, &opening)
+                .map_err(|e| WeldError::Patch(g, e))?,
+        };
         // The bridge's nodes, then the floor line between its feet (new nodes).
         let b0 = base + extra.len();
         extra.extend_from_slice(&br.surface.positions);
@@ -252,7 +274,6 @@ pub fn weld_bridges(
         out_bridges.push(b0..base + extra.len());
         gates.push(GatePatch { index: g, faces, chart, section, hole });
     }
-    let mut acc = Joined::new(m);
     let pos = |i: u32| {
         if (i as usize) < base {
             m.positions[i as usize]
@@ -260,12 +281,43 @@ pub fn weld_bridges(
             extra[i as usize - base]
         }
     };
-    for group in overlapping(&gates, m.mesh.face_count()) {
-        let group: Vec<&GatePatch> = group.iter().map(|k| &gates[*k]).collect();
-        acc.weld_group(m, &group, bridges, &pos, edge)
-            .map_err(|e| WeldError::Patch(group[0].index, e))?;
-    }
+    let mirrored = mirror.map(|axis| (axis, &nodes));
+    let acc = weld_groups(m, &gates, bridges, &pos, edge, mirrored)?;
     assemble(m, acc, extra, out_bridges)
+}
+
+/// Welds the gates' patches, group by group (gates sharing faces); with a mirror axis
+/// (and M's nodes by position), a group whose partner was welded before is its image.
+fn weld_groups(
+    m: &Surface,
+    gates: &[GatePatch],
+    bridges: &[PlacedBridge],
+    pos: &dyn Fn(u32) -> DVec3,
+    edge: f64,
+    mirror: Option<(&crate::topology::mirror::Mirror, &NodeTree)>,
+) -> Result<Joined, WeldError> {
+    let mut acc = Joined::new(m);
+    let groups = overlapping(gates, m.mesh.face_count());
+    let partners = group_partners(&groups, bridges, mirror.map(|(axis, _)| axis));
+    let mut done: Vec<Option<GroupWeld>> = vec![None; groups.len()];
+    for (k, group) in groups.iter().enumerate() {
+        let group: Vec<&GatePatch> = group.iter().map(|g| &gates[*g]).collect();
+        let image = match (partners[k], mirror) {
+            (Some(j), Some((axis, nodes))) if j < k => {
+                done[j].as_ref().and_then(|w| acc.mirror_of(m, w, &group, pos, nodes, axis))
+            }
+            _ => None,
+        };
+        let w = match image {
+            Some(w) => w,
+            None => acc
+                .weld_group(m, &group, bridges, pos, edge)
+                .map_err(|e| WeldError::Patch(group[0].index, e))?,
+        };
+        acc.apply(&w, &group, bridges);
+        done[k] = Some(w);
+    }
+    Ok(acc)
 }
 
 /// The new nodes of an opening's lower edge, from under foot `arch` to under foot 0: down
@@ -308,6 +360,33 @@ struct GatePatch {
     hole: Vec<u32>,
 }
 
+/// Each group's mirror partner about `mirror` (the group whose gates are its gates' mirror
+/// images), if any.
+fn group_partners(
+    groups: &[Vec<usize>],
+    bridges: &[PlacedBridge],
+    mirror: Option<&crate::topology::mirror::Mirror>,
+) -> Vec<Option<usize>> {
+    let Some(axis) = mirror else { return vec![None; groups.len()] };
+    let image = |g: usize| {
+        let q = axis.reflect(bridges[g].gate);
+        bridges.iter().position(|b| b.gate.distance(q) < 1e-3)
+    };
+    let key = |gs: &[usize]| {
+        let mut k: Vec<usize> = gs.to_vec();
+        k.sort_unstable();
+        k
+    };
+    groups
+        .iter()
+        .map(|gs| {
+            let mirrored: Option<Vec<usize>> = gs.iter().map(|g| image(*g)).collect();
+            let mirrored = key(&mirrored?);
+            groups.iter().position(|h| key(h) == mirrored).filter(|j| key(&groups[*j]) != key(gs))
+        })
+        .collect()
+}
+
 /// Groups of gates whose patches share a face, in gate order.
 fn overlapping(gates: &[GatePatch], faces: usize) -> Vec<Vec<usize>> {
     let mut owner = vec![usize::MAX; faces];
@@ -334,6 +413,48 @@ fn overlapping(gates: &[GatePatch], faces: usize) -> Vec<Vec<usize>> {
         groups.entry(root(&mut parent, k)).or_default().push(k);
     }
     groups.into_values().collect()
+}
+
+/// The faces of M at the mirror images of `faces` (`nodes`: M's nodes by position), if
+/// every one has an image.
+fn image_faces(
+    m: &Surface,
+    faces: &[usize],
+    nodes: &NodeTree,
+    axis: &crate::topology::mirror::Mirror,
+) -> Option<Vec<usize>> {
+    let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
+    let image = |v: VertexId| {
+        let q = axis.reflect3(m.positions[v.index()]);
+        let near = nodes.nearest_neighbor(&q.to_array())?;
+        (DVec3::from(*near.geom()).distance(q) < tol).then_some(near.data)
+    };
+    faces
+        .iter()
+        .map(|f| {
+            let v = m.mesh.face_vertices(crate::mesh::FaceId::new(*f));
+            let mut t = [image(v[0])?, image(v[1])?, image(v[2])?];
+            t.sort_unstable();
+            let g = m.mesh.vertex_faces(VertexId(t[0])).find(|g| {
+                let mut u = m.mesh.face_vertices(*g).map(|v| v.0);
+                u.sort_unstable();
+                u == t
+            })?;
+            Some(g.index())
+        })
+        .collect()
+}
+
+/// M's nodes by position (for the mirror images of welds).
+type NodeTree = rstar::RTree<rstar::primitives::GeomWithData<[f64; 3], u32>>;
+
+/// One group's weld: the patch nodes dropped, the nodes left in the transition zone
+/// (they slide on M_s), and the zone's triangles.
+#[derive(Clone, Debug)]
+struct GroupWeld {
+    dropped: Vec<u32>,
+    transition: Vec<u32>,
+    tris: Vec<[u32; 3]>,
 }
 
 /// What the welds add up to: faces removed, nodes dropped, the new faces and their kinds.
@@ -369,7 +490,7 @@ impl Joined {
         bridges: &[PlacedBridge],
         pos: &dyn Fn(u32) -> DVec3,
         edge: f64,
-    ) -> Result<(), String> {
+    ) -> Result<GroupWeld, String> {
         let chart = group[0].chart;
         if group.iter().any(|g| g.chart.lateral.dot(chart.lateral) < 0.999) {
             return Err("too close to a gate on another side for separate openings".into());
@@ -392,17 +513,16 @@ impl Joined {
             .collect();
         interior.sort_unstable();
         interior.dedup();
-        let mut steiner = Vec::new();
+        let (mut steiner, mut dropped) = (Vec::new(), Vec::new());
         for k in interior {
             let q = chart.of(m.positions[k as usize]);
             let near = |h: &Vec<DVec2>| {
                 point_in_polygon(h, q) || polygon_boundary_distance(h, q) < 0.35 * edge
             };
             if holes.iter().any(near) {
-                self.dropped[k as usize] = true;
+                dropped.push(k);
             } else {
                 steiner.push(k);
-                self.transition.push(VertexId::new(k as usize));
             }
         }
         let hole_loops: Vec<&[u32]> = group.iter().map(|g| g.hole.as_slice()).collect();
@@ -429,18 +549,77 @@ impl Joined {
                 })
         };
         let sig = sigma.signum();
-        improve_valence(
+        crate::mesh::flips::improve_valence(
             &mut tris,
             &outside,
             |i| chart.of(pos(i)) * DVec2::new(1.0, sig),
-            on_boundary,
+            |v| (!on_boundary(v)).then_some(6),
         );
-        self.kinds.extend(std::iter::repeat_n(0u8, tris.len()));
-        self.new_faces.extend(tris);
+        Ok(GroupWeld { dropped, transition: steiner, tris })
+    }
+
+    /// Applies a group's weld: its nodes dropped, its transition and its bridges' faces.
+    fn apply(&mut self, w: &GroupWeld, group: &[&GatePatch], bridges: &[PlacedBridge]) {
+        for k in &w.dropped {
+            self.dropped[*k as usize] = true;
+        }
+        self.transition.extend(w.transition.iter().map(|k| VertexId::new(*k as usize)));
+        self.kinds.extend(std::iter::repeat_n(0u8, w.tris.len()));
+        self.new_faces.extend_from_slice(&w.tris);
         for g in group {
             self.add_bridge(&bridges[g.index], &g.section);
         }
-        Ok(())
+    }
+
+    /// The weld of `group` as the mirror image of its partner's `w` (`group` mirrors the
+    /// partner's gates): the patch is the image of the partner's (not this gate's own,
+    /// whose staggered rows lean the other way), every node the partner's weld uses is
+    /// matched to the node at its mirror image (`nodes`: M's; else this group's openings),
+    /// and the triangles are mapped and turned over, so mirrored gates get mirrored
+    /// transitions even where the triangulation or the edge flips would break a tie the
+    /// other way. `None` if some node or face has no image.
+    fn mirror_of(
+        &mut self,
+        m: &Surface,
+        w: &GroupWeld,
+        group: &[&GatePatch],
+        pos: &dyn Fn(u32) -> DVec3,
+        nodes: &NodeTree,
+        axis: &crate::topology::mirror::Mirror,
+    ) -> Option<GroupWeld> {
+        let base = m.positions.len() as u32;
+        let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
+        let openings: Vec<u32> = group.iter().flat_map(|g| g.hole.iter().copied()).collect();
+        let mut memo = HashMap::new();
+        let mut image = |k: u32| -> Option<u32> {
+            if let Some(i) = memo.get(&k) {
+                return Some(*i);
+            }
+            let q = axis.reflect3(pos(k));
+            let found = if k < base {
+                let near = nodes.nearest_neighbor(&q.to_array())?;
+                (DVec3::from(*near.geom()).distance(q) < tol).then_some(near.data)
+            } else {
+                openings.iter().copied().find(|i| pos(*i).distance(q) < tol)
+            }?;
+            memo.insert(k, found);
+            Some(found)
+        };
+        let mut faces: Vec<usize> = group.iter().flat_map(|g| g.faces.iter().copied()).collect();
+        faces.sort_unstable();
+        faces.dedup();
+        let mut map_all = |v: &[u32]| v.iter().map(|k| image(*k)).collect::<Option<Vec<u32>>>();
+        let dropped = map_all(&w.dropped)?;
+        let transition = map_all(&w.transition)?;
+        let tris = w
+            .tris
+            .iter()
+            .map(|t| Some([image(t[0])?, image(t[2])?, image(t[1])?]))
+            .collect::<Option<Vec<_>>>()?;
+        for f in &faces {
+            self.removed_face[*f] = true;
+        }
+        Some(GroupWeld { dropped, transition, tris })
     }
 
     /// The faces around a zone's triangles `tris`: the kept faces of M and the bridges' own
@@ -483,104 +662,6 @@ impl Joined {
         self.new_faces.extend(bt);
         self.seams.extend(section.windows(2).map(|w| [w[0], w[1]]));
     }
-}
-
-/// Edge flips inside a transition zone that bring the valences of the nodes around the
-/// flipped edge closer to 6: the sum of (valence - 6)^2 over the four corners (interior
-/// nodes of the cladding only) must fall, the new edge must not exist yet (in the zone or
-/// in `outside`, the faces around it), both new triangles must keep the orientation in the
-/// chart `at` (counter-clockwise) and their smallest angle at least 0.6 of the old pair's.
-/// Edges on the zone's boundary (its rim and openings) are never flipped. Deterministic:
-/// edges in index order, at most ten passes.
-fn improve_valence(
-    tris: &mut [[u32; 3]],
-    outside: &[[u32; 3]],
-    at: impl Fn(u32) -> DVec2,
-    on_boundary: impl Fn(u32) -> bool,
-) {
-    let mut nb: BTreeMap<u32, BTreeSet<u32>> = BTreeMap::new();
-    for t in tris.iter().chain(outside) {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            nb.entry(a).or_default().insert(b);
-            nb.entry(b).or_default().insert(a);
-        }
-    }
-    let cost = |v: u32, d: i64, nb: &BTreeMap<u32, BTreeSet<u32>>| {
-        if on_boundary(v) {
-            0
-        } else {
-            (nb[&v].len() as i64 + d - 6).pow(2)
-        }
-    };
-    let min_angle = |t: [u32; 3]| {
-        let p = t.map(&at);
-        (0..3)
-            .map(|k| {
-                let (u, w) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-                crate::geom::det::angle_between(u.extend(0.0), w.extend(0.0))
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
-    for _ in 0..10 {
-        let mut faces_of: BTreeMap<[u32; 2], Vec<usize>> = BTreeMap::new();
-        for (i, t) in tris.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                faces_of.entry([a.min(b), a.max(b)]).or_default().push(i);
-            }
-        }
-        let (mut touched, mut flipped) = (vec![false; tris.len()], false);
-        for (&[a, b], fs) in &faces_of {
-            let [i, j] = fs[..] else { continue };
-            if touched[i] || touched[j] {
-                continue;
-            }
-            let Some((t1, t2, c, d)) = flip(tris[i], tris[j], a, b, &at, &min_angle) else {
-                continue;
-            };
-            let before = cost(a, 0, &nb) + cost(b, 0, &nb) + cost(c, 0, &nb) + cost(d, 0, &nb);
-            let after = cost(a, -1, &nb) + cost(b, -1, &nb) + cost(c, 1, &nb) + cost(d, 1, &nb);
-            if after >= before || nb[&c].contains(&d) {
-                continue;
-            }
-            (tris[i], tris[j]) = (t1, t2);
-            (touched[i], touched[j], flipped) = (true, true, true);
-            nb.get_mut(&a).map(|s| s.remove(&b));
-            nb.get_mut(&b).map(|s| s.remove(&a));
-            nb.entry(c).or_default().insert(d);
-            nb.entry(d).or_default().insert(c);
-        }
-        if !flipped {
-            break;
-        }
-    }
-}
-
-/// The flip of edge a-b between triangles `ti` and `tj` (counter-clockwise in the chart
-/// `at`): the two new triangles and the new edge's ends c, d, if both new triangles stay
-/// counter-clockwise and keep at least 0.6 of the old pair's smallest angle.
-#[allow(clippy::type_complexity)]
-fn flip(
-    ti: [u32; 3],
-    tj: [u32; 3],
-    a: u32,
-    b: u32,
-    at: &impl Fn(u32) -> DVec2,
-    min_angle: &impl Fn([u32; 3]) -> f64,
-) -> Option<([u32; 3], [u32; 3], u32, u32)> {
-    let area = |t: [u32; 3]| crate::shape::signed_area(&t.map(at));
-    let c = ti.iter().copied().find(|v| *v != a && *v != b)?;
-    let d = tj.iter().copied().find(|v| *v != a && *v != b)?;
-    if c == d {
-        return None;
-    }
-    // (c, a, d) and (d, b, c) when (a, b, c) runs counter-clockwise, else mirrored.
-    let (t1, t2) =
-        if area([a, b, c]) > 0.0 { ([c, a, d], [d, b, c]) } else { ([c, b, d], [d, a, c]) };
-    let old = min_angle(ti).min(min_angle(tj));
-    let ok = |t: [u32; 3]| area(t) > 0.0 && min_angle(t) >= 0.6 * old;
-    (ok(t1) && ok(t2)).then_some((t1, t2, c, d))
 }
 
 /// The boundary of a set of faces as one closed loop of vertex indices.

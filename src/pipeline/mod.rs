@@ -163,6 +163,9 @@ pub struct Report {
     pub clearances: Vec<crate::clearance::ClearanceReport>,
     /// How smooth the cladding (the smoothed M) is: dihedral per part and per seam.
     pub envelope: EnvelopeReport,
+    /// The frame's symmetry about the scenario's mirror axis (when it declares one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetry: Option<crate::symmetry::SymmetryReport>,
     /// Total time, ms.
     pub total_ms: f64,
 }
@@ -482,6 +485,10 @@ fn assemble(
         max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
         clearances,
         envelope: checks::envelope_report(torso, cladding, &st.framed.face_part),
+        symmetry: sc
+            .symmetry
+            .and_then(|a| a.mirror())
+            .map(|m| crate::symmetry::report(&frame.nodes, &frame.bars, &m)),
         total_ms: (web_time::Instant::now() - t0).as_secs_f64() * 1e3,
     };
     Model {

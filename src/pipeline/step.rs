@@ -68,6 +68,8 @@ pub enum Field {
     Smooth,
     /// `frame`.
     Frame,
+    /// `symmetry`.
+    Symmetry,
 }
 
 impl Field {
@@ -88,6 +90,7 @@ impl Field {
             Field::Relax => "relax",
             Field::Smooth => "smooth",
             Field::Frame => "frame",
+            Field::Symmetry => "symmetry",
         }
     }
 }
@@ -135,14 +138,14 @@ impl Step {
     pub fn reads(self) -> &'static [Field] {
         use Field as F;
         match self {
-            Step::Plan => &[F::Outline, F::Funnels, F::Topology],
-            Step::Torso => &[F::Funnels, F::Ridges, F::Shape],
+            Step::Plan => &[F::Outline, F::Funnels, F::Topology, F::Symmetry],
+            Step::Torso => &[F::Funnels, F::Ridges, F::Shape, F::Symmetry],
             Step::Sides => &[F::Arches, F::Perimeter, F::Shape],
             Step::Bridges => &[F::Bridge, F::Gates, F::Perimeter],
             Step::Relax => &[F::Loads, F::Relax],
             Step::Stitch => &[F::Perimeter, F::Canopies, F::Topology, F::Loads, F::Relax],
-            Step::Smooth => &[F::Smooth],
-            Step::Blend => &[F::Bridge, F::Smooth],
+            Step::Smooth => &[F::Smooth, F::Symmetry],
+            Step::Blend => &[F::Bridge, F::Smooth, F::Symmetry],
             Step::Frame => &[F::Frame, F::Canopies, F::Funnels, F::Bridge],
         }
     }

@@ -15,7 +15,7 @@ use crate::shape::bridge::{place, template, PlacedBridge, Template};
 use crate::shape::sides::Sides;
 use crate::shape::torso::{mean_edge, Torso};
 use crate::smooth::{Constraints, Kind};
-use crate::topology::ptq::{ptq_with_holes, Plan, PlanSettings};
+use crate::topology::ptq::{ptq_mirrored, Plan, PlanSettings};
 use crate::topology::Surface;
 
 /// Step 6's output: the form-found torso and the relaxed force of every network bar.
@@ -57,7 +57,9 @@ pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
         sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
     let settings =
         PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
-    let plan = ptq_with_holes(&sc.outline, &holes, &settings).map_err(|e| e.to_string())?;
+    let mirror = sc.symmetry.and_then(|a| a.mirror());
+    let plan =
+        ptq_mirrored(&sc.outline, &holes, &settings, mirror.as_ref()).map_err(|e| e.to_string())?;
     let mean_edge_m = mean_edge(&plan.surface().mesh, &plan.surface().positions);
     Ok((plan, PlanDetails { ptq_levels: levels, mean_edge_m }))
 }
@@ -272,6 +274,9 @@ pub fn smooth(
             constraints.kind[v.index()] = Kind::Fixed;
         }
     }
+    if let Some(axis) = sc.symmetry.and_then(|a| a.mirror()) {
+        constraints.slide_on_axis(&m.mesh, &m.positions, &axis);
+    }
     let (x, p) = crate::smooth::smooth(&m.mesh, &m.positions, constraints, &sc.smooth_settings())
         .map_err(|e| e.to_string())?;
     Ok((Surface { mesh: m.mesh.clone(), positions: x }, Some(p)))
@@ -322,6 +327,7 @@ pub fn blend(
         &tpl,
         &sc.bridge,
         edge,
+        sc.symmetry.and_then(|a| a.mirror()).as_ref(),
     )
     .map_err(|e| e.to_string())?;
     let n = w.surface.positions.len();

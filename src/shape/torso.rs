@@ -165,8 +165,11 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
     }
     let mut funnels = Vec::new();
     for (k, f) in sc.funnels.iter().enumerate() {
-        let rim = rims[k].clone();
         let c = DVec2::from(f.centre);
+        let rim = match sc.symmetry.and_then(|a| a.mirror()) {
+            Some(m) => mirror_start(&rims[k], &s.positions, c, &m),
+            None => rims[k].clone(),
+        };
         let angle = |v: VertexId| crate::geom::det::to_angle(s.positions[v.index()].truncate() - c);
         let theta: Vec<f64> = rim.iter().map(|v| angle(*v)).collect();
         // Rings marched down the profile (a quarter ellipse) from the rim: at most 0.6 of
@@ -260,6 +263,34 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
         terms,
         drop,
     })
+}
+
+/// The rim loop rotated to start where its mirror partner's starts (mirrored): at the
+/// node first reached turning from the axis direction, counter-clockwise on the axis's
+/// positive side and clockwise on the other. The hoops halve by keeping every other node
+/// from the start, so mirrored funnels keep mirrored nodes, and a funnel on the axis (whose
+/// rim has nodes on it) keeps a symmetric set.
+fn mirror_start(
+    rim: &[VertexId],
+    x: &[DVec3],
+    c: DVec2,
+    m: &crate::topology::mirror::Mirror,
+) -> Vec<VertexId> {
+    let sense = if m.side(c) < -crate::topology::mirror::SAME_POINT_M { -1.0 } else { 1.0 };
+    let turn = |v: &VertexId| {
+        let d = x[v.index()].truncate() - c;
+        let local = DVec2::new(d.dot(m.direction), sense * d.dot(m.normal()));
+        let a = crate::geom::det::to_angle(local);
+        // Angles a hair below zero (a node on the axis, rounded) count as zero.
+        if a < -1e-9 {
+            a + std::f64::consts::TAU
+        } else {
+            a.max(0.0)
+        }
+    };
+    let start =
+        (0..rim.len()).min_by(|a, b| turn(&rim[*a]).total_cmp(&turn(&rim[*b]))).unwrap_or(0);
+    rim[start..].iter().chain(&rim[..start]).copied().collect()
 }
 
 /// Mean edge length.

@@ -124,6 +124,49 @@ impl Constraints {
         c
     }
 
+    /// Vertices on the mirror axis that are free or slide on a mesh slide along the axis
+    /// instead, on the polylines of edges lying on it: a free vertex in a symmetric valley
+    /// would otherwise project onto either side's face and leave the axis.
+    pub fn slide_on_axis(
+        &mut self,
+        mesh: &Mesh,
+        positions: &[DVec3],
+        axis: &crate::topology::mirror::Mirror,
+    ) {
+        use crate::topology::mirror::SAME_POINT_M;
+        let on = |v: VertexId| axis.side(positions[v.index()].truncate()).abs() <= SAME_POINT_M;
+        let mut next: std::collections::HashMap<VertexId, Vec<VertexId>> = Default::default();
+        for e in mesh.edges() {
+            let [a, b] = mesh.edge_vertices(e);
+            if on(a) && on(b) {
+                next.entry(a).or_default().push(b);
+                next.entry(b).or_default().push(a);
+            }
+        }
+        let mut starts: Vec<VertexId> = next.keys().copied().collect();
+        // Open chains from an end, then whatever is left (closed loops).
+        starts.sort_by_key(|v| (next[v].len() != 1, v.index()));
+        let mut seen = std::collections::HashSet::new();
+        for s in starts {
+            if seen.contains(&s) {
+                continue;
+            }
+            let mut chain = vec![s];
+            seen.insert(s);
+            while let Some(&u) = next[chain.last().unwrap()].iter().find(|u| !seen.contains(*u)) {
+                seen.insert(u);
+                chain.push(u);
+            }
+            let curve = self.curves.len() as u32;
+            self.curves.push(chain.iter().map(|v| positions[v.index()]).collect());
+            for v in chain {
+                if matches!(self.kind[v.index()], Kind::Free | Kind::Mesh(_)) {
+                    self.kind[v.index()] = Kind::Curve(curve);
+                }
+            }
+        }
+    }
+
     /// Assigns constraints by proximity to constraint geometry (paper, step 1): vertices
     /// within `tol` of a point are fixed, else within `tol` of a curve slide on it, else
     /// within `tol` of a constraint mesh slide on that.
@@ -263,6 +306,10 @@ impl ReferenceSurface {
 pub struct Smoother<'m> {
     mesh: &'m Mesh,
     x: Vec<DVec3>,
+    /// The sweep's new positions (a Jacobi sweep: every target is taken from `x`).
+    next: Vec<DVec3>,
+    /// Per vertex: its move in this sweep was refused (a face would invert).
+    refused: Vec<bool>,
     reference: ReferenceSurface,
     constraint_meshes: Vec<ReferenceSurface>,
     constraints: Constraints,
@@ -326,6 +373,8 @@ impl<'m> Smoother<'m> {
         Ok(Self {
             mesh,
             x: positions.to_vec(),
+            next: positions.to_vec(),
+            refused: vec![false; n],
             reference: ReferenceSurface::new(mesh, positions),
             constraint_meshes,
             constraints,
@@ -436,52 +485,78 @@ impl<'m> Smoother<'m> {
         }
     }
 
+    /// Vertex `v`'s new position in a sweep, and whether the inversion guard shortened or
+    /// refused its move (`None` for a fixed vertex or one without a target).
+    fn propose(&self, v: VertexId) -> Option<(DVec3, bool)> {
+        let i = v.index();
+        if self.constraints.kind[i] == Kind::Fixed {
+            return None;
+        }
+        let (target, normal) = self.target(v)?;
+        let p = self.x[i];
+        let mut d = (target - p) * self.settings.gamma;
+        if matches!(self.constraints.kind[i], Kind::Free | Kind::Mesh(_)) {
+            d -= normal * d.dot(normal); // tangent plane
+        }
+        // Shorten a move that would flip or collapse a triangle; refuse it after four
+        // halvings.
+        for halvings in 0..5 {
+            let q = self.constrain(i, p, p + d);
+            if self.keeps_orientation(v, q) {
+                return Some((q, halvings > 0));
+            }
+            d *= 0.5;
+        }
+        Some((p, true))
+    }
+
+    /// Whether every face around `v` keeps its orientation from `x` at `next` (neighbours
+    /// that moved in the same sweep included).
+    fn sweep_keeps_orientation(&self, v: VertexId) -> bool {
+        let m = self.mesh;
+        m.vertex_faces(v).all(|f| {
+            let vs = m.face_vertices(f);
+            let [a0, b0, c0] = vs.map(|u| self.x[u.index()]);
+            let [a, b, c] = vs.map(|u| self.next[u.index()]);
+            let before = (b0 - a0).cross(c0 - a0);
+            (b - a).cross(c - a).dot(before) > 0.0
+        })
+    }
+
     /// Runs up to `n` sweeps (fewer when converged); returns the last sweep's progress.
+    /// A sweep is a Jacobi sweep (each target from the previous sweep's positions), so the
+    /// result does not depend on the vertex order and a mirror-symmetric mesh stays
+    /// symmetric; a vertex whose move, together with its neighbours', would invert a face
+    /// stays where it was.
     pub fn step(&mut self, n: usize) -> SmoothProgress {
-        let gamma = self.settings.gamma;
         for _ in 0..n {
             if self.iteration >= self.settings.max_iterations || self.last.converged {
                 break;
             }
-            let (mut max_move, mut sum_move, mut guarded, mut moved) = (0.0f64, 0.0, 0, 0usize);
+            let (mut guarded, mut moved) = (0, 0usize);
             for v in self.mesh.vertices() {
                 let i = v.index();
-                if self.constraints.kind[i] == Kind::Fixed {
+                self.next[i] = self.x[i];
+                if let Some((q, shortened)) = self.propose(v) {
+                    self.next[i] = q;
+                    guarded += usize::from(shortened);
+                    moved += 1;
+                }
+            }
+            for v in self.mesh.vertices() {
+                let i = v.index();
+                self.refused[i] = self.next[i] != self.x[i] && !self.sweep_keeps_orientation(v);
+            }
+            let (mut max_move, mut sum_move) = (0.0f64, 0.0);
+            for i in 0..self.x.len() {
+                if self.refused[i] {
+                    guarded += 1;
                     continue;
                 }
-                let Some((target, normal)) = self.target(v) else { continue };
-                let p = self.x[i];
-                let mut d = (target - p) * gamma;
-                if matches!(self.constraints.kind[i], Kind::Free | Kind::Mesh(_)) {
-                    d -= normal * d.dot(normal); // tangent plane
-                }
-                // Shorten a move that would flip or collapse a triangle; refuse it after four
-                // halvings.
-                let mut accepted = None;
-                for halvings in 0..5 {
-                    let q = self.constrain(i, p, p + d);
-                    if self.keeps_orientation(v, q) {
-                        accepted = Some((q, halvings));
-                        break;
-                    }
-                    d *= 0.5;
-                }
-                let q = match accepted {
-                    Some((q, 0)) => q,
-                    Some((q, _)) => {
-                        guarded += 1;
-                        q
-                    }
-                    None => {
-                        guarded += 1;
-                        p
-                    }
-                };
-                let step = q.distance(p);
+                let step = self.next[i].distance(self.x[i]);
                 max_move = max_move.max(step);
                 sum_move += step;
-                moved += 1;
-                self.x[i] = q;
+                self.x[i] = self.next[i];
             }
             self.iteration += 1;
             self.last = SmoothProgress {

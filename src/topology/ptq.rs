@@ -56,6 +56,9 @@ pub enum TopologyError {
     /// A column centre lies outside the outline.
     #[error("column {0} at ({1}, {2}) lies outside the outline or within one seed spacing of it")]
     ColumnOutside(usize, f64, f64),
+    /// The plan is not symmetric about the mirror axis it was built with.
+    #[error("not mirror-symmetric: {0}")]
+    Asymmetric(String),
     /// spade refused an input point.
     #[error("triangulation failed: {0}")]
     Triangulation(String),
@@ -128,6 +131,18 @@ pub fn ptq_with_holes(
     holes: &[(DVec2, f64)],
     settings: &PlanSettings,
 ) -> Result<Plan, TopologyError> {
+    ptq_mirrored(outline, holes, settings, None)
+}
+
+/// [`ptq_with_holes`], mirror-symmetric about `mirror` when given: the coarse mesh is one
+/// half's, mirrored (see [`super::mirror`]), so every level is symmetric up to rounding.
+/// The outline and the holes must be symmetric.
+pub fn ptq_mirrored(
+    outline: &Outline,
+    holes: &[(DVec2, f64)],
+    settings: &PlanSettings,
+    mirror: Option<&super::mirror::Mirror>,
+) -> Result<Plan, TopologyError> {
     check_settings(settings)?;
     let boundary = outline.validate()?;
     // A regular coarse mesh: a hexagonal lattice of seeds inside (valence 6 away from the
@@ -139,10 +154,14 @@ pub fn ptq_with_holes(
             return Err(TopologyError::ColumnOutside(i, c.x, c.y));
         }
     }
-    let seeds =
-        region.hex_lattice(h, 0.6 * h, |p| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h));
-    let (coarse, params, hole_of) =
-        coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?;
+    let (coarse, params, hole_of) = match mirror {
+        Some(m) => super::mirror::coarse_mesh(&boundary, holes, h, m, settings.min_angle_deg)?,
+        None => {
+            let clear = |p: DVec2| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h);
+            let seeds = region.hex_lattice(h, 0.6 * h, clear);
+            coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?
+        }
+    };
     let mut plan =
         subdivide_levels_with_holes(coarse, params, hole_of, boundary, holes, settings.levels)?;
     plan.holes = holes.to_vec();

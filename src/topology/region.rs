@@ -22,6 +22,11 @@ impl Region {
         Self { poly, lo, hi }
     }
 
+    /// The bounding box (low, high corners).
+    pub(crate) fn bounds(&self) -> (DVec2, DVec2) {
+        (self.lo, self.hi)
+    }
+
     /// Winding-number inside test.
     pub(crate) fn inside(&self, p: DVec2) -> bool {
         let mut wn = 0i32;
