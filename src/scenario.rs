@@ -516,7 +516,127 @@ impl Scenario {
         self.validate_shape()?;
         self.validate_perimeter()?;
         self.validate_canopies(&boundary, &region)?;
+        self.validate_symmetry(&boundary)?;
         self.validate_settings()
+    }
+
+    /// With a mirror axis: the outline and everything the steps read from plan positions
+    /// (funnels, gates, arches, end caps, ridges, load patches, canopies) must be their own
+    /// mirror image, the element without a partner named.
+    fn validate_symmetry(
+        &self,
+        boundary: &crate::topology::outline::Boundary,
+    ) -> Result<(), ScenarioError> {
+        use crate::topology::mirror::{outline_is_symmetric, SAME_POINT_M};
+        let Some(axis) = self.symmetry else { return Ok(()) };
+        let m = axis.mirror().ok_or_else(|| err("symmetry.direction", "must not be zero"))?;
+        let tol = 1e3 * SAME_POINT_M;
+        if let Some(p) = outline_is_symmetric(boundary, &m) {
+            return Err(err(
+                "outline",
+                format!(
+                    "not symmetric about the mirror axis: ({:.3}, {:.3}) has no image",
+                    p.x, p.y
+                ),
+            ));
+        }
+        let image = |p: [f64; 2]| m.reflect(DVec2::from(p));
+        let near = |p: [f64; 2], q: DVec2| DVec2::from(p).distance(q) < tol;
+        let missing = |what: &str, i: usize, p: [f64; 2]| {
+            err(
+                format!("{what}[{i}]"),
+                format!("({}, {}) has no mirror partner about the symmetry axis", p[0], p[1]),
+            )
+        };
+        for (i, f) in self.funnels.iter().enumerate() {
+            let q = image(f.centre);
+            let same = |g: &Funnel| {
+                near(g.centre, q)
+                    && (g.roof_radius, g.ground_radius, g.height)
+                        == (f.roof_radius, f.ground_radius, f.height)
+            };
+            if !self.funnels.iter().any(same) {
+                return Err(missing("funnels", i, f.centre));
+            }
+        }
+        for (i, g) in self.gates.iter().enumerate() {
+            if !self.gates.iter().any(|h| near(*h, image(*g))) {
+                return Err(missing("gates", i, *g));
+            }
+        }
+        for (i, a) in self.arches.iter().enumerate() {
+            let same = |b: &Arch| {
+                near(b.centre, image(a.centre))
+                    && (b.span, b.clear_height) == (a.span, a.clear_height)
+            };
+            if !self.arches.iter().any(same) {
+                return Err(missing("arches", i, a.centre));
+            }
+        }
+        for (i, p) in self.loads.patches.iter().enumerate() {
+            let same = |q: &Patch| {
+                near(q.centre, image(p.centre)) && (q.radius, q.pressure) == (p.radius, p.pressure)
+            };
+            if !self.loads.patches.iter().any(same) {
+                return Err(missing("loads.patches", i, p.centre));
+            }
+        }
+        self.validate_symmetric_curves(&m, tol)
+    }
+
+    /// The end caps, ridges and canopies of a symmetric scenario: each has a mirror image.
+    fn validate_symmetric_curves(
+        &self,
+        m: &crate::topology::mirror::Mirror,
+        tol: f64,
+    ) -> Result<(), ScenarioError> {
+        let pts = &self.outline.points;
+        let n = pts.len();
+        let image_of = |s: usize| {
+            let (a, b) = (m.reflect(DVec2::from(pts[s])), m.reflect(DVec2::from(pts[(s + 1) % n])));
+            (0..n).find(|t| {
+                DVec2::from(pts[*t]).distance(b) < tol
+                    && DVec2::from(pts[(t + 1) % n]).distance(a) < tol
+            })
+        };
+        for (i, s) in self.perimeter.end_caps.iter().enumerate() {
+            if !image_of(*s).is_some_and(|t| self.perimeter.end_caps.contains(&t)) {
+                return Err(err(
+                    format!("perimeter.end_caps[{i}]"),
+                    format!("segment {s}'s mirror image is not an end cap"),
+                ));
+            }
+        }
+        let curve_has_image = |p: &[[f64; 2]], q: &[[f64; 2]]| {
+            p.len() == q.len()
+                && p.iter().all(|a| {
+                    q.iter().any(|b| DVec2::from(*b).distance(m.reflect(DVec2::from(*a))) < tol)
+                })
+        };
+        for (i, r) in self.ridges.iter().enumerate() {
+            if !self
+                .ridges
+                .iter()
+                .any(|o| o.group == r.group && curve_has_image(&r.points, &o.points))
+            {
+                return Err(err(
+                    format!("ridges[{i}]"),
+                    "has no mirror partner about the symmetry axis",
+                ));
+            }
+        }
+        for (i, c) in self.canopies.iter().enumerate() {
+            let same = |o: &Canopy| {
+                o.height == c.height && curve_has_image(&c.outline.points, &o.outline.points)
+            };
+            if !self.canopies.iter().any(same) {
+                return Err(err(
+                    format!("canopies[{i}].outline"),
+                    "has no mirror partner about the symmetry axis",
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Funnels inside the outline and apart, gates on the perimeter, ridges.

@@ -127,6 +127,30 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
         }), "bridge.floor"),
         ("bridge floor between plates", Scenario(|v| v["bridge"]["floor"] = json!(7.0)), "bridge.floor"),
         ("gates too close", Scenario(|v| v["gates"][1] = json!([45.0, 0.0])), "gates[1]"),
+        // Mirror symmetry (the small plan is symmetric about x = 60 but for one ridge).
+        ("mirror axis without a direction", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 0.0]})), "symmetry.direction"),
+        ("outline not symmetric about the axis", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [1.0, 2.0]})), "outline"),
+        ("ridge without a mirror partner", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]})), "ridges[0]"),
+        ("funnel off the axis", Scenario(|v| {
+            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
+            v["ridges"] = json!([]);
+            v["funnels"][0]["centre"] = json!([61.0, 60.0]);
+        }), "funnels[0]"),
+        ("gate without a mirror partner", Scenario(|v| {
+            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
+            v["ridges"] = json!([]);
+            v["gates"][1] = json!([85.0, 0.0]);
+        }), "gates[0]"),
+        ("arch without a mirror partner", Scenario(|v| {
+            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
+            v["ridges"] = json!([]);
+            v["arches"][0]["centre"] = json!([62.0, 120.0]);
+        }), "arches[0]"),
+        ("pressure patch without a mirror partner", Scenario(|v| {
+            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
+            v["ridges"] = json!([]);
+            v["loads"]["patches"] = json!([{"centre": [30.0, 30.0], "radius": 10.0, "pressure": 500.0}]);
+        }), "loads.patches[0]"),
         ("arch too wide", Scenario(|v| v["arches"][0]["span"] = json!(110.0)), "arches[0]"),
         ("arch over a gate", Scenario(|v| v["arches"][0]["centre"] = json!([60.0, 0.0])), "arches[0]"),
         ("blend wider than a cell", Scenario(|v| v["perimeter"]["blend_width"] = json!(40.0)), "perimeter.blend_width"),

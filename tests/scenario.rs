@@ -551,3 +551,38 @@ fn runs_over_budget_are_refused_before_any_work() {
     });
     assert!(e.starts_with("loads.patches[0]:"), "{e}");
 }
+
+/// A declared mirror axis is kept by every step (plan, funnels, form finding, ODT, the
+/// bridges' welds, the double layer): the small plan made symmetric about x = 60 (its X
+/// ridge mirrored) at review level, and the airport (x = 0) at PTQ level 1. Every frame
+/// node's mirror image is a node within 1 mm (to rounding in fact), so the symmetry
+/// halves the distinct nodes to fabricate; without the axis the same plan is not
+/// symmetric.
+#[test]
+fn a_declared_mirror_axis_is_kept_by_every_step() {
+    use spaceframe::scenario::{MirrorAxis, Ridge, RidgeGroup};
+    let mut sc = small();
+    sc.ridges.push(Ridge { points: vec![[120.0, 60.0], [94.0, 60.0]], group: RidgeGroup::X });
+    let free = run(&sc, Level::Review, &mut |_| {}).unwrap();
+    assert!(free.report.symmetry.is_none());
+    sc.symmetry = Some(MirrorAxis { point: [60.0, 0.0], direction: [0.0, 1.0] });
+    let sc = Scenario::parse(&serde_json::to_string(&sc).unwrap()).unwrap();
+    for (sc, level) in [(sc, Level::Review), (airport(), Level::Levels(1))] {
+        let m = run(&sc, level, &mut |_| {}).unwrap();
+        let r = m.report.symmetry.clone().unwrap();
+        eprintln!("{}: {r:?}", sc.name);
+        assert!(r.symmetry_error_m < 1e-9, "{}: {r:?}", sc.name);
+        assert_eq!(r.unpartnered_nodes, 0);
+        let half = r.distinct_nodes as f64 / 2.0;
+        assert!((half..half * 1.02).contains(&(r.distinct_nodes_with_symmetry as f64)), "{r:?}");
+        assert!(r.distinct_struts_with_symmetry * 2 >= r.distinct_struts, "{r:?}");
+        assert!(r.distinct_struts_with_symmetry < r.distinct_struts * 51 / 100, "{r:?}");
+    }
+    // The same plan built without the axis is not symmetric (what the axis buys).
+    let mut asym = airport();
+    asym.symmetry = None;
+    let m = run(&asym, Level::Levels(1), &mut |_| {}).unwrap();
+    let axis = spaceframe::topology::mirror::Mirror::new(DVec2::ZERO, DVec2::Y).unwrap();
+    let r = spaceframe::symmetry::report(&m.frame.nodes, &m.frame.bars, &axis);
+    assert!(r.symmetry_error_m > 0.1, "{r:?}");
+}

@@ -35,10 +35,7 @@ pub fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, 
     let mut ranges = Vec::new();
     let mut details = Vec::new();
     for (i, c) in sc.canopies.iter().enumerate() {
-        let settings =
-            PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
-        let plan = crate::topology::ptq::ptq(&c.outline, &settings)
-            .map_err(|e| format!("canopies[{i}]: {e}"))?;
+        let plan = canopy_plan(sc, c, levels).map_err(|e| format!("canopies[{i}]: {e}"))?;
         let s = plan.surface();
         let x: Vec<DVec3> = s.positions.iter().map(|p| DVec3::new(p.x, p.y, c.height)).collect();
         let bars = s.mesh.edge_list();
@@ -101,6 +98,24 @@ pub fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, 
     let mesh = crate::mesh::Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid)
         .map_err(|e| e.to_string())?;
     Ok((Surface { mesh, positions }, Canopies { ranges, details }))
+}
+
+/// A canopy's plan by PTQ; one that is its own mirror image is built as one half,
+/// mirrored (a pair of canopies is built one by one: each may break the symmetry by
+/// rounding ties).
+fn canopy_plan(
+    sc: &Scenario,
+    c: &crate::scenario::Canopy,
+    levels: u32,
+) -> Result<Plan, crate::topology::ptq::TopologyError> {
+    let settings =
+        PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+    let own_image = sc.symmetry.and_then(|a| a.mirror()).filter(|m| {
+        c.outline
+            .validate()
+            .is_ok_and(|b| crate::topology::mirror::outline_is_symmetric(&b, m).is_none())
+    });
+    crate::topology::ptq::ptq_mirrored(&c.outline, &[], &settings, own_image.as_ref())
 }
 
 /// A bar network over a surface's edges with one stiffness model for all bars, supports,

@@ -143,7 +143,9 @@ impl Step {
             Step::Sides => &[F::Arches, F::Perimeter, F::Shape],
             Step::Bridges => &[F::Bridge, F::Gates, F::Perimeter],
             Step::Relax => &[F::Loads, F::Relax],
-            Step::Stitch => &[F::Perimeter, F::Canopies, F::Topology, F::Loads, F::Relax],
+            Step::Stitch => {
+                &[F::Perimeter, F::Canopies, F::Topology, F::Loads, F::Relax, F::Symmetry]
+            }
             Step::Smooth => &[F::Smooth, F::Symmetry],
             Step::Blend => &[F::Bridge, F::Smooth, F::Symmetry],
             Step::Frame => &[F::Frame, F::Canopies, F::Funnels, F::Bridge],

@@ -65,12 +65,12 @@ impl Mirror {
     }
 }
 
-/// Whether the outline is its own mirror image (every sample's image lies on it).
-pub fn outline_is_symmetric(boundary: &Boundary, m: &Mirror, h: f64) -> Option<DVec2> {
-    boundary
-        .sample(h)
-        .into_iter()
-        .map(|(p, _)| p)
+/// The first point of the outline whose mirror image is not on it (`None`: the outline is
+/// its own mirror image). Each segment, a line or an arc, is fixed by its ends and
+/// middle; the quarter points are checked too.
+pub fn outline_is_symmetric(boundary: &Boundary, m: &Mirror) -> Option<DVec2> {
+    (0..boundary.segment_count())
+        .flat_map(|s| [0.0, 0.25, 0.5, 0.75].map(|t| boundary.point(s, t)))
         .find(|p| boundary.closest(m.reflect(*p)).0 > 1e3 * SAME_POINT_M)
 }
 
@@ -300,7 +300,7 @@ pub fn coarse_mesh(
     m: &Mirror,
     min_angle: f64,
 ) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>), TopologyError> {
-    if let Some(p) = outline_is_symmetric(boundary, m, h) {
+    if let Some(p) = outline_is_symmetric(boundary, m) {
         return Err(TopologyError::Asymmetric(format!(
             "the outline at ({:.3}, {:.3}) has no mirror image on it",
             p.x, p.y
