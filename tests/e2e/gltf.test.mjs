@@ -45,3 +45,46 @@ test('frame GLB validates with no errors or warnings', async () => {
   const bad = await validator.validateBytes(new Uint8Array(out), { maxIssues: 50 });
   assert.ok(bad.issues.numErrors > 0, 'a wrong accessor max is an error');
 });
+
+// The default scenario declares the mirror axis x = 0; read back with a reader of our own
+// (not the crate's), every node of the exported frame has a node at its mirror image.
+test('the exported airport frame is mirror-symmetric about x = 0', () => {
+  execFileSync('cargo', ['build', '--quiet', '--bin', 'spaceframe'], { cwd: root, stdio: 'inherit' });
+  const out = join(artifacts, 'airport-review.glb');
+  cli('run', '--level', 'review', '--out', out);
+  const glb = readFileSync(out);
+  const jsonLength = glb.readUInt32LE(12);
+  const json = JSON.parse(glb.subarray(20, 20 + jsonLength).toString('utf8'));
+  const bin = glb.subarray(28 + jsonLength);
+  const points = [];
+  for (const node of json.nodes.filter((n) => n.name === 'top_nodes' || n.name === 'bottom_nodes')) {
+    const acc = json.accessors[json.meshes[node.mesh].primitives[0].attributes.POSITION];
+    const view = json.bufferViews[acc.bufferView];
+    const f = new Float32Array(bin.buffer, bin.byteOffset + (view.byteOffset ?? 0) + (acc.byteOffset ?? 0), acc.count * 3);
+    for (let i = 0; i < acc.count; i++) points.push([f[3 * i], f[3 * i + 1], f[3 * i + 2]]);
+  }
+  assert.ok(points.length > 10000, `${points.length} nodes`);
+  // A hash grid of 5 cm cells; the nearest node to each mirror image among the 27 cells.
+  const cell = 0.05;
+  const key = (x, y, z) => `${Math.floor(x / cell)},${Math.floor(y / cell)},${Math.floor(z / cell)}`;
+  const grid = new Map();
+  for (const p of points) {
+    const k = key(...p);
+    if (!grid.has(k)) grid.set(k, []);
+    grid.get(k).push(p);
+  }
+  let worst = 0;
+  let missing = 0;
+  for (const [x, y, z] of points) {
+    const q = [-x, y, z];
+    let best = Infinity;
+    for (let i = -1; i <= 1; i++) for (let j = -1; j <= 1; j++) for (let k = -1; k <= 1; k++) {
+      const near = grid.get(key(q[0] + i * cell, q[1] + j * cell, q[2] + k * cell)) ?? [];
+      for (const p of near) best = Math.min(best, Math.hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]));
+    }
+    if (best > 1e-3) missing += 1;
+    else worst = Math.max(worst, best);
+  }
+  console.log(`${points.length} nodes, ${missing} without a mirror partner within 1 mm, worst ${worst.toExponential(2)} m (float32)`);
+  assert.equal(missing, 0);
+});
