@@ -377,6 +377,31 @@ fn err(path: impl Into<String>, message: impl Into<String>) -> ScenarioError {
 }
 
 impl Scenario {
+    /// Moves funnel `k` by `d` (a what-if edit). With a mirror axis the design stays
+    /// symmetric: the funnel's mirror partner moves by the mirror image of `d`, and a
+    /// funnel on the axis moves along it only. Out-of-range `k`: nothing moves.
+    pub fn move_funnel(&mut self, k: usize, d: DVec2) {
+        let Some(c) = self.funnels.get(k).map(|f| DVec2::from(f.centre)) else { return };
+        let mirror = self.symmetry.and_then(|a| a.mirror());
+        let partner = mirror.and_then(|m| {
+            let q = m.reflect(c);
+            let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
+            self.funnels.iter().position(|f| DVec2::from(f.centre).distance(q) < tol)
+        });
+        let d = match (mirror, partner) {
+            (Some(m), Some(j)) if j == k => d.dot(m.direction) * m.direction,
+            _ => d,
+        };
+        if let (Some(m), Some(j)) = (mirror, partner) {
+            if j != k {
+                let image = m.reflect(c + d) - m.reflect(c);
+                let p = DVec2::from(self.funnels[j].centre) + image;
+                self.funnels[j].centre = p.to_array();
+            }
+        }
+        self.funnels[k].centre = (c + d).to_array();
+    }
+
     /// The arches fit: on a straight side with room at its ends, below the interface, clear
     /// of each other and of the gates' bridges.
     fn validate_arches(

@@ -282,6 +282,16 @@ pub fn default_scenario(which: &str) -> Result<String, JsError> {
     serde_json::to_string_pretty(&sc).map_err(|e| JsError::new(&e.to_string()))
 }
 
+/// The scenario (JSON text) with funnel `k` moved by (dx, dy) m, its mirror partner too
+/// when the scenario declares a mirror axis (see `Scenario::move_funnel`).
+#[wasm_bindgen]
+pub fn move_funnel(scenario: &str, k: usize, dx: f64, dy: f64) -> Result<String, JsError> {
+    let mut sc: crate::scenario::Scenario =
+        serde_json::from_str(scenario).map_err(|e| JsError::new(&e.to_string()))?;
+    sc.move_funnel(k, glam::DVec2::new(dx, dy));
+    serde_json::to_string_pretty(&sc).map_err(|e| JsError::new(&e.to_string()))
+}
+
 /// A finished pipeline run, kept in the worker for exports.
 #[wasm_bindgen]
 pub struct ScenarioRun {

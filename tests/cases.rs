@@ -81,25 +81,9 @@ pub fn variation(i: u64) -> (spaceframe::scenario::Scenario, spaceframe::pipelin
         if airport { spaceframe::scenario::airport() } else { spaceframe::scenario::small() };
     let k = (r.next_u64() % sc.funnels.len() as u64) as usize;
     let reach = 0.4 * sc.funnels[k].roof_radius;
-    let mut shift = glam::DVec2::new(r.range(-reach, reach), r.range(-reach, reach));
-    // A symmetric scenario stays symmetric: the funnel's mirror partner moves the mirrored
-    // way (a funnel on the axis along it).
-    let mirror = sc.symmetry.and_then(|a| a.mirror());
-    let c = glam::DVec2::from(sc.funnels[k].centre);
-    let partner = mirror.and_then(|m| {
-        let q = m.reflect(c);
-        sc.funnels.iter().position(|f| glam::DVec2::from(f.centre).distance(q) < 1e-6)
-    });
-    if let (Some(m), Some(j)) = (mirror, partner) {
-        if j == k {
-            shift = shift.dot(m.direction) * m.direction;
-        }
-        let image = m.reflect(c + shift) - m.reflect(c);
-        sc.funnels[j].centre = (glam::DVec2::from(sc.funnels[j].centre) + image).to_array();
-    }
-    if partner != Some(k) {
-        sc.funnels[k].centre = (c + shift).to_array();
-    }
+    // A symmetric scenario stays symmetric (the partner moves the mirrored way).
+    let shift = glam::DVec2::new(r.range(-reach, reach), r.range(-reach, reach));
+    sc.move_funnel(k, shift);
     sc.loads.gravity *= r.range(0.5, 1.5);
     sc.loads.side_pressure *= r.range(0.0, 2.0);
     sc.frame.min = r.range(1.0, 3.0);

@@ -578,6 +578,18 @@ fn a_declared_mirror_axis_is_kept_by_every_step() {
         assert!(r.distinct_struts_with_symmetry * 2 >= r.distinct_struts, "{r:?}");
         assert!(r.distinct_struts_with_symmetry < r.distinct_struts * 51 / 100, "{r:?}");
     }
+    // A what-if move keeps a symmetric design symmetric: the partner moves mirrored, a
+    // funnel on the axis along it.
+    let mut e = airport();
+    let on_axis = e.funnels.iter().position(|f| f.centre[0] == 0.0 && f.centre[1] > 0.0).unwrap();
+    let off = e.funnels.iter().position(|f| f.centre[0] > 1.0).unwrap();
+    let before = e.funnels.clone();
+    e.move_funnel(off, DVec2::new(3.0, -2.0));
+    e.move_funnel(on_axis, DVec2::new(4.0, 5.0));
+    Scenario::parse(&serde_json::to_string(&e).unwrap()).unwrap();
+    assert_eq!(e.funnels[on_axis].centre, [0.0, before[on_axis].centre[1] + 5.0]);
+    let moved: Vec<usize> = (0..e.funnels.len()).filter(|k| e.funnels[*k] != before[*k]).collect();
+    assert_eq!(moved.len(), 3, "{moved:?}");
     // The same plan built without the axis is not symmetric (what the axis buys).
     let mut asym = airport();
     asym.symmetry = None;

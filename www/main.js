@@ -1,6 +1,7 @@
 // The studio page: owns the DOM and the renderer; all geometry comes from the worker.
 import init, {
   create_viewer, bar_colours, bar_displacement, model_limit_bytes, check_model_size, step_labels,
+  move_funnel,
 } from './pkg/spaceframe.js';
 import { encodeLink, decodeLink } from './share.js';
 import { createPlanEditor } from './plan.js';
@@ -160,11 +161,9 @@ function edited(text) {
   sc.loads.side_pressure = num('side-pressure') * 1000;
   sc.frame.min = num('depth-min');
   sc.frame.max = Math.max(sc.frame.max, sc.frame.min);
-  const k = num('funnel');
-  if (sc.funnels[k]) {
-    sc.funnels[k].centre = [sc.funnels[k].centre[0] + num('funnel-dx'), sc.funnels[k].centre[1] + num('funnel-dy')];
-  }
-  return JSON.stringify(sc, null, 1);
+  // The move (its mirror partner's too, in a symmetric scenario) is the crate's.
+  const moved = move_funnel(JSON.stringify(sc), num('funnel'), num('funnel-dx'), num('funnel-dy'));
+  return JSON.stringify(JSON.parse(moved), null, 1);
 }
 
 // The edit controls' values, to tell whether the user changed them while a run solved.
