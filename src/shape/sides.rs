@@ -238,8 +238,21 @@ pub fn sides(
     // at full level). The cap is blended in: position = lerp(swept, sphere, w) with w a
     // smoothstep of the arc distance from where the cap run starts or ends, over
     // CAP_BLEND_SEGMENTS of its arcs.
-    let place = |q: DVec2, nrm: DVec2, cap: Option<(DVec2, f64)>, z: f64| -> DVec3 {
-        let swept = (q + nrm * profile.u(z)).extend(z);
+    // The profile is set out from P0 (`top`), but the interface's own height can sit
+    // lower (z_f dips it near a funnel): the outward offset is looked up at the height
+    // shifted by that dip, the shift fading to nothing at the highest floor plate, so the
+    // interface node lies on the profile and the rows below it keep their spacing (over
+    // an arch the rows are squeezed under it and the dip would kink the first one).
+    let plate = p.floor_plates.iter().copied().fold(0.0, f64::max);
+    let lookup = |z: f64, top_here: f64| {
+        if top_here >= top || z <= plate || top_here <= plate {
+            z
+        } else {
+            z + (top - top_here) * (z - plate) / (top_here - plate)
+        }
+    };
+    let place = |q: DVec2, nrm: DVec2, cap: Option<(DVec2, f64)>, z: f64, top_here: f64| {
+        let swept = (q + nrm * profile.u(lookup(z, top_here))).extend(z);
         let Some((o, w)) = cap else { return swept };
         let rho = q.distance(o);
         let z0 = (top * top - 2.0 * rho * p.width - p.width * p.width) / (2.0 * top);
@@ -327,7 +340,7 @@ pub fn sides(
                 x[interface[j].index()]
             } else {
                 let (q, nrm, cap) = site(r, j);
-                place(q, nrm, cap, lift(q, z, top_at(r, j)))
+                place(q, nrm, cap, lift(q, z, top_at(r, j)), top_at(r, j))
             };
             row.push(positions.len() as u32);
             positions.push(pos);
@@ -345,7 +358,7 @@ pub fn sides(
                 .min_by(|p, q| p.0.total_cmp(&q.0));
             if let Some((_, j)) = near {
                 let nrm = site(last, j).1;
-                positions[rows[last][j] as usize] = place(at, nrm, None, 0.0);
+                positions[rows[last][j] as usize] = place(at, nrm, None, 0.0, top);
             }
         }
     }
