@@ -213,6 +213,11 @@ fn the_default_scenario_measures_like_the_terminal() {
         assert!((o["crown_m"].as_f64().unwrap() - 12.0).abs() < 1.0, "{o}");
     }
     assert!(m.report.max_clear_span_m <= span + 1e-9, "{} > {span}", m.report.max_clear_span_m);
+    // The interface over the arches is reported as its own seam.
+    let seams = &m.report.envelope.seams;
+    let arches = seams.iter().find(|s| s.name == "arches/roof").expect("an arches/roof seam");
+    let all = seams.iter().find(|s| s.name == "sides/roof").unwrap();
+    assert!(arches.edges > 0 && arches.edges < all.edges / 4, "{} of {}", arches.edges, all.edges);
     assert_eq!(
         m.smoothed.mesh.boundary_loops().len(),
         1 + 21 + 1,

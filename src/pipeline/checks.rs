@@ -41,7 +41,12 @@ pub fn face_parts(torso: &Torso, b: &Blended) -> Vec<Part> {
 /// The envelope's smoothness on the cladding: the dihedral across every edge, per part
 /// (the funnel feet, below a quarter of the funnel's height, on their own) and across the
 /// seams between sides and roof, at the funnel rims and where the bridges meet the sides.
-pub fn envelope_report(torso: &Torso, b: &Blended, face_part: &[Part]) -> EnvelopeReport {
+pub fn envelope_report(
+    torso: &Torso,
+    b: &Blended,
+    face_part: &[Part],
+    arches: &[crate::shape::sides::ArchFrame],
+) -> EnvelopeReport {
     let m = &b.surface;
     let d = envelope::dihedral_deg(m);
     let is_foot = |f: FaceId| {
@@ -69,11 +74,20 @@ pub fn envelope_report(torso: &Torso, b: &Blended, face_part: &[Part]) -> Envelo
     parts.push(PartReport { name: "funnel feet".into(), faces, dihedral });
     let rims: Vec<[VertexId; 2]> =
         torso.funnels.iter().flat_map(|f| envelope::loop_pairs(&f.rim)).collect();
-    let seams = vec![
-        envelope::seam_report("sides/roof", m, &d, &envelope::loop_pairs(&torso.interface)),
+    // The interface over the entry arches, where the sides are squeezed above the opening.
+    let over_arch =
+        |v: &VertexId| arches.iter().any(|a| a.along(m.positions[v.index()].truncate()).is_some());
+    let interface = envelope::loop_pairs(&torso.interface);
+    let arch_pairs: Vec<[VertexId; 2]> =
+        interface.iter().copied().filter(|p| p.iter().all(over_arch)).collect();
+    let mut seams = vec![
+        envelope::seam_report("sides/roof", m, &d, &interface),
         envelope::seam_report("roof/funnel rims", m, &d, &rims),
         envelope::seam_report("bridges/sides", m, &d, &b.seams),
     ];
+    if !arch_pairs.is_empty() {
+        seams.push(envelope::seam_report("arches/roof", m, &d, &arch_pairs));
+    }
     EnvelopeReport {
         components: envelope::components(m),
         dihedral: envelope::dihedral_stats(m, &d, m.mesh.edges()),

@@ -461,6 +461,11 @@ fn assemble(
     let warnings =
         checks::warnings(&details.relax, &details.stitch, &clearances, sc.relax.max_iterations);
     let roof_vertices = torso.roof_vertices;
+    let arches: Vec<crate::shape::sides::ArchFrame> = sc
+        .arches
+        .iter()
+        .filter_map(|a| crate::shape::sides::ArchFrame::new(a, &st.plan.boundary, 0.0).ok())
+        .collect();
     let report = Report {
         odd_valence: checks::odd_valence_report(sc, &st.plan, torso, cladding),
         ponding: envelope::ponding(&cladding.surface, |v| v.index() < roof_vertices),
@@ -484,7 +489,7 @@ fn assemble(
         max_clear_span_at: span.1,
         max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
         clearances,
-        envelope: checks::envelope_report(torso, cladding, &st.framed.face_part),
+        envelope: checks::envelope_report(torso, cladding, &st.framed.face_part, &arches),
         symmetry: sc
             .symmetry
             .and_then(|a| a.mirror())
