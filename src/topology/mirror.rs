@@ -446,3 +446,70 @@ fn mirror_half(
     all.extend(tris.iter().map(|t| [image[t[0]], image[t[2]], image[t[1]]]));
     Ok((Surface::new(positions, &all)?, params, hole_of))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topology::outline::Outline;
+    use crate::topology::ptq::{ptq_mirrored, PlanSettings};
+
+    /// A plan symmetric about a skewed axis (30 degrees): a rotated house shape with an
+    /// arc, a hole on the axis and a mirrored pair of holes.
+    fn skewed() -> (Outline, Vec<(DVec2, f64)>, Mirror) {
+        let m = Mirror::new(DVec2::new(10.0, 5.0), DVec2::new(0.5, 3f64.sqrt() / 2.0)).unwrap();
+        let local = |u: f64, v: f64| m.origin + u * m.direction + v * m.normal();
+        let pts =
+            [(0.0, 0.0), (0.0, 60.0), (80.0, 60.0), (110.0, 0.0), (80.0, -60.0), (0.0, -60.0)];
+        let outline = Outline {
+            points: pts.iter().map(|(u, v)| local(*u, *v).to_array()).collect(),
+            bulges: vec![0.2, 0.0, 0.0, 0.0, 0.0, 0.2],
+            columns: vec![],
+        };
+        let holes =
+            vec![(local(50.0, 0.0), 8.0), (local(40.0, 30.0), 6.0), (local(40.0, -30.0), 6.0)];
+        (outline, holes, m)
+    }
+
+    fn images_missing(s: &Surface, m: &Mirror) -> usize {
+        let p: Vec<DVec2> = s.positions.iter().map(|q| q.truncate()).collect();
+        p.iter().filter(|q| !p.iter().any(|r| r.distance(m.reflect(**q)) < 1e-9)).count()
+    }
+
+    #[test]
+    fn a_plan_built_as_a_mirrored_half_is_symmetric_at_every_level() {
+        let (outline, holes, m) = skewed();
+        let settings = PlanSettings { coarse_edge: 12.0, levels: 2, ..Default::default() };
+        let plan = ptq_mirrored(&outline, &holes, &settings, Some(&m)).unwrap();
+        for (k, level) in plan.levels.iter().enumerate() {
+            level.mesh.validate().unwrap();
+            assert_eq!(images_missing(level, &m), 0, "level {k}");
+            // Faces map to faces: every triangle's mirror image is a triangle.
+            let mut tris: Vec<[u32; 3]> = level.mesh.triangles();
+            tris.iter_mut().for_each(|t| t.sort_unstable());
+            let find = |q: DVec2| {
+                level.positions.iter().position(|r| r.truncate().distance(q) < 1e-9).unwrap() as u32
+            };
+            for t in level.mesh.triangles() {
+                let mut u = t.map(|v| find(m.reflect(level.positions[v as usize].truncate())));
+                u.sort_unstable();
+                assert!(tris.contains(&u), "level {k}: {t:?} has no image");
+            }
+        }
+        // The outline and three rims (the hole on the axis is one loop, not two halves).
+        assert_eq!(plan.surface().mesh.boundary_loops().len(), 4);
+        // Without the axis the same plan is not symmetric.
+        let free = ptq_mirrored(&outline, &holes, &settings, None).unwrap();
+        assert!(images_missing(free.surface(), &m) > 0);
+    }
+
+    #[test]
+    fn an_asymmetric_outline_or_hole_is_refused_by_name() {
+        let (mut outline, holes, m) = skewed();
+        let settings = PlanSettings { coarse_edge: 12.0, levels: 1, ..Default::default() };
+        let e = ptq_mirrored(&outline, &holes[..2], &settings, Some(&m)).unwrap_err();
+        assert!(e.to_string().contains("hole 1"), "{e}");
+        outline.points[2][0] += 3.0;
+        let e = ptq_mirrored(&outline, &holes, &settings, Some(&m)).unwrap_err();
+        assert!(e.to_string().contains("the outline at"), "{e}");
+    }
+}
