@@ -2,6 +2,8 @@
 //! node's mirror image against the nearest node, and what the symmetry saves in
 //! fabrication (mirrored nodes and struts are one design, built twice).
 
+use std::collections::HashMap;
+
 use glam::DVec3;
 use rstar::primitives::GeomWithData;
 use rstar::RTree;
@@ -32,29 +34,77 @@ pub struct SymmetryReport {
     pub distinct_struts_with_symmetry: usize,
 }
 
-/// Measures a frame (its nodes `x` and `bars`) against the mirror `axis`.
+/// Nodes hashed by cells of [`PARTNER_TOLERANCE_M`]: a node's partner, if it has one, lies
+/// in the image's cell or a neighbour.
+struct Cells(HashMap<[i64; 3], Vec<u32>>);
+
+impl Cells {
+    fn key(p: DVec3) -> [i64; 3] {
+        (p / PARTNER_TOLERANCE_M).floor().as_i64vec3().to_array()
+    }
+
+    fn new(x: &[DVec3]) -> Self {
+        let mut map: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(x.len());
+        for (i, p) in x.iter().enumerate() {
+            map.entry(Self::key(*p)).or_default().push(i as u32);
+        }
+        Cells(map)
+    }
+
+    /// The nearest node to `q` within the tolerance, and its distance.
+    fn partner(&self, x: &[DVec3], q: DVec3) -> Option<(u32, f64)> {
+        let k = Self::key(q);
+        let mut best: Option<(u32, f64)> = None;
+        for d in 0..27i64 {
+            let c = [k[0] + d % 3 - 1, k[1] + (d / 3) % 3 - 1, k[2] + d / 9 - 1];
+            for &i in self.0.get(&c).into_iter().flatten() {
+                let e = x[i as usize].distance(q);
+                if e <= PARTNER_TOLERANCE_M && best.is_none_or(|(_, b)| e < b) {
+                    best = Some((i, e));
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Measures a frame (its nodes `x` and `bars`) against the mirror `axis`. Partners are
+/// found in a hash of millimetre cells; only nodes without one are measured against every
+/// node (an R*-tree), for the largest error.
 pub fn report(x: &[DVec3], bars: &[[NodeId; 2]], axis: &Mirror) -> SymmetryReport {
-    let tree: RTree<GeomWithData<[f64; 3], u32>> = RTree::bulk_load(
-        x.iter().enumerate().map(|(i, p)| GeomWithData::new(p.to_array(), i as u32)).collect(),
-    );
+    let cells = Cells::new(x);
     let mut r = SymmetryReport {
         distinct_nodes: x.len(),
         distinct_struts: bars.len(),
         ..Default::default()
     };
     let mut partner = vec![u32::MAX; x.len()];
+    let mut lonely = Vec::new();
     for (i, p) in x.iter().enumerate() {
         let q = axis.reflect3(*p);
-        let Some(near) = tree.nearest_neighbor(&q.to_array()) else { continue };
-        let d = DVec3::from(*near.geom()).distance(q);
+        let Some((j, d)) = cells.partner(x, q) else {
+            lonely.push(i);
+            continue;
+        };
+        partner[i] = j;
         if d > r.symmetry_error_m {
             r.symmetry_error_m = d;
             r.worst_at = p.to_array();
         }
-        if d <= PARTNER_TOLERANCE_M {
-            partner[i] = near.data;
-        } else {
-            r.unpartnered_nodes += 1;
+    }
+    r.unpartnered_nodes = lonely.len();
+    if !lonely.is_empty() {
+        let tree: RTree<GeomWithData<[f64; 3], u32>> = RTree::bulk_load(
+            x.iter().enumerate().map(|(i, p)| GeomWithData::new(p.to_array(), i as u32)).collect(),
+        );
+        for i in lonely {
+            let q = axis.reflect3(x[i]);
+            let Some(near) = tree.nearest_neighbor(&q.to_array()) else { continue };
+            let d = DVec3::from(*near.geom()).distance(q);
+            if d > r.symmetry_error_m {
+                r.symmetry_error_m = d;
+                r.worst_at = x[i].to_array();
+            }
         }
     }
     // Orbits: an element and its image count once; an element that is its own image once.
