@@ -153,7 +153,9 @@ pub fn odd_valence_report(
             Part::Funnel
         } else if seam[i] {
             Part::Seam
-        } else if i < coarse {
+        } else if i < coarse || b.canopies.iter().any(|r| r.contains(&i)) {
+            // A canopy is its own PTQ plan, welded to nothing: its odd nodes are its
+            // coarse mesh's (PTQ's own interior nodes have valence 6).
             Part::CoarseRoof
         } else if i < torso.roof_vertices {
             Part::Roof
