@@ -101,6 +101,13 @@ fn triangle_bin() -> Vec<u8> {
     [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect()
 }
 
+/// The small scenario with the mirror axis x = 60 it is symmetric about once its one
+/// unmirrored ridge is gone: the base of the symmetry cases, each then breaking one thing.
+fn mirrored_about_x_60(v: &mut serde_json::Value) {
+    v["symmetry"] = serde_json::json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
+    v["ridges"] = serde_json::json!([]);
+}
+
 fn cases() -> Vec<(&'static str, Input, &'static str)> {
     use serde_json::json;
     use Input::*;
@@ -132,23 +139,19 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
         ("outline not symmetric about the axis", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [1.0, 2.0]})), "outline"),
         ("ridge without a mirror partner", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]})), "ridges[0]"),
         ("funnel off the axis", Scenario(|v| {
-            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
-            v["ridges"] = json!([]);
+            mirrored_about_x_60(v);
             v["funnels"][0]["centre"] = json!([61.0, 60.0]);
         }), "funnels[0]"),
         ("gate without a mirror partner", Scenario(|v| {
-            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
-            v["ridges"] = json!([]);
+            mirrored_about_x_60(v);
             v["gates"][1] = json!([85.0, 0.0]);
         }), "gates[0]"),
         ("arch without a mirror partner", Scenario(|v| {
-            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
-            v["ridges"] = json!([]);
+            mirrored_about_x_60(v);
             v["arches"][0]["centre"] = json!([62.0, 120.0]);
         }), "arches[0]"),
         ("pressure patch without a mirror partner", Scenario(|v| {
-            v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 1.0]});
-            v["ridges"] = json!([]);
+            mirrored_about_x_60(v);
             v["loads"]["patches"] = json!([{"centre": [30.0, 30.0], "radius": 10.0, "pressure": 500.0}]);
         }), "loads.patches[0]"),
         ("arch too wide", Scenario(|v| v["arches"][0]["span"] = json!(110.0)), "arches[0]"),
