@@ -14,7 +14,8 @@
 //!
 //! d being the plan distance to the outline and z_t = z_0 + s d (1 - k d / 2b) the sides'
 //! tangent plane continued inwards (z_0 and s the height and the downhill slope of the
-//! sides at the nearest interface nodes, `Sides::top_slope`; k = 0 where the sides have
+//! sides at the interface, `Sides::top_slope`, interpolated along the interface segment
+//! closest to v; k = 0 where the sides have
 //! the swept profile, up to 1 where they are much steeper, the end caps' spheres, so the
 //! line rolls off instead of overshooting the roof and leaving a trough that would pond).
 //! As w(0) = w'(0) = w'(1) = 0 and w(1) = 1, z' meets the sides
@@ -47,6 +48,25 @@ pub struct BandBlend {
     pub side_slope_max: f64,
 }
 
+/// The interface segment closest to `q` (one of the two at its nearest column, the
+/// columns a closed loop): its columns and the parameter of the closest point on it.
+fn closest_segment(
+    tree: &RTree<GeomWithData<[f64; 2], usize>>,
+    columns: &[DVec2],
+    q: DVec2,
+) -> (usize, usize, f64) {
+    let n = columns.len();
+    let j = tree.nearest_neighbor(&q.to_array()).map_or(0, |c| c.data);
+    let on = |a: usize, b: usize| {
+        let (p, e) = (columns[a], columns[b] - columns[a]);
+        let u = ((q - p).dot(e) / e.length_squared().max(1e-18)).clamp(0.0, 1.0);
+        (a, b, u, (p + u * e).distance_squared(q))
+    };
+    let (a, b) = (on((j + n - 1) % n, j), on(j, (j + 1) % n));
+    let best = if b.3 < a.3 { b } else { a };
+    (best.0, best.1, best.2)
+}
+
 /// Blends the roof nodes (the first `roof_vertices` of `x`) within `width` of the outline
 /// into the tangent plane of the sides, in place; `interface` are the roof's interface
 /// nodes in the order of the sides' columns.
@@ -74,6 +94,7 @@ pub fn blend_roof_into_sides(
             .map(|(j, v)| GeomWithData::new(x[v.index()].truncate().to_array(), j))
             .collect(),
     );
+    let columns: Vec<DVec2> = interface.iter().map(|v| x[v.index()].truncate()).collect();
     let mut on_interface = vec![false; x.len()];
     for v in interface {
         on_interface[v.index()] = true;
@@ -87,20 +108,20 @@ pub fn blend_roof_into_sides(
         if d >= width {
             continue;
         }
-        // The tangent plane of the two nearest columns, weighted by inverse distance, so
-        // z_t varies smoothly along the outline. Where a side is steeper than the swept
-        // profile (the end caps' spheres) the line rolls off over the band (slope
-        // s (1 - k d / b), k growing with the excess), so it does not overshoot the roof
-        // and leave a trough that would pond; elsewhere it is the plain tangent.
-        let (mut wsum, mut zt) = (0.0, 0.0);
-        for near in tree.nearest_neighbor_iter(&q.to_array()).take(2) {
-            let j = near.data;
+        // The sides' tangent line at the closest point of the interface polyline, its
+        // height and slope interpolated linearly between that segment's two columns, so
+        // z_t varies continuously along the outline (weighting the two nearest columns
+        // instead jumps where the pair changes: millimetre steps that leave puddles).
+        // Where a side is steeper than the swept profile (the end caps' spheres) the line
+        // rolls off over the band (slope s (1 - k d / b), k growing with the excess), so
+        // it does not overshoot the roof and leave a trough that would pond; elsewhere it
+        // is the plain tangent.
+        let zt = |j: usize, d: f64| {
             let k = (2.0 * (slopes[j] - swept) / slopes[j]).clamp(0.0, 1.0);
-            let wj = 1.0 / (DVec2::from(*near.geom()).distance(q) + 1e-9);
-            wsum += wj;
-            zt += wj * (sides.surface.positions[j].z + slopes[j] * d * (1.0 - 0.5 * k * d / width));
-        }
-        let zt = zt / wsum;
+            sides.surface.positions[j].z + slopes[j] * d * (1.0 - 0.5 * k * d / width)
+        };
+        let (j0, j1, u) = closest_segment(&tree, &columns, q);
+        let zt = (1.0 - u) * zt(j0, d) + u * zt(j1, d);
         let t = d / width;
         let w = t * t * (3.0 - 2.0 * t);
         let z = p.z + (1.0 - w) * (zt - p.z);

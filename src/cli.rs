@@ -57,6 +57,10 @@ commands:
   compare-topology [SCENARIO.json] [--level review|full|K] [--markdown]
                   the plan by PTQ against the Voronoi alternative at a matched node count
                   (JSON or a table)
+  drain [SCENARIO.json] [--level review|full|K] [--target DEG] [--rounds N] [--out OUT.json]
+                  searches the funnels' drainage controls (foot offsets, foot hoops) until
+                  after form finding the largest lean is at most DEG (default 1) and nothing
+                  overhangs; prints each round as JSON, writes the best round's scenario
   schema scenario|network|result
                   JSON Schema of SCENARIO.json, NETWORK.json or RESULT.json
   bench topology|relax [LEVELS]|smooth
@@ -88,6 +92,7 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         Some("version") => writeln!(out, "spaceframe {}", env!("CARGO_PKG_VERSION"))?,
         Some("compare-topology") => cmd_compare_topology(args, out)?,
         Some("demo") => cmd_demo(args, out)?,
+        Some("drain") => cmd_drain(args, out)?,
         Some("frame") => cmd_frame(args, out)?,
         Some("mesh-metrics") => cmd_mesh_metrics(args, out)?,
         Some("topology") => cmd_topology(args, out)?,
@@ -122,6 +127,50 @@ fn cmd_compare_topology(args: &[String], out: &mut dyn Write) -> Result<(), CliE
         write!(out, "{}", c.table())?;
     } else {
         writeln!(out, "{}", serde_json::to_string_pretty(&c).expect("figures serialise"))?;
+    }
+    Ok(())
+}
+
+/// `spaceframe drain`: the foot-offset search ([`crate::pipeline::drainage`]).
+fn cmd_drain(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
+    let mut a = Args::new(&args[1..]);
+    let level = level_arg(&mut a)?;
+    let target = a.number("--target")?.unwrap_or(1.0);
+    let rounds = a.number("--rounds")?.unwrap_or(12.0);
+    let file_out = a.value("--out")?;
+    let file = a.optional_positional();
+    a.finish()?;
+    if !((1.0..=100.0).contains(&rounds) && rounds.fract() == 0.0) {
+        return Err(CliError::Usage(format!("--rounds {rounds}: a whole number 1 to 100")));
+    }
+    let sc = match &file {
+        Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
+        None => crate::scenario::airport(),
+    };
+    let levels = level.levels(&sc);
+    let s =
+        crate::pipeline::drainage::search(&sc, levels, target, rounds as usize).map_err(|e| {
+            CliError::Input {
+                path: file.clone().unwrap_or("(default scenario)".into()),
+                message: e.to_string(),
+            }
+        })?;
+    for (i, r) in s.rounds.iter().enumerate() {
+        let mut line = serde_json::to_value(r).expect("a round serialises");
+        line["round"] = i.into();
+        writeln!(out, "{line}")?;
+    }
+    let verdict = if s.reached { "reached" } else { "NOT reached; kept the best round" };
+    let best = &s.rounds[s.best];
+    writeln!(
+        out,
+        "target {target} deg {verdict}: round {}, largest lean {:.2} deg",
+        s.best, best.max_lean_deg
+    )?;
+    if let Some(f) = file_out {
+        let json = serde_json::to_string_pretty(&s.scenario).expect("scenarios serialise");
+        std::fs::write(&f, json + "\n")
+            .map_err(|source| CliError::File { path: f.clone(), source })?;
     }
     Ok(())
 }

@@ -34,6 +34,100 @@ pub struct Funnel {
     pub ground_radius: f64,
     /// Height of the rim where it meets the roof, m.
     pub height: f64,
+    /// Drainage control: the foot's plan offset from `centre`, m. A funnel that leans
+    /// after form finding (the paper: unequal spans around it) is set out with its foot
+    /// under where its rim goes; the offset fades to nothing at the rim along the axis
+    /// ([`Funnel::axis_at`]), so the rim stays on its circle and tangent to the roof and
+    /// the foot perpendicular to the ground. At most [`MAX_FOOT_OFFSET`] of the height.
+    #[serde(default, skip_serializing_if = "is_origin")]
+    pub foot_offset: [f64; 2],
+    /// Drainage control: the hoops of the foot, prestressed apart from the rest in form
+    /// finding. Prestressed like the roof, they pull the foot in to a waist (a soap film
+    /// between two rings) and the faces below it overhang; held as a compression ring
+    /// they keep it upright.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_hoops: Option<FootHoops>,
+}
+
+/// The hoops of a funnel's foot in form finding (paper, "The Funnels": the hoops achieve
+/// "a relative vertical shape ... without the need for locking the geometry").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FootHoops {
+    /// The hoops below this height, m (at most the funnel's height).
+    pub below: f64,
+    /// Their rest length as a multiple of their length in M_F, in
+    /// [`FOOT_HOOP_REST_FACTOR`] (the roof's bars: `relax.rest_factor`; above 1 a hoop
+    /// pushes outwards).
+    pub rest_factor: f64,
+}
+
+/// The range of [`FootHoops::rest_factor`].
+pub const FOOT_HOOP_REST_FACTOR: std::ops::RangeInclusive<f64> = 0.5..=1.2;
+
+/// The largest foot offset, as a share of the funnel's height (the axis then leans by
+/// at most about 17 degrees at mid-height).
+pub const MAX_FOOT_OFFSET: f64 = 0.2;
+
+fn is_origin(p: &[f64; 2]) -> bool {
+    *p == [0.0, 0.0]
+}
+
+impl Funnel {
+    /// A funnel with no drainage controls.
+    pub fn new(centre: [f64; 2], roof_radius: f64, ground_radius: f64, height: f64) -> Funnel {
+        Funnel {
+            centre,
+            roof_radius,
+            ground_radius,
+            height,
+            foot_offset: [0.0, 0.0],
+            foot_hoops: None,
+        }
+    }
+
+    /// The drainage controls are in range (`path` names the funnel).
+    fn validate_drainage(&self, path: &str) -> Result<(), ScenarioError> {
+        let o = DVec2::from(self.foot_offset);
+        let most = (MAX_FOOT_OFFSET * self.height).min(self.roof_radius - self.ground_radius - 1.0);
+        if !(o.is_finite() && o.length() <= most) {
+            return Err(err(
+                format!("{path}.foot_offset"),
+                format!(
+                    "({}, {}) is {:.2} m long; at most {most:.2} m ({MAX_FOOT_OFFSET} of the \
+                height, and the foot 1 m inside the rim)",
+                    o.x,
+                    o.y,
+                    o.length()
+                ),
+            ));
+        }
+        let Some(hoops) = self.foot_hoops else { return Ok(()) };
+        if !(hoops.below > 0.0 && hoops.below <= self.height) {
+            return Err(err(
+                format!("{path}.foot_hoops.below"),
+                format!("{} m must lie in (0, height = {} m]", hoops.below, self.height),
+            ));
+        }
+        if !FOOT_HOOP_REST_FACTOR.contains(&hoops.rest_factor) {
+            return Err(err(
+                format!("{path}.foot_hoops.rest_factor"),
+                format!("{} lies outside {FOOT_HOOP_REST_FACTOR:?}", hoops.rest_factor),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The plan centre of the hoop at height `z` (the funnel's axis, which carries its
+    /// foot offset): the centre plus the foot offset weighted by the smoothstep
+    /// 1 - 3t^2 + 2t^3 of t = z / height, which is 1 at the foot and 0 at the rim, both
+    /// with zero slope: the foot stays perpendicular to the ground and the rim tangent to
+    /// the roof (the paper's funnel conditions), the lean is taken between them.
+    pub fn axis_at(&self, z: f64) -> DVec2 {
+        let t = (z / self.height).clamp(0.0, 1.0);
+        let w = 1.0 - t * t * (3.0 - 2.0 * t);
+        DVec2::from(self.centre) + w * DVec2::from(self.foot_offset)
+    }
 }
 
 /// Which family a ridge curve belongs to (the paper weights x and y differently).
@@ -383,11 +477,7 @@ impl Scenario {
     pub fn move_funnel(&mut self, k: usize, d: DVec2) {
         let Some(c) = self.funnels.get(k).map(|f| DVec2::from(f.centre)) else { return };
         let mirror = self.symmetry.and_then(|a| a.mirror());
-        let partner = mirror.and_then(|m| {
-            let q = m.reflect(c);
-            let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
-            self.funnels.iter().position(|f| DVec2::from(f.centre).distance(q) < tol)
-        });
+        let partner = self.funnel_partner(k);
         let d = match (mirror, partner) {
             (Some(m), Some(j)) if j == k => d.dot(m.direction) * m.direction,
             _ => d,
@@ -400,6 +490,15 @@ impl Scenario {
             }
         }
         self.funnels[k].centre = (c + d).to_array();
+    }
+
+    /// The funnel whose centre is funnel `k`'s mirror image (`k` itself on the axis), when
+    /// the scenario declares a mirror axis.
+    pub fn funnel_partner(&self, k: usize) -> Option<usize> {
+        let m = self.symmetry.and_then(|a| a.mirror())?;
+        let q = m.reflect(DVec2::from(self.funnels.get(k)?.centre));
+        let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
+        self.funnels.iter().position(|f| DVec2::from(f.centre).distance(q) < tol)
     }
 
     /// The arches fit: on a straight side with room at its ends, below the interface, clear
@@ -575,8 +674,11 @@ impl Scenario {
         };
         for (i, f) in self.funnels.iter().enumerate() {
             let q = image(f.centre);
+            let foot = m.reflect(f.axis_at(0.0));
             let same = |g: &Funnel| {
                 near(g.centre, q)
+                    && g.axis_at(0.0).distance(foot) < tol
+                    && g.foot_hoops == f.foot_hoops
                     && (g.roof_radius, g.ground_radius, g.height)
                         == (f.roof_radius, f.ground_radius, f.height)
             };
@@ -682,6 +784,7 @@ impl Scenario {
                     "needs roof_radius > ground_radius > 0 and height > 0",
                 ));
             }
+            f.validate_drainage(&format!("funnels[{i}]"))?;
             if !region_ok(c, f.roof_radius + self.topology.coarse_edge) {
                 return Err(err(
                     format!("funnels[{i}].centre"),
@@ -994,12 +1097,7 @@ pub fn small() -> Scenario {
             bulges: vec![],
             columns: vec![],
         },
-        funnels: vec![Funnel {
-            centre: [60.0, 60.0],
-            roof_radius: 14.0,
-            ground_radius: 3.0,
-            height: 20.0,
-        }],
+        funnels: vec![Funnel::new([60.0, 60.0], 14.0, 3.0, 20.0)],
         ridges: vec![
             Ridge { points: vec![[0.0, 60.0], [26.0, 60.0]], group: RidgeGroup::X },
             Ridge { points: vec![[60.0, 94.0], [60.0, 120.0]], group: RidgeGroup::Y },
@@ -1129,18 +1227,8 @@ impl AirportPlan {
         // minimising the largest clear span, mirror-symmetric about x = 0), three along each
         // northern pier beyond the facade and four along each southern pier. The piers are
         // 120 m wide, so their edges bound every span there.
-        let funnel = |c: DVec2| Funnel {
-            centre: c.to_array(),
-            roof_radius: 18.0,
-            ground_radius: 3.5,
-            height: 20.0,
-        };
-        let mut funnels = vec![Funnel {
-            centre: [0.0, 0.0],
-            roof_radius: 22.0,
-            ground_radius: 4.5,
-            height: 22.0,
-        }];
+        let funnel = |c: DVec2| Funnel::new(c.to_array(), 18.0, 3.5, 20.0);
+        let mut funnels = vec![Funnel::new([0.0, 0.0], 22.0, 4.5, 22.0)];
         for (x, y) in [(198.0, 173.0), (98.0, 88.0)] {
             funnels.push(funnel(DVec2::new(x, y)));
             funnels.push(funnel(DVec2::new(-x, y)));
@@ -1148,6 +1236,18 @@ impl AirportPlan {
         funnels.extend([86.0, 163.0].map(|y| funnel(DVec2::new(0.0, y))));
         for (k, &a) in g.angles.iter().enumerate() {
             funnels.extend(g.stations(k).into_iter().map(|s| funnel(g.dir(a) * s)));
+        }
+        for f in &mut funnels {
+            let c = DVec2::from(f.centre);
+            let Some((_, o, rest_factor)) = AIRPORT_DRAINAGE
+                .iter()
+                .find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
+            else {
+                continue;
+            };
+            // The table holds x >= 0; a funnel at x < 0 takes the mirror image.
+            f.foot_offset = [o[0] * c.x.signum(), o[1]];
+            f.foot_hoops = Some(FootHoops { below: 0.7 * f.height, rest_factor: *rest_factor });
         }
         funnels
     }
@@ -1217,6 +1317,25 @@ impl AirportPlan {
             .collect()
     }
 }
+
+/// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
+/// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full`
+/// finds them from none in four rounds (largest lean 7.2 -> 0.02 degrees, overhang 788 ->
+/// 0 m^2), rounded to the millimetre.
+const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
+    ([0.000, 0.000], [0.000, -0.082], 1.00),
+    ([198.000, 173.000], [-1.081, 1.540], 1.02),
+    ([98.000, 88.000], [0.273, -0.637], 1.02),
+    ([0.000, 86.000], [0.000, 2.906], 1.02),
+    ([0.000, 163.000], [0.000, -0.636], 1.04),
+    ([346.410, 200.000], [-0.044, -0.503], 1.04),
+    ([450.333, 260.000], [0.882, 0.952], 1.02),
+    ([562.917, 325.000], [0.928, 1.388], 1.02),
+    ([112.583, -65.000], [0.217, -0.058], 1.02),
+    ([259.808, -150.000], [0.195, -0.239], 1.02),
+    ([407.032, -235.000], [2.881, -0.324], 1.04),
+    ([554.256, -320.000], [0.326, 1.994], 1.02),
+];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
 /// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with

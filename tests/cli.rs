@@ -239,3 +239,24 @@ fn strict_runs_fail_on_unconverged_form_finding() {
     run_ok(&["run", ok.to_str().unwrap(), "--quiet", "--strict"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn drain_prints_its_rounds_and_writes_the_best_scenario() {
+    let dir = std::env::temp_dir().join(format!("sf-drain-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("small.json");
+    std::fs::write(&file, serde_json::to_string(&spaceframe::scenario::small()).unwrap()).unwrap();
+    let out = dir.join("drained.json");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let text =
+        run_ok(&["drain", f, "--level", "1", "--rounds", "3", "--target", "0.5", "--out", o]);
+    let rounds: Vec<serde_json::Value> =
+        text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+    assert!(!rounds.is_empty() && rounds.len() <= 3, "{text}");
+    assert!(rounds.iter().all(|r| r["max_lean_deg"].is_number()), "{text}");
+    assert!(text.contains("target 0.5 deg"), "{text}");
+    let sc = spaceframe::scenario::Scenario::parse(&std::fs::read_to_string(&out).unwrap());
+    sc.expect("the written scenario reads back");
+    assert!(run_err(&["drain", f, "--rounds", "0"]).contains("--rounds"));
+    std::fs::remove_dir_all(&dir).ok();
+}

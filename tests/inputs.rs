@@ -134,6 +134,11 @@ fn cases() -> Vec<(&'static str, Input, &'static str)> {
         }), "bridge.floor"),
         ("bridge floor between plates", Scenario(|v| v["bridge"]["floor"] = json!(7.0)), "bridge.floor"),
         ("gates too close", Scenario(|v| v["gates"][1] = json!([45.0, 0.0])), "gates[1]"),
+        // Drainage controls (the small funnel: height 20, radii 14 and 3).
+        ("foot offset past the rim", Scenario(|v| v["funnels"][0]["foot_offset"] = json!([9.0, 0.0])), "funnels[0].foot_offset"),
+        ("foot offset NaN", Scenario(|v| v["funnels"][0]["foot_offset"] = json!(["NaN", 0.0])), "funnels[0].foot_offset"),
+        ("foot hoops above the rim", Scenario(|v| v["funnels"][0]["foot_hoops"] = json!({"below": 25.0, "rest_factor": 1.0})), "funnels[0].foot_hoops.below"),
+        ("foot hoops stretched", Scenario(|v| v["funnels"][0]["foot_hoops"] = json!({"below": 10.0, "rest_factor": 3.0})), "funnels[0].foot_hoops.rest_factor"),
         // Mirror symmetry (the small plan is symmetric about x = 60 but for one ridge).
         ("mirror axis without a direction", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [0.0, 0.0]})), "symmetry.direction"),
         ("outline not symmetric about the axis", Scenario(|v| v["symmetry"] = json!({"point": [60.0, 0.0], "direction": [1.0, 2.0]})), "outline"),

@@ -603,3 +603,42 @@ fn a_declared_mirror_axis_is_kept_by_every_step() {
     let r = spaceframe::symmetry::report(&m.frame.nodes, &m.frame.bars, &axis);
     assert!(r.symmetry_error_m > 0.1, "{r:?}");
 }
+
+/// Drainage (paper, "The Funnels": the lean "was causing problems with drainage"): the
+/// default's searched controls stand every funnel upright with nothing overhanging; from
+/// no controls the search finds such controls again within a few rounds, mirrored exactly;
+/// a target it cannot reach is said so, and the best round is kept.
+#[test]
+fn the_drainage_search_stands_every_funnel_upright() {
+    use spaceframe::pipeline::drainage::search;
+    let sc = airport();
+    let m = run(&sc, Level::Review, &mut |_| {}).unwrap();
+    let lean = |r: &spaceframe::pipeline::Report| {
+        r.funnel_report.iter().map(|f| f.lean_deg).fold(0.0, f64::max)
+    };
+    assert_eq!(m.report.negative_slope_area, 0.0);
+    assert!(lean(&m.report) < 1.0, "{}", lean(&m.report));
+    let mut bare = sc.clone();
+    for f in &mut bare.funnels {
+        f.foot_offset = [0.0, 0.0];
+        f.foot_hoops = None;
+    }
+    let levels = sc.topology.review_level;
+    let s = search(&bare, levels, 1.0, 6).unwrap();
+    let first = &s.rounds[0];
+    assert!(first.max_lean_deg > 5.0 && first.negative_slope_area > 10.0, "{first:?}");
+    assert!(s.reached && s.rounds.len() <= 5, "{:?}", s.rounds);
+    let best = &s.rounds[s.best];
+    assert!(best.max_lean_deg <= 1.0 && best.negative_slope_area == 0.0, "{best:?}");
+    s.scenario.validate().expect("the controls are in range and mirrored");
+    for (k, f) in s.scenario.funnels.iter().enumerate() {
+        let j = s.scenario.funnel_partner(k).expect("every funnel has a partner");
+        let g = &s.scenario.funnels[j];
+        assert_eq!(g.foot_offset, [-f.foot_offset[0], f.foot_offset[1]], "funnels[{k}]");
+        assert_eq!(g.foot_hoops, f.foot_hoops, "funnels[{k}]");
+    }
+    let unreachable = search(&bare, levels, 0.0, 2).unwrap();
+    assert!(!unreachable.reached);
+    let kept = &unreachable.rounds[unreachable.best];
+    assert!(unreachable.rounds.iter().all(|r| r.negative_slope_area >= kept.negative_slope_area));
+}

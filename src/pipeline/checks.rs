@@ -236,18 +236,19 @@ pub fn plate_alignment(floor_plates: &[f64], s: &Sides) -> Option<f64> {
 /// Before relaxation, per the paper's funnel conditions: the wall's angle to the ground at
 /// the foot (90 = perpendicular) and to the horizontal at the rim (0 = tangent to a level
 /// roof), each from a quadratic through the three end rings (exact for the profile to
-/// second order), and the radial slope of the roof (Eq. 1) just outside the rim.
+/// second order) about the funnel's axis (which carries its foot offset), and the radial
+/// slope of the roof (Eq. 1) just outside the rim.
 pub fn funnel_rim_check(sc: &Scenario, plan: &Plan, t: &Torso) -> RimCheck {
     let x = &t.surface.positions;
     let (mut foot_min, mut wall_max, mut roof_max): (f64, f64, f64) = (90.0, 0.0, 0.0);
     for (k, f) in t.funnels.iter().enumerate() {
         let c = DVec2::from(sc.funnels[k].centre);
-        // (radius, height) of each ring: rim, then the funnel's rings in order.
-        let mut rings = vec![(x[f.rim[0].index()].truncate().distance(c), x[f.rim[0].index()].z)];
+        // (radius, height) of each ring about the funnel's axis: rim, then its rings.
+        let radius = |p: DVec3| (p.truncate().distance(sc.funnels[k].axis_at(p.z)), p.z);
+        let mut rings = vec![radius(x[f.rim[0].index()])];
         let mut start = f.vertices.start;
         for &n in &f.ring_sizes[1..] {
-            let p = x[start];
-            rings.push((p.truncate().distance(c), p.z));
+            rings.push(radius(x[start]));
             start += n;
         }
         let m = rings.len();
@@ -306,28 +307,31 @@ pub fn funnel_report(sc: &Scenario, t: &Torso, relaxed: &Surface) -> Vec<FunnelR
                 centre: sc.funnels[k].centre,
                 lean_deg: lean,
                 lean_direction_deg: dir,
-                negative_slope_area: negative_area(&t.surface, relaxed, f.faces.clone()),
+                negative_slope_area: negative_area(relaxed, f.faces.clone()),
             }
         })
         .collect()
 }
 
-/// Area of the faces in `faces` that drained before form finding (upward normal) and
-/// overhang after it (normal pointing down by more than 0.01): the negative slope the
-/// funnels' lean creates.
-pub fn negative_area(before: &Surface, after: &Surface, faces: std::ops::Range<usize>) -> f64 {
-    let normal = |s: &Surface, f: usize| {
-        let [a, b, c] = s.mesh.face_vertices(FaceId::new(f)).map(|v| s.positions[v.index()]);
-        (b - a).cross(c - a)
-    };
+/// Area of the faces in `faces` of the form-found surface that overhang (upward normal
+/// pointing down by more than [`OVERHANG`]): water there would not run down the funnel
+/// into its drain but drip off, m^2. Every face of M_3D + M_F drains by construction
+/// (Eq. 1 is a height field; the funnel profile narrows down to a vertical foot), so this
+/// is what form finding (and a funnel's lean) makes of it.
+pub fn negative_area(s: &Surface, faces: std::ops::Range<usize>) -> f64 {
     faces
         .map(|f| {
-            let (n0, n1) = (normal(before, f), normal(after, f));
-            if n0.z >= 0.0 && n1.z < -0.01 * n1.length() {
-                0.5 * n1.length()
+            let [a, b, c] = s.mesh.face_vertices(FaceId::new(f)).map(|v| s.positions[v.index()]);
+            let n = (b - a).cross(c - a);
+            if n.z < -OVERHANG * n.length() {
+                0.5 * n.length()
             } else {
                 0.0
             }
         })
         .sum()
 }
+
+/// The downward share of a face's unit normal counted as an overhang (0.01: a face
+/// steeper than vertical by more than about 0.6 degrees).
+pub const OVERHANG: f64 = 0.01;

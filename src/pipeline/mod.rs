@@ -11,6 +11,7 @@
 
 mod checks;
 pub mod details;
+pub mod drainage;
 mod parts;
 mod seams;
 mod step;
@@ -113,9 +114,8 @@ pub struct FunnelReport {
     pub lean_deg: f64,
     /// Plan direction of the lean, degrees from +x.
     pub lean_direction_deg: f64,
-    /// Area of its faces that drained before form finding and overhang after it (upward
-    /// cladding normal pointing down by more than 0.01): water there would not drain into
-    /// the funnel, m^2.
+    /// Area of its faces that overhang after form finding (upward normal pointing down by
+    /// more than `checks::OVERHANG`): water there would not run down into the drain, m^2.
     pub negative_slope_area: f64,
 }
 
@@ -140,7 +140,7 @@ pub struct Report {
     pub bars: usize,
     /// Per funnel.
     pub funnel_report: Vec<FunnelReport>,
-    /// Negative-slope area created by form finding over the whole torso, m^2.
+    /// Overhanging area of the form-found torso (roof and funnels), m^2.
     pub negative_slope_area: f64,
     /// The frame's metrics.
     pub frame: FrameMetrics,
@@ -479,11 +479,7 @@ fn assemble(
         nodes: frame.nodes.len(),
         bars: frame.bars.len(),
         funnel_report: checks::funnel_report(sc, torso, relaxed),
-        negative_slope_area: checks::negative_area(
-            &torso.surface,
-            relaxed,
-            0..relaxed.mesh.face_count(),
-        ),
+        negative_slope_area: checks::negative_area(relaxed, 0..relaxed.mesh.face_count()),
         frame: st.framed.metrics.clone(),
         max_clear_span_m: 2.0 * span.0,
         max_clear_span_at: span.1,

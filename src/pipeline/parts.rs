@@ -149,16 +149,39 @@ fn surface_network(
     }
 }
 
-/// The relaxation model of M_3D + M_F: springs with rest length rest_factor * L_3D,
+/// Per vertex of a funnel's foot band (below its `foot_hoops.below`), the funnel and the
+/// rest factor of its hoops: a bar between two such vertices of one funnel at one height
+/// is a foot hoop.
+fn foot_hoops(sc: &Scenario, torso: &Torso) -> Vec<Option<(u32, f64)>> {
+    let x = &torso.surface.positions;
+    let mut of = vec![None; x.len()];
+    for (k, f) in torso.funnels.iter().enumerate() {
+        let Some(h) = sc.funnels[k].foot_hoops else { continue };
+        for v in f.vertices.clone().filter(|v| x[*v].z < h.below) {
+            of[v] = Some((k as u32, h.rest_factor));
+        }
+    }
+    of
+}
+
+/// The relaxation model of M_3D + M_F: springs with rest length rest_factor * L_3D (the
+/// funnels' foot hoops: their own factor),
 /// interface and funnel feet fixed, reversed gravity, side pressure on the band next to the
 /// edge and the scenario's pressure patches (roof faces by centroid).
 pub fn network(sc: &Scenario, plan: &Plan, torso: &Torso) -> Network {
     let s = &torso.surface;
     let bars: Vec<[u32; 2]> = s.mesh.edge_list();
+    let foot = foot_hoops(sc, torso);
     let rest_length = bars
         .iter()
-        .map(|[a, b]| {
-            sc.relax.rest_factor * s.positions[*a as usize].distance(s.positions[*b as usize])
+        .map(|&[a, b]| {
+            let (a, b) = (a as usize, b as usize);
+            let length = s.positions[a].distance(s.positions[b]);
+            let hoop = s.positions[a].z == s.positions[b].z;
+            match (foot[a], foot[b]) {
+                (Some((k, f)), Some((j, _))) if k == j && hoop => f * length,
+                _ => sc.relax.rest_factor * length,
+            }
         })
         .collect();
     let mut supports: Vec<Support> =

@@ -142,7 +142,7 @@ impl Step {
             Step::Torso => &[F::Funnels, F::Ridges, F::Shape, F::Symmetry],
             Step::Sides => &[F::Arches, F::Perimeter, F::Shape],
             Step::Bridges => &[F::Bridge, F::Gates, F::Perimeter],
-            Step::Relax => &[F::Loads, F::Relax],
+            Step::Relax => &[F::Loads, F::Relax, F::Funnels],
             Step::Stitch => {
                 &[F::Perimeter, F::Canopies, F::Topology, F::Loads, F::Relax, F::Symmetry]
             }

@@ -223,9 +223,9 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
                 } else {
                     base[j]
                 };
-                let dir = crate::geom::det::from_angle(t);
+                let p = f.axis_at(zz) + rad * crate::geom::det::from_angle(t);
                 row.push(x.len() as u32);
-                x.push(DVec3::new(c.x + rad * dir.x, c.y + rad * dir.y, zz));
+                x.push(p.extend(zz));
                 v_uid.push(crate::mesh::StableId(next_v));
                 next_v += 1;
             }
