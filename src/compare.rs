@@ -3,18 +3,17 @@
 //! scenario, at a matched node count, by the grid criteria engineers asked for: odd-valence
 //! nodes, angle deviation from 60 degrees, edge-length spread and distinct strut lengths.
 //!
-//! PTQ is the plan of the pipeline's step 1 (funnel openings cut, rims on their circles).
-//! The Voronoi plan has no openings (its rings are centred on the funnels); its coarse edge
-//! is scanned around the estimate from the node count's 1 / h^2 law, and the closest count
-//! must lie within [`MATCH_TOLERANCE`] of PTQ's.
+//! Both are the plan of the pipeline's step 1 (`topology.kind` = ptq | voronoi: funnel
+//! openings cut, rims on their circles, the mirror axis kept). Voronoi is refined one PTQ
+//! level fewer from about half the coarse edge, so its rings fit between the funnels; its
+//! coarse edge is scanned around the estimate from the node count's 1 / h^2 law, and the
+//! closest count must lie within [`MATCH_TOLERANCE`] of PTQ's.
 
-use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{metrics, Metrics, DEFAULT_BIN_TOLERANCE};
 use crate::scenario::Scenario;
-use crate::topology::ptq::{ptq_with_holes, PlanSettings};
-use crate::topology::voronoi::voronoi;
+use crate::topology::ptq::PlanKind;
 
 /// How close the two node counts must be (relative).
 pub const MATCH_TOLERANCE: f64 = 0.05;
@@ -29,6 +28,8 @@ pub struct TopologyFigures {
     pub kind: String,
     /// The coarse edge used, m.
     pub coarse_edge: f64,
+    /// PTQ levels from the coarse mesh.
+    pub levels: u32,
     /// Nodes.
     pub nodes: usize,
     /// Interior nodes of odd valence.
@@ -44,11 +45,12 @@ pub struct TopologyFigures {
 }
 
 impl TopologyFigures {
-    fn new(kind: &str, coarse_edge: f64, m: &Metrics) -> Self {
+    fn new(kind: &str, coarse_edge: f64, levels: u32, m: &Metrics) -> Self {
         let interior = m.vertices - m.boundary_vertices;
         Self {
             kind: kind.into(),
             coarse_edge,
+            levels,
             nodes: m.vertices,
             odd_valence: m.odd_valence_count,
             odd_valence_share: m.odd_valence_count as f64 / interior.max(1) as f64,
@@ -62,7 +64,8 @@ impl TopologyFigures {
 /// PTQ and Voronoi on one scenario at `levels` PTQ levels.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
-    /// PTQ levels (both plans are refined by PTQ from their coarse mesh).
+    /// PTQ's levels (both plans are refined by PTQ from their coarse mesh; Voronoi's own
+    /// are in its figures).
     pub levels: u32,
     /// The pipeline's plan.
     pub ptq: TopologyFigures,
@@ -75,10 +78,11 @@ impl Comparison {
     pub fn table(&self) -> String {
         let row = |f: &TopologyFigures| {
             format!(
-                "| {} | {} | {:.2} m | {} ({:.2} %) | {:.2} | {:.3} | {} |\n",
+                "| {} | {} | {:.2} m, {} levels | {} ({:.2} %) | {:.2} | {:.3} | {} |\n",
                 f.kind,
                 f.nodes,
                 f.coarse_edge,
+                f.levels,
                 f.odd_valence,
                 100.0 * f.odd_valence_share,
                 f.angle_dev_deg,
@@ -93,29 +97,32 @@ impl Comparison {
     }
 }
 
-/// Builds both plans of `sc` at `levels` and measures them.
+/// Builds both plans of `sc` as step 1 of the pipeline does (funnel openings cut, the
+/// mirror axis kept) and measures them: PTQ at `levels` from the scenario's coarse edge;
+/// Voronoi one level fewer (where `levels` > 0) from about half that edge, so its rings
+/// fit between the funnels, the edge scanned to match PTQ's node count.
 pub fn ptq_vs_voronoi(sc: &Scenario, levels: u32) -> Result<Comparison, String> {
-    let holes: Vec<(DVec2, f64)> =
-        sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
-    let h0 = sc.topology.coarse_edge;
-    let settings = |h: f64| PlanSettings { coarse_edge: h, levels, ..Default::default() };
-    let p = ptq_with_holes(&sc.outline, &holes, &settings(h0)).map_err(|e| e.to_string())?;
-    let ps = p.surface();
-    let pm = metrics(&ps.mesh, &ps.positions, DEFAULT_BIN_TOLERANCE);
-    let target = pm.vertices as f64;
-    let columns: Vec<[f64; 2]> = sc.funnels.iter().map(|f| f.centre).collect();
-    let run = |h: f64| -> Result<Metrics, String> {
-        let v = voronoi(&sc.outline, &columns, &settings(h)).map_err(|e| e.to_string())?;
-        let vs = v.surface();
-        Ok(metrics(&vs.mesh, &vs.positions, DEFAULT_BIN_TOLERANCE))
+    let plan_of = |kind: PlanKind, h: f64, levels: u32| -> Result<Metrics, String> {
+        let mut s = sc.clone();
+        s.topology.kind = kind;
+        s.topology.coarse_edge = h;
+        let (p, _) = crate::pipeline::steps::plan(&s, levels)?;
+        let ps = p.surface();
+        Ok(metrics(&ps.mesh, &ps.positions, DEFAULT_BIN_TOLERANCE))
     };
+    let h0 = sc.topology.coarse_edge;
+    let pm = plan_of(PlanKind::Ptq, h0, levels)?;
+    let target = pm.vertices as f64;
+    let lv = levels.saturating_sub(1);
+    let run = |h: f64| plan_of(PlanKind::Voronoi, h, lv);
     let off = |m: &Metrics| (m.vertices as f64 - target).abs() / target;
     // A first estimate from the node count's 1 / h^2 law, then a scan around it and a finer
-    // one around the best: the count steps with h (a column's rings change one by one, each
+    // one around the best: the count steps with h (a funnel's rings change one by one, each
     // at its own h), so the closest scanned value is kept.
-    let first = run(h0)?;
-    let h1 = h0 * (first.vertices as f64 / target).sqrt();
-    let mut best = (h0, first);
+    let start = if levels > 0 { 0.5 * h0 } else { h0 };
+    let first = run(start)?;
+    let h1 = start * (first.vertices as f64 / target).sqrt();
+    let mut best = (start, first);
     let (mut lo, mut hi) = (0.85 * h1, 1.15 * h1);
     for _ in 0..3 {
         let step = (hi - lo) / (SCAN - 1) as f64;
@@ -140,7 +147,7 @@ pub fn ptq_vs_voronoi(sc: &Scenario, levels: u32) -> Result<Comparison, String> 
     }
     Ok(Comparison {
         levels,
-        ptq: TopologyFigures::new("ptq", h0, &pm),
-        voronoi: TopologyFigures::new("voronoi", hv, &vm),
+        ptq: TopologyFigures::new("ptq", h0, levels, &pm),
+        voronoi: TopologyFigures::new("voronoi", hv, lv, &vm),
     })
 }

@@ -373,6 +373,14 @@ pub struct TopologySettings {
     pub review_level: u32,
     /// PTQ levels for the full model.
     pub full_level: u32,
+    /// How the coarse plan mesh is seeded: `ptq` (a lattice, the default) or `voronoi`
+    /// (rings around every funnel); PTQ refines either.
+    #[serde(default, skip_serializing_if = "is_ptq")]
+    pub kind: crate::topology::ptq::PlanKind,
+}
+
+fn is_ptq(k: &crate::topology::ptq::PlanKind) -> bool {
+    *k == crate::topology::ptq::PlanKind::Ptq
 }
 
 /// Smoothing settings of the scenario.
@@ -1117,7 +1125,12 @@ pub fn small() -> Scenario {
             ridge_z_max_y: -3.0,
         },
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 12.0, patches: vec![] },
-        topology: TopologySettings { coarse_edge: 16.0, review_level: 2, full_level: 3 },
+        topology: TopologySettings {
+            coarse_edge: 16.0,
+            review_level: 2,
+            full_level: 3,
+            kind: crate::topology::ptq::PlanKind::Ptq,
+        },
         relax: RelaxSettings {
             stiffness: 2.0e5,
             rest_factor: 0.9,
@@ -1398,7 +1411,12 @@ pub fn airport() -> Scenario {
             ridge_z_max_y: -4.0,
         },
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches: vec![] },
-        topology: TopologySettings { coarse_edge: 33.0, review_level: 1, full_level: 3 },
+        topology: TopologySettings {
+            coarse_edge: 33.0,
+            review_level: 1,
+            full_level: 3,
+            kind: crate::topology::ptq::PlanKind::Ptq,
+        },
         relax: RelaxSettings {
             stiffness: 1.0e6,
             rest_factor: 0.9,

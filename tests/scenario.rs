@@ -642,3 +642,32 @@ fn the_drainage_search_stands_every_funnel_upright() {
     let kept = &unreachable.rounds[unreachable.best];
     assert!(unreachable.rounds.iter().all(|r| r.negative_slope_area >= kept.negative_slope_area));
 }
+
+/// `topology.kind = voronoi` runs the whole pipeline from rings of seeds around every
+/// funnel opening (the paper's alternative to the lattice): a plan other than PTQ's at the
+/// same coarse edge, as mirror-symmetric, and a sound frame; the JSON says `voronoi`.
+#[test]
+fn a_voronoi_plan_runs_through_every_step() {
+    use spaceframe::topology::ptq::PlanKind;
+    let mut sc = airport();
+    sc.topology.coarse_edge = 16.5;
+    sc.perimeter.blend_width = 16.5;
+    let ptq = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
+    sc.topology.kind = PlanKind::Voronoi;
+    assert!(serde_json::to_string(&sc).unwrap().contains(r#""kind":"voronoi""#));
+    let vor = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
+    let (p, v) = (ptq.plan.surface(), vor.plan.surface());
+    assert_ne!(p.positions, v.positions, "the seeds differ");
+    let ringed = sc.funnels.iter().all(|f| {
+        let c = DVec2::from(f.centre);
+        let near = |s: &spaceframe::topology::Surface| {
+            s.positions.iter().filter(|q| q.truncate().distance(c) < f.roof_radius + 20.0).count()
+        };
+        near(v) >= 6
+    });
+    assert!(ringed, "every funnel has nodes around its rim");
+    let sym = vor.report.symmetry.as_ref().expect("the default declares an axis");
+    assert!(sym.symmetry_error_m < 1e-9, "{sym:?}");
+    assert!(vor.report.steps[4].details["converged"].as_bool().unwrap());
+    assert!(vor.report.bars > 0 && vor.report.bars != ptq.report.bars);
+}

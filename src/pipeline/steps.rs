@@ -51,12 +51,17 @@ pub struct Framed {
     pub face_part: Vec<crate::envelope::Part>,
 }
 
-/// Step 1: M_2D by PTQ with the funnels' roof circles as openings.
+/// Step 1: M_2D by PTQ (from a lattice or, `topology.kind = voronoi`, rings around the
+/// funnels) with the funnels' roof circles as openings.
 pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
     let holes: Vec<(DVec2, f64)> =
         sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
-    let settings =
-        PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+    let settings = PlanSettings {
+        coarse_edge: sc.topology.coarse_edge,
+        levels,
+        kind: sc.topology.kind,
+        ..Default::default()
+    };
     let mirror = sc.symmetry.and_then(|a| a.mirror());
     let plan =
         ptq_mirrored(&sc.outline, &holes, &settings, mirror.as_ref()).map_err(|e| e.to_string())?;

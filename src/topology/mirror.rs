@@ -299,6 +299,7 @@ pub fn coarse_mesh(
     h: f64,
     m: &Mirror,
     min_angle: f64,
+    kind: super::ptq::PlanKind,
 ) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>), TopologyError> {
     if let Some(p) = outline_is_symmetric(boundary, m) {
         return Err(TopologyError::Asymmetric(format!(
@@ -312,7 +313,19 @@ pub fn coarse_mesh(
     let mut crossings = outline_half(boundary, m, h, &mut input);
     crossings.extend(rims_half(holes, m, h, &mut input));
     axis_half(&mut crossings, &region, holes, m, h, &mut input);
-    let seeds = lattice_half(&region, holes, m, h, region.bounds());
+    let seeds = match kind {
+        super::ptq::PlanKind::Ptq => lattice_half(&region, holes, m, h, region.bounds()),
+        super::ptq::PlanKind::Voronoi => {
+            // Every hole's rings on this side (well clear of the axis chain), then the
+            // lattice rows beyond them.
+            let rings = super::voronoi::FunnelRings::new(&region, holes, h);
+            let mut seeds: Vec<DVec2> =
+                rings.points.iter().copied().filter(|p| m.side(*p) > 0.6 * h).collect();
+            let lattice = lattice_half(&region, holes, m, h, region.bounds());
+            seeds.extend(lattice.into_iter().filter(|p| rings.clear(*p)));
+            seeds
+        }
+    };
     for p in seeds {
         input.push(p, None, None);
     }

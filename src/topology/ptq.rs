@@ -16,6 +16,21 @@ use super::outline::{Boundary, Outline, OutlineError};
 use super::Surface;
 use crate::mesh::{FaceId, Mesh, MeshError, StableId, VertexId};
 
+/// How the coarse plan mesh is seeded before PTQ refines it (paper, step 1: PTQ, with a
+/// Voronoi alternative).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanKind {
+    /// A hexagonal lattice inside the outline (valence 6 away from it).
+    #[default]
+    Ptq,
+    /// Rings of seeds around every funnel opening (the Voronoi cells of a column's rings,
+    /// Williams 2001), the lattice beyond them.
+    Voronoi,
+}
+
 /// Settings of the plan topology.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -26,11 +41,13 @@ pub struct PlanSettings {
     pub levels: u32,
     /// Minimum angle the coarse refinement aims for (degrees, at most 30).
     pub min_angle_deg: f64,
+    /// How the coarse mesh is seeded.
+    pub kind: PlanKind,
 }
 
 impl Default for PlanSettings {
     fn default() -> Self {
-        Self { coarse_edge: 10.0, levels: 2, min_angle_deg: 20.0 }
+        Self { coarse_edge: 10.0, levels: 2, min_angle_deg: 20.0, kind: PlanKind::Ptq }
     }
 }
 
@@ -155,10 +172,27 @@ pub fn ptq_mirrored(
         }
     }
     let (coarse, params, hole_of) = match mirror {
-        Some(m) => super::mirror::coarse_mesh(&boundary, holes, h, m, settings.min_angle_deg)?,
+        Some(m) => super::mirror::coarse_mesh(
+            &boundary,
+            holes,
+            h,
+            m,
+            settings.min_angle_deg,
+            settings.kind,
+        )?,
         None => {
-            let clear = |p: DVec2| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h);
-            let seeds = region.hex_lattice(h, 0.6 * h, clear);
+            let seeds = match settings.kind {
+                PlanKind::Ptq => {
+                    let clear = |p: DVec2| holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h);
+                    region.hex_lattice(h, 0.6 * h, clear)
+                }
+                PlanKind::Voronoi => {
+                    let rings = super::voronoi::FunnelRings::new(&region, holes, h);
+                    let mut seeds = rings.points.clone();
+                    seeds.extend(region.hex_lattice(h, 0.6 * h, |p| rings.clear(p)));
+                    seeds
+                }
+            };
             coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?
         }
     };

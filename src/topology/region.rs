@@ -58,6 +58,19 @@ impl Region {
         })
     }
 
+    /// The distance from `p` to the outline polygon.
+    pub(crate) fn distance_to_edge(&self, p: DVec2) -> f64 {
+        let n = self.poly.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (self.poly[i], self.poly[(i + 1) % n]);
+                let e = b - a;
+                let t = ((p - a).dot(e) / e.length_squared().max(1e-300)).clamp(0.0, 1.0);
+                a.lerp(b, t).distance(p)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Seeds on a hexagonal lattice of spacing `h` (rows along x), `clearance` from the
     /// outline and accepted by `keep`.
     pub(crate) fn hex_lattice(

@@ -16,6 +16,72 @@ use super::ptq::{
 };
 use super::region::Region;
 
+/// The spacing of the rings around an opening, in coarse edges: the height of an
+/// equilateral triangle, so the rings' triangles are near equilateral.
+pub const RING_SPACING: f64 = 0.866;
+
+/// Rings of seeds around circular openings (the funnels' roof circles), filling each
+/// hole's cell out to its reach (half the way to the nearest other hole's centre, h / 2
+/// short of the outline): as many rings as fit at about [`RING_SPACING`] h (at least one
+/// where the cell is 0.6 h deep), evenly spaced, each with about 2 pi rho / h seeds and
+/// every other one turned half a step; the lattice beyond.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FunnelRings {
+    /// Every ring seed (clear of the outline and of every opening by 0.6 h).
+    pub points: Vec<DVec2>,
+    /// Per hole: its centre and the radius a lattice seed must stay beyond.
+    pub outer: Vec<(DVec2, f64)>,
+}
+
+impl FunnelRings {
+    /// The rings of `holes` inside `region` at coarse edge `h`.
+    pub(crate) fn new(region: &Region, holes: &[(DVec2, f64)], h: f64) -> FunnelRings {
+        let clear = |p: DVec2| {
+            region.clear(p, 0.6 * h) && holes.iter().all(|(c, r)| p.distance(*c) > r + 0.6 * h)
+        };
+        let (mut points, mut outer) = (Vec::new(), Vec::new());
+        for (i, &(c, r)) in holes.iter().enumerate() {
+            let to_other = holes
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, (d, _))| 0.5 * c.distance(*d))
+                .fold(f64::INFINITY, f64::min);
+            let reach = to_other.min(region.distance_to_edge(c) - 0.5 * h);
+            // Rings fill the hole's cell out to its reach: as many as fit at about
+            // RING_SPACING h (at least one where the cell is 0.6 h deep), evenly spaced.
+            let depth = reach - r;
+            let rings = if depth < 0.6 * h {
+                0
+            } else {
+                ((depth / (RING_SPACING * h) - 0.5).round() as usize).max(1)
+            };
+            let spacing = depth / (rings as f64 + 0.5);
+            let mut last = r;
+            for j in 1..=rings {
+                let rho = r + j as f64 * spacing;
+                let n = ((std::f64::consts::TAU * rho / h).round() as usize).max(6);
+                let phase = if j % 2 == 1 { 0.5 } else { 0.0 };
+                for k in 0..n {
+                    let a = std::f64::consts::TAU * (k as f64 + phase) / n as f64;
+                    let p = c + rho * crate::geom::det::from_angle(a);
+                    if clear(p) {
+                        points.push(p);
+                    }
+                }
+                last = rho;
+            }
+            outer.push((c, last + 0.6 * h));
+        }
+        FunnelRings { points, outer }
+    }
+
+    /// Whether a lattice seed at `p` keeps clear of every hole's rings.
+    pub fn clear(&self, p: DVec2) -> bool {
+        self.outer.iter().all(|(c, r)| p.distance(*c) > *r)
+    }
+}
+
 /// Builds the Voronoi-based plan topology around `columns` (plan positions, m).
 pub fn voronoi(
     outline: &Outline,
