@@ -27,6 +27,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod obj;
 pub mod pipeline;
+pub mod presets;
 pub mod quality;
 pub mod relax;
 pub mod render;

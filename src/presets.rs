@@ -1,0 +1,372 @@
+//! The preset scenarios: the default airport (the paper's Mexico City terminal, in
+//! outline) and the small test scenario, built in code from the scenario's types.
+
+use glam::DVec2;
+
+use crate::frame::DepthRule;
+use crate::geom::det;
+use crate::scenario::*;
+use crate::shape::functions::BezierShape;
+use crate::smooth::Method;
+use crate::topology::outline::Outline;
+
+/// The arc through the sweep angle `phi` (signed, radians) has bulge tan(phi / 4).
+fn bulge(phi: f64) -> f64 {
+    det::tan(phi / 4.0)
+}
+
+/// z_p's P1 for a roof that leaves the sides tangentially: P0 + slope (d_max - d_min) / 3,
+/// the slope being the side profile's at the interface.
+pub fn tangent_p1(perimeter: &Perimeter, top: f64, d_min: f64, d_max: f64) -> f64 {
+    let profile = crate::shape::sides::Profile::new(
+        perimeter.width,
+        top,
+        perimeter.ground_angle_deg.to_radians(),
+    );
+    top + profile.top_slope(top) * (d_max - d_min) / 3.0
+}
+
+/// The small test scenario: a 120 m square plan with one funnel in the middle, one ridge
+/// each way, two gates, two end caps.
+pub fn small() -> Scenario {
+    let perimeter = Perimeter {
+        width: 10.0,
+        ground_angle_deg: 80.0,
+        floor_plates: vec![6.3, 12.3],
+        end_caps: vec![],
+        blend_width: 12.0,
+    };
+    let p1 = tangent_p1(&perimeter, 16.0, 0.0, 40.0);
+    Scenario {
+        version: VERSION,
+        name: "small: one funnel on a square plan".into(),
+        outline: Outline {
+            points: vec![[0.0, 0.0], [120.0, 0.0], [120.0, 120.0], [0.0, 120.0]],
+            bulges: vec![],
+            columns: vec![],
+        },
+        funnels: vec![Funnel::new([60.0, 60.0], 14.0, 3.0, 20.0)],
+        ridges: vec![
+            Ridge { points: vec![[0.0, 60.0], [26.0, 60.0]], group: RidgeGroup::X },
+            Ridge { points: vec![[60.0, 94.0], [60.0, 120.0]], group: RidgeGroup::Y },
+        ],
+        gates: vec![[40.0, 0.0], [80.0, 0.0]],
+        arches: vec![Arch { centre: [60.0, 120.0], span: 40.0, clear_height: 8.0 }],
+        perimeter,
+        bridge: Bridge { length: 12.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
+        canopies: vec![],
+        clearances: vec![],
+        shape: Shape {
+            z_p: BezierShape { p: [16.0, p1, 28.0, 28.0], d_min: 0.0, d_max: 40.0 },
+            z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 30.0 },
+            ridge_d_min: 0.0,
+            ridge_d_max: 20.0,
+            ridge_z_max_x: -2.0,
+            ridge_z_max_y: -3.0,
+        },
+        loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 12.0, patches: vec![] },
+        topology: TopologySettings {
+            coarse_edge: 16.0,
+            review_level: 2,
+            full_level: 3,
+            kind: crate::topology::ptq::PlanKind::Ptq,
+        },
+        relax: RelaxSettings {
+            stiffness: 2.0e5,
+            rest_factor: 0.9,
+            max_iterations: 20_000,
+            relative_tolerance: 1e-4,
+        },
+        smooth: SmoothStage { method: Method::Odt, iterations: 10, gamma: 0.5 },
+        frame: DepthRule { min: 1.5, max: 3.0, span_ratio: 25.0 },
+        sections: crate::frame::Sections::default(),
+        symmetry: None,
+    }
+}
+
+/// The default airport's plan geometry: four piers on the diagonals, crossing at the origin.
+struct AirportPlan {
+    /// Pier half-width, m.
+    w: f64,
+    /// Centre of the tip arc from the crossing, m (tips at 800 m).
+    arm: f64,
+    /// Where the facade meets the northern piers, m along them.
+    facade_s: f64,
+    /// Radius of the rounded concave corners, m.
+    fillet: f64,
+    /// The piers' directions.
+    angles: [f64; 4],
+}
+
+impl AirportPlan {
+    fn new() -> Self {
+        let angles = [30.0f64, 150.0, 210.0, 330.0].map(f64::to_radians);
+        AirportPlan { w: 60.0, arm: 740.0, facade_s: 356.0, fillet: 30.0, angles }
+    }
+    fn dir(&self, a: f64) -> DVec2 {
+        det::from_angle(a)
+    }
+    fn left(&self, a: f64, s: f64) -> DVec2 {
+        self.dir(a) * s + self.dir(a).perp() * self.w
+    }
+    fn right(&self, a: f64, s: f64) -> DVec2 {
+        self.dir(a) * s - self.dir(a).perp() * self.w
+    }
+    /// Funnel stations along pier k (the northern piers start beyond the facade).
+    fn stations(&self, k: usize) -> Vec<f64> {
+        if k < 2 {
+            vec![400.0, 520.0, 650.0]
+        } else {
+            vec![130.0, 300.0, 470.0, 640.0]
+        }
+    }
+
+    /// The outline and the indices of its end-cap segments.
+    fn outline(&self) -> (Outline, Vec<usize>) {
+        let g = self;
+        // Walk the outline counter-clockwise: each point with the bulge of the segment that
+        // starts at it.
+        let mut pts: Vec<(DVec2, f64)> = Vec::new();
+        let mut end_caps = Vec::new();
+        let quarter = bulge(std::f64::consts::FRAC_PI_2);
+        for k in 0..4 {
+            let (a, b) = (g.angles[k], g.angles[(k + 1) % 4]);
+            // Out along the right side of arm a to the tip; the tip is two quarter arcs (the
+            // sides there are geodesic-dome end caps); back along the left side.
+            end_caps.push(pts.len());
+            pts.push((g.right(a, g.arm), quarter));
+            end_caps.push(pts.len());
+            pts.push((g.dir(a) * (g.arm + g.w), quarter));
+            pts.push((g.left(a, g.arm), 0.0));
+            if k == 0 {
+                // The landside facade between the northern piers; its two concave corners are
+                // rounded like the others (a sharp one pinches the sides into slivers).
+                let (p, q) = (g.left(a, g.facade_s), g.right(b, g.facade_s));
+                let along = (q - p).normalize();
+                for (corner, d1, d2) in [(p, -g.dir(a), along), (q, along, g.dir(b))] {
+                    let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
+                    let tau = g.fillet * det::tan(phi.abs() / 2.0);
+                    pts.push((corner - d1 * tau, bulge(phi)));
+                    pts.push((corner + d2 * tau, 0.0));
+                }
+            } else {
+                // A concave corner between the left side of arm a (coming in, direction d1)
+                // and the right side of arm b (going out, d2), rounded by an arc of radius
+                // `g.fillet` tangent to both.
+                let (d1, d2) = (-g.dir(a), g.dir(b));
+                let (p1, p2) = (g.left(a, 0.0), g.right(b, 0.0));
+                // Solve p1 - d1 s = p2 + d2 t for the corner.
+                let st = glam::DMat2::from_cols(-d1, -d2).inverse() * (p2 - p1);
+                let corner = p1 - d1 * st.x;
+                let phi = det::to_angle(DVec2::new(d1.dot(d2), d1.perp_dot(d2)));
+                let tau = g.fillet * det::tan(phi.abs() / 2.0);
+                pts.push((corner - d1 * tau, bulge(phi)));
+                pts.push((corner + d2 * tau, 0.0));
+            }
+        }
+        let outline = Outline {
+            points: pts.iter().map(|(p, _)| p.to_array()).collect(),
+            bulges: pts.iter().map(|(_, b)| *b).collect(),
+            columns: vec![],
+        };
+
+        (outline, end_caps)
+    }
+
+    fn funnels(&self) -> Vec<Funnel> {
+        let g = self;
+        // Funnels (paper, Fig. 19: no span over about 130 m between funnels): one at the
+        // crossing, six in the landside hall between the northern piers (a grid found by
+        // minimising the largest clear span, mirror-symmetric about x = 0), three along each
+        // northern pier beyond the facade and four along each southern pier. The piers are
+        // 120 m wide, so their edges bound every span there.
+        let funnel = |c: DVec2| Funnel::new(c.to_array(), 18.0, 3.5, 20.0);
+        let mut funnels = vec![Funnel::new([0.0, 0.0], 22.0, 4.5, 22.0)];
+        for (x, y) in [(198.0, 173.0), (98.0, 88.0)] {
+            funnels.push(funnel(DVec2::new(x, y)));
+            funnels.push(funnel(DVec2::new(-x, y)));
+        }
+        funnels.extend([86.0, 163.0].map(|y| funnel(DVec2::new(0.0, y))));
+        for (k, &a) in g.angles.iter().enumerate() {
+            funnels.extend(g.stations(k).into_iter().map(|s| funnel(g.dir(a) * s)));
+        }
+        for f in &mut funnels {
+            let c = DVec2::from(f.centre);
+            let Some((_, o, rest_factor)) = AIRPORT_DRAINAGE
+                .iter()
+                .find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
+            else {
+                continue;
+            };
+            // The table holds x >= 0; a funnel at x < 0 takes the mirror image.
+            f.foot_offset = [o[0] * c.x.signum(), o[1]];
+            f.foot_hoops = Some(FootHoops { below: 0.7 * f.height, rest_factor: *rest_factor });
+        }
+        funnels
+    }
+
+    fn ridges(&self) -> Vec<Ridge> {
+        let g = self;
+        // Ridges: along each pier between consecutive funnels (x; on the southern piers from
+        // the crossing), across it at mid-span (y).
+        let mut ridges = Vec::new();
+        for (k, &a) in g.angles.iter().enumerate() {
+            let mut st = g.stations(k);
+            if k >= 2 {
+                st.insert(0, 0.0);
+            }
+            for w in st.windows(2) {
+                // Ending ridge_d_max short of the rims keeps the roof level where it meets them.
+                let rim0 = if w[0] == 0.0 { 22.0 } else { 18.0 };
+                let (s0, s1) = (w[0] + rim0 + 20.0, w[1] - 18.0 - 20.0);
+                ridges.push(Ridge {
+                    points: vec![(g.dir(a) * s0).to_array(), (g.dir(a) * s1).to_array()],
+                    group: RidgeGroup::X,
+                });
+                let s = 0.5 * (w[0] + w[1]);
+                if s > 100.0 {
+                    ridges.push(Ridge {
+                        points: vec![g.right(a, s).to_array(), g.left(a, s).to_array()],
+                        group: RidgeGroup::Y,
+                    });
+                }
+            }
+        }
+        ridges
+    }
+
+    fn gates(&self) -> Vec<[f64; 2]> {
+        let g = self;
+        // Gates: six on each pier side, five on the two sides the facade shortens.
+        let mut gates = Vec::new();
+        for (k, &a) in g.angles.iter().enumerate() {
+            let right_s: Vec<f64> = if k == 1 {
+                (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+            } else {
+                (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+            };
+            let left_s: Vec<f64> = if k == 0 {
+                (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+            } else {
+                (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+            };
+            gates.extend(right_s.iter().map(|s| g.right(a, *s).to_array()));
+            gates.extend(left_s.iter().map(|s| g.left(a, *s).to_array()));
+        }
+        gates
+    }
+
+    fn arches(&self) -> Vec<Arch> {
+        let g = self;
+        // The three entry arches: openings of 115 m in the landside facade, 12 m clear.
+        let facade_a = g.left(g.angles[0], g.facade_s);
+        let facade_b = g.right(g.angles[1], g.facade_s);
+        (0..3)
+            .map(|i| Arch {
+                centre: facade_a.lerp(facade_b, (i as f64 + 0.5) / 3.0).to_array(),
+                span: 115.0,
+                clear_height: 12.0,
+            })
+            .collect()
+    }
+}
+
+/// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
+/// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full`
+/// finds them from none in four rounds (largest lean 7.2 -> 0.02 degrees, overhang 788 ->
+/// 0 m^2), rounded to the millimetre.
+const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
+    ([0.000, 0.000], [0.000, -0.082], 1.00),
+    ([198.000, 173.000], [-1.081, 1.540], 1.02),
+    ([98.000, 88.000], [0.273, -0.637], 1.02),
+    ([0.000, 86.000], [0.000, 2.906], 1.02),
+    ([0.000, 163.000], [0.000, -0.636], 1.04),
+    ([346.410, 200.000], [-0.044, -0.503], 1.04),
+    ([450.333, 260.000], [0.882, 0.952], 1.02),
+    ([562.917, 325.000], [0.928, 1.388], 1.02),
+    ([112.583, -65.000], [0.217, -0.058], 1.02),
+    ([259.808, -150.000], [0.195, -0.239], 1.02),
+    ([407.032, -235.000], [2.881, -0.324], 1.04),
+    ([554.256, -320.000], [0.326, 1.994], 1.02),
+];
+
+/// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
+/// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with
+/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides,
+/// geodesic end caps at the four tips and a canopy over the road in front of the facade.
+pub fn airport() -> Scenario {
+    let g = AirportPlan::new();
+    let (outline, end_caps) = g.outline();
+    let (funnels, ridges, gates, arches) = (g.funnels(), g.ridges(), g.gates(), g.arches());
+    let perimeter = Perimeter {
+        width: 14.0,
+        ground_angle_deg: 80.0,
+        floor_plates: vec![6.3, 12.3],
+        end_caps,
+        blend_width: 24.0,
+    };
+    let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
+    Scenario {
+        version: VERSION,
+        name: "airport: X-shaped terminal, 4 piers, 21 funnels, 46 gates".into(),
+        outline,
+        funnels,
+        ridges,
+        gates,
+        arches,
+        perimeter,
+        bridge: Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
+        // The canopy over the road in front of the landside facade.
+        canopies: vec![Canopy {
+            outline: Outline {
+                points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]],
+                bulges: vec![0.0, 0.25, 0.0, 0.25],
+                columns: vec![],
+            },
+            height: 9.0,
+        }],
+        // The road's clear height under the canopy, and a services zone in the hall.
+        clearances: vec![
+            Clearance {
+                name: "road under the canopy".into(),
+                region: PlanRegion::Polygon {
+                    points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]],
+                },
+                min_height: Some(5.5),
+                max_height: None,
+            },
+            Clearance {
+                name: "hall services zone".into(),
+                region: PlanRegion::Circle { centre: [-50.0, 130.0], radius: 20.0 },
+                min_height: Some(20.0),
+                max_height: None,
+            },
+        ],
+        shape: Shape {
+            z_p: BezierShape { p: [18.0, p1, 30.0, 30.0], d_min: 0.0, d_max: 40.0 },
+            z_f: BezierShape { p: [1.0, 1.0, 0.0, 0.0], d_min: 0.0, d_max: 45.0 },
+            ridge_d_min: 0.0,
+            ridge_d_max: 20.0,
+            ridge_z_max_x: -2.5,
+            ridge_z_max_y: -4.0,
+        },
+        loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches: vec![] },
+        topology: TopologySettings {
+            coarse_edge: 33.0,
+            review_level: 1,
+            full_level: 3,
+            kind: crate::topology::ptq::PlanKind::Ptq,
+        },
+        relax: RelaxSettings {
+            stiffness: 1.0e6,
+            rest_factor: 0.9,
+            max_iterations: 20_000,
+            relative_tolerance: 1e-4,
+        },
+        smooth: SmoothStage { method: Method::Odt, iterations: 5, gamma: 0.5 },
+        frame: DepthRule { min: 2.0, max: 4.5, span_ratio: 25.0 },
+        sections: crate::frame::Sections::default(),
+        // Mirror-symmetric about x = 0 (the landside axis).
+        symmetry: Some(MirrorAxis { point: [0.0, 0.0], direction: [0.0, 1.0] }),
+    }
+}
