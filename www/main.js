@@ -6,6 +6,8 @@ import init, {
 import { encodeLink, decodeLink } from './share.js';
 import { createPlanEditor } from './plan.js';
 import { decodeMeshopt } from './meshopt.js';
+import { request } from './protocol.js';
+import { createSolver } from './rpc.js';
 
 const $ = (id) => document.getElementById(id);
 const statusEl = $('status');
@@ -107,44 +109,26 @@ async function createViewer() {
 
 // ---- the worker -------------------------------------------------------------------------
 
-let worker = null;
-let nextId = 1;
-const pending = new Map(); // id -> {resolve, reject, onProgress}
+let solver = null; // rpc.js: the worker and its requests
 
 function startWorker() {
-  worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-  worker.onerror = (e) => fail(`worker: ${e.message || 'failed to start'}`);
-  worker.onmessage = ({ data: msg }) => {
-    if (msg.type === 'ready') { studio.solverVersion = msg.version; return; }
-    const p = pending.get(msg.id);
-    if (!p) return;
-    if (msg.type === 'progress') { p.onProgress?.(msg); return; }
-    pending.delete(msg.id);
-    if (msg.type !== 'error') { p.resolve(msg); return; }
-    p.reject(new Error(msg.message));
-    if (msg.fatal) { restartWorker('the solver crashed'); fail(msg.message); }
-  };
+  solver = createSolver({
+    onReady: (version) => { studio.solverVersion = version; },
+    onFatal: (message) => { studio.workerRestarts = solver.restarts; fail(message); },
+    onFailure: (message) => fail(message),
+  });
 }
 
 // A fresh worker (after a cancel or a crash); requests still waiting are rejected.
 function restartWorker(why) {
-  worker.terminate();
-  for (const p of pending.values()) p.reject(new Error(why));
-  pending.clear();
-  startWorker();
-  studio.workerRestarts = (studio.workerRestarts || 0) + 1;
+  solver.restart(why);
+  studio.workerRestarts = solver.restarts;
 }
 
 // Fault injection for the fault tests (never called by the page itself).
-studio.fault = (kind) => ask({ type: 'fault', kind });
+studio.fault = (kind) => ask(request.fault(kind));
 
-function ask(message, onProgress) {
-  const id = nextId++;
-  return new Promise((resolve, reject) => {
-    pending.set(id, { resolve, reject, onProgress });
-    worker.postMessage({ ...message, id });
-  });
-}
+const ask = (message, onProgress) => solver.ask(message, onProgress);
 
 function cancel() {
   // A run is one call inside the worker: cancelling terminates it and starts a fresh one.
@@ -259,7 +243,7 @@ async function run(text, options = {}) {
     studio.residuals = [];
     const t0 = performance.now();
     const sent = controlValues();
-    const msg = await ask({ type: 'run', scenario: text, level, warm }, (p) => {
+    const msg = await ask(request.run(text, level, warm), (p) => {
       if (p.step === undefined) {
         studio.residuals.push([p.iteration, p.residual]);
         drawResiduals();
@@ -335,7 +319,7 @@ async function showStage(name) {
     return;
   }
   try {
-    const msg = await ask({ type: 'stage', name });
+    const msg = await ask(request.stage(name));
     stageView = msg;
     const c = bar_colours('values', msg.lengths, new Uint8Array(msg.lengths.length));
     viewer.set_model_rgba(msg.positions, msg.bars, msg.triangles, c.subarray(0, c.length - 2));
@@ -691,7 +675,7 @@ async function openModel(bytes, name) {
   }
   setState('solving', `opening ${name}…`);
   try {
-    const msg = await ask({ type: 'open', bytes: await decodeMeshopt(bytes), name });
+    const msg = await ask(request.open(await decodeMeshopt(bytes), name));
     const n = msg.bars.length / 2;
     current = {
       ...msg, imported: true, kinds: new Uint8Array(n), forces: new Float32Array(n).fill(NaN),
@@ -784,7 +768,7 @@ function download(name, blob) {
 async function exportFile(format, members = 'lines') {
   try {
     const colour = colourBy() === 'bin' ? 'length' : colourBy();
-    const msg = await ask({ type: 'export', format, colorBy: colour, members });
+    const msg = await ask(request.export(format, colour, members));
     download(msg.name, new Blob([msg.bytes], { type: msg.mime }));
     statusEl.textContent = `${msg.name}: ${msg.bytes.length} bytes`;
   } catch (err) { fail(String(err && err.message || err)); }
@@ -868,7 +852,7 @@ function bindControls() {
   $('colour-by').addEventListener('change', applyColours);
   $('compare').addEventListener('change', applyColours);
   $('scenario').addEventListener('change', async () => {
-    const msg = await ask({ type: 'defaults', which: $('scenario').value });
+    const msg = await ask(request.defaults($('scenario').value));
     scenarioText = null;
     fillControls(msg.text);
     baseText = msg.text;
@@ -948,7 +932,7 @@ async function main() {
 // The preset scenario `which` into the controls, as the base that Run edits.
 async function loadDefaults(which) {
   $('scenario').value = which;
-  const msg = await ask({ type: 'defaults', which });
+  const msg = await ask(request.defaults(which));
   baseText = msg.text;
   fillControls(msg.text);
   studio.scenarioReady = which;

@@ -1,30 +1,9 @@
 // The solver worker: loads the wasm package and answers one message at a time, so the page
-// never blocks on geometry. Protocol (mirrored in main.js):
-//   page -> worker  {type: 'defaults', id, which}                 'airport' | 'small'
-//                   {type: 'run', id, scenario, level, warm}       scenario JSON text; the steps whose
-//                                                                  inputs are unchanged are taken from the
-//                                                                  last result; warm: form finding starts
-//                                                                  from its form
-//                   {type: 'export', id, format, colorBy, members} 'glb' | 'nodes.csv' | 'bars.csv';
-//                                                                  members 'lines' | 'tubes'
-//                   {type: 'open', id, bytes, name}                a glTF/GLB from any tool
-//                   {type: 'stage', id, name}                      one stage of the last run
-//                   {type: 'fault', id, kind}                      'panic' | 'oom' (fault tests)
-//   worker -> page  {type: 'ready', version}
-//                   {type: 'scenario', id, text}
-//                   {type: 'progress', id, step, ms}                 a step starts
-//                   {type: 'progress', id, iteration, residual, relative, ms}  form finding
-//                   {type: 'model', id, positions, bars, triangles, lengths, kinds, forces,
-//                    nodeUids, angleDev, valence, dihedral, checksum, report, warm, relaxIterations,
-//                    relaxConverged, ran (labels of the steps that ran), ms,
-//                    wasmBytes (the worker's wasm memory: its peak, memory never shrinks)}
-//                    (arrays transferred)
-//                   {type: 'file', id, name, mime, bytes}
-//                   {type: 'imported', id, name, positions, bars, triangles, lengths, checksum, ms,
-//                    barProps: {columns, enums, values}}  (the file's bar table, if any)
-//                   {type: 'error', id, message, fatal}  fatal: the worker must be restarted
-// Cancelling is terminating this worker (the page starts a fresh one): a run is one call.
+// never blocks on geometry. The messages are protocol.js's (written once, for the page,
+// this worker and the tests). Cancelling is terminating this worker (the page starts a
+// fresh one): a run is one call.
 import init, { version, default_scenario, run_scenario, open_gltf, fault } from './pkg/spaceframe.js';
+import { REPLY, MODEL_ARRAYS, IMPORTED_ARRAYS, transferables } from './protocol.js';
 
 let wasm = null; // the module's exports: its linear memory only grows, so its size is the peak
 const ready = init().then((exports) => { wasm = exports; postMessage({ type: 'ready', version: version() }); });
@@ -35,7 +14,7 @@ self.onmessage = async (event) => {
   try {
     await ready;
     if (msg.type === 'defaults') {
-      postMessage({ type: 'scenario', id: msg.id, text: default_scenario(msg.which) });
+      postMessage({ type: REPLY.scenario, id: msg.id, text: default_scenario(msg.which) });
     } else if (msg.type === 'run') {
       const t0 = performance.now();
       // The pipeline calls back with a step name, or (iteration, residual, relative) while relaxing.
@@ -47,7 +26,7 @@ self.onmessage = async (event) => {
       const run = last ? last.rerun(msg.scenario, String(msg.level), !!msg.warm, onStep)
         : run_scenario(msg.scenario, String(msg.level), onStep);
       const out = {
-        type: 'model', id: msg.id, checksum: run.checksum(), report: run.report_json(),
+        type: REPLY.model, id: msg.id, checksum: run.checksum(), report: run.report_json(),
         warm: run.warm_started(), relaxIterations: run.relax_iterations(),
         relaxConverged: run.relax_converged(), ran: run.steps_ran(),
         positions: run.take_positions(), bars: run.take_bars(), triangles: run.take_triangles(),
@@ -58,29 +37,28 @@ self.onmessage = async (event) => {
       out.wasmBytes = wasm.memory.buffer.byteLength;
       last?.free();
       last = run;
-      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
-        out.kinds.buffer, out.forces.buffer, out.nodeUids.buffer, out.angleDev.buffer, out.valence.buffer,
-        out.dihedral.buffer]);
+      postMessage(out, transferables(out, MODEL_ARRAYS));
     } else if (msg.type === 'open') {
       const t0 = performance.now();
       const m = open_gltf(new Uint8Array(msg.bytes));
-      const out = { type: 'imported', id: msg.id, name: msg.name, checksum: m.checksum(),
-        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths(),
+      const out = { type: REPLY.imported, id: msg.id, name: msg.name, checksum: m.checksum(),
+        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(),
+        lengths: m.take_bar_lengths(),
         barProps: { ...JSON.parse(m.bar_props_json()), values: m.take_bar_props() } };
       m.free();
       out.ms = performance.now() - t0;
-      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer,
-        out.barProps.values.buffer]);
+      postMessage(out, transferables(out, IMPORTED_ARRAYS, [out.barProps.values]));
     } else if (msg.type === 'fault') {
       fault(msg.kind); // fault injection for the fault tests
-      postMessage({ type: 'done', id: msg.id });
+      postMessage({ type: REPLY.done, id: msg.id });
     } else if (msg.type === 'stage') {
       if (!last) throw new Error('run a scenario first');
       const m = last.stage(msg.name);
-      const out = { type: 'imported', id: msg.id, name: msg.name, checksum: m.checksum(),
-        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(), lengths: m.take_bar_lengths() };
+      const out = { type: REPLY.imported, id: msg.id, name: msg.name, checksum: m.checksum(),
+        positions: m.take_positions(), bars: m.take_bars(), triangles: m.take_triangles(),
+        lengths: m.take_bar_lengths() };
       m.free();
-      postMessage(out, [out.positions.buffer, out.bars.buffer, out.triangles.buffer, out.lengths.buffer]);
+      postMessage(out, transferables(out, IMPORTED_ARRAYS));
     } else if (msg.type === 'export') {
       if (!last) throw new Error('nothing to export yet: run a scenario first');
       let bytes, mime;
@@ -88,7 +66,8 @@ self.onmessage = async (event) => {
       else if (msg.format === 'nodes.csv') { bytes = new TextEncoder().encode(last.nodes_csv()); mime = 'text/csv'; }
       else if (msg.format === 'bars.csv') { bytes = new TextEncoder().encode(last.bars_csv()); mime = 'text/csv'; }
       else throw new Error(`unknown export format ${JSON.stringify(msg.format)}`);
-      postMessage({ type: 'file', id: msg.id, name: `spaceframe-${msg.format === 'glb' ? 'frame.glb' : msg.format}`, mime, bytes }, [bytes.buffer]);
+      const name = `spaceframe-${msg.format === 'glb' ? 'frame.glb' : msg.format}`;
+      postMessage({ type: REPLY.file, id: msg.id, name, mime, bytes }, [bytes.buffer]);
     } else {
       throw new Error(`unknown message type ${JSON.stringify(msg.type)}`);
     }
