@@ -12,12 +12,14 @@
 //!
 //! z'(v) = z_DR(v) + (1 - w(d / b)) (z_t(v) - z_DR(v)),  w(x) = 3x^2 - 2x^3,
 //!
-//! d being the plan distance to the outline and z_t = z_0 + s d (1 - k d / 2b) the sides'
+//! d being the plan distance to the outline and z_t = z_0 + s d + c d^2 / b the sides'
 //! tangent plane continued inwards (z_0 and s the height and the downhill slope of the
 //! sides at the interface, `Sides::top_slope`, interpolated along the interface segment
-//! closest to v; k = 0 where the sides have
-//! the swept profile, up to 1 where they are much steeper, the end caps' spheres, so the
-//! line rolls off instead of overshooting the roof and leaving a trough that would pond).
+//! closest to v), rolled off by c = min(-k s / 2, sigma - s) <= 0: k = 0 where the sides
+//! have the swept profile, up to 1 where they are much steeper (the end caps' spheres), and
+//! sigma the form-found roof's mean rise per metre across the band at that column, so the
+//! line ends the band no higher than the roof instead of overshooting it and leaving a lip
+//! with a puddle behind (9 ponding minima at full level before this bound, 0 with it).
 //! As w(0) = w'(0) = w'(1) = 0 and w(1) = 1, z' meets the sides
 //! with their own slope (C1 at the seam) and the form-found roof with its own (C1 at d = b).
 //! Only heights change; plan positions and connectivity stay, so later steps line up.
@@ -67,6 +69,49 @@ fn closest_segment(
     (best.0, best.1, best.2)
 }
 
+/// Per interface column, the form-found roof's mean rise per metre from the column to the
+/// inner quarter of the band (the roof nodes there, by their closest interface segment;
+/// none where no node lies there).
+fn roof_rise(
+    x: &[DVec3],
+    roof_vertices: usize,
+    interface: &[VertexId],
+    tree: &RTree<GeomWithData<[f64; 2], usize>>,
+    columns: &[DVec2],
+    boundary: &Boundary,
+    width: f64,
+) -> Vec<Option<f64>> {
+    let mut sum = vec![(0.0, 0.0); columns.len()];
+    for p in x.iter().take(roof_vertices) {
+        let q = p.truncate();
+        let (d, _) = boundary.closest(q);
+        if d < 0.75 * width || d >= width {
+            continue;
+        }
+        let (j0, j1, u) = closest_segment(tree, columns, q);
+        for (j, w) in [(j0, 1.0 - u), (j1, u)] {
+            sum[j].0 += w * (p.z - x[interface[j].index()].z) / d;
+            sum[j].1 += w;
+        }
+    }
+    // Averaged along the interface over half the band's width each way, so a column's
+    // estimate does not hang on the one or two roof nodes nearest to it.
+    let n = columns.len();
+    (0..n)
+        .map(|j| {
+            let (mut s, mut w) = sum[j];
+            for dir in [1, n - 1] {
+                let mut k = (j + dir) % n;
+                while k != j && columns[k].distance(columns[j]) < 0.5 * width {
+                    (s, w) = (s + sum[k].0, w + sum[k].1);
+                    k = (k + dir) % n;
+                }
+            }
+            (w > 1e-9).then(|| s / w)
+        })
+        .collect()
+}
+
 /// Blends the roof nodes (the first `roof_vertices` of `x`) within `width` of the outline
 /// into the tangent plane of the sides, in place; `interface` are the roof's interface
 /// nodes in the order of the sides' columns.
@@ -99,6 +144,7 @@ pub fn blend_roof_into_sides(
     for v in interface {
         on_interface[v.index()] = true;
     }
+    let rise = roof_rise(x, roof_vertices, interface, &tree, &columns, boundary, width);
     for (i, p) in x.iter_mut().enumerate().take(roof_vertices) {
         if on_interface[i] {
             continue;
@@ -111,14 +157,17 @@ pub fn blend_roof_into_sides(
         // The sides' tangent line at the closest point of the interface polyline, its
         // height and slope interpolated linearly between that segment's two columns, so
         // z_t varies continuously along the outline (weighting the two nearest columns
-        // instead jumps where the pair changes: millimetre steps that leave puddles).
-        // Where a side is steeper than the swept profile (the end caps' spheres) the line
-        // rolls off over the band (slope s (1 - k d / b), k growing with the excess), so
-        // it does not overshoot the roof and leave a trough that would pond; elsewhere it
-        // is the plain tangent.
+        // instead jumps where the pair changes: millimetre steps that leave puddles). It
+        // rolls off over the band (slope s + 2 c d / b, c <= 0) so it does not overshoot
+        // the form-found roof and leave a lip with a puddle behind it: c = -k s / 2 where a
+        // side is steeper than the swept profile (the end caps' spheres, k growing with the
+        // excess), and at most the roof's own mean rise minus s, so the line ends the band
+        // no higher than the roof (`roof_rise`); elsewhere it is the plain tangent.
         let zt = |j: usize, d: f64| {
-            let k = (2.0 * (slopes[j] - swept) / slopes[j]).clamp(0.0, 1.0);
-            sides.surface.positions[j].z + slopes[j] * d * (1.0 - 0.5 * k * d / width)
+            let (z0, s) = (sides.surface.positions[j].z, slopes[j]);
+            let k = (2.0 * (s - swept) / s).clamp(0.0, 1.0);
+            let c = rise[j].map_or(-0.5 * k * s, |sigma| (-0.5 * k * s).min(sigma - s));
+            z0 + s * d + c * d * d / width
         };
         let (j0, j1, u) = closest_segment(&tree, &columns, q);
         let zt = (1.0 - u) * zt(j0, d) + u * zt(j1, d);
