@@ -289,6 +289,33 @@ pub struct PartReport {
     pub faces: usize,
     /// Dihedral across the edges inside it.
     pub dihedral: DihedralStats,
+    /// Area-weighted mean deviation of its triangles' corner angles from 60 degrees (the
+    /// paper's grid criterion), degrees.
+    pub angle_dev_deg: f64,
+}
+
+/// The area-weighted mean deviation of the corner angles of `faces` from 60 degrees
+/// (each face weighs its area; its deviation is the mean over its three corners), degrees.
+pub fn angle_deviation(s: &Surface, faces: impl Iterator<Item = FaceId>) -> f64 {
+    let (mut sum, mut area) = (0.0, 0.0);
+    for f in faces {
+        let p = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
+        let a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
+        let dev: f64 = (0..3)
+            .map(|i| {
+                let (o, u, w) = (p[i], p[(i + 1) % 3], p[(i + 2) % 3]);
+                (det::angle_between(u - o, w - o).to_degrees() - 60.0).abs()
+            })
+            .sum::<f64>()
+            / 3.0;
+        sum += a * dev;
+        area += a;
+    }
+    if area > 0.0 {
+        sum / area
+    } else {
+        0.0
+    }
 }
 
 /// The envelope's smoothness: every edge, per part and per seam.
@@ -298,6 +325,9 @@ pub struct EnvelopeReport {
     pub components: usize,
     /// Dihedral across every interior edge of the cladding.
     pub dihedral: DihedralStats,
+    /// Area-weighted mean deviation of the cladding's corner angles from 60 degrees (the
+    /// frame's top layer), degrees ([`angle_deviation`]).
+    pub angle_dev_deg: f64,
     /// Per part.
     pub parts: Vec<PartReport>,
     /// Per seam.
@@ -444,5 +474,25 @@ mod tests {
         assert!(crease.seam.mean_deg > 15.0, "{crease:?}");
         assert!(crease.excess_mean_deg > 10.0, "{crease:?}");
         assert!(crease.rows.mean_deg < crease.seam.mean_deg - 10.0, "{crease:?}");
+    }
+
+    #[test]
+    fn angle_deviation_is_zero_on_equilateral_triangles_and_weighs_by_area() {
+        let s = hex_patch(3, 1.0).unwrap();
+        assert!(angle_deviation(&s, s.mesh.faces()) < 1e-9);
+        // A right isosceles triangle (90, 45, 45: 20 on average) of area 2 beside an
+        // equilateral one of area sqrt(3) / 4 * 4: 20 * 2 / (2 + sqrt(3)).
+        let x = vec![
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(0.0, 2.0, 0.0),
+            DVec3::new(10.0, 0.0, 0.0),
+            DVec3::new(12.0, 0.0, 0.0),
+            DVec3::new(11.0, 3f64.sqrt(), 0.0),
+        ];
+        let mesh = crate::mesh::Mesh::from_triangles(6, &[[0, 1, 2], [3, 4, 5]]).unwrap();
+        let s = Surface { mesh, positions: x };
+        let expected = 20.0 * 2.0 / (2.0 + 3f64.sqrt());
+        assert!((angle_deviation(&s, s.mesh.faces()) - expected).abs() < 1e-9);
     }
 }

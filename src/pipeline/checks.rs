@@ -67,11 +67,13 @@ pub fn envelope_report(
         let in_part = move |f: FaceId| face_part[f.index()] == kind;
         let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
         let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
-        parts.push(PartReport { name: name.into(), faces, dihedral });
+        let angle_dev_deg = envelope::angle_deviation(m, m.mesh.faces().filter(|f| in_part(*f)));
+        parts.push(PartReport { name: name.into(), faces, dihedral, angle_dev_deg });
     }
     let faces = m.mesh.faces().filter(|f| is_foot(*f)).count();
     let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &is_foot));
-    parts.push(PartReport { name: "funnel feet".into(), faces, dihedral });
+    let angle_dev_deg = envelope::angle_deviation(m, m.mesh.faces().filter(|f| is_foot(*f)));
+    parts.push(PartReport { name: "funnel feet".into(), faces, dihedral, angle_dev_deg });
     let rims: Vec<[VertexId; 2]> =
         torso.funnels.iter().flat_map(|f| envelope::loop_pairs(&f.rim)).collect();
     // The interface over the entry arches, where the sides are squeezed above the opening.
@@ -91,6 +93,7 @@ pub fn envelope_report(
     EnvelopeReport {
         components: envelope::components(m),
         dihedral: envelope::dihedral_stats(m, &d, m.mesh.edges()),
+        angle_dev_deg: envelope::angle_deviation(m, m.mesh.faces()),
         parts,
         seams,
     }
