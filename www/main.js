@@ -8,6 +8,7 @@ import { createPlanEditor } from './plan.js';
 import { decodeMeshopt } from './meshopt.js';
 import { request } from './protocol.js';
 import { createSolver } from './rpc.js';
+import { drawResiduals, drawValence, drawHistogram } from './charts.js';
 
 const $ = (id) => document.getElementById(id);
 const statusEl = $('status');
@@ -246,7 +247,7 @@ async function run(text, options = {}) {
     const msg = await ask(request.run(text, level, warm), (p) => {
       if (p.step === undefined) {
         studio.residuals.push([p.iteration, p.residual]);
-        drawResiduals();
+        drawResiduals($('residuals'), studio.residuals || []);
         const step = studio.progress.at(-1); // form finding's label
         statusEl.textContent = `${studio.backend}: ${step} iteration ${p.iteration}, ` +
           `residual ${p.residual.toExponential(2)} N`;
@@ -477,27 +478,6 @@ function applyColours() {
   requestFrame();
 }
 
-function drawResiduals() {
-  const c = $('residuals');
-  const g = c.getContext('2d');
-  const pts = studio.residuals || [];
-  g.clearRect(0, 0, c.width, c.height);
-  if (pts.length < 2) return;
-  const logs = pts.map(([, r]) => Math.log10(Math.max(r, 1e-12)));
-  const [lo, hi] = [Math.min(...logs), Math.max(...logs)];
-  const last = pts[pts.length - 1][0];
-  g.strokeStyle = '#c05a00';
-  g.beginPath();
-  pts.forEach(([it], k) => {
-    const x = (it / last) * (c.width - 2) + 1;
-    const y = 2 + (1 - (logs[k] - lo) / (hi - lo || 1)) * (c.height - 16);
-    if (k) g.lineTo(x, y); else g.moveTo(x, y);
-  });
-  g.stroke();
-  g.fillStyle = '#1d2733';
-  g.font = '10px system-ui';
-  g.fillText(`residual 1e${hi.toFixed(1)} → 1e${lo.toFixed(1)} N over ${last} iterations`, 2, c.height - 2);
-}
 
 // A drag preview: drawn like a model, but the scenario, the controls and undo stay.
 function showPreview(msg) {
@@ -557,8 +537,8 @@ function showModel(msg) {
       Object.assign(document.createElement('td'), { textContent: String(v) }));
     return tr;
   }));
-  drawHistogram(current.lengths);
-  drawValence(f.valence_top, f.valence_bottom);
+  drawHistogram($('histogram'), current.lengths);
+  drawValence($('valence-chart'), f.valence_top, f.valence_bottom);
   $('undo').disabled = undoStack.length === 0;
   $('redo').disabled = redoStack.length === 0;
   const warn = r.warnings.length ? ` · ⚠ ${r.warnings.length} warning(s): ${r.warnings[0]}` : '';
@@ -566,43 +546,7 @@ function showModel(msg) {
   requestFrame();
 }
 
-function drawValence(top, bottom) {
-  const c = $('valence-chart');
-  const g = c.getContext('2d');
-  const keys = [...new Set([...Object.keys(top), ...Object.keys(bottom)].map(Number))].sort((a, b) => a - b);
-  const max = Math.max(...keys.map((k) => (top[k] || 0) + (bottom[k] || 0)));
-  g.clearRect(0, 0, c.width, c.height);
-  const w = c.width / keys.length;
-  keys.forEach((k, i) => {
-    const ht = ((top[k] || 0) / max) * (c.height - 14);
-    const hb = ((bottom[k] || 0) / max) * (c.height - 14);
-    g.fillStyle = '#9aa6b2'; g.fillRect(i * w + 1, c.height - 14 - ht, w - 2, ht);
-    g.fillStyle = '#3c82dc'; g.fillRect(i * w + 1, c.height - 14 - ht - hb, w - 2, hb);
-    g.fillStyle = '#1d2733'; g.font = '10px system-ui'; g.fillText(String(k), i * w + w / 2 - 4, c.height - 2);
-  });
-}
 
-function drawHistogram(lengths) {
-  const c = $('histogram');
-  const g = c.getContext('2d');
-  const bins = 40;
-  let lo = Infinity, hi = -Infinity;
-  for (const l of lengths) { if (l < lo) lo = l; if (l > hi) hi = l; }
-  const counts = new Array(bins).fill(0);
-  for (const l of lengths) counts[Math.min(bins - 1, Math.floor((l - lo) / (hi - lo + 1e-9) * bins))]++;
-  const top = Math.max(...counts);
-  g.clearRect(0, 0, c.width, c.height);
-  g.fillStyle = '#3b528b';
-  counts.forEach((n, i) => {
-    const h = (n / top) * (c.height - 14);
-    g.fillRect((i * c.width) / bins, c.height - 14 - h, c.width / bins - 1, h);
-  });
-  g.fillStyle = '#1d2733';
-  g.font = '10px system-ui';
-  g.fillText(`${lo.toFixed(2)} m`, 0, c.height - 2);
-  const t = `${hi.toFixed(2)} m`;
-  g.fillText(t, c.width - g.measureText(t).width, c.height - 2);
-}
 
 const KINDS = ['top chord', 'diagonal', 'bottom chord'];
 
@@ -692,7 +636,7 @@ async function openModel(bytes, name) {
       tr.append(Object.assign(document.createElement('td'), { textContent: k }), Object.assign(document.createElement('td'), { textContent: String(v) }));
       return tr;
     }));
-    if (n) drawHistogram(current.lengths);
+    if (n) drawHistogram($('histogram'), current.lengths);
     setState('ready', `${studio.backend} · ${name}: ${msg.positions.length / 3} nodes · ${n} bars · ${msg.triangles.length / 3} triangles`);
     requestFrame();
   } catch (err) {
