@@ -22,7 +22,7 @@ else
 fi
 
 step "code shape (lines within 100 characters, functions within 80 lines: no new offences)"
-python3 scripts/shape.py --report --at-most 103 9
+python3 scripts/shape.py --report --at-most 100 9
 
 step "cargo test (native)"
 cargo test --locked
