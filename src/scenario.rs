@@ -56,9 +56,10 @@ pub struct Funnel {
 pub struct FootHoops {
     /// The hoops below this height, m (at most the funnel's height).
     pub below: f64,
-    /// Their rest length as a multiple of their length in M_F, in
+    /// Their rest length at the ground as a multiple of their length in M_F, in
     /// [`FOOT_HOOP_REST_FACTOR`] (the roof's bars: `relax.rest_factor`; above 1 a hoop
-    /// pushes outwards).
+    /// pushes outwards), graded to `relax.rest_factor` at `below` by a smoothstep in
+    /// z / below (a step there creased the wall).
     pub rest_factor: f64,
 }
 

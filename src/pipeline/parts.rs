@@ -150,15 +150,17 @@ fn surface_network(
 }
 
 /// Per vertex of a funnel's foot band (below its `foot_hoops.below`), the funnel and the
-/// rest factor of its hoops: a bar between two such vertices of one funnel at one height
-/// is a foot hoop.
+/// rest factor of its hoops at that height (graded from the foot's to the roof's by a
+/// smoothstep): a bar between two such vertices of one funnel at one height is a foot hoop.
 fn foot_hoops(sc: &Scenario, torso: &Torso) -> Vec<Option<(u32, f64)>> {
     let x = &torso.surface.positions;
     let mut of = vec![None; x.len()];
     for (k, f) in torso.funnels.iter().enumerate() {
         let Some(h) = sc.funnels[k].foot_hoops else { continue };
         for v in f.vertices.clone().filter(|v| x[*v].z < h.below) {
-            of[v] = Some((k as u32, h.rest_factor));
+            let t = x[v].z / h.below;
+            let w = t * t * (3.0 - 2.0 * t);
+            of[v] = Some((k as u32, h.rest_factor + w * (sc.relax.rest_factor - h.rest_factor)));
         }
     }
     of
