@@ -14,7 +14,7 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use super::{checks, steps, PipelineError};
+use super::{checks, steps, PipelineError, Step};
 use crate::scenario::{FootHoops, Scenario, FOOT_HOOP_REST_FACTOR, MAX_FOOT_OFFSET};
 
 /// The rise of a foot-hoop rest factor per round.
@@ -61,13 +61,13 @@ pub fn search(
 ) -> Result<Search, PipelineError> {
     let refuse = |step: &'static str| move |message: String| PipelineError { step, message };
     sc.validate().map_err(|e| refuse("scenario")(e.to_string()))?;
-    let (plan, _) = steps::plan(sc, levels).map_err(refuse("1 M_2D"))?;
+    let (plan, _) = steps::plan(sc, levels).map_err(refuse(Step::Plan.label()))?;
     let mut trial = sc.clone();
     let mut found: Vec<(Round, Scenario)> = Vec::new();
     for _ in 0..rounds.max(1) {
-        let (torso, _) = steps::torso(&trial, &plan).map_err(refuse("4-5 M_3D + M_F"))?;
-        let (relaxed, d) =
-            steps::relax(&trial, &plan, &torso, None, &mut |_| {}).map_err(refuse("6 M_DR"))?;
+        let (torso, _) = steps::torso(&trial, &plan).map_err(refuse(Step::Torso.label()))?;
+        let (relaxed, d) = steps::relax(&trial, &plan, &torso, None, &mut |_| {})
+            .map_err(refuse(Step::Relax.label()))?;
         let x = &relaxed.surface.positions;
         let report = checks::funnel_report(&trial, &torso, &relaxed.surface);
         let worst =
