@@ -70,25 +70,22 @@ fn closest_segment(
 }
 
 /// Per interface column, the form-found roof's mean rise per metre from the column to the
-/// inner quarter of the band (the roof nodes there, by their closest interface segment;
-/// none where no node lies there).
+/// inner quarter of the band (the roof nodes there, `dist` their distance to the outline,
+/// by their closest interface segment; none where no node lies there).
 fn roof_rise(
     x: &[DVec3],
-    roof_vertices: usize,
+    dist: &[f64],
     interface: &[VertexId],
     tree: &RTree<GeomWithData<[f64; 2], usize>>,
     columns: &[DVec2],
-    boundary: &Boundary,
     width: f64,
 ) -> Vec<Option<f64>> {
     let mut sum = vec![(0.0, 0.0); columns.len()];
-    for p in x.iter().take(roof_vertices) {
-        let q = p.truncate();
-        let (d, _) = boundary.closest(q);
+    for (p, &d) in x.iter().zip(dist) {
         if d < 0.75 * width || d >= width {
             continue;
         }
-        let (j0, j1, u) = closest_segment(tree, columns, q);
+        let (j0, j1, u) = closest_segment(tree, columns, p.truncate());
         for (j, w) in [(j0, 1.0 - u), (j1, u)] {
             sum[j].0 += w * (p.z - x[interface[j].index()].z) / d;
             sum[j].1 += w;
@@ -144,13 +141,16 @@ pub fn blend_roof_into_sides(
     for v in interface {
         on_interface[v.index()] = true;
     }
-    let rise = roof_rise(x, roof_vertices, interface, &tree, &columns, boundary, width);
+    // Each roof node's plan distance to the outline, found once for both passes.
+    let dist: Vec<f64> =
+        x.iter().take(roof_vertices).map(|p| boundary.closest(p.truncate()).0).collect();
+    let rise = roof_rise(x, &dist, interface, &tree, &columns, width);
     for (i, p) in x.iter_mut().enumerate().take(roof_vertices) {
         if on_interface[i] {
             continue;
         }
         let q = p.truncate();
-        let (d, _) = boundary.closest(q);
+        let d = dist[i];
         if d >= width {
             continue;
         }
