@@ -48,7 +48,9 @@ export function drawHistogram(c, lengths) {
   let lo = Infinity, hi = -Infinity;
   for (const l of lengths) { if (l < lo) lo = l; if (l > hi) hi = l; }
   const counts = new Array(bins).fill(0);
-  for (const l of lengths) counts[Math.min(bins - 1, Math.floor((l - lo) / (hi - lo + 1e-9) * bins))]++;
+  for (const l of lengths) {
+    counts[Math.min(bins - 1, Math.floor((l - lo) / (hi - lo + 1e-9) * bins))]++;
+  }
   const top = Math.max(...counts);
   g.clearRect(0, 0, c.width, c.height);
   g.fillStyle = '#3b528b';

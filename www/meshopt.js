@@ -53,19 +53,27 @@ export async function decodeMeshopt(input) {
   // Lay every view out in a new buffer: decoded views, then the plain ones copied.
   const views = json.bufferViews || [];
   let size = 0;
-  const offsets = views.map((v) => { const o = Math.ceil(size / 8) * 8; size = o + v.byteLength; return o; });
+  const offsets = views.map((v) => {
+    const o = Math.ceil(size / 8) * 8;
+    size = o + v.byteLength;
+    return o;
+  });
   const out = new Uint8Array(Math.ceil(size / 8) * 8);
   views.forEach((v, i) => {
     const ext = (v.extensions || {})[EXT];
     if (ext) {
-      if (ext.buffer !== 0) throw new Error(`${EXT}: bufferView ${i} reads buffer ${ext.buffer}, not the BIN chunk`);
+      if (ext.buffer !== 0) {
+        throw new Error(`${EXT}: bufferView ${i} reads buffer ${ext.buffer}, not the BIN chunk`);
+      }
       const src = glb.bin.subarray(ext.byteOffset || 0, (ext.byteOffset || 0) + ext.byteLength);
       const target = out.subarray(offsets[i], offsets[i] + ext.count * ext.byteStride);
       d.decodeGltfBuffer(target, ext.count, ext.byteStride, src, ext.mode, ext.filter || 'NONE');
       delete v.extensions[EXT];
       if (!Object.keys(v.extensions).length) delete v.extensions;
     } else {
-      if (v.buffer !== 0) throw new Error(`bufferView ${i} reads buffer ${v.buffer}, not the BIN chunk`);
+      if (v.buffer !== 0) {
+        throw new Error(`bufferView ${i} reads buffer ${v.buffer}, not the BIN chunk`);
+      }
       out.set(glb.bin.subarray(v.byteOffset || 0, (v.byteOffset || 0) + v.byteLength), offsets[i]);
     }
     v.buffer = 0;

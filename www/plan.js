@@ -20,7 +20,8 @@ function segmentPoints(p, q, b) {
   const out = [];
   for (let i = 0; i < n; i++) {
     const a = (theta * i) / n;
-    out.push([centre[0] + ux * Math.cos(a) - uy * Math.sin(a), centre[1] + ux * Math.sin(a) + uy * Math.cos(a)]);
+    const [c, s] = [Math.cos(a), Math.sin(a)];
+    out.push([centre[0] + ux * c - uy * s, centre[1] + ux * s + uy * c]);
   }
   return out;
 }
@@ -66,7 +67,10 @@ export function createPlanEditor(canvas, { onMove, onCommit }) {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
     ctx.lineWidth = fit.dpr;
     ctx.beginPath();
-    ring.forEach((p, i) => { const [x, y] = toPx(p); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
+    ring.forEach((p, i) => {
+      const [x, y] = toPx(p);
+      if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y);
+    });
     ctx.closePath();
     ctx.fillStyle = '#eef2f6';
     ctx.fill();
@@ -113,7 +117,10 @@ export function createPlanEditor(canvas, { onMove, onCommit }) {
     return best;
   }
 
-  const pointer = (e) => { const r = canvas.getBoundingClientRect(); return [(e.clientX - r.left) * fit.dpr, (e.clientY - r.top) * fit.dpr]; };
+  const pointer = (e) => {
+    const r = canvas.getBoundingClientRect();
+    return [(e.clientX - r.left) * fit.dpr, (e.clientY - r.top) * fit.dpr];
+  };
 
   function setOffset(dx, dy, notify = true) {
     offset = [Math.round(dx * 2) / 2, Math.round(dy * 2) / 2];
@@ -147,8 +154,15 @@ export function createPlanEditor(canvas, { onMove, onCommit }) {
   canvas.addEventListener('keydown', (e) => {
     if (!sc) return;
     const step = e.shiftKey ? 10 : 1;
-    const move = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step] }[e.key];
-    if (move) { setOffset(offset[0] + move[0], offset[1] + move[1]); e.preventDefault(); e.stopPropagation(); }
+    const arrows = {
+      ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step],
+    };
+    const move = arrows[e.key];
+    if (move) {
+      setOffset(offset[0] + move[0], offset[1] + move[1]);
+      e.preventDefault();
+      e.stopPropagation();
+    }
     else if (e.key === 'Enter' && (offset[0] || offset[1])) { onCommit(); e.preventDefault(); }
     else if (e.key === 'Escape') { drag = null; setOffset(0, 0); e.stopPropagation(); }
   });

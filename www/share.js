@@ -9,12 +9,16 @@ export const MAX_SCENARIO_BYTES = 1 << 20;
 
 function toBase64Url(bytes) {
   let s = '';
-  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+  for (let i = 0; i < bytes.length; i += 0x8000) {
+    s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+  }
   return btoa(s).replace(/\+/g, '-').replace(/\//g, '_').replace(/=+$/, '');
 }
 
 function fromBase64Url(text) {
-  if (!/^[A-Za-z0-9_-]*$/.test(text)) throw new Error('the link is damaged (its scenario is not base64url)');
+  if (!/^[A-Za-z0-9_-]*$/.test(text)) {
+    throw new Error('the link is damaged (its scenario is not base64url)');
+  }
   const b = atob(text.replace(/-/g, '+').replace(/_/g, '/') + '==='.slice((text.length + 3) % 4));
   return Uint8Array.from(b, (c) => c.charCodeAt(0));
 }
@@ -41,7 +45,8 @@ async function pump(stream, limit) {
 
 /** The fragment (without '#') for a scenario text and its result checksum. */
 export async function encodeLink(scenarioText, checksum) {
-  const input = new Blob([new TextEncoder().encode(scenarioText)]).stream().pipeThrough(new CompressionStream('deflate-raw'));
+  const input = new Blob([new TextEncoder().encode(scenarioText)]).stream()
+    .pipeThrough(new CompressionStream('deflate-raw'));
   const packed = await pump(input, Infinity);
   return `v=${LINK_VERSION}&s=${toBase64Url(packed)}&c=${checksum}`;
 }
@@ -51,12 +56,17 @@ export async function decodeLink(fragment, limit = MAX_SCENARIO_BYTES) {
   const params = new URLSearchParams(fragment.replace(/^#/, ''));
   const v = Number(params.get('v'));
   if (!params.has('v') || !Number.isInteger(v)) throw new Error('the link has no version');
-  if (v > LINK_VERSION) throw new Error(`the link is from a newer studio (version ${v}; this one reads ${LINK_VERSION})`);
+  if (v > LINK_VERSION) {
+    throw new Error(`the link is from a newer studio (version ${v}; this one reads ` +
+      `${LINK_VERSION})`);
+  }
   if (v < 1) throw new Error(`the link has an unknown version ${v}`);
   const s = params.get('s');
   if (!s) throw new Error('the link carries no scenario');
   const checksum = params.get('c') || null;
-  if (checksum !== null && !/^[0-9a-f]{16}$/.test(checksum)) throw new Error('the link\'s checksum is damaged');
+  if (checksum !== null && !/^[0-9a-f]{16}$/.test(checksum)) {
+    throw new Error('the link\'s checksum is damaged');
+  }
   const bytes = fromBase64Url(s);
   let text;
   try {
