@@ -21,8 +21,8 @@ else
   echo "clippy is not part of the active toolchain: skipped"
 fi
 
-step "code shape (lines within 100 characters, functions within 80 lines: no new offences)"
-python3 scripts/shape.py --report --at-most 100 9
+step "code shape (no line over 100 characters in src/ and www/, no function in src/ over 80 lines)"
+python3 scripts/shape.py
 
 step "cargo test (native)"
 cargo test --locked

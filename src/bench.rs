@@ -226,21 +226,8 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
         relative_tolerance: 0.0,
         ..Default::default()
     };
-    let mut r =
-        crate::relax::Relaxation::new(fine, &unbounded).expect("the benchmark net is valid");
-    r.step(50).expect("no divergence"); // warm-up, as for the JIT in wasm
-    let chunk = (iters / 9).max(1);
-    let runs: Vec<f64> = (0..9)
-        .map(|_| {
-            let t0 = Instant::now();
-            r.step(chunk).expect("no divergence");
-            t0.elapsed().as_secs_f64() / chunk as f64
-        })
-        .collect();
-    let best = runs.iter().copied().fold(f64::INFINITY, f64::min);
-    let per_iter = median(runs);
+    let (per_iter, best) = time_iterations(fine, &unbounded, iters);
     let bars = fine.bars.len();
-
     let until = |r: &mut crate::relax::Relaxation| {
         let mut dev = max_deviation(r.positions(), &reference);
         while dev >= 1e-5 * span && r.iterations() < cap {
@@ -265,46 +252,78 @@ pub fn relax(coarse_cells: usize, levels: u32, iters: usize, cap: usize) -> serd
     lv.relaxation.set_max_iterations(usize::MAX);
     let dev_c2f = until(&mut lv.relaxation);
     let ms_c2f = t0.elapsed().as_secs_f64() * 1e3;
-    // Multigrid to equilibrium, 3 times (the median; the wasm side does the same).
+    let multigrid = multigrid_figures(&nets, &records, &unbounded, &reference, span);
+    let reached = |dev: f64| dev < 1e-5 * span;
+    serde_json::json!({
+        "multigrid": multigrid,
+        "nodes": fine.nodes.len(), "bars": bars, "coarse_cells": coarse_cells, "levels": levels,
+        "ns_per_bar_iteration": per_iter * 1e9 / bars as f64,
+        "ns_per_bar_iteration_best": best * 1e9 / bars as f64,
+        "ms_per_iteration": per_iter * 1e3,
+        "single_level": {"iterations": single.iterations(), "ms": ms_single,
+            "max_deviation_over_span": dev_single / span, "reached": reached(dev_single)},
+        "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms,
+            "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,
+            "max_deviation_over_span": dev_c2f / span, "reached": reached(dev_c2f)},
+    })
+}
+
+/// Seconds per fine iteration: the median and the best of 9 runs of `iters / 9`
+/// iterations, after 50 warm-up iterations (as for the JIT in wasm).
+fn time_iterations(
+    fine: &crate::relax::Network,
+    settings: &crate::relax::Settings,
+    iters: usize,
+) -> (f64, f64) {
+    let mut r = crate::relax::Relaxation::new(fine, settings).expect("the benchmark net is valid");
+    r.step(50).expect("no divergence");
+    let chunk = (iters / 9).max(1);
+    let runs: Vec<f64> = (0..9)
+        .map(|_| {
+            let t0 = Instant::now();
+            r.step(chunk).expect("no divergence");
+            t0.elapsed().as_secs_f64() / chunk as f64
+        })
+        .collect();
+    let best = runs.iter().copied().fold(f64::INFINITY, f64::min);
+    (median(runs), best)
+}
+
+/// Multigrid to equilibrium (deviation below 1e-5 of the span, at most 200 cycles), 3 times:
+/// the median time (the wasm side does the same) with the last run's cycles.
+fn multigrid_figures(
+    nets: &[crate::relax::Network],
+    records: &[crate::topology::ptq::LevelRecord],
+    unbounded: &crate::relax::Settings,
+    reference: &[glam::DVec3],
+    span: f64,
+) -> serde_json::Value {
     let mg_settings = crate::relax::MultigridSettings::default();
     let mut mg_runs = Vec::new();
     let (mut mg, mut dev_mg);
     loop {
         let t0 = Instant::now();
         mg = crate::relax::Multigrid::new(
-            &nets,
-            &records,
+            nets,
+            records,
             &coarse_settings(),
-            &unbounded,
+            unbounded,
             &mg_settings,
         )
         .expect("the benchmark nets are valid");
-        dev_mg = max_deviation(mg.finest().positions(), &reference);
+        dev_mg = max_deviation(mg.finest().positions(), reference);
         while dev_mg >= 1e-5 * span && mg.cycles() < 200 {
             mg.cycle().expect("no divergence");
-            dev_mg = max_deviation(mg.finest().positions(), &reference);
+            dev_mg = max_deviation(mg.finest().positions(), reference);
         }
         mg_runs.push(t0.elapsed().as_secs_f64() * 1e3);
         if mg_runs.len() == 3 {
             break;
         }
     }
-    let ms_mg = median(mg_runs);
-    serde_json::json!({
-        "multigrid": {"cycles": mg.cycles(), "fine_iterations": mg.finest().iterations(),
-            "ms": ms_mg, "settings": mg_settings,
-                      "max_deviation_over_span": dev_mg / span, "reached": dev_mg < 1e-5 * span},
-        "nodes": fine.nodes.len(), "bars": bars, "coarse_cells": coarse_cells, "levels": levels,
-        "ns_per_bar_iteration": per_iter * 1e9 / bars as f64,
-        "ns_per_bar_iteration_best": best * 1e9 / bars as f64,
-        "ms_per_iteration": per_iter * 1e3,
-        "single_level": {"iterations": single.iterations(), "ms": ms_single,
-            "max_deviation_over_span": dev_single / span, "reached": dev_single < 1e-5 * span},
-        "coarse_to_fine": {"coarse_iterations": coarse_iterations, "coarse_ms": coarse_ms,
-            "fine_iterations": lv.relaxation.iterations(), "ms": ms_c2f,
-                           "max_deviation_over_span": dev_c2f / span,
-                               "reached": dev_c2f < 1e-5 * span},
-    })
+    serde_json::json!({"cycles": mg.cycles(), "fine_iterations": mg.finest().iterations(),
+        "ms": median(mg_runs), "settings": mg_settings,
+        "max_deviation_over_span": dev_mg / span, "reached": dev_mg < 1e-5 * span})
 }
 
 /// ODT benchmark: the topology benchmark's plan (about 268,000 bars), lifted into a dome so

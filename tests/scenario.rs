@@ -5,7 +5,7 @@ use glam::DVec2;
 use spaceframe::pipeline::{run, Level};
 use spaceframe::scenario::{airport, small, Scenario};
 use spaceframe::shape::bridge::template;
-use spaceframe::shape::torso::terms;
+use spaceframe::shape::torso::{terms, RoofForm};
 
 fn small_model() -> spaceframe::pipeline::Model {
     run(&small(), Level::Review, &mut |_| {}).unwrap()
@@ -17,7 +17,7 @@ fn shape_functions_at_known_distances_match_eqs_2_to_5_by_hand() {
     let boundary = sc.outline.validate().unwrap();
     // (20, 60): 20 m from the left edge, on the x ridge (0,60)-(26,60) at p = 20/26, 26 m
     // beyond the funnel's rim (centre (60,60), rim 14).
-    let t = terms(&sc, &boundary, DVec2::new(20.0, 60.0));
+    let t = terms(RoofForm::of(&sc), &boundary, DVec2::new(20.0, 60.0));
     assert!((t.d_edge - 20.0).abs() < 1e-9 && (t.d_funnel - 26.0).abs() < 1e-9);
     // Eq. 2 by hand: t = (20 - 0) / 40 = 0.5, Z = sum of Bernstein terms.
     let [p0, p1, p2, p3] = sc.shape.z_p.p;
@@ -29,11 +29,11 @@ fn shape_functions_at_known_distances_match_eqs_2_to_5_by_hand() {
     let z_r = -(1.0 - 0.0) * sc.shape.ridge_z_max_x * (4.0 * p - 4.0 * p * p);
     assert!((t.z_r - z_r).abs() < 1e-12, "{} vs {z_r}", t.z_r);
     // Halfway across the ridge's range: 10 m off the y ridge (60,94)-(60,120) at its middle.
-    let t = terms(&sc, &boundary, DVec2::new(70.0, 107.0));
+    let t = terms(RoofForm::of(&sc), &boundary, DVec2::new(70.0, 107.0));
     let z_r = -(1.0 - 10.0 / 20.0) * sc.shape.ridge_z_max_y * 1.0;
     assert!((t.z_r - z_r).abs() < 1e-12, "{} vs {z_r}", t.z_r);
     // Beyond d_max the edge function is flat at P3.
-    assert_eq!(terms(&sc, &boundary, DVec2::new(45.0, 45.0)).z_p, p3);
+    assert_eq!(terms(RoofForm::of(&sc), &boundary, DVec2::new(45.0, 45.0)).z_p, p3);
 }
 
 #[test]

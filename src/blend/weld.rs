@@ -772,7 +772,7 @@ fn assemble(
     let mut map = vec![u32::MAX; base + extra.len()];
     let mut positions = Vec::with_capacity(base + extra.len());
     let mut v_uid = Vec::new();
-    let next_v = m.mesh.vertex_uids().iter().map(|u| u.0).max().map_or(0, |u| u + 1);
+    let next_v = StableId::next_after(m.mesh.vertex_uids());
     for (i, p) in m.positions.iter().chain(&extra).enumerate() {
         if i < base && dropped[i] {
             continue;
@@ -793,7 +793,7 @@ fn assemble(
         .collect();
     let mut f_uid: Vec<StableId> =
         m.mesh.faces().filter(|f| !removed_face[f.index()]).map(|f| m.mesh.face_uid(f)).collect();
-    let next_f = m.mesh.face_uids().iter().map(|u| u.0).max().map_or(0, |u| u + 1);
+    let next_f = StableId::next_after(m.mesh.face_uids());
     let (mut transition_faces, mut bridge_faces) = (Vec::new(), Vec::new());
     for (k, (t, kind)) in new_faces.iter().zip(&kinds).enumerate() {
         if *kind == 0 { &mut transition_faces } else { &mut bridge_faces }.push(tris.len());

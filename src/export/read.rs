@@ -82,77 +82,13 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
     super::read_ext::check_glb(bytes)?;
     super::read_ext::check_json(bytes)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ReadError::Invalid(e.to_string()))?;
-    let mut buffers = Vec::new();
-    for b in gltf.document.buffers() {
-        let data = match b.source() {
-            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
-                ReadError::Invalid("a buffer points at the BIN chunk, which is missing".into())
-            })?,
-            gltf::buffer::Source::Uri(uri) => {
-                match uri.strip_prefix("data:").and_then(|r| r.split_once(";base64,")) {
-                    Some((_, data)) => base64::engine::general_purpose::STANDARD
-                        .decode(data)
-                        .map_err(|e| ReadError::Invalid(format!("buffer {}: {e}", b.index())))?,
-                    None => {
-                        return Err(ReadError::External {
-                            index: b.index(),
-                            uri: uri.chars().take(80).collect(),
-                        })
-                    }
-                }
-            }
-        };
-        if data.len() < b.length() {
-            return Err(ReadError::Invalid(format!(
-                "buffer {} holds {} bytes, fewer than its byteLength {}",
-                b.index(),
-                data.len(),
-                b.length()
-            )));
-        }
-        buffers.push(data);
-    }
+    let buffers = gltf
+        .document
+        .buffers()
+        .map(|b| buffer_data(&b, gltf.blob.as_deref()))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut out = Imported::default();
-    let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
-    let roots: Vec<gltf::Node> = match scene {
-        Some(s) => s.nodes().collect(),
-        // No scene: every node that is nobody's child.
-        None => {
-            let mut child = vec![false; gltf.document.nodes().len()];
-            gltf.document.nodes().flat_map(|n| n.children()).for_each(|c| child[c.index()] = true);
-            gltf.document.nodes().filter(|n| !child[n.index()]).collect()
-        }
-    };
-    // Depth first in document order (children pushed reversed onto the stack).
-    let mut stack: Vec<(gltf::Node, DMat4)> =
-        roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY)).collect();
-    // glTF nodes form a forest; a file whose nodes repeat (a cycle, or a node under two
-    // parents) is refused instead of walked forever (found by fuzzing).
-    let mut seen = vec![false; gltf.document.nodes().len()];
-    while let Some((node, parent)) = stack.pop() {
-        if std::mem::replace(&mut seen[node.index()], true) {
-            return Err(ReadError::Invalid(format!(
-                "node {} appears twice in the scene graph (a cycle or two parents)",
-                node.index()
-            )));
-        }
-        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-        let world = parent * local;
-        if let Some(mesh) = node.mesh() {
-            match super::read_ext::instances(&gltf.document, &node, &buffers)? {
-                Some(inst) => {
-                    super::read_ext::read_instanced(&mesh, &inst, &buffers, world, &mut out)?
-                }
-                None => {
-                    for prim in mesh.primitives() {
-                        read_primitive(&prim, &buffers, world, &mut out)?;
-                    }
-                }
-            }
-        }
-        let children: Vec<gltf::Node> = node.children().collect();
-        stack.extend(children.into_iter().rev().map(|c| (c, world)));
-    }
+    walk_scene(&gltf.document, &buffers, &mut out)?;
     if out.bars.is_empty() && out.triangles.is_empty() {
         return Err(ReadError::Empty);
     }
@@ -163,6 +99,84 @@ pub fn read_gltf(bytes: &[u8], limit: usize) -> Result<Imported, ReadError> {
         out.bar_feature.clear();
     }
     Ok(out)
+}
+
+/// A buffer's bytes: the BIN chunk or a base64 data URI (external files are refused).
+fn buffer_data(b: &gltf::Buffer, blob: Option<&[u8]>) -> Result<Vec<u8>, ReadError> {
+    let data = match b.source() {
+        gltf::buffer::Source::Bin => blob.map(<[u8]>::to_vec).ok_or_else(|| {
+            ReadError::Invalid("a buffer points at the BIN chunk, which is missing".into())
+        })?,
+        gltf::buffer::Source::Uri(uri) => {
+            match uri.strip_prefix("data:").and_then(|r| r.split_once(";base64,")) {
+                Some((_, data)) => base64::engine::general_purpose::STANDARD
+                    .decode(data)
+                    .map_err(|e| ReadError::Invalid(format!("buffer {}: {e}", b.index())))?,
+                None => {
+                    return Err(ReadError::External {
+                        index: b.index(),
+                        uri: uri.chars().take(80).collect(),
+                    })
+                }
+            }
+        }
+    };
+    if data.len() < b.length() {
+        return Err(ReadError::Invalid(format!(
+            "buffer {} holds {} bytes, fewer than its byteLength {}",
+            b.index(),
+            data.len(),
+            b.length()
+        )));
+    }
+    Ok(data)
+}
+
+/// Reads every mesh of the default scene (or the first, or with no scene every node that
+/// is nobody's child) into `out`, depth first in document order, with the nodes'
+/// transforms applied.
+fn walk_scene(
+    doc: &gltf::Document,
+    buffers: &[Vec<u8>],
+    out: &mut Imported,
+) -> Result<(), ReadError> {
+    let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(s) => s.nodes().collect(),
+        None => {
+            let mut child = vec![false; doc.nodes().len()];
+            doc.nodes().flat_map(|n| n.children()).for_each(|c| child[c.index()] = true);
+            doc.nodes().filter(|n| !child[n.index()]).collect()
+        }
+    };
+    // Children pushed reversed onto the stack.
+    let mut stack: Vec<(gltf::Node, DMat4)> =
+        roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY)).collect();
+    // glTF nodes form a forest; a file whose nodes repeat (a cycle, or a node under two
+    // parents) is refused instead of walked forever (found by fuzzing).
+    let mut seen = vec![false; doc.nodes().len()];
+    while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut seen[node.index()], true) {
+            return Err(ReadError::Invalid(format!(
+                "node {} appears twice in the scene graph (a cycle or two parents)",
+                node.index()
+            )));
+        }
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * local;
+        if let Some(mesh) = node.mesh() {
+            match super::read_ext::instances(doc, &node, buffers)? {
+                Some(inst) => super::read_ext::read_instanced(&mesh, &inst, buffers, world, out)?,
+                None => {
+                    for prim in mesh.primitives() {
+                        read_primitive(&prim, buffers, world, out)?;
+                    }
+                }
+            }
+        }
+        let children: Vec<gltf::Node> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world)));
+    }
+    Ok(())
 }
 
 pub(super) fn read_primitive(

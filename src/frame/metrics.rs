@@ -8,6 +8,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::{BarKind, Frame, OffsetReport};
+use crate::mesh::adjacency::Adjacency;
 use crate::mesh::StableId;
 use crate::metrics::{bin_sizes, stats, Stats};
 use crate::smooth::ReferenceSurface;
@@ -64,7 +65,31 @@ pub struct FrameMetrics {
 pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMetrics {
     let n = frame.nodes.len();
     let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
+    let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
+    let angles = NodeAngles::of(frame);
+    let reference = ReferenceSurface::new(&cladding.mesh, &cladding.positions);
+    let depths: Vec<f64> =
+        frame.nodes[frame.top_count..].iter().map(|p| reference.distance(*p)).collect();
+    FrameMetrics {
+        top_nodes: frame.top_count,
+        bottom_nodes: n - frame.top_count,
+        bars: frame.bars.len(),
+        by_kind: by_kind(frame, &lengths, bin_tol),
+        length_bins,
+        length_bin_tolerance: bin_tol,
+        valence_top: angles.valence_top,
+        valence_bottom: angles.valence_bottom,
+        member_angle_min_deg: angles.min_deg,
+        member_angle_min_node: angles.min_node,
+        node_min_angle_deg: stats(&angles.node_min),
+        node_min_angle_histogram: angles.histogram,
+        depth: stats(&depths),
+        offset: frame.offset.clone(),
+    }
+}
 
+/// Length statistics and bins per bar kind.
+fn by_kind(frame: &Frame, lengths: &[f64], bin_tol: f64) -> BTreeMap<BarKind, KindMetrics> {
     let mut by_kind = BTreeMap::new();
     for kind in BarKind::ALL {
         let mut l: Vec<f64> =
@@ -85,70 +110,59 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
             },
         );
     }
-    let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
+    by_kind
+}
 
-    // Incident unit directions per node, in CSR form.
-    let mut start = vec![0usize; n + 1];
-    for [a, b] in &frame.bars {
-        start[a.index() + 1] += 1;
-        start[b.index() + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut dirs = vec![DVec3::ZERO; start[n]];
-    for [a, b] in &frame.bars {
-        let d = (frame.nodes[b.index()] - frame.nodes[a.index()]).normalize_or_zero();
-        dirs[fill[a.index()]] = d;
-        fill[a.index()] += 1;
-        dirs[fill[b.index()]] = -d;
-        fill[b.index()] += 1;
-    }
-    let (mut valence_top, mut valence_bottom) = (BTreeMap::new(), BTreeMap::new());
-    let mut node_min = Vec::with_capacity(n);
-    let mut histogram = BTreeMap::new();
-    let (mut amin, mut amin_node) = (f64::INFINITY, StableId(0));
-    for i in 0..n {
-        let d = &dirs[start[i]..start[i + 1]];
-        let hist = if i < frame.top_count { &mut valence_top } else { &mut valence_bottom };
-        *hist.entry(d.len()).or_insert(0) += 1;
-        if d.len() < 2 {
-            continue;
-        }
-        // The smallest angle is the largest cosine.
-        let mut cmax = -1.0_f64;
-        for j in 0..d.len() {
-            for k in j + 1..d.len() {
-                cmax = cmax.max(d[j].dot(d[k]));
+/// Valence per layer and the smallest angle between two bars at each node.
+struct NodeAngles {
+    valence_top: BTreeMap<usize, usize>,
+    valence_bottom: BTreeMap<usize, usize>,
+    /// Per node with at least two bars, its smallest angle, degrees.
+    node_min: Vec<f64>,
+    /// Those angles in 5-degree bins.
+    histogram: BTreeMap<u32, usize>,
+    min_deg: f64,
+    min_node: StableId,
+}
+
+impl NodeAngles {
+    fn of(frame: &Frame) -> Self {
+        let n = frame.nodes.len();
+        let csr = Adjacency::new(n, frame.bars.iter().map(|[a, b]| [a.0, b.0]));
+        let mut out = Self {
+            valence_top: BTreeMap::new(),
+            valence_bottom: BTreeMap::new(),
+            node_min: Vec::with_capacity(n),
+            histogram: BTreeMap::new(),
+            min_deg: f64::INFINITY,
+            min_node: StableId(0),
+        };
+        let mut d: Vec<DVec3> = Vec::new();
+        for i in 0..n {
+            // Incident unit directions.
+            d.clear();
+            let x = &frame.nodes;
+            d.extend(csr.neighbours(i).iter().map(|&j| (x[j as usize] - x[i]).normalize_or_zero()));
+            let hist =
+                if i < frame.top_count { &mut out.valence_top } else { &mut out.valence_bottom };
+            *hist.entry(d.len()).or_insert(0) += 1;
+            if d.len() < 2 {
+                continue;
             }
+            // The smallest angle is the largest cosine.
+            let mut cmax = -1.0_f64;
+            for j in 0..d.len() {
+                for k in j + 1..d.len() {
+                    cmax = cmax.max(d[j].dot(d[k]));
+                }
+            }
+            let a = libm::acos(cmax.clamp(-1.0, 1.0)).to_degrees();
+            if a < out.min_deg {
+                (out.min_deg, out.min_node) = (a, frame.node_uid[i]);
+            }
+            out.node_min.push(a);
+            *out.histogram.entry((a / 5.0).floor() as u32 * 5).or_insert(0) += 1;
         }
-        let a = libm::acos(cmax.clamp(-1.0, 1.0)).to_degrees();
-        if a < amin {
-            (amin, amin_node) = (a, frame.node_uid[i]);
-        }
-        node_min.push(a);
-        *histogram.entry((a / 5.0).floor() as u32 * 5).or_insert(0) += 1;
-    }
-
-    let reference = ReferenceSurface::new(&cladding.mesh, &cladding.positions);
-    let depths: Vec<f64> =
-        frame.nodes[frame.top_count..].iter().map(|p| reference.distance(*p)).collect();
-
-    FrameMetrics {
-        top_nodes: frame.top_count,
-        bottom_nodes: n - frame.top_count,
-        bars: frame.bars.len(),
-        by_kind,
-        length_bins,
-        length_bin_tolerance: bin_tol,
-        valence_top,
-        valence_bottom,
-        member_angle_min_deg: amin,
-        member_angle_min_node: amin_node,
-        node_min_angle_deg: stats(&node_min),
-        node_min_angle_histogram: histogram,
-        depth: stats(&depths),
-        offset: frame.offset.clone(),
+        out
     }
 }

@@ -90,3 +90,17 @@ impl EdgeId {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct StableId(pub u64);
+
+impl StableId {
+    /// The first id after every id in `ids` (0 for none).
+    pub fn next_after(ids: &[StableId]) -> u64 {
+        ids.iter().map(|u| u.0).max().map_or(0, |m| m + 1)
+    }
+    /// Appends `n` fresh ids to `ids`, each after every id already there: how a mesh
+    /// appended to another (a funnel, the sides, a canopy, a bridge) gets its elements'
+    /// stable ids without reusing any.
+    pub fn append_fresh(ids: &mut Vec<StableId>, n: usize) {
+        let next = Self::next_after(ids);
+        ids.extend((0..n as u64).map(|k| StableId(next + k)));
+    }
+}

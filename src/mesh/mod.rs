@@ -9,6 +9,7 @@
 //! around each boundary loop, so rotating around any manifold vertex is
 //! `h -> twin(h).next`, with no special case at the boundary.
 
+pub mod adjacency;
 pub(crate) mod flips;
 mod ids;
 pub mod weld;

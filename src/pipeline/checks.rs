@@ -12,7 +12,7 @@ use crate::geom::det;
 use crate::mesh::{FaceId, VertexId};
 use crate::scenario::Scenario;
 use crate::shape::sides::Sides;
-use crate::shape::torso::Torso;
+use crate::shape::torso::{eq1, terms, RoofForm, Torso};
 use crate::topology::ptq::Plan;
 use crate::topology::Surface;
 
@@ -275,16 +275,9 @@ pub fn funnel_rim_check(sc: &Scenario, plan: &Plan, t: &Torso) -> RimCheck {
             let d = det::from_angle(std::f64::consts::TAU * i as f64 / 16.0);
             let q0 = c + d * (r_t + 0.25);
             let q1 = c + d * (r_t + 0.5);
-            let z0 = crate::shape::torso::eq1(
-                sc,
-                &crate::shape::torso::terms(sc, &plan.boundary, q0),
-                &t.drop,
-            );
-            let z1 = crate::shape::torso::eq1(
-                sc,
-                &crate::shape::torso::terms(sc, &plan.boundary, q1),
-                &t.drop,
-            );
+            let form = RoofForm::of(sc);
+            let z0 = eq1(form, &terms(form, &plan.boundary, q0), &t.drop);
+            let z1 = eq1(form, &terms(form, &plan.boundary, q1), &t.drop);
             roof_max = roof_max.max(libm::atan(((z1 - z0) / 0.25).abs()).to_degrees());
         }
     }

@@ -81,10 +81,8 @@ pub fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, 
         let base = positions.len() as u32;
         positions.extend_from_slice(r.positions());
         tris.extend(s.mesh.triangles().iter().map(|t| t.map(|k| k + base)));
-        let next_v = v_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
-        v_uid.extend((0..x.len() as u64).map(|k| StableId(next_v + k)));
-        let next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
-        f_uid.extend((0..s.mesh.face_count() as u64).map(|k| StableId(next_f + k)));
+        StableId::append_fresh(&mut v_uid, x.len());
+        StableId::append_fresh(&mut f_uid, s.mesh.face_count());
         ranges.push(base as usize..positions.len());
         let rise = r.positions().iter().map(|q| q.z - c.height).fold(0.0, f64::max);
         details.push(CanopyDetails {

@@ -22,11 +22,9 @@ fn weld_parts(dr: &Surface, s: &Sides) -> Result<Surface, String> {
         return Err("two torso nodes coincide".into());
     }
     let mut v_uid: Vec<StableId> = dr.mesh.vertex_uids().to_vec();
-    let next = v_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
-    v_uid.extend((0..(welded.positions.len() - n) as u64).map(|k| StableId(next + k)));
+    StableId::append_fresh(&mut v_uid, welded.positions.len() - n);
     let mut f_uid: Vec<StableId> = dr.mesh.face_uids().to_vec();
-    let next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
-    f_uid.extend((0..s.surface.mesh.face_count() as u64).map(|k| StableId(next_f + k)));
+    StableId::append_fresh(&mut f_uid, s.surface.mesh.face_count());
     let mesh = crate::mesh::Mesh::from_triangles_with_ids(
         welded.positions.len(),
         &welded.triangles,

@@ -71,7 +71,8 @@ pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
 
 /// Steps 4-5: heights by Eq. 1 and the funnels.
 pub fn torso(sc: &Scenario, plan: &Plan) -> Result<(Torso, TorsoDetails), String> {
-    let torso = crate::shape::torso::torso(sc, plan).map_err(|e| e.to_string())?;
+    let form = crate::shape::torso::RoofForm::of(sc);
+    let torso = crate::shape::torso::torso(form, plan).map_err(|e| e.to_string())?;
     let details = TorsoDetails {
         funnels: torso.funnels.len(),
         hoop_rings: torso.funnels.iter().map(|f| f.rings).collect(),
@@ -87,8 +88,13 @@ pub fn sides(
     torso: &Torso,
     edge: f64,
 ) -> Result<(Sides, SidesDetails), String> {
+    let spec = crate::shape::sides::SidesSpec {
+        perimeter: &sc.perimeter,
+        arches: &sc.arches,
+        top: sc.shape.z_p.p[0],
+    };
     let s = crate::shape::sides::sides(
-        sc,
+        spec,
         &plan.boundary,
         &torso.surface.positions,
         &torso.interface,

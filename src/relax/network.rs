@@ -243,23 +243,10 @@ impl Network {
     /// gathers are mostly in cache. Purely topological, so deterministic everywhere.
     pub(crate) fn locality_order(&self) -> Vec<u32> {
         let n = self.nodes.len();
-        let mut offset = vec![0usize; n + 1];
-        for &[a, b] in &self.bars {
-            offset[a as usize + 1] += 1;
-            offset[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            offset[i + 1] += offset[i];
-        }
-        let mut adj = vec![0u32; offset[n]];
-        let mut fill = offset.clone();
-        for &[a, b] in &self.bars {
-            adj[fill[a as usize]] = b;
-            fill[a as usize] += 1;
-            adj[fill[b as usize]] = a;
-            fill[b as usize] += 1;
-        }
-        let degree = |i: u32| offset[i as usize + 1] - offset[i as usize];
+        let csr = crate::mesh::adjacency::Adjacency::new(n, self.bars.iter().copied());
+        let offset: Vec<usize> = csr.offset.iter().map(|&o| o as usize).collect();
+        let mut adj = csr.other.clone();
+        let degree = |i: u32| csr.degree(i as usize);
         for i in 0..n {
             adj[offset[i]..offset[i + 1]].sort_unstable_by_key(|&j| (degree(j), j));
         }

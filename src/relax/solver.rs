@@ -31,6 +31,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::network::{Constraint, Network, NetworkError};
+use crate::mesh::adjacency::Adjacency;
 
 /// Solver settings; defaults suit form finding in metres and newtons.
 #[derive(Clone, Debug, PartialEq, serde::Deserialize, Serialize, schemars::JsonSchema)]
@@ -117,6 +118,68 @@ pub enum RelaxError {
     },
 }
 
+impl Progress {
+    /// Before the first step.
+    const START: Self = Self {
+        iteration: 0,
+        residual: f64::INFINITY,
+        relative_residual: f64::INFINITY,
+        kinetic_energy: 0.0,
+        resets: 0,
+        elapsed_ms: 0.0,
+        status: Status::Running,
+    };
+}
+
+fn check_settings(settings: &Settings) -> Result<(), RelaxError> {
+    if !(settings.mass_factor >= 1.0 && settings.mass_factor.is_finite()) {
+        return Err(RelaxError::Setting("mass_factor", "at least 1 (stability)"));
+    }
+    if !(settings.viscous_damping > 0.0 && settings.viscous_damping <= 1.0) {
+        return Err(RelaxError::Setting("viscous_damping", "in (0, 1]"));
+    }
+    if !(settings.tolerance >= 0.0 && settings.relative_tolerance >= 0.0) {
+        return Err(RelaxError::Setting("tolerance", "non-negative"));
+    }
+    Ok(())
+}
+
+/// Bars by (lower end, upper end, index): a counting sort by the lower end, then the few
+/// bars of each lower end by their upper end. Entry e is the network's bar index.
+fn bar_order(net: &Network) -> Vec<u32> {
+    let n = net.nodes.len();
+    let mut start = vec![0u32; n + 1];
+    for &[a, b] in &net.bars {
+        start[a.min(b) as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut order = vec![0u32; net.bars.len()];
+    let mut fill = start.clone();
+    for (e, &[a, b]) in net.bars.iter().enumerate() {
+        let lo = a.min(b) as usize;
+        order[fill[lo] as usize] = e as u32;
+        fill[lo] += 1;
+    }
+    for w in start.windows(2) {
+        order[w[0] as usize..w[1] as usize]
+            .sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
+    }
+    order
+}
+
+/// Normal pressure per area-load face: the uniform pressure plus its patches.
+fn face_pressures(al: &super::network::AreaLoads) -> Vec<f64> {
+    let mut p = vec![al.pressure; al.faces.len()];
+    for patch in &al.patches {
+        for &f in &patch.faces {
+            p[f as usize] += patch.pressure;
+        }
+    }
+    p
+}
+
 /// A relaxation in progress: owns positions, velocities and scratch buffers; stepped by
 /// the caller (CLI loop or Web Worker) so progress can be shown and the solve cancelled.
 pub struct Relaxation {
@@ -182,41 +245,14 @@ impl Relaxation {
     /// Validates the network and prepares the solver at the network's start positions.
     pub fn new(net: &Network, settings: &Settings) -> Result<Self, RelaxError> {
         net.validate()?;
-        if !(settings.mass_factor >= 1.0 && settings.mass_factor.is_finite()) {
-            return Err(RelaxError::Setting("mass_factor", "at least 1 (stability)"));
-        }
-        if !(settings.viscous_damping > 0.0 && settings.viscous_damping <= 1.0) {
-            return Err(RelaxError::Setting("viscous_damping", "in (0, 1]"));
-        }
-        if !(settings.tolerance >= 0.0 && settings.relative_tolerance >= 0.0) {
-            return Err(RelaxError::Setting("tolerance", "non-negative"));
-        }
+        check_settings(settings)?;
         // Internally the nodes are in a cache-friendly order; every method takes and gives
         // them in the network's order.
         let order = net.locality_order();
         let net = &net.renumbered(&order);
         let n = net.nodes.len();
         let nodal = if net.loads.is_empty() { vec![DVec3::ZERO; n] } else { net.loads.clone() };
-        // Bars by (lower end, upper end, index): a counting sort by the lower end, then the
-        // few bars of each lower end by their upper end.
-        let mut start = vec![0u32; n + 1];
-        for &[a, b] in &net.bars {
-            start[a.min(b) as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut bar_order = vec![0u32; net.bars.len()];
-        let mut fill = start.clone();
-        for (e, &[a, b]) in net.bars.iter().enumerate() {
-            let lo = a.min(b) as usize;
-            bar_order[fill[lo] as usize] = e as u32;
-            fill[lo] += 1;
-        }
-        for w in start.windows(2) {
-            bar_order[w[0] as usize..w[1] as usize]
-                .sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
-        }
+        let bar_order = bar_order(net);
         let e = |e: &u32| *e as usize;
         let kq: Vec<f64> =
             bar_order.iter().map(e).map(|e| net.stiffness[e] + net.force_density[e]).collect();
@@ -254,15 +290,7 @@ impl Relaxation {
             external: vec![DVec3::ZERO; n],
             extra: Vec::new(),
             network_area: net.area_loads.clone(),
-            face_pressure: net.area_loads.as_ref().map_or(Vec::new(), |al| {
-                let mut p = vec![al.pressure; al.faces.len()];
-                for patch in &al.patches {
-                    for &f in &patch.faces {
-                        p[f as usize] += patch.pressure;
-                    }
-                }
-                p
-            }),
+            face_pressure: net.area_loads.as_ref().map_or(Vec::new(), face_pressures),
             sliding: net.sliding.clone(),
             geometry: net.constraint_geometry.clone(),
             load_norm: 0.0,
@@ -270,31 +298,10 @@ impl Relaxation {
             ke_prev: 0.0,
             restart: true,
             resets: 0,
-            last: Progress {
-                iteration: 0,
-                residual: f64::INFINITY,
-                relative_residual: f64::INFINITY,
-                kinetic_energy: 0.0,
-                resets: 0,
-                elapsed_ms: 0.0,
-                status: Status::Running,
-            },
+            last: Progress::START,
             started: web_time::Instant::now(),
         };
-        if let Some(al) = &mut r.network_area {
-            // Faces by their lowest corner, so the load pass scatters into nearby nodes;
-            // the patches are already folded into `face_pressure`, which keeps 1/6 of the
-            // pressure (a third of half the cross product goes to each corner).
-            let mut idx: Vec<usize> = (0..al.faces.len()).collect();
-            idx.sort_by_key(|&f| {
-                let mut t = al.faces[f];
-                t.sort_unstable();
-                t
-            });
-            al.faces = idx.iter().map(|&f| al.faces[f]).collect();
-            r.face_pressure = idx.iter().map(|&f| r.face_pressure[f] / 6.0).collect();
-            al.patches.clear();
-        }
+        r.order_area_loads();
         for &(node, g) in &r.sliding {
             r.x[node as usize] = r.geometry[g as usize].project(r.x[node as usize]);
         }
@@ -303,6 +310,22 @@ impl Relaxation {
         r.update_masses();
         r.sync_out();
         Ok(r)
+    }
+
+    /// Area-load faces by their lowest corner, so the load pass scatters into nearby nodes;
+    /// the patches are already folded into `face_pressure`, which keeps 1/6 of the pressure
+    /// (a third of half the cross product goes to each corner).
+    fn order_area_loads(&mut self) {
+        let Some(al) = &mut self.network_area else { return };
+        let mut idx: Vec<usize> = (0..al.faces.len()).collect();
+        idx.sort_by_key(|&f| {
+            let mut t = al.faces[f];
+            t.sort_unstable();
+            t
+        });
+        al.faces = idx.iter().map(|&f| al.faces[f]).collect();
+        self.face_pressure = idx.iter().map(|&f| self.face_pressure[f] / 6.0).collect();
+        al.patches.clear();
     }
 
     /// Starts from other positions (a previous solution: warm start for what-if edits).
@@ -521,6 +544,59 @@ impl Relaxation {
         self.order[k]
     }
 
+    /// One node-centric pass: each node's residual, its norms and the leapfrog move, into
+    /// the back buffers. Returns the largest squared residual, their sum and twice the
+    /// kinetic energy of the move.
+    fn node_pass(&mut self, damp: f64) -> (f64, f64, f64) {
+        let first = self.restart;
+        self.tensions();
+        let mut pass = Pass {
+            x: &self.x,
+            external: &self.external,
+            inv_mass: &self.inv_mass,
+            v: &self.v,
+            r: &mut [],
+            x_next: &mut self.x_back,
+            v_next: &mut self.v_back,
+            first,
+            damp,
+        };
+        self.star.run::<true>(&mut pass, &self.special, &self.t_over_l)
+    }
+
+    /// Kinetic damping: the peak has passed, so back to the peak estimate and reset the
+    /// velocities. Barnes's x* = x(t+1) - 3/2 v(t+1/2) + R(t) / 2m, with x(t+1) = x(t) +
+    /// v(t+1/2) and R(t) / m = v(t+1/2) - d v(t-1/2), is x(t) - d v(t-1/2) / 2: the back
+    /// buffers. (Never on the first step after a restart, where ke_prev = 0.)
+    fn back_to_peak(&mut self, damp: f64) {
+        for ((x, v), (x0, v0)) in
+            self.x.iter_mut().zip(self.v.iter_mut()).zip(self.x_back.iter().zip(&self.v_back))
+        {
+            *x = *x0 - *v0 * (0.5 * damp);
+            *v = DVec3::ZERO;
+        }
+        self.ke_prev = 0.0;
+        self.restart = true;
+        self.resets += 1;
+        // Tensions changed since the start: refresh the masses for stability.
+        self.update_masses();
+    }
+
+    /// Sliding nodes back onto their geometry, keeping only the velocity along it.
+    fn project_sliding(&mut self) {
+        for &(node, g) in &self.sliding {
+            let i = node as usize;
+            let projected = self.geometry[g as usize].project(self.x[i]);
+            let normal = self.x[i] - projected;
+            if normal.length_squared() > 0.0 {
+                let nn = normal.normalize();
+                let vn = self.v[i].dot(nn);
+                self.v[i] -= nn * vn;
+            }
+            self.x[i] = projected;
+        }
+    }
+
     /// Runs up to `n` iterations (fewer if it converges) and reports progress.
     pub fn step(&mut self, n: usize) -> Result<Progress, RelaxError> {
         let kinetic = self.settings.kinetic_damping;
@@ -538,20 +614,7 @@ impl Relaxation {
             // One node-centric pass: each node's residual, its norms and the leapfrog move,
             // into the back buffers. Should the residual prove converged, they are not
             // swapped in (the move is undone).
-            let first = self.restart;
-            self.tensions();
-            let mut pass = Pass {
-                x: &self.x,
-                external: &self.external,
-                inv_mass: &self.inv_mass,
-                v: &self.v,
-                r: &mut [],
-                x_next: &mut self.x_back,
-                v_next: &mut self.v_back,
-                first,
-                damp,
-            };
-            let (max2, sum2, ke) = self.star.run::<true>(&mut pass, &self.special, &self.t_over_l);
+            let (max2, sum2, ke) = self.node_pass(damp);
             if !sum2.is_finite() {
                 self.sync_out();
                 return Err(RelaxError::Diverged {
@@ -585,41 +648,11 @@ impl Relaxation {
             self.restart = false;
             self.iteration += 1;
             if kinetic && ke < self.ke_prev {
-                // Peak passed: back to the peak estimate, reset velocities. Barnes's
-                // x* = x(t+1) - 3/2 v(t+1/2) + R(t) / 2m, with x(t+1) = x(t) + v(t+1/2) and
-                // R(t) / m = v(t+1/2) - d v(t-1/2), is x(t) - d v(t-1/2) / 2: the back
-                // buffers. (Never on the first step after a restart, where ke_prev = 0.)
-                for ((x, v), (x0, v0)) in self
-                    .x
-                    .iter_mut()
-                    .zip(self.v.iter_mut())
-                    .zip(self.x_back.iter().zip(&self.v_back))
-                {
-                    *x = *x0 - *v0 * (0.5 * damp);
-                    *v = DVec3::ZERO;
-                }
-                self.ke_prev = 0.0;
-                self.restart = true;
-                self.resets += 1;
-                // Tensions changed since the start: refresh the masses for stability.
-                self.update_masses();
+                self.back_to_peak(damp);
             } else {
                 self.ke_prev = ke;
             }
-            if !self.sliding.is_empty() {
-                for &(node, g) in &self.sliding {
-                    let i = node as usize;
-                    let projected = self.geometry[g as usize].project(self.x[i]);
-                    // Keep only the velocity along the geometry.
-                    let normal = self.x[i] - projected;
-                    if normal.length_squared() > 0.0 {
-                        let nn = normal.normalize();
-                        let vn = self.v[i].dot(nn);
-                        self.v[i] -= nn * vn;
-                    }
-                    self.x[i] = projected;
-                }
-            }
+            self.project_sliding();
         }
         if self.iteration >= self.settings.max_iterations && self.last.status == Status::Running {
             self.last.status = Status::MaxIterations;
@@ -733,26 +766,8 @@ impl Coef for ByBar<'_> {
 
 impl Star {
     fn new(n: usize, bars: &[[u32; 2]], kq_bar: &[f64]) -> Self {
-        let mut offset = vec![0u32; n + 1];
-        for &[a, b] in bars {
-            offset[a as usize + 1] += 1;
-            offset[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            offset[i + 1] += offset[i];
-        }
-        let m = 2 * bars.len();
-        let (mut other, mut bar, mut kq) = (vec![0u32; m], vec![0u32; m], vec![0.0; m]);
-        let mut fill: Vec<u32> = offset[..n].to_vec();
-        for (e, &[a, b]) in bars.iter().enumerate() {
-            for (from, to) in [(a, b), (b, a)] {
-                let slot = fill[from as usize] as usize;
-                fill[from as usize] += 1;
-                other[slot] = to;
-                bar[slot] = e as u32;
-                kq[slot] = kq_bar[e];
-            }
-        }
+        let Adjacency { offset, other, bar } = Adjacency::new(n, bars.iter().copied());
+        let mut kq: Vec<f64> = bar.iter().map(|&e| kq_bar[e as usize]).collect();
         if kq.windows(2).all(|w| w[0].to_bits() == w[1].to_bits()) {
             kq.truncate(1);
         }

@@ -103,13 +103,22 @@ pub struct Renderer {
 
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
 
-impl Renderer {
-    /// Creates the device and pipelines on a canvas of `width x height` physical pixels.
-    pub async fn new(
+/// The adapter, device and drawing surface on the page's canvas.
+struct Device {
+    surface: wgpu::Surface<'static>,
+    adapter: wgpu::Adapter,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    /// "WebGPU" or "WebGL2".
+    backend: &'static str,
+}
+
+impl Device {
+    /// The backends `choice` allows (WebGPU first), an adapter for the canvas and a device
+    /// within WebGL2's limits.
+    async fn open(
         canvas: web_sys::HtmlCanvasElement,
         choice: BackendChoice,
-        width: u32,
-        height: u32,
     ) -> Result<Self, String> {
         let backends = match choice {
             BackendChoice::Auto => wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL,
@@ -133,8 +142,7 @@ impl Renderer {
             })
             .await
             .map_err(|e| format!("no graphics adapter for {choice:?}: {e}"))?;
-        let info = adapter.get_info();
-        let backend = match info.backend {
+        let backend = match adapter.get_info().backend {
             wgpu::Backend::BrowserWebGpu => "WebGPU",
             wgpu::Backend::Gl => "WebGL2",
             _ => "other",
@@ -148,15 +156,19 @@ impl Renderer {
             })
             .await
             .map_err(|e| format!("the {backend} adapter refused a device: {e}"))?;
+        Ok(Self { surface, adapter, device, queue, backend })
+    }
 
-        let caps = surface.get_capabilities(&adapter);
+    /// Configures the surface at `width x height` in a linear (not sRGB) format.
+    fn configure(&self, width: u32, height: u32) -> Result<wgpu::SurfaceConfiguration, String> {
+        let caps = self.surface.get_capabilities(&self.adapter);
         let format = caps
             .formats
             .iter()
             .copied()
             .find(|f| !f.is_srgb())
             .or_else(|| caps.formats.first().copied())
-            .ok_or_else(|| format!("the {backend} surface offers no texture format"))?;
+            .ok_or_else(|| format!("the {} surface offers no texture format", self.backend))?;
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
@@ -168,111 +180,145 @@ impl Renderer {
             alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: vec![],
         };
-        surface.configure(&device, &config);
+        self.surface.configure(&self.device, &config);
+        Ok(config)
+    }
+}
 
+/// The uniform buffer of [`Globals`], its layout and bind group.
+fn globals_binding(
+    device: &wgpu::Device,
+) -> (wgpu::Buffer, wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let globals = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("globals"),
+        size: std::mem::size_of::<Globals>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("globals"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("globals"),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+    });
+    (globals, layout, bind_group)
+}
+
+/// What differs between the cladding's pipeline and the bars'.
+struct PipelineSpec<'a> {
+    label: &'static str,
+    /// Vertex and fragment entry points in frame.wgsl.
+    entry: (&'static str, &'static str),
+    stride: usize,
+    step: wgpu::VertexStepMode,
+    attributes: &'a [wgpu::VertexAttribute],
+    depth_write: bool,
+    compare: wgpu::CompareFunction,
+    bias: wgpu::DepthBiasState,
+}
+
+/// A pipeline drawing one vertex buffer with alpha blending into `format` and the depth
+/// buffer, both faces of every triangle.
+fn pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    format: wgpu::TextureFormat,
+    spec: PipelineSpec,
+) -> wgpu::RenderPipeline {
+    let target = Some(wgpu::ColorTargetState {
+        format,
+        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+        write_mask: wgpu::ColorWrites::ALL,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some(spec.entry.0),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: spec.stride as u64,
+                step_mode: spec.step,
+                attributes: spec.attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH,
+            depth_write_enabled: Some(spec.depth_write),
+            depth_compare: Some(spec.compare),
+            stencil: Default::default(),
+            bias: spec.bias,
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(spec.entry.1),
+            compilation_options: Default::default(),
+            targets: std::slice::from_ref(&target),
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+impl Renderer {
+    /// Creates the device and pipelines on a canvas of `width x height` physical pixels.
+    pub async fn new(
+        canvas: web_sys::HtmlCanvasElement,
+        choice: BackendChoice,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, String> {
+        let gpu = Device::open(canvas, choice).await?;
+        let config = gpu.configure(width, height)?;
+        let Device { surface, adapter, device, queue, backend } = gpu;
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("frame.wgsl"),
             source: wgpu::ShaderSource::Wgsl(include_str!("frame.wgsl").into()),
         });
-        let globals = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("globals"),
-            size: std::mem::size_of::<Globals>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("globals"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
-        });
+        let (globals, layout, bind_group) = globals_binding(&device);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("frame"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-
-        let blend = Some(wgpu::ColorTargetState {
-            format,
-            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-            write_mask: wgpu::ColorWrites::ALL,
+        let make =
+            |spec: PipelineSpec| pipeline(&device, &pipeline_layout, &shader, config.format, spec);
+        let mesh_pipeline = make(PipelineSpec {
+            label: "cladding",
+            entry: ("vs_mesh", "fs_mesh"),
+            stride: CLADDING_STRIDE,
+            step: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            depth_write: false,
+            compare: wgpu::CompareFunction::LessEqual,
+            // Push the panels back so the bars along their edges stay visible.
+            bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
         });
-        let mesh_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("cladding"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_mesh"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: CLADDING_STRIDE as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &mesh_attrs,
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                // Push the panels back so the bars along their edges stay visible.
-                bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_mesh"),
-                compilation_options: Default::default(),
-                targets: std::slice::from_ref(&blend),
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let bar_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Unorm8x4];
-        let bar_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("bars"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_bar"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: BAR_STRIDE as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &bar_attrs,
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_bar"),
-                compilation_options: Default::default(),
-                targets: &[blend],
-            }),
-            multiview_mask: None,
-            cache: None,
+        let bar_pipeline = make(PipelineSpec {
+            label: "bars",
+            entry: ("vs_bar", "fs_bar"),
+            stride: BAR_STRIDE,
+            step: wgpu::VertexStepMode::Instance,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Unorm8x4],
+            depth_write: true,
+            compare: wgpu::CompareFunction::Less,
+            bias: Default::default(),
         });
         let depth = Self::depth_view(&device, &config);
         Ok(Self {
@@ -300,7 +346,7 @@ impl Renderer {
             bar_fade: 1.0,
             typical_bar: 1.0,
             backend,
-            adapter: info.name,
+            adapter: adapter.get_info().name,
         })
     }
 

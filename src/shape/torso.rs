@@ -7,10 +7,38 @@ use glam::{DVec2, DVec3};
 
 use super::functions::{closest_on_polyline, ridge_term};
 use super::{halving_strip, outside_order, pair_strip};
-use crate::mesh::{Mesh, MeshError, VertexId};
-use crate::scenario::{RidgeGroup, Scenario};
+use crate::geom::det;
+use crate::mesh::{Mesh, MeshError, StableId, VertexId};
+use crate::scenario::{Funnel, Ridge, RidgeGroup, Scenario, Shape};
+use crate::topology::mirror::Mirror;
 use crate::topology::ptq::Plan;
 use crate::topology::Surface;
+
+/// What the shape functions (Eqs. 1-5) and the funnels read of a scenario: the shape
+/// settings, the funnels, the ridges and the mirror axis, and nothing else.
+#[derive(Clone, Copy, Debug)]
+pub struct RoofForm<'a> {
+    /// z_p, z_f and the ridge terms.
+    pub shape: &'a Shape,
+    /// The funnels (their rims carry z_f, their profiles the funnel walls).
+    pub funnels: &'a [Funnel],
+    /// The ridge polylines of z_r.
+    pub ridges: &'a [Ridge],
+    /// The scenario's mirror (mirrored funnels start their hoops mirrored).
+    pub mirror: Option<Mirror>,
+}
+
+impl<'a> RoofForm<'a> {
+    /// The parts of `sc` the roof's form reads.
+    pub fn of(sc: &'a Scenario) -> Self {
+        Self {
+            shape: &sc.shape,
+            funnels: &sc.funnels,
+            ridges: &sc.ridges,
+            mirror: sc.symmetry.and_then(|a| a.mirror()),
+        }
+    }
+}
 
 /// The distances Eq. 1 uses at a plan point, and the three terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,10 +57,10 @@ pub struct Terms {
 
 /// z_p and z_r at a plan point, with the distances (z_f needs the funnel's amplitude,
 /// which depends on z_p + z_r around its rim, see [`heights`]).
-pub fn terms(sc: &Scenario, boundary: &crate::topology::outline::Boundary, q: DVec2) -> Terms {
+pub fn terms(form: RoofForm, boundary: &crate::topology::outline::Boundary, q: DVec2) -> Terms {
     let d_edge = boundary.closest(q).0;
     let (mut d_funnel, mut funnel) = (f64::INFINITY, None);
-    for (k, f) in sc.funnels.iter().enumerate() {
+    for (k, f) in form.funnels.iter().enumerate() {
         let d = q.distance(DVec2::from(f.centre)) - f.roof_radius;
         if d < d_funnel {
             (d_funnel, funnel) = (d, Some(k));
@@ -40,31 +68,31 @@ pub fn terms(sc: &Scenario, boundary: &crate::topology::outline::Boundary, q: DV
     }
     let mut z_r = 0.0;
     let mut best = f64::INFINITY;
-    for r in &sc.ridges {
+    for r in form.ridges {
         let pts: Vec<DVec2> = r.points.iter().map(|p| DVec2::from(*p)).collect();
         let (d, p) = closest_on_polyline(&pts, q);
         if d < best {
             best = d;
             let z_max = match r.group {
-                RidgeGroup::X => sc.shape.ridge_z_max_x,
-                RidgeGroup::Y => sc.shape.ridge_z_max_y,
+                RidgeGroup::X => form.shape.ridge_z_max_x,
+                RidgeGroup::Y => form.shape.ridge_z_max_y,
             };
-            z_r = ridge_term(d, p, sc.shape.ridge_d_min, sc.shape.ridge_d_max, z_max);
+            z_r = ridge_term(d, p, form.shape.ridge_d_min, form.shape.ridge_d_max, z_max);
         }
     }
-    Terms { d_edge, d_funnel, funnel, z_p: sc.shape.z_p.eval(d_edge), z_r }
+    Terms { d_edge, d_funnel, funnel, z_p: form.shape.z_p.eval(d_edge), z_r }
 }
 
 /// Eq. 1 for every plan vertex: z = z_p(d_e) + z_f(d_f) + z_r(d_r, p). z_f is the scenario's
 /// normalised Bezier (1 at the rim, 0 at d_max) times each funnel's drop A_k = height_k -
 /// mean(z_p + z_r) over its rim, and rim vertices are set to the funnel height exactly (the
 /// parametric part of the funnel modelling). Returns heights and the terms.
-pub fn heights(sc: &Scenario, plan: &Plan) -> (Vec<f64>, Vec<Terms>, Vec<f64>) {
+pub fn heights(form: RoofForm, plan: &Plan) -> (Vec<f64>, Vec<Terms>, Vec<f64>) {
     let s = plan.surface();
     let terms: Vec<Terms> =
-        s.positions.iter().map(|p| terms(sc, &plan.boundary, p.truncate())).collect();
-    let mut drop = vec![0.0; sc.funnels.len()];
-    let mut count = vec![0usize; sc.funnels.len()];
+        s.positions.iter().map(|p| terms(form, &plan.boundary, p.truncate())).collect();
+    let mut drop = vec![0.0; form.funnels.len()];
+    let mut count = vec![0usize; form.funnels.len()];
     for (i, h) in plan.hole_of.iter().enumerate() {
         if let Some(k) = h {
             drop[*k as usize] += terms[i].z_p + terms[i].z_r;
@@ -72,22 +100,22 @@ pub fn heights(sc: &Scenario, plan: &Plan) -> (Vec<f64>, Vec<Terms>, Vec<f64>) {
         }
     }
     for k in 0..drop.len() {
-        drop[k] = sc.funnels[k].height - drop[k] / count[k].max(1) as f64;
+        drop[k] = form.funnels[k].height - drop[k] / count[k].max(1) as f64;
     }
     let z = terms
         .iter()
         .enumerate()
         .map(|(i, t)| match plan.hole_of[i] {
-            Some(k) => sc.funnels[k as usize].height,
-            None => eq1(sc, t, &drop),
+            Some(k) => form.funnels[k as usize].height,
+            None => eq1(form, t, &drop),
         })
         .collect();
     (z, terms, drop)
 }
 
 /// Eq. 1 from the terms at a point and the funnels' drops A_k.
-pub fn eq1(sc: &Scenario, t: &Terms, drop: &[f64]) -> f64 {
-    t.z_p + t.z_r + t.funnel.map_or(0.0, |k| drop[k] * sc.shape.z_f.eval(t.d_funnel))
+pub fn eq1(form: RoofForm, t: &Terms, drop: &[f64]) -> f64 {
+    t.z_p + t.z_r + t.funnel.map_or(0.0, |k| drop[k] * form.shape.z_f.eval(t.d_funnel))
 }
 
 /// One funnel in the joined mesh.
@@ -133,7 +161,7 @@ pub const FUNNEL_FOOT_NODES: usize = 24;
 /// The funnel profile: radius and height at phi in [0, pi/2] (0 at the ground), a quarter
 /// ellipse r = r_g + (r_t - r_g)(1 - cos phi), z = h sin phi: vertical at the ground
 /// (perpendicular to it) and horizontal at the rim (tangent to the roof).
-pub fn funnel_profile(f: &crate::scenario::Funnel, phi: f64) -> (f64, f64) {
+pub fn funnel_profile(f: &Funnel, phi: f64) -> (f64, f64) {
     use crate::geom::det::{cos, sin};
     (f.ground_radius + (f.roof_radius - f.ground_radius) * (1.0 - cos(phi)), f.height * sin(phi))
 }
@@ -141,107 +169,27 @@ pub fn funnel_profile(f: &crate::scenario::Funnel, phi: f64) -> (f64, f64) {
 /// Builds M_3D from the plan (heights by Eq. 1) and attaches the funnels (step 4): hoop
 /// rings with as many nodes as the rim, staggered so interior nodes have valence 6, ring
 /// spacing close to the roof's mean edge.
-pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
+pub fn torso(form: RoofForm, plan: &Plan) -> Result<Torso, MeshError> {
     let s = plan.surface();
-    let (z, terms, drop) = heights(sc, plan);
+    let (z, terms, drop) = heights(form, plan);
     let mut x: Vec<DVec3> =
         s.positions.iter().zip(&z).map(|(p, z)| DVec3::new(p.x, p.y, *z)).collect();
     let mut tris = s.mesh.triangles();
     let roof_faces = tris.len();
     let mut v_uid: Vec<_> = s.mesh.vertex_uids().to_vec();
     let mut f_uid: Vec<_> = s.mesh.face_uids().to_vec();
-    let mut next_v = v_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
-    let mut next_f = f_uid.iter().map(|u| u.0).max().map_or(0, |m| m + 1);
     let edge = mean_edge(&s.mesh, &s.positions);
-
-    let loops = s.mesh.boundary_loops();
-    let mut interface = Vec::new();
-    let mut rims = vec![Vec::new(); sc.funnels.len()];
-    for lp in loops {
-        match plan.hole_of[lp[0].index()] {
-            Some(k) => rims[k as usize] = outside_order(&s.mesh, lp),
-            None => interface = outside_order(&s.mesh, lp),
-        }
-    }
+    let (interface, rims) = boundary_loops(s, plan, form.funnels.len());
     let mut funnels = Vec::new();
-    for (k, f) in sc.funnels.iter().enumerate() {
-        let c = DVec2::from(f.centre);
-        let rim = match sc.symmetry.and_then(|a| a.mirror()) {
-            Some(m) => mirror_start(&rims[k], &s.positions, c, &m),
-            None => rims[k].clone(),
+    for (f, rim) in form.funnels.iter().zip(rims) {
+        let rim = match &form.mirror {
+            Some(m) => mirror_start(&rim, &s.positions, DVec2::from(f.centre), m),
+            None => rim,
         };
-        let angle = |v: VertexId| crate::geom::det::to_angle(s.positions[v.index()].truncate() - c);
-        let theta: Vec<f64> = rim.iter().map(|v| angle(*v)).collect();
-        // Rings marched down the profile (a quarter ellipse) from the rim: at most 0.6 of
-        // the roof's edge apart and at most 1.3 hoop edges (but at least 0.3 of the roof's
-        // edge, so the ring count follows the PTQ level): the foot is graded, not stretched.
-        let (a, b) = (f.roof_radius - f.ground_radius, f.height);
-        // At least four rings: a quarter of the profile's length (Ramanujan's perimeter of
-        // the quarter ellipse) is the longest step.
-        let quarter =
-            std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt()) / 4.0;
-        let speed = |phi: f64| {
-            use crate::geom::det::{cos, sin};
-            ((a * sin(phi)).powi(2) + (b * cos(phi)).powi(2)).sqrt().max(1e-9)
-        };
-        let v0 = x.len();
-        // Rings: each either unshifted (nodes at the row's base angles) or shifted half a
-        // step; where the hoop spacing falls below 0.6 of the roof edge the next ring
-        // halves its node count (after an unshifted ring), but never below
-        // FUNNEL_FOOT_NODES, so the foot stays round (hoop facets at most 15 degrees).
-        let mut base = theta.clone();
-        let mut rows = vec![rim.iter().map(|v| v.0).collect::<Vec<u32>>()];
-        let mut shifted = vec![false];
-        let mut faces = Vec::new();
-        let mut phi_at = std::f64::consts::FRAC_PI_2;
-        while phi_at > 0.0 {
-            let hoop = std::f64::consts::TAU * funnel_profile(f, phi_at).0 / base.len() as f64;
-            let ds = (1.3 * hoop).clamp(0.3 * edge, 0.6 * edge).min(quarter / 4.0);
-            let step = ds / speed(phi_at);
-            // The last ring is the foot (phi = 0); a remainder under half a step joins it.
-            let phi = if phi_at - step < 0.5 * step { 0.0 } else { phi_at - step };
-            phi_at = phi;
-            let (rad, zz) = funnel_profile(f, phi);
-            let prev_shifted = *shifted.last().expect("the rim");
-            let m = base.len();
-            let halve = !prev_shifted
-                && m % 2 == 0
-                && m / 2 >= FUNNEL_FOOT_NODES
-                && std::f64::consts::TAU * rad / m as f64 <= 0.6 * edge;
-            if halve {
-                base = base.iter().step_by(2).copied().collect();
-            }
-            let shift = !halve && !prev_shifted;
-            let n = base.len();
-            let mut row = Vec::with_capacity(n);
-            for j in 0..n {
-                let t = if shift {
-                    let d = (base[(j + 1) % n] - base[j] + std::f64::consts::PI)
-                        .rem_euclid(std::f64::consts::TAU)
-                        - std::f64::consts::PI;
-                    base[j] + 0.5 * d
-                } else {
-                    base[j]
-                };
-                let p = f.axis_at(zz) + rad * crate::geom::det::from_angle(t);
-                row.push(x.len() as u32);
-                x.push(p.extend(zz));
-                v_uid.push(crate::mesh::StableId(next_v));
-                next_v += 1;
-            }
-            let u = rows.last().expect("the rim");
-            if halve {
-                faces.extend(halving_strip(u, &row));
-            } else {
-                faces.extend(pair_strip(u, &row, prev_shifted));
-            }
-            rows.push(row);
-            shifted.push(shift);
-        }
-        let f0 = tris.len();
-        f_uid.extend((0..faces.len() as u64).map(|i| crate::mesh::StableId(next_f + i)));
-        next_f += faces.len() as u64;
-        tris.extend(faces);
+        let (v0, f0) = (x.len(), tris.len());
+        let rows = funnel_rings(f, &rim, &s.positions, edge, &mut x, &mut tris);
+        StableId::append_fresh(&mut v_uid, x.len() - v0);
+        StableId::append_fresh(&mut f_uid, tris.len() - f0);
         let ground =
             rows.last().expect("rings >= 2").iter().map(|i| VertexId::new(*i as usize)).collect();
         funnels.push(FunnelPart {
@@ -263,6 +211,127 @@ pub fn torso(sc: &Scenario, plan: &Plan) -> Result<Torso, MeshError> {
         terms,
         drop,
     })
+}
+
+/// The plan's outer boundary (the interface with the sides) and each funnel's rim, in
+/// outside order.
+fn boundary_loops(s: &Surface, plan: &Plan, funnels: usize) -> (Vec<VertexId>, Vec<Vec<VertexId>>) {
+    let mut interface = Vec::new();
+    let mut rims = vec![Vec::new(); funnels];
+    for lp in s.mesh.boundary_loops() {
+        match plan.hole_of[lp[0].index()] {
+            Some(k) => rims[k as usize] = outside_order(&s.mesh, lp),
+            None => interface = outside_order(&s.mesh, lp),
+        }
+    }
+    (interface, rims)
+}
+
+/// How far apart the hoop rings of funnel `f` are marched down its profile (a quarter
+/// ellipse) from the rim: at most 0.6 of the roof's edge and at most 1.3 hoop edges, but at
+/// least 0.3 of the roof's edge (so the ring count follows the PTQ level), and at least four
+/// rings (a quarter of the profile's length, Ramanujan's perimeter of the quarter ellipse,
+/// is the longest step): the foot is graded, not stretched.
+struct RingMarch {
+    a: f64,
+    b: f64,
+    quarter: f64,
+    edge: f64,
+}
+
+impl RingMarch {
+    fn new(f: &Funnel, edge: f64) -> Self {
+        let (a, b) = (f.roof_radius - f.ground_radius, f.height);
+        let quarter =
+            std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt()) / 4.0;
+        Self { a, b, quarter, edge }
+    }
+
+    /// The next ring's profile angle below `phi_at` for a hoop of `hoop` length per edge.
+    /// The last ring is the foot (phi = 0); a remainder under half a step joins it.
+    fn next_phi(&self, phi_at: f64, hoop: f64) -> f64 {
+        let speed = ((self.a * det::sin(phi_at)).powi(2) + (self.b * det::cos(phi_at)).powi(2))
+            .sqrt()
+            .max(1e-9);
+        let ds = (1.3 * hoop).clamp(0.3 * self.edge, 0.6 * self.edge).min(self.quarter / 4.0);
+        let step = ds / speed;
+        if phi_at - step < 0.5 * step {
+            0.0
+        } else {
+            phi_at - step
+        }
+    }
+}
+
+/// Funnel `f`'s hoop rings from its `rim` (plan positions `plan_x`) down to the foot: their
+/// nodes appended to `x`, their faces to `tris`; returns the rings' node indices, rim
+/// first. Each ring is either unshifted (nodes at the row's base angles) or shifted half a
+/// step; where the hoop spacing falls below 0.6 of the roof edge the next ring halves its
+/// node count (after an unshifted ring), but never below [`FUNNEL_FOOT_NODES`], so the foot
+/// stays round (hoop facets at most 15 degrees).
+fn funnel_rings(
+    f: &Funnel,
+    rim: &[VertexId],
+    plan_x: &[DVec3],
+    edge: f64,
+    x: &mut Vec<DVec3>,
+    tris: &mut Vec<[u32; 3]>,
+) -> Vec<Vec<u32>> {
+    use std::f64::consts::{FRAC_PI_2, TAU};
+    let c = DVec2::from(f.centre);
+    let mut base: Vec<f64> =
+        rim.iter().map(|v| det::to_angle(plan_x[v.index()].truncate() - c)).collect();
+    let march = RingMarch::new(f, edge);
+    let mut rows = vec![rim.iter().map(|v| v.0).collect::<Vec<u32>>()];
+    let mut shifted = vec![false];
+    let mut faces = Vec::new();
+    let mut phi_at = FRAC_PI_2;
+    while phi_at > 0.0 {
+        let hoop = TAU * funnel_profile(f, phi_at).0 / base.len() as f64;
+        phi_at = march.next_phi(phi_at, hoop);
+        let (rad, zz) = funnel_profile(f, phi_at);
+        let prev_shifted = *shifted.last().expect("the rim");
+        let m = base.len();
+        let halve = !prev_shifted
+            && m % 2 == 0
+            && m / 2 >= FUNNEL_FOOT_NODES
+            && TAU * rad / m as f64 <= 0.6 * edge;
+        if halve {
+            base = base.iter().step_by(2).copied().collect();
+        }
+        let shift = !halve && !prev_shifted;
+        let row = ring(f, &base, shift, rad, zz, x);
+        let u = rows.last().expect("the rim");
+        if halve {
+            faces.extend(halving_strip(u, &row));
+        } else {
+            faces.extend(pair_strip(u, &row, prev_shifted));
+        }
+        rows.push(row);
+        shifted.push(shift);
+    }
+    tris.extend(faces);
+    rows
+}
+
+/// One hoop ring of radius `rad` at height `zz` around the funnel's axis there, its nodes at
+/// the `base` angles (or half-way between them when `shift`), appended to `x`.
+fn ring(f: &Funnel, base: &[f64], shift: bool, rad: f64, zz: f64, x: &mut Vec<DVec3>) -> Vec<u32> {
+    use std::f64::consts::{PI, TAU};
+    let n = base.len();
+    (0..n)
+        .map(|j| {
+            let t = if shift {
+                let d = (base[(j + 1) % n] - base[j] + PI).rem_euclid(TAU) - PI;
+                base[j] + 0.5 * d
+            } else {
+                base[j]
+            };
+            let p = f.axis_at(zz) + rad * det::from_angle(t);
+            x.push(p.extend(zz));
+            (x.len() - 1) as u32
+        })
+        .collect()
 }
 
 /// The rim loop rotated to start where its mirror partner's starts (mirrored): at the

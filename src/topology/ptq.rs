@@ -277,6 +277,25 @@ pub(crate) fn coarse_mesh(
     coarse_mesh_with_holes(boundary, &[], h, seeds, min_angle).map(|(s, p, _)| (s, p))
 }
 
+type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+type Handle = spade::handles::FixedVertexHandle;
+
+fn insert(cdt: &mut Cdt, p: DVec2) -> Result<Handle, TopologyError> {
+    cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))
+}
+
+/// A closed constraint loop through `points`; returns their handles.
+fn constraint_loop(cdt: &mut Cdt, points: &[DVec2]) -> Result<Vec<Handle>, TopologyError> {
+    let handles = points.iter().map(|p| insert(cdt, *p)).collect::<Result<Vec<_>, _>>()?;
+    for i in 0..handles.len() {
+        let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
+        if a != b {
+            cdt.add_constraint(a, b);
+        }
+    }
+    Ok(handles)
+}
+
 #[allow(clippy::type_complexity)]
 fn coarse_mesh_with_holes(
     boundary: &Boundary,
@@ -285,44 +304,48 @@ fn coarse_mesh_with_holes(
     seeds: &[DVec2],
     min_angle: Option<f64>,
 ) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>), TopologyError> {
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    let mut cdt = Cdt::new();
     let samples = boundary.sample(h);
-    let mut handles = Vec::with_capacity(samples.len());
-    for (p, _) in &samples {
-        handles.push(
-            cdt.insert(Point2::new(p.x, p.y))
-                .map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?,
-        );
-    }
-    for i in 0..handles.len() {
-        let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
-        if a != b {
-            cdt.add_constraint(a, b);
-        }
-    }
+    let outline: Vec<DVec2> = samples.iter().map(|(p, _)| *p).collect();
+    let handles = constraint_loop(&mut cdt, &outline)?;
     // Hole rims: constraint loops; spade's outer-face exclusion counts constraint
     // crossings, so the discs inside them are excluded like the outside.
     let mut rim_handles = Vec::new();
     for (k, (c, r)) in holes.iter().enumerate() {
         let n = ((std::f64::consts::TAU * r / h).round() as usize).max(8);
-        let loop_handles: Vec<_> = (0..n)
+        let rim: Vec<DVec2> = (0..n)
             .map(|i| {
-                let d = crate::geom::det::from_angle(std::f64::consts::TAU * i as f64 / n as f64);
-                let p = *c + d * *r;
-                cdt.insert(Point2::new(p.x, p.y))
-                    .map_err(|e| TopologyError::Triangulation(format!("{e:?}")))
+                *c + crate::geom::det::from_angle(std::f64::consts::TAU * i as f64 / n as f64) * *r
             })
-            .collect::<Result<_, _>>()?;
-        for i in 0..n {
-            cdt.add_constraint(loop_handles[i], loop_handles[(i + 1) % n]);
-        }
+            .collect();
+        let loop_handles = constraint_loop(&mut cdt, &rim)?;
         rim_handles.extend(loop_handles.into_iter().map(|hd| (hd, k as u32)));
     }
     for p in seeds {
-        cdt.insert(Point2::new(p.x, p.y))
-            .map_err(|e| TopologyError::Triangulation(format!("{e:?}")))?;
+        insert(&mut cdt, *p)?;
     }
-    let mut outer = std::collections::HashSet::new();
+    let outer = refine(&mut cdt, h, min_angle);
+    let (positions, tris, new_index) = inner_mesh(&cdt, &outer);
+    let mut param_of = vec![None; positions.len()];
+    for (handle, (_, g)) in handles.iter().zip(&samples) {
+        let k = new_index[handle.index()];
+        if k != u32::MAX {
+            param_of[k as usize] = Some(*g);
+        }
+    }
+    let mut hole_of = vec![None; positions.len()];
+    for (handle, k) in &rim_handles {
+        let i = new_index[handle.index()];
+        if i != u32::MAX {
+            hole_of[i as usize] = Some(*k);
+        }
+    }
+    Ok((Surface::new(positions, &tris)?, param_of, hole_of))
+}
+
+/// Refines the triangulation (Ruppert-style, spade) to `min_angle` and faces of about edge
+/// `h`, or not at all without a minimum angle; returns the faces outside the outline.
+fn refine(cdt: &mut Cdt, h: f64, min_angle: Option<f64>) -> std::collections::HashSet<usize> {
     let params = spade::RefinementParameters::<f64>::new()
         .exclude_outer_faces(true)
         .keep_constraint_edges()
@@ -334,44 +357,33 @@ fn coarse_mesh_with_holes(
     } else {
         params.with_max_additional_vertices(0)
     };
-    let result = cdt.refine(params);
-    outer.extend(result.excluded_faces.iter().map(|f| f.index()));
+    cdt.refine(params).excluded_faces.iter().map(|f| f.index()).collect()
+}
 
-    // Keep inner faces; number vertices in spade's (deterministic) order.
-    let mut new_index = vec![u32::MAX; cdt.num_vertices()];
-    let mut faces = Vec::new();
-    for f in cdt.inner_faces() {
-        if outer.contains(&f.fix().index()) {
-            continue;
-        }
-        faces.push(f.vertices().map(|v| v.fix().index()));
-    }
+/// The inner faces (not in `outer`) with their vertices numbered in spade's deterministic
+/// order: positions, triangles and each spade vertex's new index (u32::MAX if unused).
+fn inner_mesh(
+    cdt: &Cdt,
+    outer: &std::collections::HashSet<usize>,
+) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<u32>) {
+    let mut faces: Vec<[usize; 3]> = cdt
+        .inner_faces()
+        .filter(|f| !outer.contains(&f.fix().index()))
+        .map(|f| f.vertices().map(|v| v.fix().index()))
+        .collect();
     faces.sort_unstable();
     let mut used: Vec<usize> = faces.iter().flatten().copied().collect();
     used.sort_unstable();
     used.dedup();
+    let mut new_index = vec![u32::MAX; cdt.num_vertices()];
     let mut positions = Vec::with_capacity(used.len());
     for (k, &v) in used.iter().enumerate() {
         new_index[v] = k as u32;
-        let p = cdt.vertex(spade::handles::FixedVertexHandle::from_index(v)).position();
+        let p = cdt.vertex(Handle::from_index(v)).position();
         positions.push(DVec3::new(p.x, p.y, 0.0));
     }
-    let mut param_of = vec![None; used.len()];
-    for (handle, (_, g)) in handles.iter().zip(&samples) {
-        let k = new_index[handle.index()];
-        if k != u32::MAX {
-            param_of[k as usize] = Some(*g);
-        }
-    }
-    let mut hole_of = vec![None; used.len()];
-    for (handle, k) in &rim_handles {
-        let i = new_index[handle.index()];
-        if i != u32::MAX {
-            hole_of[i as usize] = Some(*k);
-        }
-    }
-    let tris: Vec<[u32; 3]> = faces.iter().map(|t| t.map(|v| new_index[v])).collect();
-    Ok((Surface::new(positions, &tris)?, param_of, hole_of))
+    let tris = faces.iter().map(|t| t.map(|v| new_index[v])).collect();
+    (positions, tris, new_index)
 }
 
 /// One PTQ level. Old vertices keep their indices and stable ids; the midpoint of edge `e`
@@ -444,10 +456,9 @@ pub fn subdivide_with_holes(
         tris.extend([[a, mab, mca], [mab, b, mbc], [mca, mbc, c], [mab, mbc, mca]]);
         face_parents.extend([f; 4]);
     }
-    let next_v = m.vertex_uids().iter().map(|u| u.0).max().map_or(0, |x| x + 1);
     let mut v_uid = m.vertex_uids().to_vec();
-    v_uid.extend((0..m.edge_count() as u64).map(|e| StableId(next_v + e)));
-    let next_f = m.face_uids().iter().map(|u| u.0).max().map_or(0, |x| x + 1);
+    StableId::append_fresh(&mut v_uid, m.edge_count());
+    let next_f = StableId::next_after(m.face_uids());
     let f_uid = (0..tris.len() as u64).map(|k| StableId(next_f + k)).collect();
     let mesh = Mesh::from_triangles_with_ids(positions.len(), &tris, v_uid, f_uid)?;
     Ok((
