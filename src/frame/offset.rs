@@ -103,8 +103,11 @@ pub fn variable_offset_apart(
     let tree = triangle_tree(mesh, x);
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
-    let mut measured: Vec<(f64, f64)> =
-        mesh.faces().map(|f| face_check(mesh, &tree, &y, &face_req, apart, f)).collect();
+    let mut scratch = Vec::new();
+    let mut measured: Vec<(f64, f64)> = mesh
+        .faces()
+        .map(|f| face_check(mesh, &tree, &y, &face_req, apart, f, &mut scratch))
+        .collect();
     let mut corrections = 0;
     loop {
         let short: Vec<(FaceId, f64)> = measured
@@ -151,7 +154,8 @@ pub fn variable_offset_apart(
             again.extend(mesh.vertex_faces(VertexId::new(v)).map(|f| f.index()));
         }
         for f in again {
-            measured[f] = face_check(mesh, &tree, &y, &face_req, apart, FaceId::new(f));
+            let f = FaceId::new(f);
+            measured[f.index()] = face_check(mesh, &tree, &y, &face_req, apart, f, &mut scratch);
         }
     }
 }
@@ -223,36 +227,81 @@ pub fn verify_apart(
     face_req: &[f64],
     apart: Apart<'_>,
 ) -> Verification {
+    let mut scratch = Vec::new();
     let measured: Vec<(f64, f64)> =
-        mesh.faces().map(|f| face_check(mesh, tree, y, face_req, apart, f)).collect();
+        mesh.faces().map(|f| face_check(mesh, tree, y, face_req, apart, f, &mut scratch)).collect();
     summary(&measured)
 }
 
 /// One offset face measured: (achieved / required, smallest distance) against every
 /// original face whose box comes within its requirement.
-fn face_check(
+///
+/// The exact distances are taken nearest first by a lower bound (the larger of the two
+/// faces' separations from each other's planes), and a face whose bound already cannot
+/// lower either figure is not measured: the result is the same as measuring them all (the
+/// bound is discounted by far more than its rounding), for a fraction of the work.
+/// `scratch` is reused between calls.
+fn face_check<'t>(
     mesh: &Mesh,
-    tree: &RTree<Tri>,
+    tree: &'t RTree<Tri>,
     y: &[DVec3],
     face_req: &[f64],
     apart: Apart<'_>,
     f: FaceId,
+    scratch: &mut Vec<(f64, &'t Tri)>,
 ) -> (f64, f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
     let r = face_req[f.index()];
     let (lo, hi) =
         (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
+    let plane = Plane::of(t);
+    scratch.clear();
+    let query = AABB::from_corners(lo.to_array(), hi.to_array());
+    for g in tree.locate_in_envelope_intersecting(&query) {
+        if !apart(f, g.face) {
+            let bound = plane.map_or(0.0, |p| p.separation(g.corners));
+            let bound = g.plane.map_or(bound, |q| bound.max(q.separation(t)));
+            scratch.push((bound * (1.0 - 1e-9) - 1e-9, g));
+        }
+    }
+    scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.face.cmp(&b.1.face)));
     let (mut ratio, mut min_distance) = (f64::INFINITY, f64::INFINITY);
-    for g in tree.locate_in_envelope_intersecting(&AABB::from_corners(lo.to_array(), hi.to_array()))
-    {
-        if apart(f, g.face) {
+    for &(bound, g) in scratch.iter() {
+        let pair = r.min(face_req[g.face.index()]);
+        if bound >= min_distance && bound / pair >= ratio {
             continue;
         }
         let d = triangle_distance(t, g.corners);
         min_distance = min_distance.min(d);
-        ratio = ratio.min(d / r.min(face_req[g.face.index()]));
+        ratio = ratio.min(d / pair);
     }
     (ratio, min_distance)
+}
+
+/// A triangle's plane: unit normal and offset (n . p = c on the plane).
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    n: DVec3,
+    c: f64,
+}
+
+impl Plane {
+    /// The plane of `t`, `None` when it is degenerate.
+    fn of(t: [DVec3; 3]) -> Option<Self> {
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).try_normalize()?;
+        Some(Self { n, c: n.dot(t[0]) })
+    }
+
+    /// How far `u` lies from this plane when wholly on one side (its nearest corner's
+    /// distance), else 0: a lower bound of the distance from `u` to any triangle in it.
+    fn separation(&self, u: [DVec3; 3]) -> f64 {
+        let s = u.map(|p| self.n.dot(p) - self.c);
+        if s.iter().all(|v| *v > 0.0) || s.iter().all(|v| *v < 0.0) {
+            s.iter().fold(f64::INFINITY, |m, v| m.min(v.abs()))
+        } else {
+            0.0
+        }
+    }
 }
 
 /// The per-face measurements as a [`Verification`].
@@ -271,6 +320,7 @@ fn summary(measured: &[(f64, f64)]) -> Verification {
 pub struct Tri {
     corners: [DVec3; 3],
     face: FaceId,
+    plane: Option<Plane>,
 }
 
 impl RTreeObject for Tri {
@@ -285,7 +335,10 @@ impl RTreeObject for Tri {
 pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> RTree<Tri> {
     RTree::bulk_load(
         mesh.faces()
-            .map(|f| Tri { corners: mesh.face_vertices(f).map(|v| x[v.index()]), face: f })
+            .map(|f| {
+                let corners = mesh.face_vertices(f).map(|v| x[v.index()]);
+                Tri { corners, face: f, plane: Plane::of(corners) }
+            })
             .collect(),
     )
 }

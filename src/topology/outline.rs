@@ -61,6 +61,9 @@ pub enum OutlineError {
 pub struct Boundary {
     points: Vec<DVec2>,
     bulges: Vec<f64>,
+    /// Per segment, its circle (see [`Boundary::arc`]), computed once: the queries
+    /// (`closest`, `point`) run per node of the plan and need no trigonometry of their own.
+    arcs: Vec<Option<(DVec2, f64, f64, f64)>>,
 }
 
 impl Outline {
@@ -106,7 +109,7 @@ impl Outline {
                 return Err(OutlineError::ZeroLength(i));
             }
         }
-        let mut b = Boundary { points, bulges };
+        let mut b = Boundary::new(points, bulges);
         // Self-intersection on a fine sampling (arcs included).
         let per = 16;
         let poly: Vec<(DVec2, usize)> = (0..n)
@@ -132,11 +135,12 @@ impl Outline {
         }
         if area < 0.0 {
             // Reverse: segment i (p_i -> p_i+1, bulge b_i) becomes p_i+1 -> p_i with -b_i.
-            b.points.reverse();
+            let mut points = b.points;
+            points.reverse();
             let mut nb: Vec<f64> = b.bulges.iter().map(|x| -x).collect();
             nb.reverse();
             nb.rotate_left(1);
-            b.bulges = nb;
+            b = Boundary::new(points, nb);
         }
         Ok(b)
     }
@@ -174,19 +178,28 @@ impl Boundary {
     /// perpendicular bisector, left of the chord for a counter-clockwise arc (theta > 0),
     /// so the arc itself bulges to the right.
     pub fn arc(&self, s: usize) -> Option<(DVec2, f64, f64, f64)> {
-        let n = self.points.len();
-        let bulge = self.bulges[s % n];
-        if bulge == 0.0 {
-            return None;
-        }
-        let (a, b) = (self.points[s % n], self.points[(s + 1) % n]);
-        let theta = 4.0 * det::atan(bulge);
-        let chord = b - a;
-        let half = 0.5 * chord.length();
-        let left = DVec2::new(-chord.y, chord.x).normalize();
-        let centre = 0.5 * (a + b) + left * (half / det::tan(0.5 * theta));
-        let radius = (half / det::sin(0.5 * theta)).abs();
-        Some((centre, radius, det::to_angle(a - centre), theta))
+        self.arcs[s % self.points.len()]
+    }
+
+    fn new(points: Vec<DVec2>, bulges: Vec<f64>) -> Self {
+        let n = points.len();
+        let arcs = (0..n)
+            .map(|s| {
+                let bulge = bulges[s];
+                if bulge == 0.0 {
+                    return None;
+                }
+                let (a, b) = (points[s], points[(s + 1) % n]);
+                let theta = 4.0 * det::atan(bulge);
+                let chord = b - a;
+                let half = 0.5 * chord.length();
+                let left = DVec2::new(-chord.y, chord.x).normalize();
+                let centre = 0.5 * (a + b) + left * (half / det::tan(0.5 * theta));
+                let radius = (half / det::sin(0.5 * theta)).abs();
+                Some((centre, radius, det::to_angle(a - centre), theta))
+            })
+            .collect();
+        Self { points, bulges, arcs }
     }
 
     /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
@@ -263,6 +276,13 @@ impl Boundary {
             let (a, b) = (self.points[s], self.points[(s + 1) % n]);
             let t = match self.arc(s) {
                 None => ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0),
+                // No nearer than the whole circle: an arc that cannot beat the best so far is
+                // not measured (the margin covers rounding, so the result is the same).
+                Some((centre, radius, _, _))
+                    if (p.distance(centre) - radius).abs() > best.0 + 1e-9 * (1.0 + radius) =>
+                {
+                    continue
+                }
                 // The circle's closest point is along the ray from the centre; outside the
                 // arc's angular range the nearer end wins.
                 Some((centre, _, start, theta)) => {
