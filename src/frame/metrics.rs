@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{BarKind, Frame, OffsetReport};
 use crate::mesh::adjacency::Adjacency;
-use crate::mesh::StableId;
+use crate::mesh::{FaceId, StableId};
 use crate::metrics::{bin_sizes, stats, Stats};
 use crate::smooth::ReferenceSurface;
 use crate::topology::Surface;
@@ -68,8 +68,7 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
     let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
     let angles = NodeAngles::of(frame);
     let reference = ReferenceSurface::new(&cladding.mesh, &cladding.positions);
-    let depths: Vec<f64> =
-        frame.nodes[frame.top_count..].iter().map(|p| reference.distance(*p)).collect();
+    let depths = depths(frame, cladding, &reference);
     FrameMetrics {
         top_nodes: frame.top_count,
         bottom_nodes: n - frame.top_count,
@@ -86,6 +85,18 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
         depth: stats(&depths),
         offset: frame.offset.clone(),
     }
+}
+
+/// Each bottom node's distance to the cladding; bottom node k hangs under cladding face k,
+/// which bounds the search.
+fn depths(frame: &Frame, cladding: &Surface, reference: &ReferenceSurface) -> Vec<f64> {
+    let bottom = &frame.nodes[frame.top_count..];
+    if bottom.len() != cladding.mesh.face_count() {
+        return bottom.iter().map(|p| reference.distance(*p)).collect();
+    }
+    let x = &cladding.positions;
+    let face = |k: usize| cladding.mesh.face_vertices(FaceId::new(k)).map(|v| x[v.index()]);
+    bottom.iter().enumerate().map(|(k, p)| reference.distance_near(*p, face(k))).collect()
 }
 
 /// Length statistics and bins per bar kind.

@@ -18,6 +18,8 @@
 //! deterministic): the inversion guard then checks the exact new triangles, and a move that
 //! would flip or collapse one is halved up to four times, then refused.
 
+use std::cell::Cell;
+
 use glam::DVec3;
 use rstar::{PointDistance, RTree, RTreeObject, AABB};
 use serde::{Deserialize, Serialize};
@@ -252,8 +254,9 @@ pub struct SmoothProgress {
     pub converged: bool,
 }
 
+/// A reference triangle and its index among the surface's triangles.
 #[derive(Clone, Copy)]
-struct RefTriangle([DVec3; 3]);
+struct RefTriangle([DVec3; 3], u32);
 
 impl RTreeObject for RefTriangle {
     type Envelope = AABB<[f64; 3]>;
@@ -273,7 +276,11 @@ impl PointDistance for RefTriangle {
 /// The reference form vertices are projected back onto.
 pub struct ReferenceSurface {
     tree: RTree<RefTriangle>,
+    triangles: Vec<[DVec3; 3]>,
 }
+
+/// No hint yet (see [`ReferenceSurface::project_hinted`]).
+const NO_HINT: u32 = u32::MAX;
 
 impl ReferenceSurface {
     /// Indexes the triangles of a mesh at the given positions.
@@ -285,7 +292,10 @@ impl ReferenceSurface {
 
     /// Indexes a triangle soup.
     pub fn from_triangles(triangles: Vec<[DVec3; 3]>) -> Self {
-        Self { tree: RTree::bulk_load(triangles.into_iter().map(RefTriangle).collect()) }
+        let tree = RTree::bulk_load(
+            triangles.iter().enumerate().map(|(i, t)| RefTriangle(*t, i as u32)).collect(),
+        );
+        Self { tree, triangles }
     }
 
     /// The closest point of the reference surface to `p`.
@@ -296,9 +306,51 @@ impl ReferenceSurface {
         }
     }
 
+    /// [`Self::project`] through `hint`, the triangle the last projection of this vertex
+    /// found (updated here): only the triangles within the hint's distance are measured,
+    /// and the nearest of them (the first on a tie) is the nearest of all, for a fraction
+    /// of a nearest-neighbour search.
+    fn project_hinted(&self, p: DVec3, hint: &Cell<u32>) -> DVec3 {
+        let Some(t) = self.triangles.get(hint.get() as usize) else {
+            let Some(t) = self.tree.nearest_neighbor(&p.to_array()) else { return p };
+            hint.set(t.1);
+            return closest_on_triangle(p, t.0);
+        };
+        let q = p.to_array();
+        let reach = closest_on_triangle(p, *t).distance_squared(p) * (1.0 + 1e-9) + 1e-12;
+        let mut best: Option<(f64, &RefTriangle)> = None;
+        for c in self.tree.locate_within_distance(q, reach) {
+            let d2 = c.distance_2(&q);
+            if best.is_none_or(|(b, _)| d2 < b) {
+                best = Some((d2, c));
+            }
+        }
+        let Some((_, t)) = best else { return self.project(p) };
+        hint.set(t.1);
+        closest_on_triangle(p, t.0)
+    }
+
     /// The distance from `p` to the reference surface.
     pub fn distance(&self, p: DVec3) -> f64 {
         self.project(p).distance(p)
+    }
+
+    /// [`Self::distance`], found through `hint`, a triangle of the surface near `p`: only
+    /// the triangles within the hint's distance are measured (the nearest one is among
+    /// them), so the value is the same, for a fraction of a nearest-neighbour search.
+    pub fn distance_near(&self, p: DVec3, hint: [DVec3; 3]) -> f64 {
+        let q = p.to_array();
+        let reach = closest_on_triangle(p, hint).distance_squared(p) * (1.0 + 1e-9) + 1e-12;
+        let d2 = self
+            .tree
+            .locate_within_distance(q, reach)
+            .map(|t| t.distance_2(&q))
+            .fold(f64::INFINITY, f64::min);
+        if d2.is_finite() {
+            d2.sqrt()
+        } else {
+            self.distance(p)
+        }
     }
 }
 
@@ -312,6 +364,9 @@ pub struct Smoother<'m> {
     refused: Vec<bool>,
     reference: ReferenceSurface,
     constraint_meshes: Vec<ReferenceSurface>,
+    /// Per vertex, the triangle its last projection found (see
+    /// [`ReferenceSurface::project_hinted`]).
+    hints: Vec<Cell<u32>>,
     constraints: Constraints,
     settings: SmoothSettings,
     iteration: usize,
@@ -376,6 +431,7 @@ impl<'m> Smoother<'m> {
             next: positions.to_vec(),
             refused: vec![false; n],
             reference: ReferenceSurface::new(mesh, positions),
+            hints: vec![Cell::new(NO_HINT); n],
             constraint_meshes,
             constraints,
             settings: settings.clone(),
@@ -466,7 +522,7 @@ impl<'m> Smoother<'m> {
                     _ => &self.reference,
                 };
                 // Keep the locked axes after projection too.
-                let mut r = surface.project(q);
+                let mut r = surface.project_hinted(q, &self.hints[i]);
                 for axis in 0..3 {
                     if locks[axis] {
                         r[axis] = p[axis];
