@@ -505,9 +505,8 @@ impl Scenario {
     /// the scenario declares a mirror axis.
     pub fn funnel_partner(&self, k: usize) -> Option<usize> {
         let m = self.symmetry.and_then(|a| a.mirror())?;
-        let q = m.reflect(DVec2::from(self.funnels.get(k)?.centre));
-        let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
-        self.funnels.iter().position(|f| DVec2::from(f.centre).distance(q) < tol)
+        let centre = DVec2::from(self.funnels.get(k)?.centre);
+        m.partner(centre, &self.funnels, |f| f.centre.into(), |_| true)
     }
 
     /// The arches fit: on a straight side with room at its ends, below the interface, clear
@@ -660,10 +659,9 @@ impl Scenario {
         &self,
         boundary: &crate::topology::outline::Boundary,
     ) -> Result<(), ScenarioError> {
-        use crate::topology::mirror::{outline_is_symmetric, SAME_POINT_M};
+        use crate::topology::mirror::{outline_is_symmetric, PARTNER_TOLERANCE_M};
         let Some(axis) = self.symmetry else { return Ok(()) };
         let m = axis.mirror().ok_or_else(|| err("symmetry.direction", "must not be zero"))?;
-        let tol = 1e3 * SAME_POINT_M;
         if let Some(p) = outline_is_symmetric(boundary, &m) {
             return Err(err(
                 "outline",
@@ -673,51 +671,43 @@ impl Scenario {
                 ),
             ));
         }
-        let image = |p: [f64; 2]| m.reflect(DVec2::from(p));
-        let near = |p: [f64; 2], q: DVec2| DVec2::from(p).distance(q) < tol;
         let missing = |what: &str, i: usize, p: [f64; 2]| {
             err(
                 format!("{what}[{i}]"),
                 format!("({}, {}) has no mirror partner about the symmetry axis", p[0], p[1]),
             )
         };
+        let pt = DVec2::from;
         for (i, f) in self.funnels.iter().enumerate() {
-            let q = image(f.centre);
             let foot = m.reflect(f.axis_at(0.0));
             let same = |g: &Funnel| {
-                near(g.centre, q)
-                    && g.axis_at(0.0).distance(foot) < tol
+                g.axis_at(0.0).distance(foot) < PARTNER_TOLERANCE_M
                     && g.foot_hoops == f.foot_hoops
                     && (g.roof_radius, g.ground_radius, g.height)
                         == (f.roof_radius, f.ground_radius, f.height)
             };
-            if !self.funnels.iter().any(same) {
+            if m.partner(pt(f.centre), &self.funnels, |g| pt(g.centre), same).is_none() {
                 return Err(missing("funnels", i, f.centre));
             }
         }
         for (i, g) in self.gates.iter().enumerate() {
-            if !self.gates.iter().any(|h| near(*h, image(*g))) {
+            if m.partner(pt(*g), &self.gates, |h| pt(*h), |_| true).is_none() {
                 return Err(missing("gates", i, *g));
             }
         }
         for (i, a) in self.arches.iter().enumerate() {
-            let same = |b: &Arch| {
-                near(b.centre, image(a.centre))
-                    && (b.span, b.clear_height) == (a.span, a.clear_height)
-            };
-            if !self.arches.iter().any(same) {
+            let same = |b: &Arch| (b.span, b.clear_height) == (a.span, a.clear_height);
+            if m.partner(pt(a.centre), &self.arches, |b| pt(b.centre), same).is_none() {
                 return Err(missing("arches", i, a.centre));
             }
         }
         for (i, p) in self.loads.patches.iter().enumerate() {
-            let same = |q: &Patch| {
-                near(q.centre, image(p.centre)) && (q.radius, q.pressure) == (p.radius, p.pressure)
-            };
-            if !self.loads.patches.iter().any(same) {
+            let same = |q: &Patch| (q.radius, q.pressure) == (p.radius, p.pressure);
+            if m.partner(pt(p.centre), &self.loads.patches, |q| pt(q.centre), same).is_none() {
                 return Err(missing("loads.patches", i, p.centre));
             }
         }
-        self.validate_symmetric_curves(&m, tol)
+        self.validate_symmetric_curves(&m, PARTNER_TOLERANCE_M)
     }
 
     /// The end caps, ridges and canopies of a symmetric scenario: each has a mirror image.

@@ -423,7 +423,7 @@ fn image_faces(
     nodes: &NodeTree,
     axis: &crate::topology::mirror::Mirror,
 ) -> Option<Vec<usize>> {
-    let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
+    let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
     let image = |v: VertexId| {
         let q = axis.reflect3(m.positions[v.index()]);
         let near = nodes.nearest_neighbor(&q.to_array())?;
@@ -588,7 +588,7 @@ impl Joined {
         axis: &crate::topology::mirror::Mirror,
     ) -> Option<GroupWeld> {
         let base = m.positions.len() as u32;
-        let tol = 1e3 * crate::topology::mirror::SAME_POINT_M;
+        let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
         let openings: Vec<u32> = group.iter().flat_map(|g| g.hole.iter().copied()).collect();
         let mut memo = HashMap::new();
         let mut image = |k: u32| -> Option<u32> {

@@ -303,6 +303,7 @@ pub fn funnel_report(sc: &Scenario, t: &Torso, relaxed: &Surface) -> Vec<FunnelR
                 centre: sc.funnels[k].centre,
                 lean_deg: lean,
                 lean_direction_deg: dir,
+                lean_m: axis.truncate().to_array(),
                 negative_slope_area: negative_area(relaxed, f.faces.clone()),
             }
         })

@@ -68,7 +68,6 @@ pub fn search(
         let (torso, _) = steps::torso(&trial, &plan).map_err(refuse(Step::Torso.label()))?;
         let (relaxed, d) = steps::relax(&trial, &plan, &torso, None, &mut |_| {})
             .map_err(refuse(Step::Relax.label()))?;
-        let x = &relaxed.surface.positions;
         let report = checks::funnel_report(&trial, &torso, &relaxed.surface);
         let worst =
             (0..report.len()).max_by(|a, b| report[*a].lean_deg.total_cmp(&report[*b].lean_deg));
@@ -83,11 +82,7 @@ pub fn search(
         if done {
             break;
         }
-        let mean = |vs: &[crate::mesh::VertexId]| {
-            vs.iter().map(|v| x[v.index()].truncate()).sum::<DVec2>() / vs.len() as f64
-        };
-        let lean: Vec<DVec2> =
-            torso.funnels.iter().map(|f| mean(&f.rim) - mean(&f.ground)).collect();
+        let lean: Vec<DVec2> = report.iter().map(|f| DVec2::from(f.lean_m)).collect();
         let overhang: Vec<bool> = report.iter().map(|f| f.negative_slope_area > 0.0).collect();
         trial = with_controls(&trial, &lean, &overhang);
     }

@@ -114,6 +114,9 @@ pub struct FunnelReport {
     pub lean_deg: f64,
     /// Plan direction of the lean, degrees from +x.
     pub lean_direction_deg: f64,
+    /// The lean as a plan vector (rim centroid minus ground-ring centroid), m: what the
+    /// drainage search moves the foot by.
+    pub lean_m: [f64; 2],
     /// Area of its faces that overhang after form finding (upward normal pointing down by
     /// more than `checks::OVERHANG`): water there would not run down into the drain, m^2.
     pub negative_slope_area: f64,

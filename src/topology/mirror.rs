@@ -18,6 +18,10 @@ use super::Surface;
 /// image on the axis.
 pub const SAME_POINT_M: f64 = 1e-6;
 
+/// How near an element's plan point must lie to the image of its mirror partner's (m): the
+/// scenario's elements are set out to the millimetre.
+pub const PARTNER_TOLERANCE_M: f64 = 1e3 * SAME_POINT_M;
+
 /// A mirror line in plan: through `origin`, along the unit `direction`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mirror {
@@ -54,6 +58,21 @@ impl Mirror {
         p - 2.0 * self.side(p) * self.normal()
     }
 
+    /// The first of `items` that is the mirror partner of an element at plan point `p`: its
+    /// own point (`at`) within [`PARTNER_TOLERANCE_M`] of the image of `p`, and `same` (what
+    /// else must match, e.g. a funnel's size) true. One search for the funnels, the plan's
+    /// holes and every element the symmetry check pairs.
+    pub fn partner<T>(
+        &self,
+        p: DVec2,
+        items: &[T],
+        at: impl Fn(&T) -> DVec2,
+        same: impl Fn(&T) -> bool,
+    ) -> Option<usize> {
+        let image = self.reflect(p);
+        items.iter().position(|t| at(t).distance(image) < PARTNER_TOLERANCE_M && same(t))
+    }
+
     /// The mirror image of `p` (z kept).
     pub fn reflect3(&self, p: DVec3) -> DVec3 {
         self.reflect(p.truncate()).extend(p.z)
@@ -71,7 +90,7 @@ impl Mirror {
 pub fn outline_is_symmetric(boundary: &Boundary, m: &Mirror) -> Option<DVec2> {
     (0..boundary.segment_count())
         .flat_map(|s| [0.0, 0.25, 0.5, 0.75].map(|t| boundary.point(s, t)))
-        .find(|p| boundary.closest(m.reflect(*p)).0 > 1e3 * SAME_POINT_M)
+        .find(|p| boundary.closest(m.reflect(*p)).0 > PARTNER_TOLERANCE_M)
 }
 
 /// The mirror partner of each hole (a hole on the axis is its own partner).
@@ -80,10 +99,7 @@ pub fn hole_partners(holes: &[(DVec2, f64)], m: &Mirror) -> Result<Vec<usize>, T
         .iter()
         .enumerate()
         .map(|(i, (c, r))| {
-            let image = m.reflect(*c);
-            holes
-                .iter()
-                .position(|(d, s)| d.distance(image) < 1e3 * SAME_POINT_M && (r - s).abs() < 1e-9)
+            m.partner(*c, holes, |(d, _)| *d, |(_, s)| (r - s).abs() < 1e-9)
                 .filter(|&j| j != i || m.side(*c).abs() < SAME_POINT_M)
                 .ok_or_else(|| {
                     TopologyError::Asymmetric(format!(
