@@ -8,5 +8,6 @@ mod inputs;
 mod property;
 mod relax;
 mod scenario;
+mod shader;
 mod smooth;
 mod topology;

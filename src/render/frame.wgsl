@@ -82,13 +82,27 @@ struct BarOut {
     @location(1) world: vec3<f32>,
 };
 
+// The bars, two texels each (render::prep::BAR_WORDS): end a's bits and the colour
+// (0xRRGGBBAA), end b's bits. A bar is pulled by vertex_index / 6, so a frame is one
+// draw without instancing (which a software rasteriser pays per instance).
+@group(1) @binding(0) var bars: texture_2d<u32>;
+
+fn unpack_rgba(c: u32) -> vec4<f32> {
+    let bytes = vec4<u32>(c >> 24u, c >> 16u, c >> 8u, c) & vec4<u32>(255u);
+    return vec4<f32>(bytes) / 255.0;
+}
+
 @vertex
-fn vs_bar(
-    @builtin(vertex_index) vi: u32,
-    @location(0) a: vec3<f32>,
-    @location(1) b: vec3<f32>,
-    @location(2) color: vec4<f32>,
-) -> BarOut {
+fn vs_bar(@builtin(vertex_index) index: u32) -> BarOut {
+    let bar = index / 6u;
+    let vi = index % 6u;
+    let per_row = textureDimensions(bars).x / 2u;
+    let at = vec2<u32>(2u * (bar % per_row), bar / per_row);
+    let ta = textureLoad(bars, at, 0);
+    let tb = textureLoad(bars, at + vec2<u32>(1u, 0u), 0);
+    let a = bitcast<vec3<f32>>(ta.xyz);
+    let b = bitcast<vec3<f32>>(tb.xyz);
+    let color = unpack_rgba(ta.w);
     var out: BarOut;
     out.color = color;
     out.world = a;

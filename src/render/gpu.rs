@@ -3,7 +3,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::prep::{self, BAR_STRIDE, CLADDING_STRIDE};
+use super::prep::{self, CLADDING_STRIDE};
 use crate::view::OrbitCamera;
 
 /// Which graphics API to ask for.
@@ -34,12 +34,18 @@ struct Gpu {
     count: u32,
 }
 
+/// Bars on the GPU: their texture (see [`prep::BAR_WORDS`]) bound for the bar shader.
+struct GpuBars {
+    bind_group: wgpu::BindGroup,
+    count: u32,
+}
+
 /// One model's GPU buffers.
 #[derive(Default)]
 struct GpuModel {
-    bars: Option<Gpu>,
-    /// A thinned copy of `bars` for big frames (see [`prep::decimated_instances`]).
-    coarse_bars: Option<Gpu>,
+    bars: Option<GpuBars>,
+    /// A thinned copy of `bars` for big frames (see [`prep::decimated_texels`]).
+    coarse_bars: Option<GpuBars>,
     cladding: Option<(Gpu, Gpu)>,
 }
 
@@ -68,6 +74,8 @@ pub struct Renderer {
     depth: wgpu::TextureView,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    /// The layout of a bar texture's bind group (group 1 of the bar pipeline).
+    bar_layout: wgpu::BindGroupLayout,
     mesh_pipeline: wgpu::RenderPipeline,
     bar_pipeline: wgpu::RenderPipeline,
     /// The model on screen.
@@ -216,14 +224,75 @@ fn globals_binding(
     (globals, layout, bind_group)
 }
 
+/// The bar texture's bind group layout: one unsigned-integer texture read by the vertex
+/// stage (`textureLoad`, no sampler).
+fn bar_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("bars"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Uint,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        }],
+    })
+}
+
+/// The cladding's pipeline (bind group 0: the globals) and the bars' (0: the globals, 1: the
+/// bar texture), both from frame.wgsl.
+fn pipelines(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    [globals, bars]: [&wgpu::BindGroupLayout; 2],
+) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("frame.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("frame.wgsl").into()),
+    });
+    let layout_of = |groups: &[Option<&wgpu::BindGroupLayout>]| {
+        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("frame"),
+            bind_group_layouts: groups,
+            immediate_size: 0,
+        })
+    };
+    let mesh = PipelineSpec {
+        label: "cladding",
+        entry: ("vs_mesh", "fs_mesh"),
+        vertices: Some((
+            CLADDING_STRIDE,
+            &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+        )),
+        depth_write: false,
+        compare: wgpu::CompareFunction::LessEqual,
+        // Push the panels back so the bars along their edges stay visible.
+        bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
+    };
+    let bar = PipelineSpec {
+        label: "bars",
+        entry: ("vs_bar", "fs_bar"),
+        vertices: None,
+        depth_write: true,
+        compare: wgpu::CompareFunction::Less,
+        bias: Default::default(),
+    };
+    (
+        pipeline(device, &layout_of(&[Some(globals)]), &shader, format, mesh),
+        pipeline(device, &layout_of(&[Some(globals), Some(bars)]), &shader, format, bar),
+    )
+}
+
 /// What differs between the cladding's pipeline and the bars'.
 struct PipelineSpec<'a> {
     label: &'static str,
     /// Vertex and fragment entry points in frame.wgsl.
     entry: (&'static str, &'static str),
-    stride: usize,
-    step: wgpu::VertexStepMode,
-    attributes: &'a [wgpu::VertexAttribute],
+    /// The vertex buffer's stride and attributes (none: the shader pulls its data).
+    vertices: Option<(usize, &'a [wgpu::VertexAttribute])>,
     depth_write: bool,
     compare: wgpu::CompareFunction,
     bias: wgpu::DepthBiasState,
@@ -250,10 +319,10 @@ fn pipeline(
             module: shader,
             entry_point: Some(spec.entry.0),
             compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: spec.stride as u64,
-                step_mode: spec.step,
-                attributes: spec.attributes,
+            buffers: &[spec.vertices.map(|(stride, attributes)| wgpu::VertexBufferLayout {
+                array_stride: stride as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes,
             })],
         },
         primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
@@ -287,39 +356,10 @@ impl Renderer {
         let gpu = Device::open(canvas, choice).await?;
         let config = gpu.configure(width, height)?;
         let Device { surface, adapter, device, queue, backend } = gpu;
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("frame.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("frame.wgsl").into()),
-        });
         let (globals, layout, bind_group) = globals_binding(&device);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("frame"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let make =
-            |spec: PipelineSpec| pipeline(&device, &pipeline_layout, &shader, config.format, spec);
-        let mesh_pipeline = make(PipelineSpec {
-            label: "cladding",
-            entry: ("vs_mesh", "fs_mesh"),
-            stride: CLADDING_STRIDE,
-            step: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-            depth_write: false,
-            compare: wgpu::CompareFunction::LessEqual,
-            // Push the panels back so the bars along their edges stay visible.
-            bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
-        });
-        let bar_pipeline = make(PipelineSpec {
-            label: "bars",
-            entry: ("vs_bar", "fs_bar"),
-            stride: BAR_STRIDE,
-            step: wgpu::VertexStepMode::Instance,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Unorm8x4],
-            depth_write: true,
-            compare: wgpu::CompareFunction::Less,
-            bias: Default::default(),
-        });
+        let bar_layout = bar_texture_layout(&device);
+        let (mesh_pipeline, bar_pipeline) =
+            pipelines(&device, config.format, [&layout, &bar_layout]);
         let depth = Self::depth_view(&device, &config);
         Ok(Self {
             surface,
@@ -329,6 +369,7 @@ impl Renderer {
             depth,
             globals,
             bind_group,
+            bar_layout,
             mesh_pipeline,
             bar_pipeline,
             model: GpuModel::default(),
@@ -449,26 +490,11 @@ impl Renderer {
         triangles: &[u32],
         bar_colors: &[u32],
     ) -> GpuModel {
-        let instances = prep::bar_instances(positions, bars, bar_colors);
-        let coarse_bars =
-            prep::decimated_instances(&instances, prep::INTERACTIVE_BARS).map(|(coarse, count)| {
-                Gpu {
-                    buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("bars while moving"),
-                        contents: &coarse,
-                        usage: wgpu::BufferUsages::VERTEX,
-                    }),
-                    count,
-                }
-            });
-        let bars = (!bars.is_empty()).then(|| Gpu {
-            buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("bars"),
-                contents: &instances,
-                usage: wgpu::BufferUsages::VERTEX,
-            }),
-            count: (bars.len() / 2) as u32,
-        });
+        let texels = prep::bar_texels(positions, bars, bar_colors);
+        let coarse_bars = prep::decimated_texels(&texels, prep::INTERACTIVE_BARS)
+            .and_then(|(coarse, count)| self.bar_texture("bars while moving", coarse, count));
+        let count = (bars.len() / 2) as u32;
+        let bars = if bars.is_empty() { None } else { self.bar_texture("bars", texels, count) };
         let cladding = (!triangles.is_empty()).then(|| {
             let vertices = prep::cladding_vertices(positions, triangles);
             (
@@ -491,6 +517,39 @@ impl Renderer {
             )
         });
         GpuModel { bars, coarse_bars, cladding }
+    }
+
+    /// `count` bars' words as a texture bound for the bar shader (`None` when the device's
+    /// textures cannot hold that many).
+    fn bar_texture(&self, label: &str, mut texels: Vec<u32>, count: u32) -> Option<GpuBars> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        let (width, height) = prep::bar_texture_size(count as usize, max)?;
+        texels.resize(4 * (width * height) as usize, 0);
+        let texture = self.device.create_texture_with_data(
+            &self.queue,
+            &wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba32Uint,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            bytemuck::cast_slice(&texels),
+        );
+        let view = texture.create_view(&Default::default());
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &self.bar_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            }],
+        });
+        Some(GpuBars { bind_group, count })
     }
 
     /// Sets a section plane across the model's bounds: `axis` "x", "y" or "z" (anything else
@@ -552,8 +611,8 @@ impl Renderer {
         };
         if let (true, Some(bars)) = (self.show_bars, bars) {
             pass.set_pipeline(&self.bar_pipeline);
-            pass.set_vertex_buffer(0, bars.buffer.slice(..));
-            pass.draw(0..6, 0..bars.count);
+            pass.set_bind_group(1, &bars.bind_group, &[]);
+            pass.draw(0..6 * bars.count, 0..1);
         }
         if let (true, Some((vb, ib))) = (self.show_cladding, &m.cladding) {
             pass.set_pipeline(&self.mesh_pipeline);

@@ -2,8 +2,12 @@
 
 /// Bytes per cladding vertex: position (3 x f32) then normal (3 x f32).
 pub const CLADDING_STRIDE: usize = 24;
-/// Bytes per bar instance: end a (3 x f32), end b (3 x f32), colour (RGBA8).
-pub const BAR_STRIDE: usize = 28;
+/// u32 words per bar in the bar texture: two RGBA32Uint texels, end a (3 x f32 bits) with
+/// the colour (0xRRGGBBAA), then end b (3 x f32 bits) and a zero. The bar shader pulls its
+/// bar by `vertex_index / 6` from the texture instead of taking an instance per bar: a
+/// software rasteriser (SwiftShader, where there is no GPU) pays per instance, and draws
+/// the review model's bars about five times faster this way.
+pub const BAR_WORDS: usize = 8;
 
 /// Interleaves positions with area-weighted vertex normals for the shaded cladding.
 ///
@@ -27,37 +31,43 @@ pub fn cladding_vertices(positions: &[f32], triangles: &[u32]) -> Vec<f32> {
     out
 }
 
-/// Packs one instance per bar: both end positions and an RGBA8 colour.
-pub fn bar_instances(positions: &[f32], bars: &[u32], colors: &[u32]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(bars.len() / 2 * BAR_STRIDE);
+/// Packs the bar texture's words (see [`BAR_WORDS`]): both end positions and the colour.
+pub fn bar_texels(positions: &[f32], bars: &[u32], colors: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(bars.len() / 2 * BAR_WORDS);
     for (k, bar) in bars.chunks_exact(2).enumerate() {
-        for &i in bar {
-            for c in &positions[3 * i as usize..3 * i as usize + 3] {
-                out.extend_from_slice(&c.to_le_bytes());
-            }
-        }
         let rgba = colors.get(k).copied().unwrap_or(0x30_30_30_ff);
-        out.extend_from_slice(&rgba.to_be_bytes());
+        for (end, &i) in bar.iter().enumerate() {
+            out.extend(positions[3 * i as usize..3 * i as usize + 3].iter().map(|c| c.to_bits()));
+            out.push(if end == 0 { rgba } else { 0 });
+        }
     }
     out
+}
+
+/// The bar texture's size for `bars` bars: rows of `max_width` texels (two per bar; even),
+/// as many rows as they need (at least one); `None` when that is more than `max_width` rows.
+pub fn bar_texture_size(bars: usize, max_width: u32) -> Option<(u32, u32)> {
+    let width = (max_width & !1).max(2);
+    let rows = (2 * bars).div_ceil(width as usize).max(1);
+    (rows <= max_width as usize).then_some((width, rows as u32))
 }
 
 /// Bars drawn while the view moves, for frames too big to redraw at interactive rates.
 pub const INTERACTIVE_BARS: usize = 100_000;
 
-/// Every k-th instance of a packed bar buffer (k the smallest stride that brings the count
-/// to at most `budget`), or `None` when it already fits: what the view draws while it is
-/// being orbited, so a 750,000-bar frame follows the pointer on a slow GPU and is drawn in
-/// full when the pointer stops. Bars come in model order (by type, then mesh order), so a
-/// stride thins every layer evenly.
-pub fn decimated_instances(instances: &[u8], budget: usize) -> Option<(Vec<u8>, u32)> {
-    let m = instances.len() / BAR_STRIDE;
+/// Every k-th bar of packed bar words (k the smallest stride that brings the count to at
+/// most `budget`), or `None` when it already fits: what the view draws while it is being
+/// orbited, so a 750,000-bar frame follows the pointer on a slow GPU and is drawn in full
+/// when the pointer stops. Bars come in model order (by type, then mesh order), so a stride
+/// thins every layer evenly.
+pub fn decimated_texels(texels: &[u32], budget: usize) -> Option<(Vec<u32>, u32)> {
+    let m = texels.len() / BAR_WORDS;
     if m <= budget || budget == 0 {
         return None;
     }
     let k = m.div_ceil(budget);
-    let out: Vec<u8> = instances.chunks_exact(BAR_STRIDE).step_by(k).flatten().copied().collect();
-    let count = (out.len() / BAR_STRIDE) as u32;
+    let out: Vec<u32> = texels.chunks_exact(BAR_WORDS).step_by(k).flatten().copied().collect();
+    let count = (out.len() / BAR_WORDS) as u32;
     Some((out, count))
 }
 
@@ -101,9 +111,13 @@ mod tests {
         let v = cladding_vertices(&pos, &[0, 1, 2]);
         assert_eq!(v.len(), 18);
         assert_eq!(&v[3..6], &[0.0, 0.0, 1.0]);
-        let b = bar_instances(&pos, &[0, 1, 1, 2], &[0xff0000ff]);
-        assert_eq!(b.len(), 2 * BAR_STRIDE);
-        assert_eq!(&b[24..28], &[0xff, 0, 0, 0xff]);
+        let b = bar_texels(&pos, &[0, 1, 1, 2], &[0xff0000ff]);
+        assert_eq!(b.len(), 2 * BAR_WORDS);
+        assert_eq!(&b[..8], &[0, 0, 0, 0xff0000ff, 1f32.to_bits(), 0, 0, 0]);
+        assert_eq!(b[11], 0x303030ff, "a missing colour is dark grey");
+        assert_eq!(bar_texture_size(3, 4), Some((4, 2)));
+        assert_eq!(bar_texture_size(0, 4), Some((4, 1)));
+        assert_eq!(bar_texture_size(9, 4), None, "18 texels need 5 rows of 4");
         assert!(check_indices("bars", &[0, 3], 3).unwrap_err().contains("bars[1] = 3"));
         assert_eq!(bounds(&pos), Some((glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0))));
     }
@@ -112,11 +126,11 @@ mod tests {
     fn decimation_keeps_every_kth_bar_within_the_budget() {
         let pos: Vec<f32> = (0..30).map(|i| i as f32).collect();
         let bars: Vec<u32> = (0..9).flat_map(|i| [i, i + 1]).collect();
-        let full = bar_instances(&pos, &bars, &[]);
-        assert!(decimated_instances(&full, 9).is_none());
-        let (coarse, n) = decimated_instances(&full, 4).unwrap();
+        let full = bar_texels(&pos, &bars, &[]);
+        assert!(decimated_texels(&full, 9).is_none());
+        let (coarse, n) = decimated_texels(&full, 4).unwrap();
         assert_eq!(n, 3); // stride 3: bars 0, 3, 6
-        assert_eq!(&coarse[BAR_STRIDE..2 * BAR_STRIDE], &full[3 * BAR_STRIDE..4 * BAR_STRIDE]);
-        assert_eq!(decimated_instances(&full, 2).unwrap().1, 2); // stride 5: bars 0, 5
+        assert_eq!(&coarse[BAR_WORDS..2 * BAR_WORDS], &full[3 * BAR_WORDS..4 * BAR_WORDS]);
+        assert_eq!(decimated_texels(&full, 2).unwrap().1, 2); // stride 5: bars 0, 5
     }
 }
