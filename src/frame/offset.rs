@@ -13,12 +13,11 @@
 //! r_f above that face's plane, hence the whole offset triangle (a convex combination).
 //! Across a concave crease an offset face can still come closer to a *neighbouring* original
 //! face, so the result is verified with exact triangle-triangle distances against every
-//! original face near it (an R*-tree query), and the offsets of the corners of a face that
-//! falls short are scaled up by the shortfall and checked again. The report gives the
-//! smallest ratio of achieved to required distance found by that check.
+//! original face near it (a query of a plan grid of their boxes), and the offsets of the
+//! corners of a face that falls short are scaled up by the shortfall and checked again.
+//! The report gives the smallest ratio of achieved to required distance found by that check.
 
 use glam::DVec3;
-use rstar::{RTree, RTreeObject, AABB};
 use serde::{Deserialize, Serialize};
 
 use super::FrameError;
@@ -103,7 +102,7 @@ pub fn variable_offset_apart(
     let tree = triangle_tree(mesh, x);
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
-    let mut scratch = Vec::new();
+    let mut scratch = Scratch::default();
     let mut measured: Vec<(f64, f64)> = mesh
         .faces()
         .map(|f| face_check(mesh, &tree, &y, &face_req, apart, f, &mut scratch))
@@ -215,19 +214,19 @@ pub struct Verification {
 /// Measures an offset mesh `y` of the original triangles in `tree`: for each offset face,
 /// the exact distance to every original face whose box comes within its requirement
 /// (pairs require the smaller of the two faces' requirements).
-pub fn verify(mesh: &Mesh, tree: &RTree<Tri>, y: &[DVec3], face_req: &[f64]) -> Verification {
+pub fn verify(mesh: &Mesh, tree: &Triangles, y: &[DVec3], face_req: &[f64]) -> Verification {
     verify_apart(mesh, tree, y, face_req, &|_, _| false)
 }
 
 /// [`verify`], skipping the pairs `apart` names.
 pub fn verify_apart(
     mesh: &Mesh,
-    tree: &RTree<Tri>,
+    tree: &Triangles,
     y: &[DVec3],
     face_req: &[f64],
     apart: Apart<'_>,
 ) -> Verification {
-    let mut scratch = Vec::new();
+    let mut scratch = Scratch::default();
     let measured: Vec<(f64, f64)> =
         mesh.faces().map(|f| face_check(mesh, tree, y, face_req, apart, f, &mut scratch)).collect();
     summary(&measured)
@@ -241,32 +240,33 @@ pub fn verify_apart(
 /// lower either figure is not measured: the result is the same as measuring them all (the
 /// bound is discounted by far more than its rounding), for a fraction of the work.
 /// `scratch` is reused between calls.
-fn face_check<'t>(
+fn face_check(
     mesh: &Mesh,
-    tree: &'t RTree<Tri>,
+    tree: &Triangles,
     y: &[DVec3],
     face_req: &[f64],
     apart: Apart<'_>,
     f: FaceId,
-    scratch: &mut Vec<(f64, &'t Tri)>,
+    scratch: &mut Scratch,
 ) -> (f64, f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
     let r = face_req[f.index()];
     let (lo, hi) =
         (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
     let plane = Plane::of(t);
-    scratch.clear();
-    let query = AABB::from_corners(lo.to_array(), hi.to_array());
-    for g in tree.locate_in_envelope_intersecting(&query) {
+    let Scratch { candidates, seen } = scratch;
+    candidates.clear();
+    tree.each_meeting(lo, hi, seen, |k, g| {
         if !apart(f, g.face) {
             let bound = plane.map_or(0.0, |p| p.separation(g.corners));
             let bound = g.plane.map_or(bound, |q| bound.max(q.separation(t)));
-            scratch.push((bound * (1.0 - 1e-9) - 1e-9, g));
+            candidates.push((bound * (1.0 - 1e-9) - 1e-9, k));
         }
-    }
-    scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.face.cmp(&b.1.face)));
+    });
+    candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let (mut ratio, mut min_distance) = (f64::INFINITY, f64::INFINITY);
-    for &(bound, g) in scratch.iter() {
+    for &(bound, k) in candidates.iter() {
+        let g = &tree.tris[k as usize];
         let pair = r.min(face_req[g.face.index()]);
         if bound >= min_distance && bound / pair >= ratio {
             continue;
@@ -315,29 +315,146 @@ fn summary(measured: &[(f64, f64)]) -> Verification {
     Verification { ratios, min_distance, min_ratio, worst_face: FaceId::new(worst) }
 }
 
-/// An original triangle in the R*-tree.
+/// An original triangle of the offset check: corners, face, plane and box.
 #[derive(Clone, Copy, Debug)]
 pub struct Tri {
     corners: [DVec3; 3],
     face: FaceId,
     plane: Option<Plane>,
+    lo: DVec3,
+    hi: DVec3,
 }
 
-impl RTreeObject for Tri {
-    type Envelope = AABB<[f64; 3]>;
-    fn envelope(&self) -> Self::Envelope {
-        let [a, b, c] = self.corners;
-        AABB::from_corners(a.min(b).min(c).to_array(), a.max(b).max(c).to_array())
+/// A face check's reusable buffers: its candidates (bound, triangle) and the query stamps.
+#[derive(Default)]
+struct Scratch {
+    candidates: Vec<(f64, u32)>,
+    seen: Seen,
+}
+
+/// Per triangle, the last query that met it (so a triangle in several cells is met once).
+#[derive(Default)]
+struct Seen {
+    stamp: Vec<u32>,
+    now: u32,
+}
+
+/// The original triangles of the offset check, bucketed in a uniform plan grid by their
+/// boxes (about two triangles wide per cell; every cell a box overlaps holds it). A query
+/// meets exactly the triangles whose box meets the query box, the set an R*-tree query
+/// gives, for less work on these small, local queries.
+pub struct Triangles {
+    tris: Vec<Tri>,
+    origin: glam::DVec2,
+    cell: f64,
+    dims: [usize; 2],
+    /// Cell c holds `items[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Triangles {
+    fn new(tris: Vec<Tri>) -> Self {
+        let (lo, hi) = tris
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), t| (l.min(t.lo), h.max(t.hi)));
+        let (origin, size) = if tris.is_empty() {
+            (glam::DVec2::ZERO, glam::DVec2::ONE)
+        } else {
+            (lo.truncate(), (hi - lo).truncate().max(glam::DVec2::splat(1e-9)))
+        };
+        let mean = tris.iter().map(|t| (t.hi - t.lo).truncate().max_element()).sum::<f64>()
+            / tris.len().max(1) as f64;
+        let mut cell = (2.0 * mean).max(1e-6 * size.max_element());
+        let dims = loop {
+            let d = [(size.x / cell) as usize + 1, (size.y / cell) as usize + 1];
+            if d[0] * d[1] <= 4 * tris.len() + 16 {
+                break d;
+            }
+            cell *= 1.5;
+        };
+        let mut grid =
+            Self { tris, origin, cell, dims, start: vec![0; dims[0] * dims[1] + 1], items: vec![] };
+        grid.fill();
+        grid
+    }
+
+    /// The cell ranges (inclusive, clamped to the grid) a plan box overlaps.
+    fn span(&self, lo: DVec3, hi: DVec3) -> [[usize; 2]; 2] {
+        let at =
+            |v: f64, o: f64, n: usize| (((v - o) / self.cell).floor().max(0.0) as usize).min(n - 1);
+        [
+            [at(lo.x, self.origin.x, self.dims[0]), at(hi.x, self.origin.x, self.dims[0])],
+            [at(lo.y, self.origin.y, self.dims[1]), at(hi.y, self.origin.y, self.dims[1])],
+        ]
+    }
+
+    /// Buckets every triangle into the cells its box overlaps (a counting sort).
+    fn fill(&mut self) {
+        let nx = self.dims[0];
+        let spans: Vec<[[usize; 2]; 2]> = self.tris.iter().map(|t| self.span(t.lo, t.hi)).collect();
+        for [[x0, x1], [y0, y1]] in &spans {
+            for y in *y0..=*y1 {
+                for x in *x0..=*x1 {
+                    self.start[y * nx + x + 1] += 1;
+                }
+            }
+        }
+        for c in 1..self.start.len() {
+            self.start[c] += self.start[c - 1];
+        }
+        let mut fill = self.start.clone();
+        self.items = vec![0; *self.start.last().unwrap_or(&0) as usize];
+        for (k, [[x0, x1], [y0, y1]]) in spans.iter().enumerate() {
+            for y in *y0..=*y1 {
+                for x in *x0..=*x1 {
+                    let c = y * nx + x;
+                    self.items[fill[c] as usize] = k as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+    }
+
+    /// Calls `f` once for every triangle (index, triangle) whose box meets the box
+    /// [lo, hi] (closed boxes, compared as an R*-tree compares them).
+    fn each_meeting(&self, lo: DVec3, hi: DVec3, seen: &mut Seen, mut f: impl FnMut(u32, &Tri)) {
+        if seen.stamp.len() != self.tris.len() {
+            *seen = Seen { stamp: vec![u32::MAX; self.tris.len()], now: 0 };
+        }
+        seen.now = seen.now.wrapping_add(1);
+        if seen.now == u32::MAX {
+            seen.stamp.fill(u32::MAX);
+            seen.now = 0;
+        }
+        let [[x0, x1], [y0, y1]] = self.span(lo, hi);
+        for y in y0..=y1 {
+            let row = y * self.dims[0];
+            let cells =
+                &self.items[self.start[row + x0] as usize..self.start[row + x1 + 1] as usize];
+            for &k in cells {
+                let t = &self.tris[k as usize];
+                if seen.stamp[k as usize] != seen.now
+                    && t.lo.cmple(hi).all()
+                    && t.hi.cmpge(lo).all()
+                {
+                    seen.stamp[k as usize] = seen.now;
+                    f(k, t);
+                }
+            }
+        }
     }
 }
 
-/// Builds the R*-tree of a mesh's triangles for [`verify`].
-pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> RTree<Tri> {
-    RTree::bulk_load(
+/// The original triangles of a mesh for [`verify`].
+pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> Triangles {
+    Triangles::new(
         mesh.faces()
             .map(|f| {
                 let corners = mesh.face_vertices(f).map(|v| x[v.index()]);
-                Tri { corners, face: f, plane: Plane::of(corners) }
+                let [a, b, c] = corners;
+                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                Tri { corners, face: f, plane: Plane::of(corners), lo, hi }
             })
             .collect(),
     )
