@@ -196,6 +196,13 @@ pub fn triangle_distance(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
             return 0.0;
         }
     }
+    separated_triangle_distance(t, u)
+}
+
+/// [`triangle_distance`] of two triangles known not to meet (for example, one lies wholly
+/// on one side of the other's plane): the smallest of the vertex-face and edge-edge
+/// distances, without the intersection tests.
+pub fn separated_triangle_distance(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
     let mut d2 = f64::INFINITY;
     for i in 0..3 {
         d2 = d2.min(closest_on_triangle(t[i], u).distance_squared(t[i]));

@@ -21,7 +21,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::FrameError;
-use crate::geom::triangle_distance;
+use crate::geom::{separated_triangle_distance, triangle_distance};
 use crate::mesh::{FaceId, Mesh, VertexId};
 
 /// How the offset turned out, measured by closest-point queries.
@@ -103,10 +103,13 @@ pub fn variable_offset_apart(
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
     let mut scratch = Scratch::default();
-    let mut measured: Vec<(f64, f64)> = mesh
-        .faces()
-        .map(|f| face_check(mesh, &tree, &y, &face_req, apart, f, &mut scratch))
-        .collect();
+    let mut caps = Caps::NONE;
+    let mut measured: Vec<(f64, f64)> = Vec::with_capacity(mesh.face_count());
+    for f in mesh.faces() {
+        let m = face_check(mesh, &tree, &y, &face_req, apart, f, caps, &mut scratch);
+        caps.lower(m);
+        measured.push(m);
+    }
     let mut corrections = 0;
     loop {
         let short: Vec<(FaceId, f64)> = measured
@@ -152,9 +155,18 @@ pub fn variable_offset_apart(
             y[v] = at(v, dist[v]);
             again.extend(mesh.vertex_faces(VertexId::new(v)).map(|f| f.index()));
         }
+        // The other faces' figures still hold (neither they nor the original faces moved).
+        let mut caps = Caps::NONE;
+        for (f, m) in measured.iter().enumerate() {
+            if !again.contains(&f) {
+                caps.lower(*m);
+            }
+        }
         for f in again {
-            let f = FaceId::new(f);
-            measured[f.index()] = face_check(mesh, &tree, &y, &face_req, apart, f, &mut scratch);
+            let m =
+                face_check(mesh, &tree, &y, &face_req, apart, FaceId::new(f), caps, &mut scratch);
+            caps.lower(m);
+            measured[f] = m;
         }
     }
 }
@@ -227,9 +239,39 @@ pub fn verify_apart(
     apart: Apart<'_>,
 ) -> Verification {
     let mut scratch = Scratch::default();
-    let measured: Vec<(f64, f64)> =
-        mesh.faces().map(|f| face_check(mesh, tree, y, face_req, apart, f, &mut scratch)).collect();
+    let measured: Vec<(f64, f64)> = mesh
+        .faces()
+        .map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE, &mut scratch))
+        .collect();
     summary(&measured)
+}
+
+/// A lower bound above this (a plane separating two triangles by more than rounding can
+/// blur) lets a face check skip the intersection tests of the exact distance.
+const SEPARATED_M: f64 = 1e-6;
+
+/// Where a face check may stop measuring: the smallest ratio and distance other faces of
+/// the same offset already have. The offset needs each face's ratio only where it falls
+/// short of 1 (to correct it) and the smallest ratio and distance over all faces (the
+/// report), so a pair that can lower neither its face's ratio below max(1, ratio) nor the
+/// smallest distance below `distance` need not be measured. A face whose true figures lie
+/// below these caps is measured exactly (its nearest pair's bound lies below them too), so
+/// the short faces, their ratios and the report are those of measuring every pair.
+#[derive(Clone, Copy, Debug)]
+struct Caps {
+    ratio: f64,
+    distance: f64,
+}
+
+impl Caps {
+    /// No cap: every face measured exactly.
+    const NONE: Caps = Caps { ratio: f64::INFINITY, distance: f64::INFINITY };
+
+    /// Lowers the caps to a face's (ratio, distance).
+    fn lower(&mut self, (ratio, distance): (f64, f64)) {
+        self.ratio = self.ratio.min(ratio);
+        self.distance = self.distance.min(distance);
+    }
 }
 
 /// One offset face measured: (achieved / required, smallest distance) against every
@@ -237,9 +279,10 @@ pub fn verify_apart(
 ///
 /// The exact distances are taken nearest first by a lower bound (the larger of the two
 /// faces' separations from each other's planes), and a face whose bound already cannot
-/// lower either figure is not measured: the result is the same as measuring them all (the
-/// bound is discounted by far more than its rounding), for a fraction of the work.
-/// `scratch` is reused between calls.
+/// lower either figure (or go below `caps`) is not measured: the result is the same as
+/// measuring them all (the bound is discounted by far more than its rounding), for a
+/// fraction of the work. `scratch` is reused between calls.
+#[allow(clippy::too_many_arguments)]
 fn face_check(
     mesh: &Mesh,
     tree: &Triangles,
@@ -247,6 +290,7 @@ fn face_check(
     face_req: &[f64],
     apart: Apart<'_>,
     f: FaceId,
+    caps: Caps,
     scratch: &mut Scratch,
 ) -> (f64, f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
@@ -265,13 +309,24 @@ fn face_check(
     });
     candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let (mut ratio, mut min_distance) = (f64::INFINITY, f64::INFINITY);
+    let ratio_cap = caps.ratio.max(1.0);
     for &(bound, k) in candidates.iter() {
+        let (d_cap, r_cap) = (min_distance.min(caps.distance), ratio.min(ratio_cap));
+        // Sorted by bound and pair <= r: no later pair can lower either figure.
+        if bound >= d_cap && bound / r >= r_cap {
+            break;
+        }
         let g = &tree.tris[k as usize];
         let pair = r.min(face_req[g.face.index()]);
-        if bound >= min_distance && bound / pair >= ratio {
+        if bound >= d_cap && bound / pair >= r_cap {
             continue;
         }
-        let d = triangle_distance(t, g.corners);
+        // A positive bound is a plane separating the two: they cannot meet.
+        let d = if bound > SEPARATED_M {
+            separated_triangle_distance(t, g.corners)
+        } else {
+            triangle_distance(t, g.corners)
+        };
         min_distance = min_distance.min(d);
         ratio = ratio.min(d / pair);
     }
