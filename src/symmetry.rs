@@ -2,11 +2,10 @@
 //! node's mirror image against the nearest node, and what the symmetry saves in
 //! fabrication (mirrored nodes and struts are one design, built twice).
 
-use std::collections::HashMap;
-
 use glam::DVec3;
 use rstar::primitives::GeomWithData;
 use rstar::RTree;
+use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::NodeId;
@@ -34,33 +33,43 @@ pub struct SymmetryReport {
     pub distinct_struts_with_symmetry: usize,
 }
 
-/// Nodes hashed by cells of [`PARTNER_TOLERANCE_M`]: a node's partner, if it has one, lies
-/// in the image's cell or a neighbour.
-struct Cells(HashMap<[i64; 3], Vec<u32>>);
+/// Nodes hashed by cells twice [`PARTNER_TOLERANCE_M`] wide: the ball of that radius
+/// around a node's image meets at most two cells along each axis, so a partner is found
+/// among at most eight cells.
+struct Cells(FxHashMap<[i64; 3], Vec<u32>>);
 
 impl Cells {
+    const SIZE: f64 = 2.0 * PARTNER_TOLERANCE_M;
+
     fn key(p: DVec3) -> [i64; 3] {
-        (p / PARTNER_TOLERANCE_M).floor().as_i64vec3().to_array()
+        (p / Self::SIZE).floor().as_i64vec3().to_array()
     }
 
     fn new(x: &[DVec3]) -> Self {
-        let mut map: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(x.len());
+        let mut map: FxHashMap<[i64; 3], Vec<u32>> = FxHashMap::default();
+        map.reserve(x.len());
         for (i, p) in x.iter().enumerate() {
             map.entry(Self::key(*p)).or_default().push(i as u32);
         }
         Cells(map)
     }
 
-    /// The nearest node to `q` within the tolerance, and its distance.
+    /// The nearest node to `q` within the tolerance (the lower index of equally near
+    /// ones), and its distance.
     fn partner(&self, x: &[DVec3], q: DVec3) -> Option<(u32, f64)> {
-        let k = Self::key(q);
+        let tol = DVec3::splat(PARTNER_TOLERANCE_M);
+        let (lo, hi) = (Self::key(q - tol), Self::key(q + tol));
         let mut best: Option<(u32, f64)> = None;
-        for d in 0..27i64 {
-            let c = [k[0] + d % 3 - 1, k[1] + (d / 3) % 3 - 1, k[2] + d / 9 - 1];
-            for &i in self.0.get(&c).into_iter().flatten() {
-                let e = x[i as usize].distance(q);
-                if e <= PARTNER_TOLERANCE_M && best.is_none_or(|(_, b)| e < b) {
-                    best = Some((i, e));
+        for cx in lo[0]..=hi[0] {
+            for cy in lo[1]..=hi[1] {
+                for cz in lo[2]..=hi[2] {
+                    for &i in self.0.get(&[cx, cy, cz]).into_iter().flatten() {
+                        let e = x[i as usize].distance(q);
+                        let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
+                        if e <= PARTNER_TOLERANCE_M && better {
+                            best = Some((i, e));
+                        }
+                    }
                 }
             }
         }
