@@ -67,8 +67,7 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
     let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
     let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
     let angles = NodeAngles::of(frame);
-    let reference = ReferenceSurface::new(&cladding.mesh, &cladding.positions);
-    let depths = depths(frame, cladding, &reference);
+    let depths = depths(frame, cladding);
     FrameMetrics {
         top_nodes: frame.top_count,
         bottom_nodes: n - frame.top_count,
@@ -88,15 +87,18 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
 }
 
 /// Each bottom node's distance to the cladding; bottom node k hangs under cladding face k,
-/// which bounds the search.
-fn depths(frame: &Frame, cladding: &Surface, reference: &ReferenceSurface) -> Vec<f64> {
+/// which bounds the search (in the offset check's plan grid of the cladding's triangles).
+fn depths(frame: &Frame, cladding: &Surface) -> Vec<f64> {
     let bottom = &frame.nodes[frame.top_count..];
+    let x = &cladding.positions;
     if bottom.len() != cladding.mesh.face_count() {
+        let reference = ReferenceSurface::new(&cladding.mesh, x);
         return bottom.iter().map(|p| reference.distance(*p)).collect();
     }
-    let x = &cladding.positions;
+    let tris = crate::frame::offset::triangle_tree(&cladding.mesh, x);
+    let mut seen = crate::frame::offset::Seen::default();
     let face = |k: usize| cladding.mesh.face_vertices(FaceId::new(k)).map(|v| x[v.index()]);
-    bottom.iter().enumerate().map(|(k, p)| reference.distance_near(*p, face(k))).collect()
+    bottom.iter().enumerate().map(|(k, p)| tris.distance_near(*p, face(k), &mut seen)).collect()
 }
 
 /// Length statistics and bins per bar kind.

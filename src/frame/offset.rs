@@ -21,7 +21,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::FrameError;
-use crate::geom::{separated_triangle_distance, triangle_distance};
+use crate::geom::{closest_on_triangle, separated_triangle_distance, triangle_distance};
 use crate::mesh::{FaceId, Mesh, VertexId};
 
 /// How the offset turned out, measured by closest-point queries.
@@ -387,9 +387,10 @@ struct Scratch {
     seen: Seen,
 }
 
-/// Per triangle, the last query that met it (so a triangle in several cells is met once).
+/// Per triangle, the last query that met it (so a triangle in several cells is met once);
+/// reused between queries.
 #[derive(Default)]
-struct Seen {
+pub struct Seen {
     stamp: Vec<u32>,
     now: u32,
 }
@@ -498,6 +499,21 @@ impl Triangles {
                 }
             }
         }
+    }
+}
+
+impl Triangles {
+    /// The distance from `p` to the nearest triangle, `near` being one of them (or any
+    /// triangle at least as near): only the triangles whose box meets the box of the ball
+    /// through `near`'s closest point are measured, and the nearest of all is among them.
+    pub fn distance_near(&self, p: DVec3, near: [DVec3; 3], seen: &mut Seen) -> f64 {
+        let reach2 = closest_on_triangle(p, near).distance_squared(p) * (1.0 + 1e-9) + 1e-12;
+        let r = DVec3::splat(reach2.sqrt());
+        let mut d2 = f64::INFINITY;
+        self.each_meeting(p - r, p + r, seen, |_, t| {
+            d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
+        });
+        d2.sqrt()
     }
 }
 
