@@ -296,11 +296,10 @@ pub fn run_from(
     let (blended, d_blend) = c.step(
         Step::Blend,
         |m| (m.blended.clone(), m.details.blend.clone()),
-        |_| steps::blend(sc, edge, &torso, &sides, &bridges, &stitched, &smoothed),
+        |_| steps::blend(sc, &plan, edge, &torso, &sides, &bridges, &stitched, &smoothed),
     )?;
-    let (framed, d_frame) = c.step(Step::Frame, reuse_framed, |_| {
-        steps::frame(sc, &plan, &torso, &relaxed, edge, &blended)
-    })?;
+    let (framed, d_frame) =
+        c.step(Step::Frame, reuse_framed, |_| steps::frame(sc, &torso, &relaxed, edge, &blended))?;
     let details = Details {
         plan: d_plan,
         torso: d_torso,

@@ -147,8 +147,8 @@ impl Step {
                 &[F::Perimeter, F::Canopies, F::Topology, F::Loads, F::Relax, F::Symmetry]
             }
             Step::Smooth => &[F::Smooth, F::Symmetry],
-            Step::Blend => &[F::Bridge, F::Smooth, F::Symmetry],
-            Step::Frame => &[F::Frame, F::Canopies, F::Funnels, F::Bridge],
+            Step::Blend => &[F::Bridge, F::Smooth, F::Symmetry, F::Canopies, F::Funnels],
+            Step::Frame => &[F::Frame, F::Bridge],
         }
     }
 
@@ -165,7 +165,7 @@ impl Step {
             Step::Blend => {
                 &[Step::Plan, Step::Torso, Step::Sides, Step::Bridges, Step::Stitch, Step::Smooth]
             }
-            Step::Frame => &[Step::Plan, Step::Torso, Step::Relax, Step::Blend],
+            Step::Frame => &[Step::Torso, Step::Relax, Step::Blend],
         }
     }
 }

@@ -308,13 +308,19 @@ pub struct Blended {
     pub seams: Vec<[crate::mesh::VertexId; 2]>,
     /// Faces of the transition zones (re-triangulated around the openings).
     pub transition_faces: Vec<usize>,
+    /// Per vertex, the plan distance the frame's depth rule reads (see
+    /// [`support_distances`]): computed here, so an edit of the depth rule re-runs step 10
+    /// without it.
+    pub support_m: Vec<f64>,
 }
 
 /// Step 9: every bridge welded into M (`blend::weld`), then the transition zones between
 /// a bridge's wall ring and the sides' rows smoothed by ODT (as in step 8), their nodes
 /// sliding on M_s while the bridges and the rest of M stay locked.
+#[allow(clippy::too_many_arguments)]
 pub fn blend(
     sc: &Scenario,
+    plan: &Plan,
     edge: f64,
     torso: &Torso,
     s: &Sides,
@@ -361,7 +367,8 @@ pub fn blend(
         &sc.smooth_settings(),
     )
     .map_err(|e| e.to_string())?;
-    let canopies = st.canopies.iter().map(|r| r.start - w.dropped..r.end - w.dropped).collect();
+    let canopies: Vec<Range<usize>> =
+        st.canopies.iter().map(|r| r.start - w.dropped..r.end - w.dropped).collect();
     let details = BlendDetails {
         bridges: bridges.len(),
         max_gap_to_envelope_m: gap,
@@ -371,6 +378,7 @@ pub fn blend(
         transition_largest_move_m: p.max_move,
         bridge_depth_m: sc.bridge.tube_depth(),
     };
+    let support_m = support_distances(sc, plan, &x, &canopies);
     let surface = Surface { mesh: w.surface.mesh, positions: x };
     let out = Blended {
         surface,
@@ -379,30 +387,37 @@ pub fn blend(
         bridge_faces: w.bridge_faces,
         seams: w.seams,
         transition_faces: w.transition_faces,
+        support_m,
     };
     Ok((out, details))
 }
 
-/// The double layer's depth at every vertex of the cladding: the span-dependent rule
-/// (canopy nodes: the distance to their own edge); on a bridge at most its deck's depth
-/// ([`deck_depth`](crate::scenario::Bridge::deck_depth)), graded along the fillet down to the
-/// tube's ([`tube_depth`](crate::scenario::Bridge::tube_depth)).
-fn depths(sc: &Scenario, plan: &Plan, tpl: &Template, b: &Blended) -> Vec<f64> {
+/// Per cladding vertex at `x`, the plan distance the depth rule reads: to the nearest
+/// support (a funnel rim or the roof edge), or for a canopy's nodes (`canopies`, vertex
+/// ranges) to their own canopy's edge.
+fn support_distances(
+    sc: &Scenario,
+    plan: &Plan,
+    x: &[DVec3],
+    canopies: &[Range<usize>],
+) -> Vec<f64> {
     let canopy_bounds: Vec<_> =
         sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
-    let mut depth: Vec<f64> = b
-        .surface
-        .positions
-        .iter()
+    x.iter()
         .enumerate()
-        .map(|(i, q)| {
-            let d = match canopy_bounds.iter().zip(&b.canopies).find(|(_, r)| r.contains(&i)) {
-                Some((c, _)) => c.closest(q.truncate()).0,
-                None => checks::support_distance(sc, plan, q.truncate()),
-            };
-            sc.frame.depth_at(d)
+        .map(|(i, q)| match canopy_bounds.iter().zip(canopies).find(|(_, r)| r.contains(&i)) {
+            Some((c, _)) => c.closest(q.truncate()).0,
+            None => checks::support_distance(sc, plan, q.truncate()),
         })
-        .collect();
+        .collect()
+}
+
+/// The double layer's depth at every vertex of the cladding: the span-dependent rule at
+/// its support distance (step 9's [`Blended::support_m`]); on a bridge at most its deck's
+/// depth ([`deck_depth`](crate::scenario::Bridge::deck_depth)), graded along the fillet
+/// down to the tube's ([`tube_depth`](crate::scenario::Bridge::tube_depth)).
+fn depths(sc: &Scenario, tpl: &Template, b: &Blended) -> Vec<f64> {
+    let mut depth: Vec<f64> = b.support_m.iter().map(|d| sc.frame.depth_at(*d)).collect();
     let tube = sc.bridge.tube_depth();
     let deck = sc.bridge.deck_depth();
     for r in &b.bridges {
@@ -422,13 +437,12 @@ fn depths(sc: &Scenario, plan: &Plan, tpl: &Template, b: &Blended) -> Vec<f64> {
 /// vertex indices in M).
 pub fn frame(
     sc: &Scenario,
-    plan: &Plan,
     torso: &Torso,
     relaxed: &Relaxed,
     edge: f64,
     b: &Blended,
 ) -> Result<(Framed, FrameDetails), String> {
-    let depth = depths(sc, plan, &bridge_template(sc, edge), b);
+    let depth = depths(sc, &bridge_template(sc, edge), b);
     // A bridge stands on its floor deck (not clad): its layers are not checked against the
     // facade below the deck, which the deck separates them from.
     let mut on_bridge = vec![false; b.surface.mesh.face_count()];
@@ -444,7 +458,7 @@ pub fn frame(
         (a && !b && below_deck(g)) || (b && !a && below_deck(f))
     };
     let mut frame = double_layer_apart(m, &depth, &apart).map_err(|e| e.to_string())?;
-    let by_ends: std::collections::HashMap<[u32; 2], f64> = relaxed
+    let by_ends: rustc_hash::FxHashMap<[u32; 2], f64> = relaxed
         .bars
         .iter()
         .zip(&relaxed.forces)
