@@ -16,7 +16,7 @@ pub mod weld;
 
 pub use ids::{BarId, EdgeId, FaceId, HalfedgeId, NodeId, StableId, VertexId};
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// Why a face list does not describe an oriented 2-manifold triangle mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -390,8 +390,8 @@ fn face_halfedges(triangles: &[[u32; 3]]) -> Result<(Halfedges, Vec<HalfedgeId>)
         face: Vec::with_capacity(n_he_max),
     };
     // Directed edge (a, b) -> (half-edge, face that uses it).
-    let mut directed: HashMap<u64, (HalfedgeId, usize)> =
-        HashMap::with_capacity(triangles.len() * 3);
+    let mut directed: FxHashMap<u64, (HalfedgeId, usize)> = FxHashMap::default();
+    directed.reserve(triangles.len() * 3);
     let key = |a: u32, b: u32| ((a as u64) << 32) | b as u64;
     let mut f_he = Vec::with_capacity(triangles.len());
     for (f, t) in triangles.iter().enumerate() {

@@ -1,7 +1,7 @@
 //! Welding coincident vertices of a triangle soup (meshes from other tools often repeat a
 //! vertex per face, and stitched parts meet at duplicated seam vertices).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
@@ -41,7 +41,7 @@ pub fn weld(positions: &[DVec3], triangles: &[[u32; 3]], tol: f64) -> Welded {
             (p.x.to_bits() as i64, p.y.to_bits() as i64, p.z.to_bits() as i64)
         }
     };
-    let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+    let mut grid: FxHashMap<(i64, i64, i64), Vec<u32>> = FxHashMap::default();
     let mut reps: Vec<DVec3> = Vec::new();
     let mut map = Vec::with_capacity(positions.len());
     let mut merged = 0;
