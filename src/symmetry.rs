@@ -55,25 +55,42 @@ impl Cells {
     }
 
     /// The nearest node to `q` within the tolerance (the lower index of equally near
-    /// ones), and its distance.
+    /// ones), and its distance. The cell of `q` is searched first: a node found there
+    /// nearer than the cell's walls (with a nanometre to spare for rounding) is the answer,
+    /// as every node of another cell lies farther; otherwise the up to eight cells the
+    /// tolerance ball meets are searched.
     fn partner(&self, x: &[DVec3], q: DVec3) -> Option<(u32, f64)> {
+        let k = Self::key(q);
+        let mut best: Option<(u32, f64)> = None;
+        self.nearest_in(x, q, k, &mut best);
+        if let Some((_, e)) = best {
+            let lo = DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * Self::SIZE;
+            let margin = (q - lo).min(lo + DVec3::splat(Self::SIZE) - q).min_element();
+            if margin > e + 1e-9 {
+                return best;
+            }
+        }
         let tol = DVec3::splat(PARTNER_TOLERANCE_M);
         let (lo, hi) = (Self::key(q - tol), Self::key(q + tol));
-        let mut best: Option<(u32, f64)> = None;
         for cx in lo[0]..=hi[0] {
             for cy in lo[1]..=hi[1] {
                 for cz in lo[2]..=hi[2] {
-                    for &i in self.0.get(&[cx, cy, cz]).into_iter().flatten() {
-                        let e = x[i as usize].distance(q);
-                        let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
-                        if e <= PARTNER_TOLERANCE_M && better {
-                            best = Some((i, e));
-                        }
-                    }
+                    self.nearest_in(x, q, [cx, cy, cz], &mut best);
                 }
             }
         }
         best
+    }
+
+    /// Lowers `best` to the nearest node of cell `c` within the tolerance of `q`.
+    fn nearest_in(&self, x: &[DVec3], q: DVec3, c: [i64; 3], best: &mut Option<(u32, f64)>) {
+        for &i in self.0.get(&c).into_iter().flatten() {
+            let e = x[i as usize].distance(q);
+            let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
+            if e <= PARTNER_TOLERANCE_M && better {
+                *best = Some((i, e));
+            }
+        }
     }
 }
 
