@@ -77,6 +77,11 @@ pub fn count_bins(lengths: &mut [f64], tol: f64) -> usize {
 /// ```
 pub fn bin_sizes(lengths: &mut [f64], tol: f64) -> Vec<usize> {
     lengths.sort_unstable_by(f64::total_cmp);
+    sorted_bin_sizes(lengths, tol)
+}
+
+/// [`bin_sizes`] of lengths already sorted ascending.
+pub fn sorted_bin_sizes(lengths: &[f64], tol: f64) -> Vec<usize> {
     let mut sizes = Vec::new();
     let mut start = f64::NEG_INFINITY;
     for &l in lengths.iter() {

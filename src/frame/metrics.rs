@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::{BarKind, Frame, OffsetReport};
 use crate::mesh::adjacency::Adjacency;
 use crate::mesh::{FaceId, StableId};
-use crate::metrics::{bin_sizes, stats, Stats};
+use crate::metrics::{bin_sizes, sorted_bin_sizes, stats, Stats};
 use crate::smooth::ReferenceSurface;
 use crate::topology::Surface;
 
@@ -65,14 +65,15 @@ pub struct FrameMetrics {
 pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMetrics {
     let n = frame.nodes.len();
     let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
-    let length_bins = bin_sizes(&mut lengths.clone(), bin_tol).len();
+    let (by_kind, sorted) = by_kind(frame, &lengths, bin_tol);
+    let length_bins = sorted_bin_sizes(&merge_sorted(&sorted), bin_tol).len();
     let angles = NodeAngles::of(frame);
     let depths = depths(frame, cladding);
     FrameMetrics {
         top_nodes: frame.top_count,
         bottom_nodes: n - frame.top_count,
         bars: frame.bars.len(),
-        by_kind: by_kind(frame, &lengths, bin_tol),
+        by_kind,
         length_bins,
         length_bin_tolerance: bin_tol,
         valence_top: angles.valence_top,
@@ -101,9 +102,28 @@ fn depths(frame: &Frame, cladding: &Surface) -> Vec<f64> {
     bottom.iter().enumerate().map(|(k, p)| tris.distance_near(*p, face(k), &mut seen)).collect()
 }
 
-/// Length statistics and bins per bar kind.
-fn by_kind(frame: &Frame, lengths: &[f64], bin_tol: f64) -> BTreeMap<BarKind, KindMetrics> {
+/// The ascending lists merged into one ascending list.
+fn merge_sorted(lists: &[Vec<f64>]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+    let mut at = vec![0; lists.len()];
+    loop {
+        let next = (0..lists.len())
+            .filter(|k| at[*k] < lists[*k].len())
+            .min_by(|a, b| lists[*a][at[*a]].total_cmp(&lists[*b][at[*b]]));
+        let Some(k) = next else { return out };
+        out.push(lists[k][at[k]]);
+        at[k] += 1;
+    }
+}
+
+/// Length statistics and bins per bar kind, and each kind's lengths sorted ascending.
+fn by_kind(
+    frame: &Frame,
+    lengths: &[f64],
+    bin_tol: f64,
+) -> (BTreeMap<BarKind, KindMetrics>, Vec<Vec<f64>>) {
     let mut by_kind = BTreeMap::new();
+    let mut sorted = Vec::new();
     for kind in BarKind::ALL {
         let mut l: Vec<f64> =
             lengths.iter().zip(&frame.kind).filter(|(_, k)| **k == kind).map(|(l, _)| *l).collect();
@@ -122,8 +142,9 @@ fn by_kind(frame: &Frame, lengths: &[f64], bin_tol: f64) -> BTreeMap<BarKind, Ki
                 largest_bin_share: largest as f64 / l.len() as f64,
             },
         );
+        sorted.push(l);
     }
-    by_kind
+    (by_kind, sorted)
 }
 
 /// Valence per layer and the smallest angle between two bars at each node.
