@@ -186,6 +186,13 @@ pub fn segment_hits_triangle(p: DVec3, q: DVec3, [a, b, c]: [DVec3; 3]) -> bool 
     (0.0..=1.0).contains(&t)
 }
 
+/// The squared radius of a nearest-triangle search around `p` through `hint`, one of the
+/// triangles: `hint`'s own squared distance, widened by far more than rounding, so the
+/// nearest triangle of all lies within it.
+pub fn hint_reach2(p: DVec3, hint: [DVec3; 3]) -> f64 {
+    closest_on_triangle(p, hint).distance_squared(p) * (1.0 + 1e-9) + 1e-12
+}
+
 /// The exact distance between two triangles: zero when they intersect, otherwise the
 /// smallest of the six vertex-triangle and nine edge-edge distances (the closest pair of two
 /// disjoint triangles is always realised by one of these feature pairs).

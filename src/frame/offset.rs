@@ -500,15 +500,12 @@ impl Triangles {
             }
         }
     }
-}
 
-impl Triangles {
     /// The distance from `p` to the nearest triangle, `near` being one of them (or any
     /// triangle at least as near): only the triangles whose box meets the box of the ball
     /// through `near`'s closest point are measured, and the nearest of all is among them.
     pub fn distance_near(&self, p: DVec3, near: [DVec3; 3], seen: &mut Seen) -> f64 {
-        let reach2 = closest_on_triangle(p, near).distance_squared(p) * (1.0 + 1e-9) + 1e-12;
-        let r = DVec3::splat(reach2.sqrt());
+        let r = DVec3::splat(crate::geom::hint_reach2(p, near).sqrt());
         let mut d2 = f64::INFINITY;
         self.each_meeting(p - r, p + r, seen, |_, t| {
             d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));

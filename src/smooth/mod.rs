@@ -317,7 +317,7 @@ impl ReferenceSurface {
             return closest_on_triangle(p, t.0);
         };
         let q = p.to_array();
-        let reach = closest_on_triangle(p, *t).distance_squared(p) * (1.0 + 1e-9) + 1e-12;
+        let reach = crate::geom::hint_reach2(p, *t);
         let mut best: Option<(f64, &RefTriangle)> = None;
         for c in self.tree.locate_within_distance(q, reach) {
             let d2 = c.distance_2(&q);
@@ -333,24 +333,6 @@ impl ReferenceSurface {
     /// The distance from `p` to the reference surface.
     pub fn distance(&self, p: DVec3) -> f64 {
         self.project(p).distance(p)
-    }
-
-    /// [`Self::distance`], found through `hint`, a triangle of the surface near `p`: only
-    /// the triangles within the hint's distance are measured (the nearest one is among
-    /// them), so the value is the same, for a fraction of a nearest-neighbour search.
-    pub fn distance_near(&self, p: DVec3, hint: [DVec3; 3]) -> f64 {
-        let q = p.to_array();
-        let reach = closest_on_triangle(p, hint).distance_squared(p) * (1.0 + 1e-9) + 1e-12;
-        let d2 = self
-            .tree
-            .locate_within_distance(q, reach)
-            .map(|t| t.distance_2(&q))
-            .fold(f64::INFINITY, f64::min);
-        if d2.is_finite() {
-            d2.sqrt()
-        } else {
-            self.distance(p)
-        }
     }
 }
 
