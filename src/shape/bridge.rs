@@ -45,22 +45,22 @@ impl Template {
     }
 }
 
-/// The largest angle, degrees, between neighbouring segments of the template at plan edge
-/// `edge`: about 4 degrees per metre of edge, within [12, 45] (12 at the default's full
-/// level, so the bridge is as smooth as the roof around it).
+/// The largest angle, degrees, between neighbouring segments of the template (across its
+/// sections and its fillet rings) at plan edge `edge`: proportional to the edge, within
+/// [8, 45]. 8 at the default's full level (edge 3.36 m), so no edge of the bridge kinks
+/// more than the 99th percentile the cladding allows (issue 13: 8 degrees); the roof around
+/// it is smoother still (its 99th percentile about 4.4).
 fn max_turn_deg(edge: f64) -> f64 {
-    (4.0 * edge).clamp(12.0, 45.0)
+    (2.38 * edge).clamp(8.0, 45.0)
 }
 
 /// The section's point and unit outward normal at parameter s in [0, 1] (foot at w = +a,
-/// crown, foot at w = -a): the normal's angle is the mean of pi s and its angle at the
-/// ellipse parameter pi s, so the segments neither crowd at the crown (as equal normal
-/// steps would) nor turn sharply there (as equal parameter steps would).
+/// crown, foot at w = -a). The normal turns by equal steps (its angle is pi s), so the
+/// largest turn between neighbouring segments is the mean and the fewest segments reach a
+/// given largest dihedral; the segments are shortest where the ellipse curves most (at the
+/// crown of a tall arch).
 fn section(a: f64, h: f64, s: f64) -> (DVec2, DVec2) {
-    let phi = std::f64::consts::PI * s;
-    let (c, sn) = (det::cos(phi), det::sin(phi));
-    let psi = 0.5 * phi + 0.5 * det::to_angle(DVec2::new(h * c, a * sn));
-    let n = det::from_angle(psi);
+    let n = det::from_angle(std::f64::consts::PI * s);
     // The ellipse point whose normal is n: (a^2 n_w, h^2 n_z) / |(a n_w, h n_z)|.
     let p = DVec2::new(a * a * n.x, h * h * n.y) / DVec2::new(a * n.x, h * n.y).length();
     (p, n)
@@ -75,13 +75,12 @@ pub fn template(b: &Bridge, edge: f64) -> Template {
     use std::f64::consts::FRAC_PI_2;
     let turn = max_turn_deg(edge).to_radians();
     let (a, h, r) = (0.5 * b.width, b.height, b.fillet_radius());
-    // The section turns fastest at the crown (or the feet), by 0.5 (1 + max(h/a, a/h))
-    // times the mean.
-    let k = 0.5 * (1.0 + (h / a).max(a / h));
-    let arch = ((k * std::f64::consts::PI / turn).ceil() as usize).max(2).div_ceil(2) * 2;
+    let arch = ((std::f64::consts::PI / turn).ceil() as usize).max(2).div_ceil(2) * 2;
     let rings = ((FRAC_PI_2 / turn).ceil() as usize).max(1);
+    // The tube's sections twice the mean segment apart: the tube is straight along its
+    // axis, so closer sections would add faces without smoothing anything.
     let half_perimeter = std::f64::consts::PI * (0.5 * (a * a + h * h)).sqrt();
-    let spacing = 1.5 * half_perimeter / arch as f64;
+    let spacing = 2.0 * half_perimeter / arch as f64;
     let tube = (((b.length - r) / spacing).round() as usize).max(1);
     let sections = rings + tube;
     let mut local = Vec::with_capacity((sections + 1) * (arch + 1));
