@@ -512,6 +512,27 @@ impl Triangles {
         });
         d2.sqrt()
     }
+
+    /// The distance from `p` to the nearest triangle (infinite without triangles): the
+    /// search box starts `reach` wide each way and doubles until the nearest triangle met
+    /// lies within it (no triangle outside it is nearer).
+    pub fn distance(&self, p: DVec3, reach: f64, seen: &mut Seen) -> f64 {
+        if self.tris.is_empty() {
+            return f64::INFINITY;
+        }
+        let mut reach = reach.max(1e-9);
+        loop {
+            let r = DVec3::splat(reach);
+            let mut d2 = f64::INFINITY;
+            self.each_meeting(p - r, p + r, seen, |_, t| {
+                d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
+            });
+            if d2 <= reach * reach {
+                return d2.sqrt();
+            }
+            reach *= 2.0;
+        }
+    }
 }
 
 /// The original triangles of a mesh for [`verify`].

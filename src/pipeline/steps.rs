@@ -329,11 +329,13 @@ pub fn blend(
     smoothed: &Surface,
 ) -> Result<(Blended, BlendDetails), String> {
     let tpl = bridge_template(sc, edge);
-    let reference = crate::smooth::ReferenceSurface::new(&smoothed.mesh, &smoothed.positions);
+    let faces = crate::frame::offset::triangle_tree(&smoothed.mesh, &smoothed.positions);
+    let mut seen = crate::frame::offset::Seen::default();
     let ring = tpl.arch + 1;
     let gap = bridges
         .iter()
-        .map(|b| (0..ring).map(|j| reference.distance(b.surface.positions[j])).fold(0.0, f64::max))
+        .flat_map(|b| &b.surface.positions[..ring])
+        .map(|p| faces.distance(*p, edge, &mut seen))
         .fold(0.0, f64::max);
     let w = crate::blend::weld::weld_bridges(
         smoothed,

@@ -407,12 +407,19 @@ impl<'m> Smoother<'m> {
             .iter()
             .map(|t| ReferenceSurface::from_triangles(t.clone()))
             .collect();
+        // The mesh's own form is the reference only of free vertices: without any (step 9
+        // smooths the transition zones on M_s alone) it is not indexed.
+        let reference = if constraints.kind.contains(&Kind::Free) {
+            ReferenceSurface::new(mesh, positions)
+        } else {
+            ReferenceSurface::from_triangles(Vec::new())
+        };
         Ok(Self {
             mesh,
             x: positions.to_vec(),
             next: positions.to_vec(),
             refused: vec![false; n],
-            reference: ReferenceSurface::new(mesh, positions),
+            reference,
             hints: vec![Cell::new(NO_HINT); n],
             constraint_meshes,
             constraints,
@@ -433,7 +440,7 @@ impl<'m> Smoother<'m> {
         &self.x
     }
 
-    /// The reference form.
+    /// The reference form (empty when no vertex is free).
     pub fn reference(&self) -> &ReferenceSurface {
         &self.reference
     }
