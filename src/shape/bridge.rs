@@ -159,6 +159,18 @@ pub fn place(
     let axis = axis.normalize();
     let lateral = axis.perp();
     let m = t.arch + 1;
+    // Each side triangle's range in lateral offset and height: a ray at (w, z) can only
+    // meet those spanning both (with a margin far above the hit test's tolerance).
+    let ranges: Vec<[f64; 4]> = side
+        .iter()
+        .map(|tri| {
+            let w = tri.map(|p| (p.truncate() - gate).dot(lateral));
+            let z = tri.map(|p| p.z);
+            let (lo, hi) =
+                (|v: [f64; 3]| v[0].min(v[1]).min(v[2]), |v: [f64; 3]| v[0].max(v[1]).max(v[2]));
+            [lo(w), hi(w), lo(z), hi(z)]
+        })
+        .collect();
     // Where the side lies behind each node's (w, z): a ray along the axis from 2 m inside
     // the interface; the fillet's wall ring is then on M_s and the fillet tangent to it.
     let wall: Vec<f64> = t
@@ -167,9 +179,18 @@ pub fn place(
         .map(|l| {
             let o = (gate + lateral * l.y - axis * 2.0).extend(l.z);
             let dir = axis.extend(0.0);
+            let spans = |r: &[f64; 4]| {
+                const MARGIN: f64 = 1e-6;
+                r[0] - MARGIN <= l.y
+                    && l.y <= r[1] + MARGIN
+                    && r[2] - MARGIN <= l.z
+                    && l.z <= r[3] + MARGIN
+            };
             let hit = side
                 .iter()
-                .filter_map(|tri| ray_triangle(o, dir, *tri))
+                .zip(&ranges)
+                .filter(|(_, r)| spans(r))
+                .filter_map(|(tri, _)| ray_triangle(o, dir, *tri))
                 .fold(f64::INFINITY, f64::min);
             if hit.is_finite() {
                 hit - 2.0
