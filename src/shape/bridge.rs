@@ -147,18 +147,10 @@ pub struct PlacedBridge {
     pub axis: DVec2,
 }
 
-/// Places the template at `gate` with outward plan axis `axis`, its inner end on the side
-/// triangles `side` (a soup near the gate).
-pub fn place(
-    t: &Template,
-    b: &Bridge,
-    gate: DVec2,
-    axis: DVec2,
-    side: &[[DVec3; 3]],
-) -> Result<PlacedBridge, crate::frame::FrameError> {
-    let axis = axis.normalize();
+/// Per template node, its axial distance from the gate to the side triangles `side`
+/// behind its (w, z) (0 where none is hit), for a bridge at `gate` along unit `axis`.
+fn wall_hits(t: &Template, gate: DVec2, axis: DVec2, side: &[[DVec3; 3]]) -> Vec<f64> {
     let lateral = axis.perp();
-    let m = t.arch + 1;
     // Each side triangle's range in lateral offset and height: a ray at (w, z) can only
     // meet those spanning both (with a margin far above the hit test's tolerance).
     let ranges: Vec<[f64; 4]> = side
@@ -173,8 +165,7 @@ pub fn place(
         .collect();
     // Where the side lies behind each node's (w, z): a ray along the axis from 2 m inside
     // the interface; the fillet's wall ring is then on M_s and the fillet tangent to it.
-    let wall: Vec<f64> = t
-        .local
+    t.local
         .iter()
         .map(|l| {
             let o = (gate + lateral * l.y - axis * 2.0).extend(l.z);
@@ -198,7 +189,22 @@ pub fn place(
                 0.0
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Places the template at `gate` with outward plan axis `axis`, its inner end on the side
+/// triangles `side` (a soup near the gate).
+pub fn place(
+    t: &Template,
+    b: &Bridge,
+    gate: DVec2,
+    axis: DVec2,
+    side: &[[DVec3; 3]],
+) -> Result<PlacedBridge, crate::frame::FrameError> {
+    let axis = axis.normalize();
+    let lateral = axis.perp();
+    let m = t.arch + 1;
+    let wall = wall_hits(t, gate, axis, side);
     // Keep the bridge mirror-symmetric: a node and its mirror partner use the mean of their
     // two hits (the side's triangulation need not be symmetric about the gate); the gap
     // this leaves to M_s is measured below.
