@@ -271,3 +271,26 @@ pub fn union(bridges: &[PlacedBridge]) -> Result<Surface, crate::mesh::MeshError
     }
     Surface::new(positions, &tris)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default bridge at the default's full-level edge: no two neighbouring template
+    /// faces meet at more than the largest turn (the cladding's 99th percentile may not
+    /// pass 8 degrees, and the bridges are a sixth of its edges).
+    #[test]
+    fn template_turns_no_more_than_its_largest_turn() {
+        let b = Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 };
+        let edge = 3.356;
+        let t = template(&b, edge);
+        assert_eq!((t.arch, t.rings), (24, 12));
+        let s = Surface::new(t.local.clone(), &t.triangles).unwrap();
+        let largest = crate::envelope::dihedral_deg(&s)
+            .into_iter()
+            .filter(|a| !a.is_nan())
+            .fold(0.0, f64::max);
+        println!("template: largest dihedral {largest:.3} degrees");
+        assert!(largest <= max_turn_deg(edge), "largest dihedral {largest}");
+    }
+}
