@@ -505,12 +505,19 @@ impl Triangles {
     /// triangle at least as near): only the triangles whose box meets the box of the ball
     /// through `near`'s closest point are measured, and the nearest of all is among them.
     pub fn distance_near(&self, p: DVec3, near: [DVec3; 3], seen: &mut Seen) -> f64 {
-        let r = DVec3::splat(crate::geom::hint_reach2(p, near).sqrt());
+        let r = crate::geom::hint_reach2(p, near).sqrt();
+        self.nearest_d2_within(p, r, seen).sqrt()
+    }
+
+    /// The smallest squared distance from `p` to the triangles whose box meets the box
+    /// `r` wide each way around it (infinite if none).
+    fn nearest_d2_within(&self, p: DVec3, r: f64, seen: &mut Seen) -> f64 {
+        let r = DVec3::splat(r);
         let mut d2 = f64::INFINITY;
         self.each_meeting(p - r, p + r, seen, |_, t| {
             d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
         });
-        d2.sqrt()
+        d2
     }
 
     /// The distance from `p` to the nearest triangle (infinite without triangles): the
@@ -522,11 +529,7 @@ impl Triangles {
         }
         let mut reach = reach.max(1e-9);
         loop {
-            let r = DVec3::splat(reach);
-            let mut d2 = f64::INFINITY;
-            self.each_meeting(p - r, p + r, seen, |_, t| {
-                d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
-            });
+            let d2 = self.nearest_d2_within(p, reach, seen);
             if d2 <= reach * reach {
                 return d2.sqrt();
             }

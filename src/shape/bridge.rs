@@ -276,13 +276,13 @@ pub fn union(bridges: &[PlacedBridge]) -> Result<Surface, crate::mesh::MeshError
 mod tests {
     use super::*;
 
-    /// The default bridge at the default's full-level edge: no two neighbouring template
+    /// The default's bridge at the default's full-level edge: no two neighbouring template
     /// faces meet at more than the largest turn (the cladding's 99th percentile may not
     /// pass 8 degrees, and the bridges are a sixth of its edges).
     #[test]
     fn template_turns_no_more_than_its_largest_turn() {
-        let b = Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 };
-        let edge = 3.356;
+        let b = crate::presets::airport().bridge;
+        let edge = 3.356; // the default's mean plan edge at its full level
         let t = template(&b, edge);
         assert_eq!((t.arch, t.rings), (24, 12));
         let s = Surface::new(t.local.clone(), &t.triangles).unwrap();
