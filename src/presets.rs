@@ -272,22 +272,22 @@ impl AirportPlan {
 }
 
 /// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
-/// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full`
-/// finds them from none in five rounds (largest lean 7.2 -> 0.004 degrees, overhang 788 ->
-/// 0 m^2), rounded to the millimetre.
+/// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full
+/// --target 0.005` finds them from none in five rounds (largest lean 6.6 -> 0.001 degrees,
+/// overhang 809 -> 0 m^2), rounded to the millimetre.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -0.074], 1.02),
-    ([198.000, 173.000], [-1.084, 1.539], 1.06),
-    ([98.000, 88.000], [0.269, -0.641], 1.06),
-    ([0.000, 86.000], [0.000, 2.912], 1.04),
-    ([0.000, 163.000], [0.000, -0.645], 1.06),
-    ([346.410, 200.000], [-0.043, -0.504], 1.06),
-    ([450.333, 260.000], [0.883, 0.952], 1.02),
-    ([562.917, 325.000], [0.929, 1.391], 1.04),
-    ([112.583, -65.000], [0.216, -0.055], 1.04),
-    ([259.808, -150.000], [0.195, -0.241], 1.06),
-    ([407.032, -235.000], [2.890, -0.326], 1.06),
-    ([554.256, -320.000], [0.326, 1.996], 1.04),
+    ([0.000, 0.000], [0.000, -0.212], 1.02),
+    ([198.000, 173.000], [-1.315, 1.761], 1.04),
+    ([98.000, 88.000], [0.416, 0.136], 1.04),
+    ([0.000, 86.000], [0.000, 2.809], 1.04),
+    ([0.000, 163.000], [0.000, -0.491], 1.06),
+    ([346.410, 200.000], [0.030, -0.375], 1.04),
+    ([450.333, 260.000], [0.926, 0.904], 1.02),
+    ([562.917, 325.000], [0.982, 1.395], 1.04),
+    ([112.583, -65.000], [0.278, 0.246], 1.06),
+    ([259.808, -150.000], [0.199, -0.284], 1.04),
+    ([407.032, -235.000], [2.528, -0.624], 1.06),
+    ([554.256, -320.000], [0.623, 1.923], 1.02),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
@@ -303,7 +303,9 @@ pub fn airport() -> Scenario {
         ground_angle_deg: 80.0,
         floor_plates: vec![6.3, 12.3],
         end_caps,
-        blend_width: 24.0,
+        // 24 m leaves a level shelf with 5 mm puddles at the four tips (the end caps'
+        // steep spheres against a flat roof); 18 to 22 m drain.
+        blend_width: 22.0,
     };
     let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
     Scenario {

@@ -345,8 +345,9 @@ pub fn coarse_mesh(
     for p in seeds {
         input.push(p, None, None);
     }
-    let (points, mut tris) = triangulate(&input, h, min_angle)?;
+    let (mut points, mut tris) = triangulate(&input, h, min_angle)?;
     regularise(&mut tris, &points, &input, m);
+    smooth_half(&mut points, &tris, &input, m, h)?;
     mirror_half(boundary, m, &input, &points, &tris, &partners)
 }
 
@@ -431,6 +432,40 @@ fn regularise(tris: &mut [[usize; 3]], points: &[DVec2], input: &HalfInput, m: &
     for (t, u) in tris.iter_mut().zip(&t32) {
         *t = u.map(|v| v as usize);
     }
+}
+
+/// The half's free vertices (the lattice seeds and the refinement's Steiner points)
+/// smoothed in the plane by [`super::even::even_out`]: the outline's and rims' samples
+/// stay, the axis row slides along the axis.
+fn smooth_half(
+    points: &mut [DVec2],
+    tris: &[[usize; 3]],
+    input: &HalfInput,
+    m: &Mirror,
+    h: f64,
+) -> Result<(), TopologyError> {
+    // The mesh of the vertices the triangles use (refused input points are isolated).
+    let mut local = vec![u32::MAX; points.len()];
+    let mut used = Vec::new();
+    for &v in tris.iter().flatten() {
+        if local[v] == u32::MAX {
+            local[v] = used.len() as u32;
+            used.push(v);
+        }
+    }
+    let t32: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| local[v])).collect();
+    let mesh = crate::mesh::Mesh::from_triangles(used.len(), &t32)
+        .map_err(|e| TopologyError::Triangulation(format!("the half plan: {e}")))?;
+    let mut xyz: Vec<_> = used.iter().map(|&v| points[v].extend(0.0)).collect();
+    let pinned = |k: usize| {
+        let v = used[k];
+        v < input.points.len() && (input.param[v].is_some() || input.hole[v].is_some())
+    };
+    super::even::even_out(&mesh, &mut xyz, pinned, Some(m), h)?;
+    for (&v, q) in used.iter().zip(xyz) {
+        points[v] = q.truncate();
+    }
+    Ok(())
 }
 
 /// The half's triangles and their mirror images as one surface: vertices on the axis are

@@ -1,6 +1,7 @@
 //! Plan topology M_2D (paper, "2D Topology"): meshes in the plane z = 0 that later stages
 //! lift, relax and smooth.
 
+mod even;
 pub mod mirror;
 pub mod outline;
 pub mod ptq;

@@ -193,7 +193,11 @@ pub fn ptq_mirrored(
                     seeds
                 }
             };
-            coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?
+            let (mut s, params, hole_of) =
+                coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?;
+            let pinned = |v: usize| params[v].is_some() || hole_of[v].is_some();
+            super::even::even_out(&s.mesh, &mut s.positions, pinned, None, h)?;
+            (s, params, hole_of)
         }
     };
     let mut plan =

@@ -1,0 +1,99 @@
+//! The coarse plan smoothed before quadrisection: ODT (Chen and Xu 2004, see
+//! [`crate::smooth`]) of its inner vertices in the plane. PTQ copies every coarse
+//! triangle's shape into its 4^k children, so the coarse mesh's angles are the fine
+//! mesh's: the lattice seeds and the refinement's Steiner points, left where spade put
+//! them, give triangles 15 degrees from equilateral on average on the airport; smoothed,
+//! 11. Vertices on the outline and on the rims stay (the sides' columns and the funnels'
+//! hoops are welded to their fine descendants); vertices on a mirror axis slide along it.
+
+use glam::DVec3;
+
+use super::mirror::Mirror;
+use super::ptq::TopologyError;
+use crate::mesh::Mesh;
+use crate::smooth::{Constraints, Kind, SmoothSettings};
+
+/// The most ODT sweeps a coarse plan gets (about 300 bring the airport's to rest).
+pub const PLAN_SWEEPS: usize = 500;
+
+/// The sweeps stop once no vertex moves more than this fraction of the coarse edge.
+pub const PLAN_TOLERANCE: f64 = 1e-5;
+
+/// ODT of `positions` (z = 0) on `mesh`, a coarse plan of edge `h`, with the `pinned`
+/// vertices fixed and those on `mirror`'s axis sliding along it: Jacobi sweeps at the
+/// default relaxation until the largest move is below [`PLAN_TOLERANCE`] h, at most
+/// [`PLAN_SWEEPS`].
+pub(crate) fn even_out(
+    mesh: &Mesh,
+    positions: &mut [DVec3],
+    pinned: impl Fn(usize) -> bool,
+    mirror: Option<&Mirror>,
+    h: f64,
+) -> Result<(), TopologyError> {
+    let mut c = Constraints::free(positions.len());
+    for (v, k) in c.kind.iter_mut().enumerate() {
+        if pinned(v) {
+            *k = Kind::Fixed;
+        }
+    }
+    if let Some(m) = mirror {
+        c.slide_on_axis(mesh, positions, m);
+    }
+    let settings = SmoothSettings {
+        max_iterations: PLAN_SWEEPS,
+        tolerance: PLAN_TOLERANCE * h,
+        ..SmoothSettings::default()
+    };
+    let (moved, _) = crate::smooth::smooth(mesh, positions, c, &settings)
+        .map_err(|e| TopologyError::Triangulation(format!("smoothing the plan: {e}")))?;
+    positions.copy_from_slice(&moved);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::envelope::angle_deviation;
+    use crate::mesh::VertexId;
+    use crate::topology::{hex_patch, Surface};
+    use glam::DVec2;
+
+    /// A hexagonal patch of unit edge with its inner vertices pushed about by up to 0.25
+    /// (a fixed pattern); those on the row y = 0 only along it.
+    fn jittered(rings: u32) -> Surface {
+        let mut s = hex_patch(rings, 1.0).unwrap();
+        for (i, p) in s.positions.iter_mut().enumerate() {
+            if s.mesh.is_boundary_vertex(VertexId::new(i)) {
+                continue;
+            }
+            let (a, b) = ((i * 7919 % 13) as f64 / 12.0, (i * 104_729 % 11) as f64 / 10.0);
+            p.x += 0.5 * (a - 0.5);
+            if p.y != 0.0 {
+                p.y += 0.5 * (b - 0.5);
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn a_jittered_lattice_is_smoothed_back_with_its_boundary_and_axis_kept() {
+        let mut s = jittered(5);
+        let before = s.positions.clone();
+        let dev = angle_deviation(&s, s.mesh.faces());
+        assert!(dev > 5.0, "the jitter should distort the lattice, got {dev}");
+        let axis = Mirror::new(DVec2::ZERO, DVec2::X).unwrap();
+        let boundary = |v: usize| s.mesh.is_boundary_vertex(VertexId::new(v));
+        let mut x = s.positions.clone();
+        even_out(&s.mesh, &mut x, boundary, Some(&axis), 1.0).unwrap();
+        s.positions = x;
+        let dev = angle_deviation(&s, s.mesh.faces());
+        assert!(dev < 0.5, "smoothed, the lattice should be nearly equilateral, got {dev}");
+        for (v, (p, q)) in s.positions.iter().zip(&before).enumerate() {
+            if boundary(v) {
+                assert_eq!(p, q, "boundary vertex {v} moved");
+            } else if q.y == 0.0 {
+                assert_eq!(p.y, 0.0, "axis vertex {v} left the axis");
+            }
+        }
+    }
+}
