@@ -403,6 +403,11 @@ fn an_incremental_run_equals_a_cold_run_and_reruns_only_what_changed() {
             Step::ALL.iter().map(|s| base.keys.of(*s) != inc.keys.of(*s)).collect();
         assert_eq!(ran, changed, "{what}");
         assert_eq!(inc.details, cold.details, "{what}: details");
+        assert_eq!(inc.cladding().positions, cold.cladding().positions, "{what}: cladding");
+        assert_eq!(inc.blended.support_m, cold.blended.support_m, "{what}: supports");
+        // A load edit keeps step 9's weld (re-posed on the new M): the layout is the same.
+        let loads = matches!(first, Some(Step::Relax));
+        assert_eq!(inc.blended.reposed, loads, "{what}: step 9 re-posed");
         // The first step to re-run is the first that reads the field; none for a field only
         // the report reads.
         assert_eq!(ran.iter().position(|r| *r), first.map(|s| s.index()), "{what}: {ran:?}");

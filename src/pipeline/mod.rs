@@ -13,6 +13,7 @@ mod checks;
 pub mod details;
 pub mod drainage;
 mod parts;
+mod repose;
 mod seams;
 mod step;
 pub mod steps;
@@ -293,10 +294,17 @@ pub fn run_from(
         |m| (m.smoothed.clone(), m.details.smooth),
         |_| steps::smooth(sc, &torso, &stitched),
     )?;
+    // A previous run with the same layout (a load edit) re-poses its step 9 if it can.
+    let layout = c.prev.filter(|m| m.keys.layout(Step::Blend) == keys.layout(Step::Blend));
     let (blended, d_blend) = c.step(
         Step::Blend,
         |m| (m.blended.clone(), m.details.blend.clone()),
-        |_| steps::blend(sc, &plan, edge, &torso, &sides, &bridges, &stitched, &smoothed),
+        |_| match layout
+            .and_then(|m| repose::repose_blend(sc, &plan, edge, m, &bridges, &stitched, &smoothed))
+        {
+            Some(out) => Ok(out),
+            None => steps::blend(sc, &plan, edge, &torso, &sides, &bridges, &stitched, &smoothed),
+        },
     )?;
     let (framed, d_frame) =
         c.step(Step::Frame, reuse_framed, |_| steps::frame(sc, &torso, &relaxed, edge, &blended))?;

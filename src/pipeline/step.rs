@@ -152,6 +152,22 @@ impl Step {
         }
     }
 
+    /// For a step whose output can be re-posed (its connectivity kept, the positions that
+    /// flow from upstream taken anew, see [`super::steps::repose_blend`]): the scenario
+    /// fields and earlier steps its connectivity reads, a subset of [`Step::reads`] and
+    /// [`Step::upstream`]. A load edit changes form finding and everything after it, but
+    /// not where the bridges are welded into the sides.
+    pub fn layout(self) -> Option<(&'static [Field], &'static [Step])> {
+        use Field as F;
+        match self {
+            Step::Blend => Some((
+                &[F::Bridge, F::Smooth, F::Symmetry, F::Canopies, F::Funnels],
+                &[Step::Plan, Step::Torso, Step::Sides, Step::Bridges],
+            )),
+            _ => None,
+        }
+    }
+
     /// The earlier steps whose outputs it reads.
     pub fn upstream(self) -> &'static [Step] {
         match self {
@@ -172,34 +188,50 @@ impl Step {
 
 /// The cache key of every step's output: a hash (64-bit FNV-1a) of the PTQ level, the
 /// JSON of the scenario fields it reads and its upstream steps' keys. Two runs whose keys
-/// agree at a step compute the same output there, bit for bit, so it can be reused.
+/// agree at a step compute the same output there, bit for bit, so it can be reused. Steps
+/// with a [`Step::layout`] also get a layout key, the same hash over that subset.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct Keys(pub [u64; Step::ALL.len()]);
+pub struct Keys {
+    outputs: [u64; Step::ALL.len()],
+    layouts: [Option<u64>; Step::ALL.len()],
+}
 
 impl Keys {
     /// The keys of a run of `sc` at `levels` PTQ levels.
     pub fn new(sc: &Scenario, levels: u32) -> Keys {
         let json = serde_json::to_value(sc).unwrap_or_default();
         let mut keys = Keys::default();
-        for step in Step::ALL {
+        let hash = |keys: &Keys, tag: &[&str], fields: &[Field], upstream: &[Step]| {
             let mut h = Fnv::default();
             h.write(&levels.to_le_bytes());
-            h.write(step.label().as_bytes());
-            for f in step.reads() {
+            tag.iter().for_each(|t| h.write(t.as_bytes()));
+            for f in fields {
                 h.write(f.name().as_bytes());
                 h.write(json.get(f.name()).map(|v| v.to_string()).unwrap_or_default().as_bytes());
             }
-            for u in step.upstream() {
-                h.write(&keys.0[u.index()].to_le_bytes());
+            for u in upstream {
+                h.write(&keys.outputs[u.index()].to_le_bytes());
             }
-            keys.0[step.index()] = h.0;
+            h.0
+        };
+        for step in Step::ALL {
+            keys.outputs[step.index()] =
+                hash(&keys, &[step.label()], step.reads(), step.upstream());
+            keys.layouts[step.index()] = step
+                .layout()
+                .map(|(fields, upstream)| hash(&keys, &[step.label(), "layout"], fields, upstream));
         }
         keys
     }
 
     /// The key of one step.
     pub fn of(&self, step: Step) -> u64 {
-        self.0[step.index()]
+        self.outputs[step.index()]
+    }
+
+    /// The layout key of one step, if it has a [`Step::layout`].
+    pub fn layout(&self, step: Step) -> Option<u64> {
+        self.layouts[step.index()]
     }
 }
 
@@ -257,5 +289,26 @@ mod tests {
             assert_eq!(a.of(s) == b.of(s), s != Step::Frame, "{s:?}");
         }
         assert_ne!(Keys::new(&sc, 1).of(Step::Plan), Keys::new(&sc, 2).of(Step::Plan));
+    }
+
+    #[test]
+    fn a_load_edit_keeps_the_blends_layout_and_a_gate_edit_does_not() {
+        let sc = crate::scenario::airport();
+        let mut heavier = sc.clone();
+        heavier.loads.gravity *= 1.2;
+        let mut moved = sc.clone();
+        moved.gates[0][0] += 1.0;
+        let k = |s: &Scenario| Keys::new(s, 1);
+        assert_ne!(k(&sc).of(Step::Blend), k(&heavier).of(Step::Blend));
+        assert_eq!(k(&sc).layout(Step::Blend), k(&heavier).layout(Step::Blend));
+        assert!(k(&sc).layout(Step::Blend).is_some());
+        assert_ne!(k(&sc).layout(Step::Blend), k(&moved).layout(Step::Blend));
+        assert_eq!(k(&sc).layout(Step::Frame), None);
+        for s in Step::ALL {
+            if let Some((fields, upstream)) = s.layout() {
+                assert!(fields.iter().all(|f| s.reads().contains(f)), "{s:?}");
+                assert!(upstream.iter().all(|u| s.upstream().contains(u)), "{s:?}");
+            }
+        }
     }
 }

@@ -115,7 +115,7 @@ pub fn sides(
 }
 
 /// The bridge template at the plan's edge length (steps 3, 9 and 10).
-fn bridge_template(sc: &Scenario, edge: f64) -> Template {
+pub(super) fn bridge_template(sc: &Scenario, edge: f64) -> Template {
     template(&sc.bridge, edge)
 }
 
@@ -308,10 +308,15 @@ pub struct Blended {
     pub seams: Vec<[crate::mesh::VertexId; 2]>,
     /// Faces of the transition zones (re-triangulated around the openings).
     pub transition_faces: Vec<usize>,
+    /// The transition zones' nodes that step 9 smooths (sliding on M_s).
+    pub transition_nodes: Vec<crate::mesh::VertexId>,
     /// Per vertex, the plan distance the frame's depth rule reads (see
     /// [`support_distances`]): computed here, so an edit of the depth rule re-runs step 10
     /// without it.
     pub support_m: Vec<f64>,
+    /// Whether this is the previous run's step 9 re-posed on a new M (see
+    /// [`super::repose`]) rather than welded afresh; the geometry is the same either way.
+    pub reposed: bool,
 }
 
 /// Step 9: every bridge welded into M (`blend::weld`), then the transition zones between
@@ -329,14 +334,7 @@ pub fn blend(
     smoothed: &Surface,
 ) -> Result<(Blended, BlendDetails), String> {
     let tpl = bridge_template(sc, edge);
-    let faces = crate::frame::offset::triangle_tree(&smoothed.mesh, &smoothed.positions);
-    let mut seen = crate::frame::offset::Seen::default();
-    let ring = tpl.arch + 1;
-    let gap = bridges
-        .iter()
-        .flat_map(|b| &b.surface.positions[..ring])
-        .map(|p| faces.distance(*p, edge, &mut seen))
-        .fold(0.0, f64::max);
+    let gap = wall_gap(&tpl, bridges, smoothed, edge);
     let w = crate::blend::weld::weld_bridges(
         smoothed,
         st.torso_vertices,
@@ -389,9 +387,28 @@ pub fn blend(
         bridge_faces: w.bridge_faces,
         seams: w.seams,
         transition_faces: w.transition_faces,
+        transition_nodes: w.transition,
         support_m,
+        reposed: false,
     };
     Ok((out, details))
+}
+
+/// The largest distance of a bridge's wall ring (its inner section) from the smoothed M,
+/// before the weld.
+pub(super) fn wall_gap(
+    tpl: &Template,
+    bridges: &[PlacedBridge],
+    smoothed: &Surface,
+    edge: f64,
+) -> f64 {
+    let faces = crate::frame::offset::triangle_tree(&smoothed.mesh, &smoothed.positions);
+    let mut seen = crate::frame::offset::Seen::default();
+    bridges
+        .iter()
+        .flat_map(|b| &b.surface.positions[..tpl.arch + 1])
+        .map(|p| faces.distance(*p, edge, &mut seen))
+        .fold(0.0, f64::max)
 }
 
 /// Per cladding vertex at `x`, the plan distance the depth rule reads: to the nearest
@@ -403,15 +420,23 @@ fn support_distances(
     x: &[DVec3],
     canopies: &[Range<usize>],
 ) -> Vec<f64> {
+    support_distances_of(sc, plan, canopies, x.iter().copied().enumerate())
+}
+
+/// [`support_distances`] of the vertices `at` (index, position) only.
+pub(super) fn support_distances_of(
+    sc: &Scenario,
+    plan: &Plan,
+    canopies: &[Range<usize>],
+    at: impl Iterator<Item = (usize, DVec3)>,
+) -> Vec<f64> {
     let canopy_bounds: Vec<_> =
         sc.canopies.iter().filter_map(|c| c.outline.validate().ok()).collect();
-    x.iter()
-        .enumerate()
-        .map(|(i, q)| match canopy_bounds.iter().zip(canopies).find(|(_, r)| r.contains(&i)) {
-            Some((c, _)) => c.closest(q.truncate()).0,
-            None => checks::support_distance(sc, plan, q.truncate()),
-        })
-        .collect()
+    at.map(|(i, q)| match canopy_bounds.iter().zip(canopies).find(|(_, r)| r.contains(&i)) {
+        Some((c, _)) => c.closest(q.truncate()).0,
+        None => checks::support_distance(sc, plan, q.truncate()),
+    })
+    .collect()
 }
 
 /// The double layer's depth at every vertex of the cladding: the span-dependent rule at
