@@ -1,13 +1,14 @@
 //! Step 9 again after an edit that kept its layout ([`Step::layout`](super::Step::layout):
 //! the same plan, torso, sides, bridges and weld settings, as after a load edit): the
 //! previous cladding re-posed. The weld reads only the sides' nodes (the bridges open the
-//! sides, never the roof) and smooths only the transition zones' nodes, whose neighbours
-//! are side, bridge and interface nodes, none of which a load moves. So the previous
-//! connectivity, sides, transition zones and bridges stand, and the torso's and the
-//! canopies' vertices, which the weld copies from M, take their new places. Each of those
-//! assumptions is checked on the data, and a failed check means a full step 9
-//! ([`super::steps::blend`]), so a re-posed cladding is the one a cold run builds, bit for
-//! bit.
+//! sides, never the roof; its mirror lookups find the images of side nodes, 1e-11 m away,
+//! where the nearest roof node is an edge away) and smooths only the transition zones'
+//! nodes, whose neighbours are side, bridge and interface nodes, none of which a load
+//! moves. So the previous connectivity, sides, transition zones and bridges stand, and the
+//! torso's and the canopies' vertices, which the weld copies from M, take their new
+//! places. Each of those assumptions is checked on the data, and a failed check means a
+//! full step 9 ([`super::steps::blend`]), so a re-posed cladding is the one a cold run
+//! builds, bit for bit.
 
 use std::ops::Range;
 
@@ -45,9 +46,10 @@ pub fn repose_blend(
     }
     // M's vertices in the cladding: the torso's keep their index, the sides' are compacted
     // (and must not have moved), the canopies' shift down by the dropped side nodes.
-    let dropped = old.len() + bridge_nodes(&prev.blended) - prev.blended.surface.positions.len();
+    let dropped = (old.len() + bridge_nodes(&prev.blended))
+        .checked_sub(prev.blended.surface.positions.len())?;
     let sides = st.torso_vertices..st.canopies.first().map_or(old.len(), |r| r.start);
-    if sides.clone().any(|v| !same(old[v], new[v])) {
+    if dropped > sides.len() || sides.clone().any(|v| !same(old[v], new[v])) {
         return None;
     }
     let moved: Vec<(usize, usize)> = (0..old.len())
