@@ -8,16 +8,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.collections import LineCollection
+from objfile import read
 
 out, path, title = sys.argv[1], sys.argv[2], sys.argv[3]
 box = [float(x) for x in sys.argv[4].split(",")] if len(sys.argv) > 4 else None
-v, f = [], []
-for line in open(path):
-    if line.startswith("v "):
-        v.append([float(x) for x in line.split()[1:3]])
-    elif line.startswith("f "):
-        f.append([int(x.split("/")[0]) - 1 for x in line.split()[1:4]])
-v, f = np.array(v), np.array(f)
+v, f = read(path)
+v = v[:, :2]
 edges = {tuple(sorted((t[i], t[(i + 1) % 3]))) for t in f for i in range(3)}
 valence = defaultdict(int)
 for a, b in edges:
