@@ -190,7 +190,13 @@ pub fn segment_hits_triangle(p: DVec3, q: DVec3, [a, b, c]: [DVec3; 3]) -> bool 
 /// triangles: `hint`'s own squared distance, widened by far more than rounding, so the
 /// nearest triangle of all lies within it.
 pub fn hint_reach2(p: DVec3, hint: [DVec3; 3]) -> f64 {
-    closest_on_triangle(p, hint).distance_squared(p) * (1.0 + 1e-9) + 1e-12
+    widened2(closest_on_triangle(p, hint).distance_squared(p))
+}
+
+/// A squared distance widened by far more than its rounding: nothing measured farther than
+/// this can be nearer.
+pub fn widened2(d2: f64) -> f64 {
+    d2 * (1.0 + 1e-9) + 1e-12
 }
 
 /// The exact distance between two triangles: zero when they intersect, otherwise the

@@ -102,11 +102,11 @@ pub fn variable_offset_apart(
     let tree = triangle_tree(mesh, x);
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
-    let mut scratch = Scratch::default();
+    let mut seen = Seen::default();
     let mut caps = Caps::NONE;
     let mut measured: Vec<(f64, f64)> = Vec::with_capacity(mesh.face_count());
     for f in mesh.faces() {
-        let m = face_check(mesh, &tree, &y, &face_req, apart, f, caps, &mut scratch);
+        let m = face_check(mesh, &tree, &y, &face_req, apart, f, caps, &mut seen);
         caps.lower(m);
         measured.push(m);
     }
@@ -115,7 +115,7 @@ pub fn variable_offset_apart(
         let short: Vec<(FaceId, f64)> = measured
             .iter()
             .enumerate()
-            .filter(|(_, (r, _))| *r < 1.0 - 1e-9)
+            .filter(|(_, (r, _))| *r < 1.0 - SHORT)
             .map(|(f, (r, _))| (FaceId::new(f), *r))
             .collect();
         let check = summary(&measured);
@@ -163,8 +163,7 @@ pub fn variable_offset_apart(
             }
         }
         for f in again {
-            let m =
-                face_check(mesh, &tree, &y, &face_req, apart, FaceId::new(f), caps, &mut scratch);
+            let m = face_check(mesh, &tree, &y, &face_req, apart, FaceId::new(f), caps, &mut seen);
             caps.lower(m);
             measured[f] = m;
         }
@@ -225,7 +224,8 @@ pub struct Verification {
 
 /// Measures an offset mesh `y` of the original triangles in `tree`: for each offset face,
 /// the exact distance to every original face whose box comes within its requirement
-/// (pairs require the smaller of the two faces' requirements).
+/// (pairs require the smaller of the two faces' requirements), but for pairs within
+/// [`TIE`] of the face's figures so far.
 pub fn verify(mesh: &Mesh, tree: &Triangles, y: &[DVec3], face_req: &[f64]) -> Verification {
     verify_apart(mesh, tree, y, face_req, &|_, _| false)
 }
@@ -238,10 +238,10 @@ pub fn verify_apart(
     face_req: &[f64],
     apart: Apart<'_>,
 ) -> Verification {
-    let mut scratch = Scratch::default();
+    let mut seen = Seen::default();
     let measured: Vec<(f64, f64)> = mesh
         .faces()
-        .map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE, &mut scratch))
+        .map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE, &mut seen))
         .collect();
     summary(&measured)
 }
@@ -250,13 +250,26 @@ pub fn verify_apart(
 /// blur) lets a face check skip the intersection tests of the exact distance.
 const SEPARATED_M: f64 = 1e-6;
 
+/// A face falls short when its ratio is below 1 - SHORT (then its corners are moved out).
+const SHORT: f64 = 1e-9;
+
+/// A pair whose lower bound lies within this fraction below a face's figures is not
+/// measured: it could lower them by at most this fraction. The bounds are discounted by
+/// far less (1e-12 and 1e-11 m, well above their rounding at 10 km from the origin), so a
+/// face short by SHORT or more is still measured exactly, and the offset is that of
+/// measuring every pair; only a reported figure may differ from the exact by this much.
+/// Without it, a pair as far as the face's own original (every flat neighbour: a tie)
+/// would be measured for nothing.
+const TIE: f64 = 2e-10;
+
 /// Where a face check may stop measuring: the smallest ratio and distance other faces of
 /// the same offset already have. The offset needs each face's ratio only where it falls
 /// short of 1 (to correct it) and the smallest ratio and distance over all faces (the
 /// report), so a pair that can lower neither its face's ratio below max(1, ratio) nor the
 /// smallest distance below `distance` need not be measured. A face whose true figures lie
 /// below these caps is measured exactly (its nearest pair's bound lies below them too), so
-/// the short faces, their ratios and the report are those of measuring every pair.
+/// the short faces and their ratios are those of measuring every pair, and the report
+/// within [`TIE`].
 #[derive(Clone, Copy, Debug)]
 struct Caps {
     ratio: f64,
@@ -277,11 +290,10 @@ impl Caps {
 /// One offset face measured: (achieved / required, smallest distance) against every
 /// original face whose box comes within its requirement.
 ///
-/// The exact distances are taken nearest first by a lower bound (the larger of the two
-/// faces' separations from each other's planes), and a face whose bound already cannot
-/// lower either figure (or go below `caps`) is not measured: the result is the same as
-/// measuring them all (the bound is discounted by far more than its rounding), for a
-/// fraction of the work. `scratch` is reused between calls.
+/// The face's own original is measured first, then every other whose box meets; a pair
+/// whose lower bound ([`Measure::bound`]) shows it cannot lower either figure (or go below
+/// `caps`, within [`TIE`]) is not measured, for a fraction of the work. `seen` is reused
+/// between calls.
 #[allow(clippy::too_many_arguments)]
 fn face_check(
     mesh: &Mesh,
@@ -291,46 +303,101 @@ fn face_check(
     apart: Apart<'_>,
     f: FaceId,
     caps: Caps,
-    scratch: &mut Scratch,
+    seen: &mut Seen,
 ) -> (f64, f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
     let r = face_req[f.index()];
     let (lo, hi) =
         (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
-    let plane = Plane::of(t);
-    let Scratch { candidates, seen } = scratch;
-    candidates.clear();
-    tree.each_meeting(lo, hi, seen, |k, g| {
-        if !apart(f, g.face) {
-            let bound = plane.map_or(0.0, |p| p.separation(g.corners));
-            let bound = g.plane.map_or(bound, |q| bound.max(q.separation(t)));
-            candidates.push((bound * (1.0 - 1e-9) - 1e-9, k));
+    let mut m = Measure {
+        t,
+        plane: Plane::of(t),
+        r,
+        ratio: f64::INFINITY,
+        min_distance: f64::INFINITY,
+        ratio_cap: caps.ratio.max(1.0),
+        distance_cap: caps.distance,
+    };
+    // The face's own original first (`triangle_tree` keeps face k at k): usually the
+    // nearest, its figures let the bounds skip most of the others.
+    let own = tree.tris.get(f.index()).filter(|g| g.face == f);
+    let mut pair = |g: &Tri| {
+        // `apart` last: it only removes pairs, and most fall to the bounds first.
+        if let Some((bound, pair)) = m.bound(g, face_req[g.face.index()]) {
+            if !apart(f, g.face) {
+                m.measure(g, bound, pair);
+            }
+        }
+    };
+    if let Some(g) = own {
+        pair(g);
+    }
+    tree.each_meeting(lo, hi, seen, |_, g| {
+        if g.face != f {
+            pair(g);
         }
     });
-    candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let (mut ratio, mut min_distance) = (f64::INFINITY, f64::INFINITY);
-    let ratio_cap = caps.ratio.max(1.0);
-    for &(bound, k) in candidates.iter() {
-        let (d_cap, r_cap) = (min_distance.min(caps.distance), ratio.min(ratio_cap));
-        // Sorted by bound and pair <= r: no later pair can lower either figure.
-        if bound >= d_cap && bound / r >= r_cap {
-            break;
-        }
-        let g = &tree.tris[k as usize];
-        let pair = r.min(face_req[g.face.index()]);
-        if bound >= d_cap && bound / pair >= r_cap {
-            continue;
-        }
+    (m.ratio, m.min_distance)
+}
+
+/// One face check in progress: the offset triangle, its plane and requirement, the
+/// figures so far and the caps (see [`Caps`]).
+struct Measure {
+    t: [DVec3; 3],
+    plane: Option<Plane>,
+    r: f64,
+    ratio: f64,
+    min_distance: f64,
+    ratio_cap: f64,
+    distance_cap: f64,
+}
+
+impl Measure {
+    /// A lower bound of the distance to original triangle `g` (requirement `req`) and the
+    /// pair's requirement, unless the bound shows the pair can lower neither figure: the
+    /// larger of the two triangles' separations from each other's planes and their gap
+    /// along the line through their centroids, discounted by far more than its rounding,
+    /// taken cheapest first.
+    fn bound(&self, g: &Tri, req: f64) -> Option<(f64, f64)> {
+        let pair = self.r.min(req);
+        let (d_cap, r_cap) =
+            (self.min_distance.min(self.distance_cap), self.ratio.min(self.ratio_cap));
+        let (d_cap, r_cap) = (d_cap * (1.0 - TIE), r_cap * (1.0 - TIE));
+        let keep = |bound: f64| {
+            let bound = bound * (1.0 - 1e-12) - 1e-11;
+            (bound < d_cap || bound / pair < r_cap).then_some((bound, pair))
+        };
+        let bound = self.plane.map_or(0.0, |p| p.separation(g.corners));
+        keep(bound)?;
+        let bound = g.plane.map_or(bound, |q| bound.max(q.separation(self.t)));
+        keep(bound)?;
+        keep(bound.max(axis_gap(self.t, g.corners)))
+    }
+
+    /// The exact distance to `g`, whose discounted lower bound is `bound`, into the figures
+    /// (the ratio over the pair's requirement `pair`).
+    fn measure(&mut self, g: &Tri, bound: f64, pair: f64) {
         // A positive bound is a plane separating the two: they cannot meet.
         let d = if bound > SEPARATED_M {
-            separated_triangle_distance(t, g.corners)
+            separated_triangle_distance(self.t, g.corners)
         } else {
-            triangle_distance(t, g.corners)
+            triangle_distance(self.t, g.corners)
         };
-        min_distance = min_distance.min(d);
-        ratio = ratio.min(d / pair);
+        self.min_distance = self.min_distance.min(d);
+        self.ratio = self.ratio.min(d / pair);
     }
-    (ratio, min_distance)
+}
+
+/// The gap between the projections of two triangles on the line through their centroids:
+/// a lower bound of their distance (any axis separates by at most the distance), and near
+/// the distance for triangles side by side.
+fn axis_gap(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
+    let Some(a) = ((u[0] + u[1] + u[2]) - (t[0] + t[1] + t[2])).try_normalize() else {
+        return 0.0;
+    };
+    let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, f64::max);
+    let u_lo = u.iter().map(|p| a.dot(*p)).fold(f64::INFINITY, f64::min);
+    (u_lo - t_hi).max(0.0)
 }
 
 /// A triangle's plane: unit normal and offset (n . p = c on the plane).
@@ -378,13 +445,6 @@ pub struct Tri {
     plane: Option<Plane>,
     lo: DVec3,
     hi: DVec3,
-}
-
-/// A face check's reusable buffers: its candidates (bound, triangle) and the query stamps.
-#[derive(Default)]
-struct Scratch {
-    candidates: Vec<(f64, u32)>,
-    seen: Seen,
 }
 
 /// Per triangle, the last query that met it (so a triangle in several cells is met once);
@@ -505,17 +565,27 @@ impl Triangles {
     /// triangle at least as near): only the triangles whose box meets the box of the ball
     /// through `near`'s closest point are measured, and the nearest of all is among them.
     pub fn distance_near(&self, p: DVec3, near: [DVec3; 3], seen: &mut Seen) -> f64 {
-        let r = crate::geom::hint_reach2(p, near).sqrt();
-        self.nearest_d2_within(p, r, seen).sqrt()
+        let d2 = closest_on_triangle(p, near).distance_squared(p);
+        let r = crate::geom::widened2(d2).sqrt();
+        self.nearest_d2_below(p, r, d2, seen).sqrt()
     }
 
     /// The smallest squared distance from `p` to the triangles whose box meets the box
     /// `r` wide each way around it (infinite if none).
     fn nearest_d2_within(&self, p: DVec3, r: f64, seen: &mut Seen) -> f64 {
-        let r = DVec3::splat(r);
-        let mut d2 = f64::INFINITY;
-        self.each_meeting(p - r, p + r, seen, |_, t| {
-            d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
+        self.nearest_d2_below(p, r, f64::INFINITY, seen)
+    }
+
+    /// The smaller of `d2` (a squared distance from `p` to one of the triangles, or
+    /// infinity) and [`Self::nearest_d2_within`]: a triangle whose box lies farther than
+    /// the nearest so far (by more than rounding) cannot be nearer and is not measured.
+    fn nearest_d2_below(&self, p: DVec3, r: f64, mut d2: f64, seen: &mut Seen) -> f64 {
+        let reach = DVec3::splat(r);
+        self.each_meeting(p - reach, p + reach, seen, |_, t| {
+            let gap2 = (t.lo - p).max(p - t.hi).max(DVec3::ZERO).length_squared();
+            if gap2 <= crate::geom::widened2(d2) {
+                d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
+            }
         });
         d2
     }
