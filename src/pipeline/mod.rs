@@ -56,6 +56,14 @@ pub enum Event {
 /// Form-finding iterations between [`Event::Relax`] reports.
 pub const RELAX_REPORT_EVERY: usize = 50;
 
+/// Form finding assembles its area loads (gravity per area, pressures along the face
+/// normals) every this many iterations, and again before it stops, so convergence is
+/// judged on the loads of the final form. The loads follow a form that moves little per
+/// iteration: on the airport at full level, 8 takes 768 iterations against 744 for every
+/// iteration, in two thirds of the time, to the same tolerance, with the same envelope
+/// figures, no ponding and no negative slope.
+pub const AREA_LOAD_EVERY: usize = 8;
+
 /// Which PTQ level to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

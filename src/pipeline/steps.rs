@@ -201,6 +201,7 @@ pub fn relax(
         max_iterations: sc.relax.max_iterations,
         tolerance: 0.0,
         relative_tolerance: sc.relax.relative_tolerance,
+        area_load_every: super::AREA_LOAD_EVERY,
         ..Default::default()
     };
     let err = |e: crate::relax::RelaxError| e.to_string();

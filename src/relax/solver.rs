@@ -597,6 +597,25 @@ impl Relaxation {
         }
     }
 
+    /// One node-centric pass: each node's residual, its norms and the leapfrog move, into
+    /// the back buffers (should the residual prove converged, they are not swapped in: the
+    /// move is undone). Returns the largest residual, the relative residual and the kinetic
+    /// energy of the move.
+    fn measured_pass(&mut self, damp: f64) -> Result<(f64, f64, f64), RelaxError> {
+        let (max2, sum2, ke) = self.node_pass(damp);
+        if !sum2.is_finite() {
+            self.sync_out();
+            return Err(RelaxError::Diverged { iteration: self.iteration, node: self.first_bad() });
+        }
+        let rel = if self.load_norm > 0.0 { sum2.sqrt() / self.load_norm } else { f64::INFINITY };
+        Ok((max2.sqrt(), rel, ke))
+    }
+
+    /// Whether residuals (largest, relative) meet either tolerance.
+    fn converged(&self, max_r: f64, rel: f64) -> bool {
+        max_r <= self.settings.tolerance || rel <= self.settings.relative_tolerance
+    }
+
     /// Runs up to `n` iterations (fewer if it converges) and reports progress.
     pub fn step(&mut self, n: usize) -> Result<Progress, RelaxError> {
         let kinetic = self.settings.kinetic_damping;
@@ -606,25 +625,18 @@ impl Relaxation {
                 self.last.status = Status::MaxIterations;
                 break;
             }
-            if self.network_area.is_some()
-                && self.iteration % self.settings.area_load_every.max(1) == 0
-            {
+            let area = self.network_area.is_some();
+            let fresh = area && self.iteration % self.settings.area_load_every.max(1) == 0;
+            if fresh {
                 self.update_external();
             }
-            // One node-centric pass: each node's residual, its norms and the leapfrog move,
-            // into the back buffers. Should the residual prove converged, they are not
-            // swapped in (the move is undone).
-            let (max2, sum2, ke) = self.node_pass(damp);
-            if !sum2.is_finite() {
-                self.sync_out();
-                return Err(RelaxError::Diverged {
-                    iteration: self.iteration,
-                    node: self.first_bad(),
-                });
+            let (mut max_r, mut rel, mut ke) = self.measured_pass(damp)?;
+            // Convergence is judged on loads of the current form: stale area loads are
+            // assembled again and the pass repeated first.
+            if area && !fresh && self.converged(max_r, rel) {
+                self.update_external();
+                (max_r, rel, ke) = self.measured_pass(damp)?;
             }
-            let max_r = max2.sqrt();
-            let rel =
-                if self.load_norm > 0.0 { sum2.sqrt() / self.load_norm } else { f64::INFINITY };
             self.last = Progress {
                 iteration: self.iteration,
                 residual: max_r,
@@ -634,7 +646,7 @@ impl Relaxation {
                 elapsed_ms: self.started.elapsed().as_secs_f64() * 1e3,
                 status: Status::Running,
             };
-            if max_r <= self.settings.tolerance || rel <= self.settings.relative_tolerance {
+            if self.converged(max_r, rel) {
                 self.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
                 self.restart = true;
                 self.ke_prev = 0.0;
@@ -1009,6 +1021,39 @@ mod tests {
                 (x - expected).abs() < 1e-9 * expected.abs().max(1.0),
                 "bar {e}: {x} vs {expected}"
             );
+        }
+    }
+
+    /// Area loads assembled every few iterations: the stop is judged on loads assembled at
+    /// the final form (its reported residual is the one a fresh solver finds there), and
+    /// the form agrees with assembling them every iteration.
+    #[test]
+    fn sparse_area_loads_converge_on_fresh_loads() {
+        let a = net();
+        let settings = |every: usize| Settings {
+            tolerance: 0.0,
+            relative_tolerance: 1e-8,
+            area_load_every: every,
+            ..Default::default()
+        };
+        let solve = |every: usize| {
+            let mut r = Relaxation::new(&a, &settings(every)).unwrap();
+            while !r.is_converged() {
+                r.step(50).unwrap();
+            }
+            (r.positions().to_vec(), r.progress())
+        };
+        let (every, _) = solve(1);
+        for k in [3, 5, 7, 8] {
+            let (sparse, last) = solve(k);
+            let mut fresh = Relaxation::new(&a, &settings(1)).unwrap();
+            fresh.set_positions(&sparse).unwrap();
+            let p = fresh.step(1).unwrap();
+            assert!(fresh.is_converged(), "every {k}: {p:?}");
+            let (r0, r1) = (last.relative_residual, p.relative_residual);
+            assert!((r0 - r1).abs() <= 1e-12 * r1, "every {k}: reported {r0}, fresh {r1}");
+            let apart = every.iter().zip(&sparse).map(|(p, q)| p.distance(*q)).fold(0.0, f64::max);
+            assert!(apart < 1e-5, "every {k}: {apart}");
         }
     }
 
