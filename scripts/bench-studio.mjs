@@ -5,7 +5,8 @@
 // the what-if edits (load, depth, a small funnel move) are timed on both, in the page
 // (click to the first frame drawn with the result; with SwiftShader, the software GPU here,
 // a frame of the review model costs most of a second either way) and in the worker (the
-// run alone), and given as ratios.
+// run alone), and given as ratios; so is a second cold run in the same page (`recold`,
+// without the fresh page's start-up).
 // Prints JSON.
 // usage: node scripts/bench-studio.mjs [level ...]   (default: review full)
 import { execFileSync } from 'node:child_process';
@@ -44,12 +45,24 @@ const EDITS = {
   },
 };
 
+// A second cold run in the same page: a run at another level, then `level` again, so every
+// step runs again without the fresh page's start-up (the wasm compiled, its memory grown),
+// which the first run carries. Timed like an edit (page, worker).
+async function recold(page, level) {
+  await page.selectOption('#level', level === 'review' ? '2' : 'review');
+  await timedEdit(page, async () => {});
+  await page.selectOption('#level', level);
+  return timedEdit(page, async () => {});
+}
+
 // The what-if edits on the studio at `url`, three of each (the median), after a cold load.
 async function edits(browser, url, level, which) {
   const { page } = await openStudio(browser, `${url}?level=${level}`);
   const t0 = Date.now();
   await page.waitForFunction(() => window.studio?.runs > 0 && window.studio.frames > 0, null, { timeout: 900_000 });
   const out = { cold_ms: Date.now() - t0, worker_cold_ms: Math.round(await page.evaluate(() => window.studio.model.ms)) };
+  const again = await recold(page, level);
+  [out.recold_ms, out.worker_recold_ms] = again.map(Math.round);
   // Each edit to the updated frame (page), and the worker's part of it (the run alone).
   const median = (xs) => Math.round(xs.sort((a, b) => a - b)[1]);
   for (const name of which) {
