@@ -311,6 +311,7 @@ fn face_check(
         (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
     let mut m = Measure {
         t,
+        t_sum: t[0] + t[1] + t[2],
         plane: Plane::of(t),
         r,
         ratio: f64::INFINITY,
@@ -344,6 +345,8 @@ fn face_check(
 /// figures so far and the caps (see [`Caps`]).
 struct Measure {
     t: [DVec3; 3],
+    /// The sum of `t`'s corners (three times its centroid), for [`axis_gap`].
+    t_sum: DVec3,
     plane: Option<Plane>,
     r: f64,
     ratio: f64,
@@ -371,7 +374,7 @@ impl Measure {
         keep(bound)?;
         let bound = g.plane.map_or(bound, |q| bound.max(q.separation(self.t)));
         keep(bound)?;
-        keep(bound.max(axis_gap(self.t, g.corners)))
+        keep(bound.max(axis_gap(self.t, self.t_sum, g.corners)))
     }
 
     /// The exact distance to `g`, whose discounted lower bound is `bound`, into the figures
@@ -390,9 +393,10 @@ impl Measure {
 
 /// The gap between the projections of two triangles on the line through their centroids:
 /// a lower bound of their distance (any axis separates by at most the distance), and near
-/// the distance for triangles side by side.
-fn axis_gap(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
-    let Some(a) = ((u[0] + u[1] + u[2]) - (t[0] + t[1] + t[2])).try_normalize() else {
+/// the distance for triangles side by side. `t_sum` is the sum of `t`'s corners (the same
+/// for every pair of a face check).
+fn axis_gap(t: [DVec3; 3], t_sum: DVec3, u: [DVec3; 3]) -> f64 {
+    let Some(a) = ((u[0] + u[1] + u[2]) - t_sum).try_normalize() else {
         return 0.0;
     };
     let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, f64::max);
