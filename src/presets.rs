@@ -101,7 +101,7 @@ struct AirportPlan {
 impl AirportPlan {
     fn new() -> Self {
         let angles = [30.0f64, 150.0, 210.0, 330.0].map(f64::to_radians);
-        AirportPlan { w: 60.0, arm: 740.0, facade_s: 356.0, fillet: 30.0, angles }
+        AirportPlan { w: 60.0, arm: 740.0, facade_s: 456.0, fillet: 30.0, angles }
     }
     fn dir(&self, a: f64) -> DVec2 {
         det::from_angle(a)
@@ -115,7 +115,7 @@ impl AirportPlan {
     /// Funnel stations along pier k (the northern piers start beyond the facade).
     fn stations(&self, k: usize) -> Vec<f64> {
         if k < 2 {
-            vec![400.0, 520.0, 650.0]
+            vec![343.0, 520.0, 650.0]
         } else {
             vec![130.0, 300.0, 470.0, 640.0]
         }
@@ -176,17 +176,18 @@ impl AirportPlan {
     fn funnels(&self) -> Vec<Funnel> {
         let g = self;
         // Funnels (paper, Fig. 19: no span over about 130 m between funnels): one at the
-        // crossing, six in the landside hall between the northern piers (a grid found by
-        // minimising the largest clear span, mirror-symmetric about x = 0), three along each
-        // northern pier beyond the facade and four along each southern pier. The piers are
-        // 120 m wide, so their edges bound every span there.
+        // crossing, six in the landside hall between the northern piers, which reaches out to
+        // the entry arches over the road (a grid found by minimising the largest clear span,
+        // mirror-symmetric about x = 0), three along each northern pier (the first in the
+        // hall's corner) and four along each southern pier. The piers are 120 m wide, so
+        // their edges bound every span there.
         let funnel = |c: DVec2| Funnel::new(c.to_array(), 18.0, 3.5, 20.0);
         let mut funnels = vec![Funnel::new([0.0, 0.0], 22.0, 4.5, 22.0)];
-        for (x, y) in [(198.0, 173.0), (98.0, 88.0)] {
+        for (x, y) in [(155.0, 179.0), (97.0, 91.0)] {
             funnels.push(funnel(DVec2::new(x, y)));
             funnels.push(funnel(DVec2::new(-x, y)));
         }
-        funnels.extend([86.0, 163.0].map(|y| funnel(DVec2::new(0.0, y))));
+        funnels.extend([84.0, 206.0].map(|y| funnel(DVec2::new(0.0, y))));
         for (k, &a) in g.angles.iter().enumerate() {
             funnels.extend(g.stations(k).into_iter().map(|s| funnel(g.dir(a) * s)));
         }
@@ -223,8 +224,10 @@ impl AirportPlan {
                     points: vec![(g.dir(a) * s0).to_array(), (g.dir(a) * s1).to_array()],
                     group: RidgeGroup::X,
                 });
+                // (Not near the crossing, nor inside the hall on the northern piers: a
+                // ridge across the pier ends on its sides.)
                 let s = 0.5 * (w[0] + w[1]);
-                if s > 100.0 {
+                if s > 100.0 && (k >= 2 || s > g.facade_s) {
                     ridges.push(Ridge {
                         points: vec![g.right(a, s).to_array(), g.left(a, s).to_array()],
                         group: RidgeGroup::Y,
@@ -241,12 +244,12 @@ impl AirportPlan {
         let mut gates = Vec::new();
         for (k, &a) in g.angles.iter().enumerate() {
             let right_s: Vec<f64> = if k == 1 {
-                (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+                (0..5).map(|i| 500.0 + 55.0 * i as f64).collect()
             } else {
                 (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
             };
             let left_s: Vec<f64> = if k == 0 {
-                (0..5).map(|i| 400.0 + 80.0 * i as f64).collect()
+                (0..5).map(|i| 500.0 + 55.0 * i as f64).collect()
             } else {
                 (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
             };
@@ -273,27 +276,30 @@ impl AirportPlan {
 
 /// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
 /// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full
-/// --target 0.005` finds them from none in five rounds (largest lean 6.6 -> 0.001 degrees,
-/// overhang 809 -> 0 m^2), rounded to the millimetre.
+/// --target 0.005` finds them from none in six rounds (largest lean 6.9 -> 0.002 degrees,
+/// overhang 802 -> 0 m^2), rounded to the millimetre.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -0.212], 1.02),
-    ([198.000, 173.000], [-1.315, 1.761], 1.04),
-    ([98.000, 88.000], [0.416, 0.136], 1.04),
-    ([0.000, 86.000], [0.000, 2.809], 1.04),
-    ([0.000, 163.000], [0.000, -0.491], 1.06),
-    ([346.410, 200.000], [0.030, -0.375], 1.04),
-    ([450.333, 260.000], [0.926, 0.904], 1.02),
-    ([562.917, 325.000], [0.982, 1.395], 1.04),
-    ([112.583, -65.000], [0.278, 0.246], 1.06),
-    ([259.808, -150.000], [0.199, -0.284], 1.04),
-    ([407.032, -235.000], [2.528, -0.624], 1.06),
+    ([0.000, 0.000], [0.000, 0.496], 1.02),
+    ([155.000, 179.000], [-1.277, 0.583], 1.06),
+    ([97.000, 91.000], [1.599, 1.226], 1.04),
+    ([0.000, 84.000], [0.000, 3.511], 1.04),
+    ([0.000, 206.000], [0.000, 2.315], 1.02),
+    ([297.047, 171.500], [-2.072, -1.582], 1.08),
+    ([450.333, 260.000], [0.552, 0.186], 1.02),
+    ([562.917, 325.000], [1.131, 1.453], 1.04),
+    ([112.583, -65.000], [1.141, -0.853], 1.04),
+    ([259.808, -150.000], [0.249, -0.312], 1.04),
+    ([407.032, -235.000], [2.529, -0.624], 1.06),
     ([554.256, -320.000], [0.623, 1.923], 1.02),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
-/// 21 funnels (one at the crossing, five along each pier at 130 m), a landside facade with
-/// three entry arches of 115 m between the northern piers, 46 gates on the piers' sides,
-/// geodesic end caps at the four tips and a canopy over the road in front of the facade.
+/// 21 funnels (one at the crossing, six in the landside hall, three or four along each
+/// pier), a landside facade with three entry arches of 115 m between the northern piers,
+/// 46 gates on the piers' sides and geodesic end caps at the four tips. As in the paper, the
+/// arches lead into the canopy over the road, "a 100 m span canopy": here the hall's
+/// landside bay, 74 to 101 m from the centres of the hall's last funnels to the arches and
+/// one surface with the rest of the roof (the road's clear height is a clearance).
 pub fn airport() -> Scenario {
     let g = AirportPlan::new();
     let (outline, end_caps) = g.outline();
@@ -318,21 +324,14 @@ pub fn airport() -> Scenario {
         arches,
         perimeter,
         bridge: Bridge { length: 14.0, width: 6.0, height: 4.5, floor: 6.3, cladding_offset: 0.4 },
-        // The canopy over the road in front of the landside facade.
-        canopies: vec![Canopy {
-            outline: Outline {
-                points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]],
-                bulges: vec![0.0, 0.25, 0.0, 0.25],
-                columns: vec![],
-            },
-            height: 9.0,
-        }],
+        // The canopy over the road is the hall's landside bay (the arches lead into it).
+        canopies: vec![],
         // The road's clear height under the canopy, and a services zone in the hall.
         clearances: vec![
             Clearance {
                 name: "road under the canopy".into(),
                 region: PlanRegion::Polygon {
-                    points: vec![[-210.0, 262.0], [210.0, 262.0], [210.0, 302.0], [-210.0, 302.0]],
+                    points: vec![[-250.0, 240.0], [250.0, 240.0], [250.0, 270.0], [-250.0, 270.0]],
                 },
                 min_height: Some(5.5),
                 max_height: None,

@@ -200,10 +200,18 @@ fn the_default_scenario_measures_like_the_terminal() {
     assert!((100.0..=130.0).contains(&span), "largest clear span {span} m");
     // Three entry arches of 115 m: openings where the ground line leaves the ground.
     assert_eq!(sc.arches.len(), 3);
-    // The canopy over the road: outside the terminal, form found, framed with the rest.
-    assert_eq!(sc.canopies.len(), 1);
+    // The canopy over the road is the hall's landside bay: the arches lead into it and the
+    // road under it keeps its clear height (a clearance; the frame's bottom layer is checked).
+    assert!(sc.canopies.is_empty());
+    let road = sc.clearances.iter().find(|c| c.name.starts_with("road")).expect("the road");
+    let spaceframe::scenario::PlanRegion::Polygon { points } = &road.region else {
+        panic!("the road is a polygon")
+    };
+    assert!(points.iter().all(|p| inside(DVec2::from(*p))), "the road lies under the roof");
     let m = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
-    assert_eq!(m.report.canopies, 1);
+    assert_eq!(m.report.canopies, 0);
+    let under = m.report.clearances.iter().find(|c| c.name == road.name).unwrap();
+    assert!(under.nodes_inside > 0 && under.violations == 0, "{under:?}");
     assert_eq!(m.report.funnels, 21);
     let sides = m.report.steps.iter().find(|s| s.step.starts_with('2')).unwrap();
     let openings = sides.details["openings"].as_array().unwrap();
@@ -218,15 +226,7 @@ fn the_default_scenario_measures_like_the_terminal() {
     let arches = seams.iter().find(|s| s.name == "arches/roof").expect("an arches/roof seam");
     let all = seams.iter().find(|s| s.name == "sides/roof").unwrap();
     assert!(arches.edges > 0 && arches.edges < all.edges / 4, "{} of {}", arches.edges, all.edges);
-    assert_eq!(
-        m.smoothed.mesh.boundary_loops().len(),
-        1 + 21 + 1,
-        "ground line, funnel feet, canopy edge"
-    );
-    let canopy = m.report.steps.iter().find(|s| s.step.starts_with('7')).unwrap().details
-        ["canopies"][0]
-        .clone();
-    assert!(canopy["rise_m"].as_f64().unwrap() > 1.0 && canopy["converged"] == true, "{canopy}");
+    assert_eq!(m.smoothed.mesh.boundary_loops().len(), 1 + 21, "ground line, funnel feet");
     // The JSON round trip and the schema.
     let text = serde_json::to_string(&sc).unwrap();
     assert_eq!(Scenario::parse(&text).unwrap(), sc);
@@ -413,9 +413,23 @@ fn an_incremental_run_equals_a_cold_run_and_reruns_only_what_changed() {
         assert_eq!(ran.iter().position(|r| *r), first.map(|s| s.index()), "{what}: {ran:?}");
         eprintln!("{what}: re-ran {}", inc.report.steps.iter().filter(|s| s.ran).count());
     }
-    // The canopies (only the airport has one) are built in step 7.
-    let sc = spaceframe::scenario::airport();
+    // Free-standing canopies are built in step 7: one in front of the airport's arches.
+    let mut sc = spaceframe::scenario::airport();
+    sc.canopies.push(spaceframe::scenario::Canopy {
+        outline: spaceframe::topology::outline::Outline {
+            points: vec![[-150.0, 320.0], [150.0, 320.0], [150.0, 390.0], [-150.0, 390.0]],
+            bulges: vec![0.0, 0.25, 0.0, 0.25],
+            columns: vec![],
+        },
+        height: 9.0,
+    });
     let base = run(&sc, Level::Levels(0), &mut |_| {}).unwrap();
+    assert_eq!(base.report.canopies, 1);
+    let loops = base.smoothed.mesh.boundary_loops().len();
+    assert_eq!(loops, 1 + 21 + 1, "ground line, funnel feet, canopy edge");
+    let step7 = base.report.steps.iter().find(|s| s.step.starts_with('7')).unwrap();
+    let canopy = step7.details["canopies"][0].clone();
+    assert!(canopy["rise_m"].as_f64().unwrap() > 1.0 && canopy["converged"] == true, "{canopy}");
     let mut e = sc.clone();
     e.canopies[0].height += 0.5;
     let cold = run(&e, Level::Levels(0), &mut |_| {}).unwrap();

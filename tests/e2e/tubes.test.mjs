@@ -87,8 +87,8 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
   const shot = await page.screenshot();
   writeFileSync(join(artifacts, 'three-tubes-full.png'), shot);
   assert.ok(pixelStats(shot).variance > 50, 'the three.js page drew something');
-  // Close to a hall funnel (model (98, 88)): the members are solids.
-  await page.evaluate(() => window.view(98, 14, -88, 38));
+  // Close to a hall funnel (model (97, 91)): the members are solids.
+  await page.evaluate(() => window.view(97, 14, -91, 38));
   const close = await page.screenshot();
   writeFileSync(join(artifacts, 'three-tubes-funnel.png'), close);
   assert.ok(pixelStats(close).variance > 50, 'the close-up drew something');
