@@ -69,6 +69,9 @@ pub enum Kind {
     /// On constraint mesh `mesh` (index into [`Constraints::meshes`]), moving in its
     /// tangent plane and projected onto it.
     Mesh(u32),
+    /// In its horizontal plane (z kept), nothing projected: a flat mesh is its own
+    /// reference (step 1's coarse plan).
+    Plane,
 }
 
 /// Per-vertex constraints (paper, steps 1-2 of its pseudo-code).
@@ -126,9 +129,9 @@ impl Constraints {
         c
     }
 
-    /// Vertices on the mirror axis that are free or slide on a mesh slide along the axis
-    /// instead, on the polylines of edges lying on it: a free vertex in a symmetric valley
-    /// would otherwise project onto either side's face and leave the axis.
+    /// Vertices on the mirror axis that are free, in the plane or slide on a mesh slide along
+    /// the axis instead, on the polylines of edges lying on it: a free vertex in a symmetric
+    /// valley would otherwise project onto either side's face and leave the axis.
     pub fn slide_on_axis(
         &mut self,
         mesh: &Mesh,
@@ -162,7 +165,7 @@ impl Constraints {
             let curve = self.curves.len() as u32;
             self.curves.push(chain.iter().map(|v| positions[v.index()]).collect());
             for v in chain {
-                if matches!(self.kind[v.index()], Kind::Free | Kind::Mesh(_)) {
+                if matches!(self.kind[v.index()], Kind::Free | Kind::Mesh(_) | Kind::Plane) {
                     self.kind[v.index()] = Kind::Curve(curve);
                 }
             }
@@ -519,6 +522,7 @@ impl<'m> Smoother<'m> {
                 }
                 r
             }
+            Kind::Plane => DVec3::new(q.x, q.y, p.z),
             Kind::Curve(c) => {
                 let curve = &self.constraints.curves[c as usize];
                 curve

@@ -32,9 +32,7 @@ pub(crate) fn even_out(
 ) -> Result<(), TopologyError> {
     let mut c = Constraints::free(positions.len());
     for (v, k) in c.kind.iter_mut().enumerate() {
-        if pinned(v) {
-            *k = Kind::Fixed;
-        }
+        *k = if pinned(v) { Kind::Fixed } else { Kind::Plane };
     }
     if let Some(m) = mirror {
         c.slide_on_axis(mesh, positions, m);
@@ -94,6 +92,32 @@ mod tests {
             } else if q.y == 0.0 {
                 assert_eq!(p.y, 0.0, "axis vertex {v} left the axis");
             }
+        }
+    }
+
+    #[test]
+    fn planar_moves_give_the_projected_smoothing_without_the_projection() {
+        // The plan moves in its plane (`Kind::Plane`); projecting each move back onto the
+        // mesh's own flat form (`Kind::Free`) lands on the same points up to rounding.
+        let s = jittered(5);
+        let boundary = |v: usize| s.mesh.is_boundary_vertex(VertexId::new(v));
+        let mut planar = s.positions.clone();
+        even_out(&s.mesh, &mut planar, boundary, None, 1.0).unwrap();
+        let mut c = Constraints::free(s.positions.len());
+        for (v, k) in c.kind.iter_mut().enumerate() {
+            if boundary(v) {
+                *k = Kind::Fixed;
+            }
+        }
+        let settings = SmoothSettings {
+            max_iterations: PLAN_SWEEPS,
+            tolerance: PLAN_TOLERANCE,
+            ..SmoothSettings::default()
+        };
+        let (projected, _) = crate::smooth::smooth(&s.mesh, &s.positions, c, &settings).unwrap();
+        for (v, (p, q)) in planar.iter().zip(&projected).enumerate() {
+            assert_eq!(p.z, 0.0, "vertex {v} left the plane");
+            assert!(p.distance(*q) < 1e-9, "vertex {v}: {p} against {q}");
         }
     }
 }
