@@ -46,7 +46,7 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
   }
   writeFileSync(join(artifacts, 'sizes.json'), JSON.stringify(sizes, null, 1));
   console.log('sizes (MB):', Object.entries(sizes).map(([k, v]) => `${k} ${(v / 1e6).toFixed(1)}`).join(', '));
-  // 1,175,544 bars with the 46 bridges' 7.5-degree sections: 31.3 MB (27 bytes a bar).
+  // 1,197,384 bars with the 46 bridges' 7.5-degree sections: 31.8 MB (27 bytes a bar).
   assert.ok(sizes['airport-full-tubes-meshopt'] < 33e6, 'full-level tubes with meshopt under 33 MB');
   assert.ok(sizes['airport-full-tubes-meshopt'] < 0.5 * sizes['airport-full-tubes'], 'meshopt halves the tubes at least');
 
