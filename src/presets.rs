@@ -187,6 +187,10 @@ impl AirportPlan {
             funnels.push(funnel(DVec2::new(x, y)));
             funnels.push(funnel(DVec2::new(-x, y)));
         }
+        // (On the axis, 84 rather than the search's 81, where the drainage search cannot
+        // bring the funnel's lean under 0.5 degrees; from 85 to 90, measured on a hall 10 m
+        // deeper, the coarse mesh fans thin triangles along the axis against its rim and
+        // the cladding kinks by 23 to 29 degrees there.)
         funnels.extend([84.0, 206.0].map(|y| funnel(DVec2::new(0.0, y))));
         for (k, &a) in g.angles.iter().enumerate() {
             funnels.extend(g.stations(k).into_iter().map(|s| funnel(g.dir(a) * s)));
