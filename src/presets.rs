@@ -84,6 +84,12 @@ pub fn small() -> Scenario {
     }
 }
 
+/// Whether pier `k` (of [`AirportPlan::angles`]) is a northern one, between which the
+/// landside hall and its facade lie.
+fn northern(k: usize) -> bool {
+    k < 2
+}
+
 /// The default airport's plan geometry: four piers on the diagonals, crossing at the origin.
 struct AirportPlan {
     /// Pier half-width, m.
@@ -112,9 +118,10 @@ impl AirportPlan {
     fn right(&self, a: f64, s: f64) -> DVec2 {
         self.dir(a) * s - self.dir(a).perp() * self.w
     }
-    /// Funnel stations along pier k (the northern piers start beyond the facade).
+    /// Funnel stations along pier k (on a northern pier the first stands in the hall's
+    /// corner, before the facade).
     fn stations(&self, k: usize) -> Vec<f64> {
-        if k < 2 {
+        if northern(k) {
             vec![343.0, 520.0, 650.0]
         } else {
             vec![130.0, 300.0, 470.0, 640.0]
@@ -217,7 +224,7 @@ impl AirportPlan {
         let mut ridges = Vec::new();
         for (k, &a) in g.angles.iter().enumerate() {
             let mut st = g.stations(k);
-            if k >= 2 {
+            if !northern(k) {
                 st.insert(0, 0.0);
             }
             for w in st.windows(2) {
@@ -231,7 +238,7 @@ impl AirportPlan {
                 // (Not near the crossing, nor inside the hall on the northern piers: a
                 // ridge across the pier ends on its sides.)
                 let s = 0.5 * (w[0] + w[1]);
-                if s > 100.0 && (k >= 2 || s > g.facade_s) {
+                if s > 100.0 && (!northern(k) || s > g.facade_s) {
                     ridges.push(Ridge {
                         points: vec![g.right(a, s).to_array(), g.left(a, s).to_array()],
                         group: RidgeGroup::Y,
@@ -247,20 +254,24 @@ impl AirportPlan {
         // Gates: six on each pier side, five on the two sides the facade shortens.
         let mut gates = Vec::new();
         for (k, &a) in g.angles.iter().enumerate() {
-            let right_s: Vec<f64> = if k == 1 {
-                (0..5).map(|i| 500.0 + 55.0 * i as f64).collect()
-            } else {
-                (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
-            };
-            let left_s: Vec<f64> = if k == 0 {
-                (0..5).map(|i| 500.0 + 55.0 * i as f64).collect()
-            } else {
-                (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
-            };
+            // The facade meets the left side of pier 0 and the right side of pier 1.
+            let (right_s, left_s) = (g.gate_stations(k == 1), g.gate_stations(k == 0));
             gates.extend(right_s.iter().map(|s| g.right(a, *s).to_array()));
             gates.extend(left_s.iter().map(|s| g.left(a, *s).to_array()));
         }
         gates
+    }
+
+    /// Gate stations along a pier side: on a side the facade shortens five, from 44 m
+    /// beyond the facade to 720 m; else six, 90 m apart from 215 m.
+    fn gate_stations(&self, shortened: bool) -> Vec<f64> {
+        if shortened {
+            let first = self.facade_s + 44.0;
+            let step = (720.0 - first) / 4.0;
+            (0..5).map(|i| first + step * i as f64).collect()
+        } else {
+            (0..6).map(|i| 215.0 + 90.0 * i as f64).collect()
+        }
     }
 
     fn arches(&self) -> Vec<Arch> {
