@@ -82,7 +82,7 @@ pub fn estimate(sc: &Scenario, levels: u32) -> Estimate {
     // least the floor plates' bands).
     let profile = 1.6 * sc.perimeter.width.hypot(sc.shape.z_p.p[0]);
     let rows = (profile / (0.7 * edge)).max(sc.perimeter.floor_plates.len() as f64 + 1.0);
-    let sides = 2.0 * perimeter / edge * rows;
+    let sides = 2.0 * perimeter / (edge * sc.topology.outline_spacing) * rows;
     // Funnels: rim nodes times rings, two faces each.
     let funnels: f64 = sc
         .funnels

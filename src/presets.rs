@@ -70,6 +70,7 @@ pub fn small() -> Scenario {
             review_level: 2,
             full_level: 3,
             kind: crate::topology::ptq::PlanKind::Ptq,
+            outline_spacing: 1.0,
         },
         relax: RelaxSettings {
             stiffness: 2.0e5,
@@ -294,18 +295,18 @@ impl AirportPlan {
 /// --target 0.005` finds them from none in six rounds (largest lean 6.9 -> 0.002 degrees,
 /// overhang 802 -> 0 m^2), rounded to the millimetre.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, 0.496], 1.02),
-    ([155.000, 179.000], [-1.277, 0.583], 1.06),
-    ([97.000, 91.000], [1.599, 1.226], 1.04),
-    ([0.000, 84.000], [0.000, 3.511], 1.04),
-    ([0.000, 206.000], [0.000, 2.315], 1.02),
-    ([297.047, 171.500], [-2.072, -1.582], 1.08),
-    ([450.333, 260.000], [0.552, 0.186], 1.02),
-    ([562.917, 325.000], [1.131, 1.453], 1.04),
-    ([112.583, -65.000], [1.141, -0.853], 1.04),
-    ([259.808, -150.000], [0.249, -0.312], 1.04),
-    ([407.032, -235.000], [2.529, -0.624], 1.06),
-    ([554.256, -320.000], [0.623, 1.923], 1.02),
+    ([0.000, 0.000], [0.000, -0.021], 1.06),
+    ([155.000, 179.000], [-0.073, 2.167], 1.04),
+    ([97.000, 91.000], [1.701, -0.348], 1.04),
+    ([0.000, 84.000], [0.000, 2.722], 1.02),
+    ([0.000, 206.000], [0.000, 1.018], 1.02),
+    ([297.047, 171.500], [-0.030, -1.097], 1.08),
+    ([450.333, 260.000], [-1.208, -0.939], 1.04),
+    ([562.917, 325.000], [1.752, 1.583], 1.04),
+    ([112.583, -65.000], [1.466, -1.620], 1.04),
+    ([259.808, -150.000], [-0.453, 0.561], 1.02),
+    ([407.032, -235.000], [0.887, 1.239], 1.02),
+    ([554.256, -320.000], [0.779, 1.416], 1.02),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
@@ -324,9 +325,10 @@ pub fn airport() -> Scenario {
         ground_angle_deg: 80.0,
         floor_plates: vec![6.3, 12.3],
         end_caps,
-        // 24 m leaves a level shelf with 5 mm puddles at the four tips (the end caps'
-        // steep spheres against a flat roof); 18 to 22 m drain.
-        blend_width: 22.0,
+        // 20 m and wider leave a level shelf with puddles of 2 to 4 mm at the four tips
+        // (the end caps' steep spheres against a flat roof); 16 to 19 m drain, and 19 m
+        // kinks least there (18.4 degrees at the crease one row inside the cap's top).
+        blend_width: 19.0,
     };
     let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
     Scenario {
@@ -372,6 +374,10 @@ pub fn airport() -> Scenario {
             review_level: 1,
             full_level: 3,
             kind: crate::topology::ptq::PlanKind::Ptq,
+            // The outline as close as the plan's interior settles (25.2 m here): the sides'
+            // panels near equilateral (angle deviation 5.4 degrees, 15.3 at 1.0) and a
+            // quarter fewer odd nodes where the bridges meet the sides (954 against 1,312).
+            outline_spacing: 0.75,
         },
         relax: RelaxSettings {
             stiffness: 1.0e6,

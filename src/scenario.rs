@@ -378,6 +378,21 @@ pub struct TopologySettings {
     /// (rings around every funnel); PTQ refines either.
     #[serde(default, skip_serializing_if = "is_ptq")]
     pub kind: crate::topology::ptq::PlanKind,
+    /// The outline's sample spacing before PTQ, a fraction of `coarse_edge` in [0.5, 1]
+    /// (default 1). The lattice seeds and the refinement's Steiner points settle, once
+    /// evened out, closer than `coarse_edge` (about 0.76 of it on the airport), so samples
+    /// a whole coarse edge apart leave the triangles along the outline longer along it than
+    /// across, and the sides' panels, which take the outline's spacing, isosceles.
+    #[serde(default = "whole_edge", skip_serializing_if = "is_whole_edge")]
+    pub outline_spacing: f64,
+}
+
+fn whole_edge() -> f64 {
+    1.0
+}
+
+fn is_whole_edge(s: &f64) -> bool {
+    *s == 1.0
 }
 
 fn is_ptq(k: &crate::topology::ptq::PlanKind) -> bool {
@@ -1000,6 +1015,18 @@ impl Scenario {
             return Err(err(
                 "topology",
                 "coarse_edge must be positive and review_level <= full_level <= 6",
+            ));
+        }
+        let spacing = self.topology.outline_spacing;
+        if !crate::topology::ptq::OUTLINE_SPACING_RANGE.contains(&spacing) {
+            let range = crate::topology::ptq::OUTLINE_SPACING_RANGE;
+            return Err(err(
+                "topology.outline_spacing",
+                format!(
+                    "{spacing} must lie in [{}, {}] (a fraction of coarse_edge)",
+                    range.start(),
+                    range.end()
+                ),
             ));
         }
         if !(self.relax.stiffness > 0.0 && (0.0..=1.0).contains(&self.relax.rest_factor)) {

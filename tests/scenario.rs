@@ -283,6 +283,8 @@ fn bad_scenarios_name_the_field() {
     assert!(e.starts_with("perimeter.blend_width:") && e.contains("coarse_edge"), "{e}");
     let e = bad(|v| v["perimeter"]["blend_width"] = serde_json::json!(-1.0));
     assert!(e.starts_with("perimeter.blend_width:"), "{e}");
+    let e = bad(|v| v["topology"]["outline_spacing"] = serde_json::json!(0.2));
+    assert!(e.starts_with("topology.outline_spacing:") && e.contains("coarse_edge"), "{e}");
     let e = bad(|v| v["sections"] = serde_json::json!({ "diagonal": 0.0 }));
     assert!(e.starts_with("sections.diagonal:") && e.contains("diameter"), "{e}");
     let e = bad(|v| v["sections"] = serde_json::json!({ "node": 3.0 }));
@@ -689,4 +691,21 @@ fn a_voronoi_plan_runs_through_every_step() {
     assert!(sym.symmetry_error_m < 1e-9, "{sym:?}");
     assert!(vor.report.steps[4].details["converged"].as_bool().unwrap());
     assert!(vor.report.bars > 0 && vor.report.bars != ptq.report.bars);
+}
+
+/// The airport samples its outline at 0.75 coarse edge, about as close as the plan's
+/// interior settles: the sides take the outline's spacing for their columns, so their
+/// panels come nearer equilateral than with samples a whole coarse edge apart (measured at
+/// PTQ level 1: 12.7 against 20.7 degrees of angle deviation).
+#[test]
+fn sampling_the_outline_as_close_as_the_interior_makes_the_sides_panels_rounder() {
+    let sides = |spacing: f64| {
+        let mut sc = airport();
+        sc.topology.outline_spacing = spacing;
+        let m = run(&sc, Level::Levels(1), &mut |_| {}).unwrap();
+        let parts = &m.report.envelope.parts;
+        parts.iter().find(|p| p.name == "sides").unwrap().angle_dev_deg
+    };
+    let (close, whole) = (sides(airport().topology.outline_spacing), sides(1.0));
+    assert!(close < 0.7 * whole, "sides' angle deviation {close} against {whole}");
 }

@@ -60,6 +60,7 @@ pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
         coarse_edge: sc.topology.coarse_edge,
         levels,
         kind: sc.topology.kind,
+        outline_spacing: sc.topology.outline_spacing,
         ..Default::default()
     };
     let mirror = sc.symmetry.and_then(|a| a.mirror());

@@ -312,11 +312,10 @@ fn lattice_half(
 pub fn coarse_mesh(
     boundary: &Boundary,
     holes: &[(DVec2, f64)],
-    h: f64,
     m: &Mirror,
-    min_angle: f64,
-    kind: super::ptq::PlanKind,
+    settings: &super::ptq::PlanSettings,
 ) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>), TopologyError> {
+    let (h, min_angle, kind) = (settings.coarse_edge, settings.min_angle_deg, settings.kind);
     if let Some(p) = outline_is_symmetric(boundary, m) {
         return Err(TopologyError::Asymmetric(format!(
             "the outline at ({:.3}, {:.3}) has no mirror image on it",
@@ -326,7 +325,7 @@ pub fn coarse_mesh(
     let partners = hole_partners(holes, m)?;
     let region = Region::new(boundary);
     let mut input = HalfInput::default();
-    let mut crossings = outline_half(boundary, m, h, &mut input);
+    let mut crossings = outline_half(boundary, m, settings.outline_spacing * h, &mut input);
     crossings.extend(rims_half(holes, m, h, &mut input));
     axis_half(&mut crossings, &region, holes, m, h, &mut input);
     let seeds = match kind {

@@ -31,6 +31,9 @@ pub enum PlanKind {
     Voronoi,
 }
 
+/// The outline's sample spacing allowed, as a fraction of the coarse edge.
+pub const OUTLINE_SPACING_RANGE: std::ops::RangeInclusive<f64> = 0.5..=1.0;
+
 /// Settings of the plan topology.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -43,11 +46,20 @@ pub struct PlanSettings {
     pub min_angle_deg: f64,
     /// How the coarse mesh is seeded.
     pub kind: PlanKind,
+    /// The outline's sample spacing, a fraction of `coarse_edge` (see
+    /// `scenario::TopologySettings::outline_spacing`).
+    pub outline_spacing: f64,
 }
 
 impl Default for PlanSettings {
     fn default() -> Self {
-        Self { coarse_edge: 10.0, levels: 2, min_angle_deg: 20.0, kind: PlanKind::Ptq }
+        Self {
+            coarse_edge: 10.0,
+            levels: 2,
+            min_angle_deg: 20.0,
+            kind: PlanKind::Ptq,
+            outline_spacing: 1.0,
+        }
     }
 }
 
@@ -172,14 +184,7 @@ pub fn ptq_mirrored(
         }
     }
     let (coarse, params, hole_of) = match mirror {
-        Some(m) => super::mirror::coarse_mesh(
-            &boundary,
-            holes,
-            h,
-            m,
-            settings.min_angle_deg,
-            settings.kind,
-        )?,
+        Some(m) => super::mirror::coarse_mesh(&boundary, holes, m, settings)?,
         None => {
             let seeds = match settings.kind {
                 PlanKind::Ptq => {
@@ -193,8 +198,14 @@ pub fn ptq_mirrored(
                     seeds
                 }
             };
-            let (mut s, params, hole_of) =
-                coarse_mesh_with_holes(&boundary, holes, h, &seeds, Some(settings.min_angle_deg))?;
+            let outline_h = settings.outline_spacing * h;
+            let (mut s, params, hole_of) = coarse_mesh_with_holes(
+                &boundary,
+                holes,
+                (h, outline_h),
+                &seeds,
+                Some(settings.min_angle_deg),
+            )?;
             let pinned = |v: usize| params[v].is_some() || hole_of[v].is_some();
             super::even::even_out(&s.mesh, &mut s.positions, pinned, None, h)?;
             (s, params, hole_of)
@@ -219,6 +230,13 @@ pub(crate) fn check_settings(s: &PlanSettings) -> Result<(), TopologyError> {
             field: "levels",
             value: s.levels as f64,
             why: "0 to 8",
+        });
+    }
+    if !(OUTLINE_SPACING_RANGE.contains(&s.outline_spacing)) {
+        return Err(TopologyError::Setting {
+            field: "outline_spacing",
+            value: s.outline_spacing,
+            why: "0.5 to 1 (a fraction of coarse_edge)",
         });
     }
     if !(s.min_angle_deg >= 0.0 && s.min_angle_deg <= 30.0) {
@@ -278,7 +296,7 @@ pub(crate) fn coarse_mesh(
     seeds: &[DVec2],
     min_angle: Option<f64>,
 ) -> Result<(Surface, Vec<Option<f64>>), TopologyError> {
-    coarse_mesh_with_holes(boundary, &[], h, seeds, min_angle).map(|(s, p, _)| (s, p))
+    coarse_mesh_with_holes(boundary, &[], (h, h), seeds, min_angle).map(|(s, p, _)| (s, p))
 }
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
@@ -304,12 +322,12 @@ fn constraint_loop(cdt: &mut Cdt, points: &[DVec2]) -> Result<Vec<Handle>, Topol
 fn coarse_mesh_with_holes(
     boundary: &Boundary,
     holes: &[(DVec2, f64)],
-    h: f64,
+    (h, outline_h): (f64, f64),
     seeds: &[DVec2],
     min_angle: Option<f64>,
 ) -> Result<(Surface, Vec<Option<f64>>, Vec<Option<u32>>), TopologyError> {
     let mut cdt = Cdt::new();
-    let samples = boundary.sample(h);
+    let samples = boundary.sample(outline_h);
     let outline: Vec<DVec2> = samples.iter().map(|(p, _)| *p).collect();
     let handles = constraint_loop(&mut cdt, &outline)?;
     // Hole rims: constraint loops; spade's outer-face exclusion counts constraint

@@ -46,8 +46,10 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
   }
   writeFileSync(join(artifacts, 'sizes.json'), JSON.stringify(sizes, null, 1));
   console.log('sizes (MB):', Object.entries(sizes).map(([k, v]) => `${k} ${(v / 1e6).toFixed(1)}`).join(', '));
-  // 1,197,384 bars with the 46 bridges' 7.5-degree sections: 31.8 MB (27 bytes a bar).
-  assert.ok(sizes['airport-full-tubes-meshopt'] < 33e6, 'full-level tubes with meshopt under 33 MB');
+  // 1,281,864 bars with the 46 bridges' 7.5-degree sections: 33.9 MB (26.5 bytes a bar).
+  const report = JSON.parse(readFileSync(join(artifacts, 'airport-full-report.json'), 'utf8'));
+  const perBar = sizes['airport-full-tubes-meshopt'] / report.bars;
+  assert.ok(perBar < 28, `full-level tubes with meshopt under 28 bytes a bar (${perBar.toFixed(1)})`);
   assert.ok(sizes['airport-full-tubes-meshopt'] < 0.5 * sizes['airport-full-tubes'], 'meshopt halves the tubes at least');
 
   for (const name of ['airport-full-tubes', 'airport-full-tubes-meshopt', 'airport-review-lines-meshopt']) {
@@ -60,7 +62,6 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
     console.log(`${name}: validator 0 errors, 0 warnings; extensions it cannot check: ${unknown.join(', ')}`);
   }
 
-  const report = JSON.parse(readFileSync(join(artifacts, 'airport-full-report.json'), 'utf8'));
   const byKind = report.frame.by_kind;
   const want = { top_chords: byKind.top_chord.count, diagonals: byKind.diagonal.count, bottom_chords: byKind.bottom_chord.count };
 
