@@ -85,12 +85,13 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
   console.log(`three.js: loaded and drawn in ${Date.now() - t0} ms: ${JSON.stringify(result.instances)}`);
   for (const [k, n] of Object.entries(want)) assert.equal(result.instances[k], n, `${k} instances`);
   assert.equal(result.instances.top_nodes + result.instances.bottom_nodes, report.nodes);
-  const shot = await page.screenshot();
+  // SwiftShader draws the 1.3 M instanced tubes on the CPU: a frame can take tens of seconds.
+  const shot = await page.screenshot({ timeout: 180_000 });
   writeFileSync(join(artifacts, 'three-tubes-full.png'), shot);
   assert.ok(pixelStats(shot).variance > 50, 'the three.js page drew something');
   // Close to a hall funnel (model (97, 91)): the members are solids.
   await page.evaluate(() => window.view(97, 14, -91, 38));
-  const close = await page.screenshot();
+  const close = await page.screenshot({ timeout: 180_000 });
   writeFileSync(join(artifacts, 'three-tubes-funnel.png'), close);
   assert.ok(pixelStats(close).variance > 50, 'the close-up drew something');
   assert.deepEqual(errors, []);
