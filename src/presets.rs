@@ -292,8 +292,8 @@ impl AirportPlan {
 
 /// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
 /// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full
-/// --target 0.005` finds them from none in six rounds (largest lean 6.9 -> 0.002 degrees,
-/// overhang 802 -> 0 m^2), rounded to the millimetre.
+/// --target 0.005` finds them from none in five rounds (largest lean 6.07 -> 0.004 degrees,
+/// overhang 789 -> 0 m^2), rounded to the millimetre.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
     ([0.000, 0.000], [0.000, -0.021], 1.06),
     ([155.000, 179.000], [-0.073, 2.167], 1.04),
