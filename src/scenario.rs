@@ -387,12 +387,13 @@ pub struct TopologySettings {
     pub outline_spacing: f64,
 }
 
+/// The plan topology's own default (a whole coarse edge).
 fn whole_edge() -> f64 {
-    1.0
+    crate::topology::ptq::PlanSettings::default().outline_spacing
 }
 
 fn is_whole_edge(s: &f64) -> bool {
-    *s == 1.0
+    *s == whole_edge()
 }
 
 fn is_ptq(k: &crate::topology::ptq::PlanKind) -> bool {
