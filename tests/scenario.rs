@@ -400,6 +400,14 @@ fn an_incremental_run_equals_a_cold_run_and_reruns_only_what_changed() {
         assert_eq!(inc.frame.bars, cold.frame.bars, "{what}: bars");
         assert_eq!(inc.smoothed.positions, cold.smoothed.positions, "{what}: M");
         assert_eq!(inc.report.envelope, cold.report.envelope, "{what}: envelope");
+        // The envelope's checks, kept from the previous run when step 9 is unchanged.
+        let (r, c) = (&inc.report, &cold.report);
+        assert_eq!(r.odd_valence, c.odd_valence, "{what}: odd valence");
+        assert_eq!(r.ponding, c.ponding, "{what}: ponding");
+        assert_eq!(r.funnel_report, c.funnel_report, "{what}: funnels");
+        assert_eq!(r.negative_slope_area, c.negative_slope_area, "{what}: slope");
+        assert_eq!(r.max_clear_span_at, c.max_clear_span_at, "{what}: span");
+        assert_eq!(r.frame, c.frame, "{what}: frame metrics");
         let ran: Vec<bool> = inc.report.steps.iter().map(|s| s.ran).collect();
         let changed: Vec<bool> =
             Step::ALL.iter().map(|s| base.keys.of(*s) != inc.keys.of(*s)).collect();

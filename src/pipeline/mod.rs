@@ -329,8 +329,7 @@ pub fn run_from(
     };
     let stages =
         Stages { plan, sides, bridges, torso, relaxed, stitched, smoothed, blended, framed };
-    let steps = std::mem::take(&mut c.steps);
-    Ok(assemble(sc, levels, stages, details, keys, steps, t0))
+    Ok(assemble(sc, levels, stages, details, c, t0))
 }
 
 fn reuse_relaxed(m: &Model) -> (Relaxed, details::RelaxDetails) {
@@ -468,42 +467,39 @@ fn assemble(
     levels: u32,
     st: Stages,
     details: Details,
-    keys: Keys,
-    steps: Vec<StepReport>,
+    c: Ctx<'_, '_>,
     t0: web_time::Instant,
 ) -> Model {
-    let (torso, relaxed, cladding) = (&st.torso, &st.relaxed.surface, &st.blended);
+    let Ctx { prev, keys, steps, .. } = c;
     let frame = &st.framed.frame;
-    let span = checks::largest_support_distance(sc, &st.plan);
     let clearances = crate::clearance::check(&sc.clearances, frame);
     let warnings =
         checks::warnings(&details.relax, &details.stitch, &clearances, sc.relax.max_iterations);
-    let roof_vertices = torso.roof_vertices;
-    let arches: Vec<crate::shape::sides::ArchFrame> = sc
-        .arches
-        .iter()
-        .filter_map(|a| crate::shape::sides::ArchFrame::new(a, &st.plan.boundary, 0.0).ok())
-        .collect();
+    // The envelope's checks read steps 1 to 9 only: an unchanged step 9 (a depth edit)
+    // keeps them.
+    let kept = prev.filter(|m| m.keys.of(Step::Blend) == keys.of(Step::Blend));
+    let e =
+        kept.map_or_else(|| EnvelopeChecks::of(sc, &st), |m| EnvelopeChecks::of_report(&m.report));
     let report = Report {
-        odd_valence: checks::odd_valence_report(sc, &st.plan, torso, cladding),
-        ponding: envelope::ponding(&cladding.surface, |v| v.index() < roof_vertices),
+        odd_valence: e.odd_valence,
+        ponding: e.ponding,
         warnings,
         scenario: sc.name.clone(),
         levels,
         steps,
-        funnels: torso.funnels.len(),
+        funnels: st.torso.funnels.len(),
         bridges: st.bridges.len(),
         canopies: st.stitched.canopies.len(),
         nodes: frame.nodes.len(),
         bars: frame.bars.len(),
-        funnel_report: checks::funnel_report(sc, torso, relaxed),
-        negative_slope_area: checks::negative_area(relaxed, 0..relaxed.mesh.face_count()),
+        funnel_report: e.funnel_report,
+        negative_slope_area: e.negative_slope_area,
         frame: st.framed.metrics.clone(),
-        max_clear_span_m: 2.0 * span.0,
-        max_clear_span_at: span.1,
-        max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
+        max_clear_span_m: e.max_clear_span_m,
+        max_clear_span_at: e.max_clear_span_at,
+        max_roof_height_m: e.max_roof_height_m,
         clearances,
-        envelope: checks::envelope_report(torso, cladding, &st.framed.face_part, &arches),
+        envelope: e.envelope,
         symmetry: sc
             .symmetry
             .and_then(|a| a.mirror())
@@ -528,5 +524,56 @@ fn assemble(
         report,
         details,
         keys,
+    }
+}
+
+/// The report's checks of the envelope, steps 1 to 9 (the plan's spans, the cladding's odd
+/// nodes, ponding and seams, the form's funnels and slopes): functions of step 9's inputs.
+struct EnvelopeChecks {
+    odd_valence: crate::quality::OddValence,
+    ponding: crate::envelope::Ponding,
+    funnel_report: Vec<FunnelReport>,
+    negative_slope_area: f64,
+    max_clear_span_m: f64,
+    max_clear_span_at: [f64; 2],
+    max_roof_height_m: f64,
+    envelope: EnvelopeReport,
+}
+
+impl EnvelopeChecks {
+    /// The checks measured on this run's stages.
+    fn of(sc: &Scenario, st: &Stages) -> Self {
+        let (torso, relaxed, cladding) = (&st.torso, &st.relaxed.surface, &st.blended);
+        let span = checks::largest_support_distance(sc, &st.plan);
+        let roof_vertices = torso.roof_vertices;
+        let arches: Vec<crate::shape::sides::ArchFrame> = sc
+            .arches
+            .iter()
+            .filter_map(|a| crate::shape::sides::ArchFrame::new(a, &st.plan.boundary, 0.0).ok())
+            .collect();
+        Self {
+            odd_valence: checks::odd_valence_report(sc, &st.plan, torso, cladding),
+            ponding: envelope::ponding(&cladding.surface, |v| v.index() < roof_vertices),
+            funnel_report: checks::funnel_report(sc, torso, relaxed),
+            negative_slope_area: checks::negative_area(relaxed, 0..relaxed.mesh.face_count()),
+            max_clear_span_m: 2.0 * span.0,
+            max_clear_span_at: span.1,
+            max_roof_height_m: relaxed.positions.iter().map(|q| q.z).fold(0.0, f64::max),
+            envelope: checks::envelope_report(torso, cladding, &st.framed.face_part, &arches),
+        }
+    }
+
+    /// The same checks as a previous run with the same step 9 key reported them.
+    fn of_report(r: &Report) -> Self {
+        Self {
+            odd_valence: r.odd_valence.clone(),
+            ponding: r.ponding.clone(),
+            funnel_report: r.funnel_report.clone(),
+            negative_slope_area: r.negative_slope_area,
+            max_clear_span_m: r.max_clear_span_m,
+            max_clear_span_at: r.max_clear_span_at,
+            max_roof_height_m: r.max_roof_height_m,
+            envelope: r.envelope.clone(),
+        }
     }
 }
