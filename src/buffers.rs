@@ -150,13 +150,14 @@ impl FlatFrame {
                 })
                 .fold(0.0, f64::max)
         };
+        let face_dev: Vec<f64> = mesh.faces().map(corner_dev).collect();
         let mut angle_dev = vec![f32::NAN; frame.bars.len()];
         for e in mesh.edges() {
             let h = e.halfedge();
             let d = [mesh.face(h), mesh.face(h.twin())]
                 .into_iter()
                 .flatten()
-                .map(corner_dev)
+                .map(|f| face_dev[f.index()])
                 .fold(0.0, f64::max);
             angle_dev[e.index()] = d as f32;
         }

@@ -63,12 +63,24 @@ pub struct FrameMetrics {
 /// Computes the metrics of `frame` built under `cladding`; `bin_tol` is the strut-length
 /// binning tolerance, m.
 pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMetrics {
+    let tree = crate::frame::offset::triangle_tree(&cladding.mesh, &cladding.positions);
+    frame_metrics_in(frame, cladding, &tree, bin_tol)
+}
+
+/// [`frame_metrics`] with the cladding's [`crate::frame::offset::triangle_tree`] at hand
+/// (step 10 built it for the offset).
+pub fn frame_metrics_in(
+    frame: &Frame,
+    cladding: &Surface,
+    tree: &crate::frame::offset::Triangles,
+    bin_tol: f64,
+) -> FrameMetrics {
     let n = frame.nodes.len();
     let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
     let (by_kind, sorted) = by_kind(frame, &lengths, bin_tol);
     let length_bins = sorted_bin_sizes(&merge_sorted(&sorted), bin_tol).len();
     let angles = NodeAngles::of(frame);
-    let depths = depths(frame, cladding);
+    let depths = depths(frame, cladding, tree);
     FrameMetrics {
         top_nodes: frame.top_count,
         bottom_nodes: n - frame.top_count,
@@ -89,14 +101,13 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
 
 /// Each bottom node's distance to the cladding; bottom node k hangs under cladding face k,
 /// which bounds the search (in the offset check's plan grid of the cladding's triangles).
-fn depths(frame: &Frame, cladding: &Surface) -> Vec<f64> {
+fn depths(frame: &Frame, cladding: &Surface, tris: &crate::frame::offset::Triangles) -> Vec<f64> {
     let bottom = &frame.nodes[frame.top_count..];
     let x = &cladding.positions;
     if bottom.len() != cladding.mesh.face_count() {
         let reference = ReferenceSurface::new(&cladding.mesh, x);
         return bottom.iter().map(|p| reference.distance(*p)).collect();
     }
-    let tris = crate::frame::offset::triangle_tree(&cladding.mesh, x);
     let mut seen = crate::frame::offset::Seen::default();
     let face = |k: usize| cladding.mesh.face_vertices(FaceId::new(k)).map(|v| x[v.index()]);
     bottom.iter().enumerate().map(|(k, p)| tris.distance_near(*p, face(k), &mut seen)).collect()

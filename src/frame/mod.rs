@@ -26,7 +26,7 @@ use thiserror::Error;
 use crate::mesh::{FaceId, NodeId, StableId, VertexId};
 use crate::topology::Surface;
 
-pub use metrics::{frame_metrics, FrameMetrics};
+pub use metrics::{frame_metrics, frame_metrics_in, FrameMetrics};
 pub use offset::OffsetReport;
 
 /// What a bar is in the double layer.
@@ -314,18 +314,21 @@ impl Frame {
 /// assert!((f.length(42) - 1.0).abs() < 1e-12); // the first diagonal
 /// ```
 pub fn double_layer(cladding: &Surface, depth: &[f64]) -> Result<Frame, FrameError> {
-    double_layer_apart(cladding, depth, &|_, _| false)
+    let tree = offset::triangle_tree(&cladding.mesh, &cladding.positions);
+    double_layer_apart(cladding, &tree, depth, &|_, _| false)
 }
 
 /// [`double_layer`], the offset not checked between the pairs of faces `apart` names (see
-/// [`offset::Apart`]).
+/// [`offset::Apart`]); `tree` is the cladding's [`offset::triangle_tree`].
 pub fn double_layer_apart(
     cladding: &Surface,
+    tree: &offset::Triangles,
     depth: &[f64],
     apart: offset::Apart<'_>,
 ) -> Result<Frame, FrameError> {
     let (mesh, x) = (&cladding.mesh, &cladding.positions);
-    let (offset_positions, offset) = offset::variable_offset_apart(mesh, x, depth, -1.0, apart)?;
+    let (offset_positions, offset) =
+        offset::variable_offset_apart(mesh, x, tree, depth, -1.0, apart)?;
     let (v, f, e) = (mesh.vertex_count(), mesh.face_count(), mesh.edge_count());
 
     let mut nodes = Vec::with_capacity(v + f);

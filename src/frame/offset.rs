@@ -78,7 +78,7 @@ pub fn variable_offset(
     required: &[f64],
     sign: f64,
 ) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
-    variable_offset_apart(mesh, x, required, sign, &|_, _| false)
+    variable_offset_apart(mesh, x, &triangle_tree(mesh, x), required, sign, &|_, _| false)
 }
 
 /// Pairs of faces (offset face, original face) the offset need not keep apart, because
@@ -86,7 +86,8 @@ pub fn variable_offset(
 /// bridge and the facade below it).
 pub type Apart<'a> = &'a dyn Fn(FaceId, FaceId) -> bool;
 
-/// [`variable_offset`], not checking the pairs `apart` names.
+/// [`variable_offset`], not checking the pairs `apart` names; `tree` is the mesh's
+/// [`triangle_tree`] (which the caller may use again).
 ///
 /// After the closed form, every offset face is measured once; a correction then moves only
 /// the corners of the short faces, so only the faces around them are measured again (the
@@ -94,19 +95,19 @@ pub type Apart<'a> = &'a dyn Fn(FaceId, FaceId) -> bool;
 pub fn variable_offset_apart(
     mesh: &Mesh,
     x: &[DVec3],
+    tree: &Triangles,
     required: &[f64],
     sign: f64,
     apart: Apart<'_>,
 ) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
     let (vnorm, face_req, mut dist) = closed_form(mesh, x, required)?;
-    let tree = triangle_tree(mesh, x);
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
     let mut seen = Seen::default();
     let mut caps = Caps::NONE;
     let mut measured: Vec<(f64, f64)> = Vec::with_capacity(mesh.face_count());
     for f in mesh.faces() {
-        let m = face_check(mesh, &tree, &y, &face_req, apart, f, caps, &mut seen);
+        let m = face_check(mesh, tree, &y, &face_req, apart, f, caps, &mut seen);
         caps.lower(m);
         measured.push(m);
     }
@@ -163,7 +164,7 @@ pub fn variable_offset_apart(
             }
         }
         for f in again {
-            let m = face_check(mesh, &tree, &y, &face_req, apart, FaceId::new(f), caps, &mut seen);
+            let m = face_check(mesh, tree, &y, &face_req, apart, FaceId::new(f), caps, &mut seen);
             caps.lower(m);
             measured[f] = m;
         }
