@@ -83,8 +83,9 @@ struct BarOut {
 };
 
 // The bars, two texels each (render::prep::BAR_WORDS): end a's bits and the colour
-// (0xRRGGBBAA), end b's bits. A bar is pulled by vertex_index / 6, so a frame is one
-// draw without instancing (which a software rasteriser pays per instance).
+// (0xRRGGBBAA), end b's bits. A bar is pulled by vertex_index / 4 (its quad's four
+// corners, drawn as two indexed triangles: render::prep::bar_quad_indices), so a frame is
+// one draw without instancing (which a software rasteriser pays per instance).
 @group(1) @binding(0) var bars: texture_2d<u32>;
 
 fn unpack_rgba(c: u32) -> vec4<f32> {
@@ -94,8 +95,8 @@ fn unpack_rgba(c: u32) -> vec4<f32> {
 
 @vertex
 fn vs_bar(@builtin(vertex_index) index: u32) -> BarOut {
-    let bar = index / 6u;
-    let vi = index % 6u;
+    let bar = index / 4u;
+    let vi = index % 4u;
     let per_row = textureDimensions(bars).x / 2u;
     let at = vec2<u32>(2u * (bar % per_row), bar / per_row);
     let ta = textureLoad(bars, at, 0);
@@ -132,9 +133,9 @@ fn vs_bar(@builtin(vertex_index) index: u32) -> BarOut {
     // Short on screen: thinner and towards the surface tone.
     let k = mix(1.0, detail(len), g.viewport.w);
     out.color = vec4<f32>(mix(tone(), color.rgb, k), color.a);
-    // Two triangles: corners (t, s) = (0,-1) (1,-1) (1,1) (0,-1) (1,1) (0,1).
-    let t = select(0.0, 1.0, vi == 1u || vi == 2u || vi == 4u);
-    let s = select(-1.0, 1.0, vi == 2u || vi == 4u || vi == 5u);
+    // The quad's corners (t, s) = (0,-1) (1,-1) (1,1) (0,1).
+    let t = select(0.0, 1.0, vi == 1u || vi == 2u);
+    let s = select(-1.0, 1.0, vi >= 2u);
     var c = select(ca, cb, t > 0.5);
     out.world = select(a, b, t > 0.5);
     // Thinned with the fade, to nothing where bars are denser than the pixels: there the

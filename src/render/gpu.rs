@@ -78,6 +78,9 @@ pub struct Renderer {
     bar_layout: wgpu::BindGroupLayout,
     mesh_pipeline: wgpu::RenderPipeline,
     bar_pipeline: wgpu::RenderPipeline,
+    /// The bar quads' indices ([`prep::bar_quad_indices`]), for as many bars as the largest
+    /// model so far: one buffer shared by every draw.
+    bar_indices: Option<Gpu>,
     /// The model on screen.
     model: GpuModel,
     /// Another model drawn beside it, in the left half (the comparison view).
@@ -375,6 +378,7 @@ impl Renderer {
             bar_layout,
             mesh_pipeline,
             bar_pipeline,
+            bar_indices: None,
             model: GpuModel::default(),
             other: None,
             interactive: false,
@@ -453,6 +457,7 @@ impl Renderer {
         self.pick_positions = positions.to_vec();
         self.pick_bars = bars.to_vec();
         self.typical_bar = prep::mean_bar_length(positions, bars).unwrap_or(1.0);
+        self.ensure_bar_indices(bars.len() / 2);
         self.model = self.upload(positions, bars, triangles, bar_colors);
         Ok(())
     }
@@ -468,6 +473,7 @@ impl Renderer {
         bar_colors: &[u32],
     ) -> Result<(), String> {
         check_model(positions, bars, triangles)?;
+        self.ensure_bar_indices(bars.len() / 2);
         self.other = Some(self.upload(positions, bars, triangles, bar_colors));
         Ok(())
     }
@@ -484,6 +490,20 @@ impl Renderer {
         } else {
             self.config.width
         }
+    }
+
+    /// Grows the shared bar indices to cover `bars` bars (never shrinks them).
+    fn ensure_bar_indices(&mut self, bars: usize) {
+        if self.bar_indices.as_ref().is_some_and(|g| g.count as usize >= bars) || bars == 0 {
+            return;
+        }
+        let indices = prep::bar_quad_indices(bars);
+        let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("bar quad indices"),
+            contents: bytemuck::cast_slice(&indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        self.bar_indices = Some(Gpu { buffer, count: bars as u32 });
     }
 
     fn upload(
@@ -612,10 +632,11 @@ impl Renderer {
         } else {
             m.bars.as_ref()
         };
-        if let (true, Some(bars)) = (self.show_bars, bars) {
+        if let (true, Some(bars), Some(ib)) = (self.show_bars, bars, &self.bar_indices) {
             pass.set_pipeline(&self.bar_pipeline);
             pass.set_bind_group(1, &bars.bind_group, &[]);
-            pass.draw(0..6 * bars.count, 0..1);
+            pass.set_index_buffer(ib.buffer.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..6 * bars.count.min(ib.count), 0, 0..1);
         }
         if let (true, Some((vb, ib))) = (self.show_cladding, &m.cladding) {
             pass.set_pipeline(&self.mesh_pipeline);

@@ -4,10 +4,17 @@
 pub const CLADDING_STRIDE: usize = 24;
 /// u32 words per bar in the bar texture: two RGBA32Uint texels, end a (3 x f32 bits) with
 /// the colour (0xRRGGBBAA), then end b (3 x f32 bits) and a zero. The bar shader pulls its
-/// bar by `vertex_index / 6` from the texture instead of taking an instance per bar: a
+/// bar by `vertex_index / 4` from the texture instead of taking an instance per bar: a
 /// software rasteriser (SwiftShader, where there is no GPU) pays per instance, and draws
 /// the review model's bars about five times faster this way.
 pub const BAR_WORDS: usize = 8;
+
+/// Indices of `n` bar quads, two triangles each over corners 4 b .. 4 b + 3 (see the bar
+/// shader): four shaded corners per bar, not six, and a software rasteriser shades the
+/// four together (its vertex batches are four consecutive indices).
+pub fn bar_quad_indices(n: usize) -> Vec<u32> {
+    (0..n as u32).flat_map(|b| [0, 1, 2, 0, 2, 3].map(|c| 4 * b + c)).collect()
+}
 
 /// Interleaves positions with area-weighted vertex normals for the shaded cladding.
 ///
@@ -119,6 +126,7 @@ mod tests {
         assert_eq!(bar_texture_size(0, 4), Some((4, 1)));
         assert_eq!(bar_texture_size(9, 4), None, "18 texels need 5 rows of 4");
         assert!(check_indices("bars", &[0, 3], 3).unwrap_err().contains("bars[1] = 3"));
+        assert_eq!(bar_quad_indices(2), [0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7]);
         assert_eq!(bounds(&pos), Some((glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0))));
     }
 
