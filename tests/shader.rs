@@ -35,6 +35,9 @@ fn the_frame_shader_validates_and_translates_to_webgl2() {
         writer.write().unwrap_or_else(|e| panic!("{}: {e}", ep.name));
         assert!(out.contains("void main()"), "{}", ep.name);
     }
+    // The CPU culls the bars the shader fades to nothing: one fade length for both.
+    let fade = format!("const FADE_PX: f32 = {:.1};", spaceframe::render::prep::FADE_PX);
+    assert!(source.contains(&fade), "frame.wgsl must declare {fade}");
     let names: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
     assert_eq!(names, ["vs_mesh", "fs_mesh", "vs_bar", "fs_bar"]);
 }

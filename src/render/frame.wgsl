@@ -20,6 +20,8 @@ struct Globals {
 // Bars shorter than FADE_PX on screen are as dense as the pixels that draw them: they fade
 // into the surface tone and thin out (and the cladding turns opaque there) so the form
 // reads from afar; at FULL_PX and longer every bar is drawn in its own colour and width.
+// render::prep::FADE_PX (tests/shader.rs checks they agree): the CPU leaves out the bars
+// this fades to nothing.
 const FADE_PX: f32 = 3.0;
 const FULL_PX: f32 = 14.0;
 
@@ -84,8 +86,9 @@ struct BarOut {
 
 // The bars, two texels each (render::prep::BAR_WORDS): end a's bits and the colour
 // (0xRRGGBBAA), end b's bits. A bar is pulled by vertex_index / 4 (its quad's four
-// corners, drawn as two indexed triangles: render::prep::bar_quad_indices), so a frame is
-// one draw without instancing (which a software rasteriser pays per instance).
+// corners, drawn as two indexed triangles: render::prep::visible_quads writes them for
+// the bars a frame can show), so a frame is one draw without instancing (which a software
+// rasteriser pays per instance).
 @group(1) @binding(0) var bars: texture_2d<u32>;
 
 fn unpack_rgba(c: u32) -> vec4<f32> {

@@ -34,10 +34,14 @@ struct Gpu {
     count: u32,
 }
 
-/// Bars on the GPU: their texture (see [`prep::BAR_WORDS`]) bound for the bar shader.
+/// Bars on the GPU: their texture (see [`prep::BAR_WORDS`]) bound for the bar shader, the
+/// same words on the CPU for culling (padded to the texture's size), and the quad indices
+/// of the bars the frame draws ([`prep::visible_quads`], written before each frame).
 struct GpuBars {
     bind_group: wgpu::BindGroup,
     count: u32,
+    texels: Vec<u32>,
+    indices: wgpu::Buffer,
 }
 
 /// One model's GPU buffers.
@@ -78,9 +82,6 @@ pub struct Renderer {
     bar_layout: wgpu::BindGroupLayout,
     mesh_pipeline: wgpu::RenderPipeline,
     bar_pipeline: wgpu::RenderPipeline,
-    /// The bar quads' indices ([`prep::bar_quad_indices`]), for as many bars as the largest
-    /// model so far: one buffer shared by every draw.
-    bar_indices: Option<Gpu>,
     /// The model on screen.
     model: GpuModel,
     /// Another model drawn beside it, in the left half (the comparison view).
@@ -89,6 +90,8 @@ pub struct Renderer {
     /// CPU copies for picking.
     pick_positions: Vec<f32>,
     pick_bars: Vec<u32>,
+    /// The frame's culled quad indices ([`Self::cull`]), kept so a frame allocates nothing.
+    quads: Vec<u32>,
     /// The camera, moved by the page's pointer handlers.
     pub camera: OrbitCamera,
     /// Bar width in physical pixels.
@@ -378,7 +381,6 @@ impl Renderer {
             bar_layout,
             mesh_pipeline,
             bar_pipeline,
-            bar_indices: None,
             model: GpuModel::default(),
             other: None,
             interactive: false,
@@ -386,6 +388,7 @@ impl Renderer {
             section: None,
             pick_positions: Vec::new(),
             pick_bars: Vec::new(),
+            quads: Vec::new(),
             camera: OrbitCamera::default(),
             bar_width: 2.0,
             show_bars: true,
@@ -457,7 +460,6 @@ impl Renderer {
         self.pick_positions = positions.to_vec();
         self.pick_bars = bars.to_vec();
         self.typical_bar = prep::mean_bar_length(positions, bars).unwrap_or(1.0);
-        self.ensure_bar_indices(bars.len() / 2);
         self.model = self.upload(positions, bars, triangles, bar_colors);
         Ok(())
     }
@@ -473,7 +475,6 @@ impl Renderer {
         bar_colors: &[u32],
     ) -> Result<(), String> {
         check_model(positions, bars, triangles)?;
-        self.ensure_bar_indices(bars.len() / 2);
         self.other = Some(self.upload(positions, bars, triangles, bar_colors));
         Ok(())
     }
@@ -490,20 +491,6 @@ impl Renderer {
         } else {
             self.config.width
         }
-    }
-
-    /// Grows the shared bar indices to cover `bars` bars (never shrinks them).
-    fn ensure_bar_indices(&mut self, bars: usize) {
-        if self.bar_indices.as_ref().is_some_and(|g| g.count as usize >= bars) || bars == 0 {
-            return;
-        }
-        let indices = prep::bar_quad_indices(bars);
-        let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("bar quad indices"),
-            contents: bytemuck::cast_slice(&indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        self.bar_indices = Some(Gpu { buffer, count: bars as u32 });
     }
 
     fn upload(
@@ -572,7 +559,13 @@ impl Renderer {
                 resource: wgpu::BindingResource::TextureView(&view),
             }],
         });
-        Some(GpuBars { bind_group, count })
+        let indices = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: 24 * u64::from(count.max(1)),
+            usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Some(GpuBars { bind_group, count, texels, indices })
     }
 
     /// Sets a section plane across the model's bounds: `axis` "x", "y" or "z" (anything else
@@ -625,18 +618,38 @@ impl Renderer {
         }
     }
 
-    /// Opaque bars first, then the translucent cladding over them.
-    fn draw_model(&self, pass: &mut wgpu::RenderPass<'_>, m: &GpuModel) {
-        let bars = if self.interactive {
+    /// The bars a frame of `m` draws from: the thinned copy while the view moves.
+    fn bars_of<'m>(&self, m: &'m GpuModel) -> Option<&'m GpuBars> {
+        if !self.show_bars {
+            None
+        } else if self.interactive {
             m.coarse_bars.as_ref().or(m.bars.as_ref())
         } else {
             m.bars.as_ref()
-        };
-        if let (true, Some(bars), Some(ib)) = (self.show_bars, bars, &self.bar_indices) {
+        }
+    }
+
+    /// Writes the quad indices of `m`'s bars that this frame can show (see
+    /// [`prep::visible_quads`], through the scratch `quads`); returns how many indices.
+    fn cull(&self, m: &GpuModel, frustum: &prep::Frustum, quads: &mut Vec<u32>) -> u32 {
+        let Some(bars) = self.bars_of(m) else { return 0 };
+        quads.clear();
+        let words = &bars.texels[..bars.count as usize * prep::BAR_WORDS];
+        prep::visible_quads(words, frustum, quads);
+        if !quads.is_empty() {
+            self.queue.write_buffer(&bars.indices, 0, bytemuck::cast_slice(quads));
+        }
+        quads.len() as u32
+    }
+
+    /// Opaque bars first (`quads`: the indices [`Self::cull`] wrote), then the translucent
+    /// cladding over them.
+    fn draw_model(&self, pass: &mut wgpu::RenderPass<'_>, m: &GpuModel, quads: u32) {
+        if let (true, Some(bars)) = (quads > 0, self.bars_of(m)) {
             pass.set_pipeline(&self.bar_pipeline);
             pass.set_bind_group(1, &bars.bind_group, &[]);
-            pass.set_index_buffer(ib.buffer.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..6 * bars.count.min(ib.count), 0, 0..1);
+            pass.set_index_buffer(bars.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..quads, 0, 0..1);
         }
         if let (true, Some((vb, ib))) = (self.show_cladding, &m.cladding) {
             pass.set_pipeline(&self.mesh_pipeline);
@@ -646,28 +659,44 @@ impl Renderer {
         }
     }
 
-    /// Draws one frame.
-    pub fn render(&mut self) -> Result<(), String> {
-        let frame = match self.surface.get_current_texture() {
+    /// The surface's next texture; `None` when there is none to draw into this time (the
+    /// surface timed out, is hidden, or was just reconfigured).
+    fn next_texture(&mut self) -> Result<Option<wgpu::SurfaceTexture>, String> {
+        match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
-            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Ok(Some(t)),
             wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                return Ok(())
+                Ok(None)
             }
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.device, &self.config);
-                return Ok(());
+                Ok(None)
             }
             wgpu::CurrentSurfaceTexture::Validation => {
-                return Err("the surface texture failed validation".into())
+                Err("the surface texture failed validation".into())
             }
-        };
+        }
+    }
+
+    /// Draws one frame.
+    pub fn render(&mut self) -> Result<(), String> {
+        let Some(frame) = self.next_texture()? else { return Ok(()) };
         let width = self.model_width();
         let aspect = width as f32 / self.config.height as f32;
+        let frustum = prep::Frustum {
+            view_proj: self.camera.view_proj(aspect),
+            viewport: [width as f32, self.config.height as f32],
+            bar_width: self.bar_width,
+            fade: self.bar_fade,
+        };
+        let mut scratch = std::mem::take(&mut self.quads);
+        let quads = self.cull(&self.model, &frustum, &mut scratch);
+        let other_quads = self.other.as_ref().map_or(0, |o| self.cull(o, &frustum, &mut scratch));
+        self.quads = scratch;
         // A low key light (about 40 degrees up, from the south-west): slopes read by shade.
         let light = glam::Vec3::new(0.45, -0.6, 0.66).normalize();
         let globals = Globals {
-            view_proj: self.camera.view_proj(aspect).to_cols_array_2d(),
+            view_proj: frustum.view_proj.to_cols_array_2d(),
             viewport: [width as f32, self.config.height as f32, self.bar_width, self.bar_fade],
             light_dir: [light.x, light.y, light.z, 0.0],
             cladding: [0.72, 0.80, 0.88, self.cladding_alpha],
@@ -714,10 +743,10 @@ impl Renderer {
             let (w, h) = (width as f32, self.config.height as f32);
             if let Some(other) = &self.other {
                 pass.set_viewport(0.0, 0.0, w, h, 0.0, 1.0);
-                self.draw_model(&mut pass, other);
+                self.draw_model(&mut pass, other, other_quads);
                 pass.set_viewport(self.config.width as f32 - w, 0.0, w, h, 0.0, 1.0);
             }
-            self.draw_model(&mut pass, &self.model);
+            self.draw_model(&mut pass, &self.model, quads);
         }
         self.queue.submit([encoder.finish()]);
         self.queue.present(frame);

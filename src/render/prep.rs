@@ -16,6 +16,60 @@ pub fn bar_quad_indices(n: usize) -> Vec<u32> {
     (0..n as u32).flat_map(|b| [0, 1, 2, 0, 2, 3].map(|c| 4 * b + c)).collect()
 }
 
+/// On-screen length (pixels) at or below which a bar fades to nothing when the fade is
+/// full (the bar shader's `FADE_PX`; `tests/shader.rs` checks they agree).
+pub const FADE_PX: f32 = 3.0;
+
+/// What a frame's view is, for [`visible_quads`]: the camera's view-projection, the
+/// viewport in pixels, the bar width in pixels and the fade (the shader's `viewport.w`).
+#[derive(Clone, Copy, Debug)]
+pub struct Frustum {
+    /// Clip from world (wgpu's clip space: z from 0 at the near plane to w at the far).
+    pub view_proj: glam::Mat4,
+    /// Viewport width and height, pixels.
+    pub viewport: [f32; 2],
+    /// Bar width, pixels.
+    pub bar_width: f32,
+    /// How strongly short bars fade (1: to nothing at [`FADE_PX`]).
+    pub fade: f32,
+}
+
+/// Appends to `out` the quad indices (as [`bar_quad_indices`]) of the bars in `texels`
+/// (see [`BAR_WORDS`]) that a frame can show; the others would draw no pixel. A bar is left
+/// out when it lies wholly behind the near plane or beyond the far plane, when both its
+/// ends lie more than its width beyond the same side of the viewport, or, with the fade
+/// full, when it is shorter on screen than [`FADE_PX`] (the shader thins it to nothing).
+/// The shader's projection and near-plane clip are repeated here, with a margin far above
+/// their rounding (5 % of the fade length, two pixels beyond the width).
+pub fn visible_quads(texels: &[u32], f: &Frustum, out: &mut Vec<u32>) {
+    let half = glam::Vec2::from(f.viewport) * 0.5;
+    let reach = half + glam::Vec2::splat(f.bar_width + 2.0);
+    let fade_px = if f.fade >= 1.0 { 0.95 * FADE_PX } else { 0.0 };
+    let end = |w: &[u32]| {
+        glam::Vec3::new(f32::from_bits(w[0]), f32::from_bits(w[1]), f32::from_bits(w[2]))
+    };
+    for (k, words) in texels.chunks_exact(BAR_WORDS).enumerate() {
+        let mut ca = f.view_proj * end(&words[..3]).extend(1.0);
+        let mut cb = f.view_proj * end(&words[4..7]).extend(1.0);
+        if (ca.z < 0.0 && cb.z < 0.0) || (ca.z > ca.w && cb.z > cb.w) {
+            continue;
+        }
+        if ca.z < 0.0 {
+            ca = ca.lerp(cb, ca.z / (ca.z - cb.z));
+        } else if cb.z < 0.0 {
+            cb = cb.lerp(ca, cb.z / (cb.z - ca.z));
+        }
+        let (sa, sb) =
+            (ca.truncate().truncate() / ca.w * half, cb.truncate().truncate() / cb.w * half);
+        let (lo, hi) = (sa.min(sb), sa.max(sb));
+        if lo.cmpgt(reach).any() || hi.cmplt(-reach).any() || sa.distance(sb) < fade_px {
+            continue;
+        }
+        let b = 4 * k as u32;
+        out.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
+    }
+}
+
 /// Interleaves positions with area-weighted vertex normals for the shaded cladding.
 ///
 /// `positions` is `3n` floats, `triangles` is `3m` indices (already checked in range).
@@ -128,6 +182,36 @@ mod tests {
         assert!(check_indices("bars", &[0, 3], 3).unwrap_err().contains("bars[1] = 3"));
         assert_eq!(bar_quad_indices(2), [0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7]);
         assert_eq!(bounds(&pos), Some((glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0))));
+    }
+
+    /// Culling keeps what a frame shows: a bar in view, a short one unless the fade is full,
+    /// and drops one behind the eye, one off to the side and one shorter than the fade.
+    #[test]
+    fn visible_quads_keep_what_the_frame_can_show() {
+        let (from, z) = (glam::Vec3::new(0.0, -10.0, 0.0), glam::Vec3::Z);
+        let eye = glam::camera::rh::view::look_at_mat4(from, glam::Vec3::ZERO, z);
+        let proj = glam::camera::rh::proj::directx::perspective(1.0, 1.0, 0.1, 100.0);
+        let pos = [
+            [-1.0, 0.0, 0.0, 1.0, 0.0, 0.0],     // in view, about 36 px
+            [0.0, 0.0, 0.0, 0.01, 0.0, 0.0],     // in view, under a pixel
+            [-1.0, -20.0, 0.0, 1.0, -20.0, 0.0], // behind the eye
+            [50.0, 0.0, 0.0, 51.0, 0.0, 0.0],    // far off to the right
+            [-5.0, -20.0, 0.0, 5.0, 0.0, 2.0],   // from behind the eye into view
+        ];
+        let flat: Vec<f32> = pos.iter().flatten().copied().collect();
+        let bars: Vec<u32> = (0..pos.len() as u32).flat_map(|k| [2 * k, 2 * k + 1]).collect();
+        let texels = bar_texels(&flat, &bars, &[]);
+        let mut f =
+            Frustum { view_proj: proj * eye, viewport: [200.0, 200.0], bar_width: 2.0, fade: 1.0 };
+        let mut out = Vec::new();
+        visible_quads(&texels, &f, &mut out);
+        let kept: Vec<u32> = out.chunks(6).map(|q| q[0] / 4).collect();
+        assert_eq!(kept, [0, 4]);
+        assert_eq!(&out[..6], &bar_quad_indices(1)[..]);
+        f.fade = 0.5;
+        out.clear();
+        visible_quads(&texels, &f, &mut out);
+        assert_eq!(out.chunks(6).map(|q| q[0] / 4).collect::<Vec<_>>(), [0, 1, 4]);
     }
 
     #[test]
