@@ -681,6 +681,10 @@ impl Viewer {
     pub fn interactive_bars(&self) -> u32 {
         self.0.interactive_bar_count()
     }
+    /// Bars the last frame drew: those it could show (in view, longer than the fade length).
+    pub fn drawn_bars(&self) -> u32 {
+        self.0.drawn_bar_count()
+    }
     /// Draws one frame.
     pub fn render(&mut self) -> Result<(), JsError> {
         self.0.render().map_err(|e| JsError::new(&e))

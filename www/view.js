@@ -51,9 +51,27 @@ export async function createView(canvasEl, studio, onError) {
     const full = !lod.thinned;
     viewer.render();
     studio.frames += 1;
-    studio.lastFrame = { thinned: !full, interactiveBars: viewer.interactive_bars() };
+    studio.lastFrame = {
+      thinned: !full, interactiveBars: viewer.interactive_bars(), drawnBars: viewer.drawn_bars(),
+    };
     // The next animation frame comes once this one is shown: its cost, GPU included.
     if (full) requestAnimationFrame(() => { lod.fullFrameMs = performance.now() - t; });
+  };
+  // Benchmarks: `n` full frames back to back, each read back (a 1 x 1 copy into a 2D
+  // canvas waits for the GPU), so the figure is the frame's whole cost; the median, ms.
+  // `moving`: the camera zooms in and out by 0.1 % between frames (each frame a new view).
+  const probe = document.createElement('canvas').getContext('2d');
+  studio.timeFrames = (n = 7, moving = false) => {
+    const ms = [];
+    for (let k = 0; k < n; k++) {
+      if (moving) viewer.zoom(k % 2 ? 1 / 1.001 : 1.001);
+      const t = performance.now();
+      view.drawNow();
+      probe.drawImage(canvas, 0, 0, 1, 1);
+      probe.getImageData(0, 0, 1, 1);
+      ms.push(performance.now() - t);
+    }
+    return ms.sort((a, b) => a - b)[n >> 1];
   };
   view.requestFrame = () => {
     if (pending) return;

@@ -42,6 +42,9 @@ struct GpuBars {
     count: u32,
     texels: Vec<u32>,
     indices: wgpu::Buffer,
+    /// The view `indices` were last written for, and how many they are: a frame from the
+    /// same view draws them again without culling or writing.
+    culled: std::cell::Cell<Option<(prep::Frustum, u32)>>,
 }
 
 /// One model's GPU buffers.
@@ -92,6 +95,8 @@ pub struct Renderer {
     pick_bars: Vec<u32>,
     /// The frame's culled quad indices ([`Self::cull`]), kept so a frame allocates nothing.
     quads: Vec<u32>,
+    /// Bars the last frame drew (both models, after culling).
+    drawn: u32,
     /// The camera, moved by the page's pointer handlers.
     pub camera: OrbitCamera,
     /// Bar width in physical pixels.
@@ -389,6 +394,7 @@ impl Renderer {
             pick_positions: Vec::new(),
             pick_bars: Vec::new(),
             quads: Vec::new(),
+            drawn: 0,
             camera: OrbitCamera::default(),
             bar_width: 2.0,
             show_bars: true,
@@ -565,7 +571,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Some(GpuBars { bind_group, count, texels, indices })
+        Some(GpuBars { bind_group, count, texels, indices, culled: Default::default() })
     }
 
     /// Sets a section plane across the model's bounds: `axis` "x", "y" or "z" (anything else
@@ -611,6 +617,11 @@ impl Renderer {
         self.model.coarse_bars.as_ref().or(self.model.bars.as_ref()).map_or(0, |b| b.count)
     }
 
+    /// How many bars the last frame drew (those it could show: [`prep::visible_quads`]).
+    pub fn drawn_bar_count(&self) -> u32 {
+        self.drawn
+    }
+
     /// Frames the whole model.
     pub fn fit(&mut self) {
         if let Some((lo, hi)) = self.bounds {
@@ -633,12 +644,16 @@ impl Renderer {
     /// [`prep::visible_quads`], through the scratch `quads`); returns how many indices.
     fn cull(&self, m: &GpuModel, frustum: &prep::Frustum, quads: &mut Vec<u32>) -> u32 {
         let Some(bars) = self.bars_of(m) else { return 0 };
+        if let Some((_, n)) = bars.culled.get().filter(|(f, _)| f == frustum) {
+            return n;
+        }
         quads.clear();
         let words = &bars.texels[..bars.count as usize * prep::BAR_WORDS];
         prep::visible_quads(words, frustum, quads);
         if !quads.is_empty() {
             self.queue.write_buffer(&bars.indices, 0, bytemuck::cast_slice(quads));
         }
+        bars.culled.set(Some((*frustum, quads.len() as u32)));
         quads.len() as u32
     }
 
@@ -693,6 +708,7 @@ impl Renderer {
         let quads = self.cull(&self.model, &frustum, &mut scratch);
         let other_quads = self.other.as_ref().map_or(0, |o| self.cull(o, &frustum, &mut scratch));
         self.quads = scratch;
+        self.drawn = (quads + other_quads) / 6;
         // A low key light (about 40 degrees up, from the south-west): slopes read by shade.
         let light = glam::Vec3::new(0.45, -0.6, 0.66).normalize();
         let globals = Globals {

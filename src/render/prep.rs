@@ -22,7 +22,7 @@ pub const FADE_PX: f32 = 3.0;
 
 /// What a frame's view is, for [`visible_quads`]: the camera's view-projection, the
 /// viewport in pixels, the bar width in pixels and the fade (the shader's `viewport.w`).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frustum {
     /// Clip from world (wgpu's clip space: z from 0 at the near plane to w at the far).
     pub view_proj: glam::Mat4,

@@ -228,6 +228,22 @@ test('review, colour, pick, what-if, export and share', { timeout: 400_000 }, as
   assert.ok(pixelStats(cut).variance > 20, 'half the model is still drawn');
   await page.selectOption('#section', 'none');
 
+  // A close-up draws only the bars it can show (the renderer culls the rest), and still
+  // draws a frame; the overview draws more of them.
+  const drawnIn = async (name) => {
+    const f = await page.evaluate(() => window.studio.frames);
+    await page.click(`[data-named-view="${name}"]`);
+    await page.waitForFunction((f) => window.studio.frames > f, f);
+    return page.evaluate(() => window.studio.lastFrame.drawnBars);
+  };
+  const closeUp = await drawnIn('funnel');
+  const closeStats = pixelStats(await page.locator('#canvas').screenshot());
+  const whole = await drawnIn('overview');
+  console.log(`bars drawn: ${closeUp} at a funnel foot, ${whole} in the overview, of ${studio.model.counts.bars}`);
+  assert.ok(closeUp > 0 && closeUp < studio.model.counts.bars, `${closeUp} bars at the funnel`);
+  assert.ok(closeStats.variance > 50 && closeStats.coverage > 0.05, JSON.stringify(closeStats));
+  assert.ok(whole > 0 && whole <= studio.model.counts.bars, `${whole} bars in the overview`);
+
   // Help overlay and no console errors.
   await page.keyboard.press('?');
   assert.equal(await page.isVisible('#help'), true);
