@@ -9,11 +9,11 @@ pub const CLADDING_STRIDE: usize = 24;
 /// the review model's bars about five times faster this way.
 pub const BAR_WORDS: usize = 8;
 
-/// Indices of `n` bar quads, two triangles each over corners 4 b .. 4 b + 3 (see the bar
+/// The indices of bar `b`'s quad, two triangles over corners 4 b .. 4 b + 3 (see the bar
 /// shader): four shaded corners per bar, not six, and a software rasteriser shades the
 /// four together (its vertex batches are four consecutive indices).
-pub fn bar_quad_indices(n: usize) -> Vec<u32> {
-    (0..n as u32).flat_map(|b| [0, 1, 2, 0, 2, 3].map(|c| 4 * b + c)).collect()
+pub fn bar_quad(b: u32) -> [u32; 6] {
+    [0, 1, 2, 0, 2, 3].map(|c| 4 * b + c)
 }
 
 /// On-screen length (pixels) at or below which a bar fades to nothing when the fade is
@@ -34,7 +34,7 @@ pub struct Frustum {
     pub fade: f32,
 }
 
-/// Appends to `out` the quad indices (as [`bar_quad_indices`]) of the bars in `texels`
+/// Appends to `out` the quads ([`bar_quad`]) of the bars in `texels`
 /// (see [`BAR_WORDS`]) that a frame can show; the others would draw no pixel. A bar is left
 /// out when it lies wholly behind the near plane or beyond the far plane, when both its
 /// ends lie more than its width beyond the same side of the viewport, or, with the fade
@@ -65,8 +65,7 @@ pub fn visible_quads(texels: &[u32], f: &Frustum, out: &mut Vec<u32>) {
         if lo.cmpgt(reach).any() || hi.cmplt(-reach).any() || sa.distance(sb) < fade_px {
             continue;
         }
-        let b = 4 * k as u32;
-        out.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
+        out.extend_from_slice(&bar_quad(k as u32));
     }
 }
 
@@ -180,7 +179,7 @@ mod tests {
         assert_eq!(bar_texture_size(0, 4), Some((4, 1)));
         assert_eq!(bar_texture_size(9, 4), None, "18 texels need 5 rows of 4");
         assert!(check_indices("bars", &[0, 3], 3).unwrap_err().contains("bars[1] = 3"));
-        assert_eq!(bar_quad_indices(2), [0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7]);
+        assert_eq!([bar_quad(0), bar_quad(1)].concat(), [0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7]);
         assert_eq!(bounds(&pos), Some((glam::Vec3::ZERO, glam::Vec3::new(1.0, 1.0, 0.0))));
     }
 
@@ -207,7 +206,7 @@ mod tests {
         visible_quads(&texels, &f, &mut out);
         let kept: Vec<u32> = out.chunks(6).map(|q| q[0] / 4).collect();
         assert_eq!(kept, [0, 4]);
-        assert_eq!(&out[..6], &bar_quad_indices(1)[..]);
+        assert_eq!(out[..6], bar_quad(0));
         f.fade = 0.5;
         out.clear();
         visible_quads(&texels, &f, &mut out);
