@@ -60,6 +60,42 @@ pub fn point_in_polygon<P: Copy + Into<DVec2>>(poly: &[P], q: DVec2) -> bool {
     odd
 }
 
+/// `f64::min` as libm's `fmin` computes it (the other operand when one is NaN, else the
+/// smaller, `y` on a tie), written out so that it inlines. On wasm32 `f64::min` is a call to
+/// `fmin`, because wasm's own `f64.min` treats NaN differently; in the inner loops (the
+/// offset check, form finding) those calls cost more than the comparisons, about a tenth of
+/// a depth edit in the worker. The result is the same number natively and in wasm.
+#[inline(always)]
+pub fn fmin(x: f64, y: f64) -> f64 {
+    if y.is_nan() || x < y {
+        x
+    } else {
+        y
+    }
+}
+
+/// `f64::max` as libm's `fmax` computes it (see [`fmin`]).
+#[inline(always)]
+pub fn fmax(x: f64, y: f64) -> f64 {
+    if x.is_nan() || x < y {
+        y
+    } else {
+        x
+    }
+}
+
+/// `DVec3::min` with [`fmin`] per component.
+#[inline(always)]
+pub fn vmin(a: DVec3, b: DVec3) -> DVec3 {
+    DVec3::new(fmin(a.x, b.x), fmin(a.y, b.y), fmin(a.z, b.z))
+}
+
+/// `DVec3::max` with [`fmax`] per component.
+#[inline(always)]
+pub fn vmax(a: DVec3, b: DVec3) -> DVec3 {
+    DVec3::new(fmax(a.x, b.x), fmax(a.y, b.y), fmax(a.z, b.z))
+}
+
 /// Plan distance from `q` to the boundary of the closed polygon `poly`.
 pub fn polygon_boundary_distance<P: Copy + Into<DVec2>>(poly: &[P], q: DVec2) -> f64 {
     (0..poly.len())
@@ -218,11 +254,11 @@ pub fn triangle_distance(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
 pub fn separated_triangle_distance(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
     let mut d2 = f64::INFINITY;
     for i in 0..3 {
-        d2 = d2.min(closest_on_triangle(t[i], u).distance_squared(t[i]));
-        d2 = d2.min(closest_on_triangle(u[i], t).distance_squared(u[i]));
+        d2 = fmin(d2, closest_on_triangle(t[i], u).distance_squared(t[i]));
+        d2 = fmin(d2, closest_on_triangle(u[i], t).distance_squared(u[i]));
         for j in 0..3 {
             let (x, y) = closest_segment_segment(t[i], t[(i + 1) % 3], u[j], u[(j + 1) % 3]);
-            d2 = d2.min(x.distance_squared(y));
+            d2 = fmin(d2, x.distance_squared(y));
         }
     }
     d2.sqrt()

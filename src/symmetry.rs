@@ -35,8 +35,12 @@ pub struct SymmetryReport {
 
 /// Nodes hashed by cells twice [`PARTNER_TOLERANCE_M`] wide: the ball of that radius
 /// around a node's image meets at most two cells along each axis, so a partner is found
-/// among at most eight cells.
-struct Cells(FxHashMap<[i64; 3], Vec<u32>>);
+/// among at most eight cells. Each cell is a list threaded through `next` from its first
+/// node in `head` (no allocation per cell).
+struct Cells {
+    head: FxHashMap<[i64; 3], u32>,
+    next: Vec<u32>,
+}
 
 impl Cells {
     const SIZE: f64 = 2.0 * PARTNER_TOLERANCE_M;
@@ -46,12 +50,15 @@ impl Cells {
     }
 
     fn new(x: &[DVec3]) -> Self {
-        let mut map: FxHashMap<[i64; 3], Vec<u32>> = FxHashMap::default();
-        map.reserve(x.len());
+        let mut head: FxHashMap<[i64; 3], u32> = FxHashMap::default();
+        head.reserve(x.len());
+        let mut next = vec![u32::MAX; x.len()];
         for (i, p) in x.iter().enumerate() {
-            map.entry(Self::key(*p)).or_default().push(i as u32);
+            if let Some(first) = head.insert(Self::key(*p), i as u32) {
+                next[i] = first;
+            }
         }
-        Cells(map)
+        Cells { head, next }
     }
 
     /// The nearest node to `q` within the tolerance (the lower index of equally near
@@ -84,7 +91,10 @@ impl Cells {
 
     /// Lowers `best` to the nearest node of cell `c` within the tolerance of `q`.
     fn nearest_in(&self, x: &[DVec3], q: DVec3, c: [i64; 3], best: &mut Option<(u32, f64)>) {
-        for &i in self.0.get(&c).into_iter().flatten() {
+        let mut at = self.head.get(&c).copied().unwrap_or(u32::MAX);
+        while at != u32::MAX {
+            let i = at;
+            at = self.next[i as usize];
             let e = x[i as usize].distance(q);
             let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
             if e <= PARTNER_TOLERANCE_M && better {

@@ -198,7 +198,7 @@ impl NodeAngles {
             let mut cmax = -1.0_f64;
             for j in 0..d.len() {
                 for k in j + 1..d.len() {
-                    cmax = cmax.max(d[j].dot(d[k]));
+                    cmax = crate::geom::fmax(cmax, d[j].dot(d[k]));
                 }
             }
             let a = libm::acos(cmax.clamp(-1.0, 1.0)).to_degrees();

@@ -21,7 +21,9 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::FrameError;
-use crate::geom::{closest_on_triangle, separated_triangle_distance, triangle_distance};
+use crate::geom::{
+    closest_on_triangle, fmax, fmin, separated_triangle_distance, triangle_distance, vmax, vmin,
+};
 use crate::mesh::{FaceId, Mesh, VertexId};
 
 /// How the offset turned out, measured by closest-point queries.
@@ -283,8 +285,8 @@ impl Caps {
 
     /// Lowers the caps to a face's (ratio, distance).
     fn lower(&mut self, (ratio, distance): (f64, f64)) {
-        self.ratio = self.ratio.min(ratio);
-        self.distance = self.distance.min(distance);
+        self.ratio = fmin(self.ratio, ratio);
+        self.distance = fmin(self.distance, distance);
     }
 }
 
@@ -308,8 +310,10 @@ fn face_check(
 ) -> (f64, f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
     let r = face_req[f.index()];
-    let (lo, hi) =
-        (t[0].min(t[1]).min(t[2]) - DVec3::splat(r), t[0].max(t[1]).max(t[2]) + DVec3::splat(r));
+    let (lo, hi) = (
+        vmin(vmin(t[0], t[1]), t[2]) - DVec3::splat(r),
+        vmax(vmax(t[0], t[1]), t[2]) + DVec3::splat(r),
+    );
     let mut m = Measure {
         t,
         t_sum: t[0] + t[1] + t[2],
@@ -317,7 +321,7 @@ fn face_check(
         r,
         ratio: f64::INFINITY,
         min_distance: f64::INFINITY,
-        ratio_cap: caps.ratio.max(1.0),
+        ratio_cap: fmax(caps.ratio, 1.0),
         distance_cap: caps.distance,
     };
     // The face's own original first (`triangle_tree` keeps face k at k): usually the
@@ -363,9 +367,9 @@ impl Measure {
     /// along the line through their centroids, discounted by far more than its rounding,
     /// taken cheapest first.
     fn bound(&self, g: &Tri, req: f64) -> Option<(f64, f64)> {
-        let pair = self.r.min(req);
+        let pair = fmin(self.r, req);
         let (d_cap, r_cap) =
-            (self.min_distance.min(self.distance_cap), self.ratio.min(self.ratio_cap));
+            (fmin(self.min_distance, self.distance_cap), fmin(self.ratio, self.ratio_cap));
         let (d_cap, r_cap) = (d_cap * (1.0 - TIE), r_cap * (1.0 - TIE));
         let keep = |bound: f64| {
             let bound = bound * (1.0 - 1e-12) - 1e-11;
@@ -373,9 +377,9 @@ impl Measure {
         };
         let bound = self.plane.map_or(0.0, |p| p.separation(g.corners));
         keep(bound)?;
-        let bound = g.plane.map_or(bound, |q| bound.max(q.separation(self.t)));
+        let bound = g.plane.map_or(bound, |q| fmax(bound, q.separation(self.t)));
         keep(bound)?;
-        keep(bound.max(axis_gap(self.t, self.t_sum, g.corners)))
+        keep(fmax(bound, axis_gap(self.t, self.t_sum, g.corners)))
     }
 
     /// The exact distance to `g`, whose discounted lower bound is `bound`, into the figures
@@ -387,8 +391,8 @@ impl Measure {
         } else {
             triangle_distance(self.t, g.corners)
         };
-        self.min_distance = self.min_distance.min(d);
-        self.ratio = self.ratio.min(d / pair);
+        self.min_distance = fmin(self.min_distance, d);
+        self.ratio = fmin(self.ratio, d / pair);
     }
 }
 
@@ -400,9 +404,9 @@ fn axis_gap(t: [DVec3; 3], t_sum: DVec3, u: [DVec3; 3]) -> f64 {
     let Some(a) = ((u[0] + u[1] + u[2]) - t_sum).try_normalize() else {
         return 0.0;
     };
-    let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, f64::max);
-    let u_lo = u.iter().map(|p| a.dot(*p)).fold(f64::INFINITY, f64::min);
-    (u_lo - t_hi).max(0.0)
+    let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, fmax);
+    let u_lo = u.iter().map(|p| a.dot(*p)).fold(f64::INFINITY, fmin);
+    fmax(u_lo - t_hi, 0.0)
 }
 
 /// A triangle's plane: unit normal and offset (n . p = c on the plane).
@@ -424,7 +428,7 @@ impl Plane {
     fn separation(&self, u: [DVec3; 3]) -> f64 {
         let s = u.map(|p| self.n.dot(p) - self.c);
         if s.iter().all(|v| *v > 0.0) || s.iter().all(|v| *v < 0.0) {
-            s.iter().fold(f64::INFINITY, |m, v| m.min(v.abs()))
+            s.iter().fold(f64::INFINITY, |m, v| fmin(m, v.abs()))
         } else {
             0.0
         }
@@ -582,14 +586,16 @@ impl Triangles {
     }
 
     /// The smaller of `d2` (a squared distance from `p` to one of the triangles, or
-    /// infinity) and [`Self::nearest_d2_within`]: a triangle whose box lies farther than
-    /// the nearest so far (by more than rounding) cannot be nearer and is not measured.
+    /// infinity) and [`Self::nearest_d2_within`]: a triangle whose box or plane lies
+    /// farther than the nearest so far (by more than rounding) cannot be nearer and is not
+    /// measured.
     fn nearest_d2_below(&self, p: DVec3, r: f64, mut d2: f64, seen: &mut Seen) -> f64 {
         let reach = DVec3::splat(r);
         self.each_meeting(p - reach, p + reach, seen, |_, t| {
-            let gap2 = (t.lo - p).max(p - t.hi).max(DVec3::ZERO).length_squared();
-            if gap2 <= crate::geom::widened2(d2) {
-                d2 = d2.min(closest_on_triangle(p, t.corners).distance_squared(p));
+            let gap2 = vmax(vmax(t.lo - p, p - t.hi), DVec3::ZERO).length_squared();
+            let off = t.plane.map_or(0.0, |q| q.n.dot(p) - q.c);
+            if fmax(gap2, off * off) <= crate::geom::widened2(d2) {
+                d2 = fmin(d2, closest_on_triangle(p, t.corners).distance_squared(p));
             }
         });
         d2

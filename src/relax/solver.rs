@@ -31,6 +31,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::network::{Constraint, Network, NetworkError};
+use crate::geom::fmax;
 use crate::mesh::adjacency::Adjacency;
 
 /// Solver settings; defaults suit form finding in metres and newtons.
@@ -521,7 +522,7 @@ impl Relaxation {
     fn update_masses(&mut self) {
         let mut s = vec![0.0; self.x.len()];
         for (e, (&a, &b)) in self.bar_a.iter().zip(&self.bar_b).enumerate() {
-            let len = self.x[b as usize].distance(self.x[a as usize]).max(1e-12);
+            let len = fmax(self.x[b as usize].distance(self.x[a as usize]), 1e-12);
             let stiff = self.kq[e] + (self.kq[e] + self.c[e] / len).abs();
             s[a as usize] += stiff;
             s[b as usize] += stiff;
@@ -830,7 +831,7 @@ impl Star {
                     + (s.target - p.x[i]) * s.kappa)
                     * s.free;
                 let l2 = f.length_squared();
-                acc.0 = acc.0.max(l2);
+                acc.0 = fmax(acc.0, l2);
                 acc.1 += l2;
                 if MOVE {
                     let v = Self::leapfrog(f, p.v[i], p.inv_mass[i], p.first, p.damp, &mut acc.2);
@@ -864,7 +865,7 @@ impl Star {
             for k in 0..x.len() {
                 let f = self.force(p.x, x[k], &offset[k..k + 2], t) + external[k];
                 let l2 = f.length_squared();
-                *max2 = max2.max(l2);
+                *max2 = fmax(*max2, l2);
                 *sum2 += l2;
                 let vk = Self::leapfrog(f, v[k], mass[k], p.first, p.damp, ke);
                 v_next[k] = vk;
@@ -875,7 +876,7 @@ impl Star {
             for k in 0..x.len() {
                 let f = self.force(p.x, x[k], &offset[k..k + 2], t) + external[k];
                 let l2 = f.length_squared();
-                *max2 = max2.max(l2);
+                *max2 = fmax(*max2, l2);
                 *sum2 += l2;
                 r[k] = f;
             }

@@ -603,7 +603,7 @@ impl<'m> Smoother<'m> {
                     continue;
                 }
                 let step = self.next[i].distance(self.x[i]);
-                max_move = max_move.max(step);
+                max_move = crate::geom::fmax(max_move, step);
                 sum_move += step;
                 self.x[i] = self.next[i];
             }

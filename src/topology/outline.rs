@@ -116,18 +116,8 @@ impl Outline {
             .flat_map(|s| (0..per).map(move |k| (s, k as f64 / per as f64)))
             .map(|(s, t)| (b.point(s, t), s))
             .collect();
-        let m = poly.len();
-        for i in 0..m {
-            let (a0, a1) = (poly[i].0, poly[(i + 1) % m].0);
-            for j in i + 2..m {
-                if (j + 1) % m == i {
-                    continue;
-                }
-                let (b0, b1) = (poly[j].0, poly[(j + 1) % m].0);
-                if segments_cross(a0, a1, b0, b1) {
-                    return Err(OutlineError::SelfIntersection(poly[i].1, poly[j].1));
-                }
-            }
+        if let Some((i, j)) = first_crossing(&poly.iter().map(|p| p.0).collect::<Vec<_>>()) {
+            return Err(OutlineError::SelfIntersection(poly[i].1, poly[j].1));
         }
         let area = b.signed_area();
         if area.abs() < 1e-9 {
@@ -148,6 +138,35 @@ impl Outline {
 
 fn cross(a: DVec2, b: DVec2) -> f64 {
     a.x * b.y - a.y * b.x
+}
+
+/// The first pair (i, j), i < j, in lexicographic order, of non-adjacent segments of the
+/// closed polygon `poly` (segment k from point k to point k + 1) that cross, if any. The
+/// segments are swept in order of their smallest x, so only pairs whose x ranges overlap
+/// are tested (a fraction of all pairs on an outline's fine sampling).
+fn first_crossing(poly: &[DVec2]) -> Option<(usize, usize)> {
+    let m = poly.len();
+    let seg = |k: usize| (poly[k], poly[(k + 1) % m]);
+    let span = |k: usize| {
+        let (a, b) = seg(k);
+        (a.x.min(b.x), a.x.max(b.x))
+    };
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|a, b| span(*a).0.total_cmp(&span(*b).0));
+    let mut first: Option<(usize, usize)> = None;
+    for (k, &a) in order.iter().enumerate() {
+        let hi = span(a).1;
+        for &b in order[k + 1..].iter().take_while(|b| span(**b).0 <= hi) {
+            let (i, j) = (a.min(b), a.max(b));
+            let tested = j >= i + 2 && (j + 1) % m != i;
+            let (a0, a1) = seg(i);
+            let (b0, b1) = seg(j);
+            if tested && first.is_none_or(|f| (i, j) < f) && segments_cross(a0, a1, b0, b1) {
+                first = Some((i, j));
+            }
+        }
+    }
+    first
 }
 
 /// Proper or touching intersection of two closed segments.
