@@ -37,7 +37,71 @@ pub mod det {
     }
     /// The angle between two vectors, radians, in [0, pi].
     pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
-        libm::acos((a.dot(b) / (a.length_squared() * b.length_squared()).sqrt()).clamp(-1.0, 1.0))
+        acos((a.dot(b) / (a.length_squared() * b.length_squared()).sqrt()).clamp(-1.0, 1.0))
+    }
+
+    /// acos x, in [0, pi]: libm's `acos` (FreeBSD's e_acos.c, Sun Microsystems 1993:
+    /// "Permission to use, copy, modify, and distribute this software is freely granted,
+    /// provided that this notice is preserved"), the same operations in the same order, so
+    /// the same result bit for bit, but with the square root as one instruction: on wasm32
+    /// libm computes it in software (its intrinsics need a nightly feature), which made it
+    /// the costliest part of every angle measured in the worker.
+    pub fn acos(x: f64) -> f64 {
+        const PIO2_HI: f64 = 1.57079632679489655800e+00;
+        const PIO2_LO: f64 = 6.12323399573676603587e-17;
+        let tiny = f64::from_bits(0x3870000000000000); // 2^-120
+        let hx = (x.to_bits() >> 32) as u32;
+        let ix = hx & 0x7fffffff;
+        if ix >= 0x3ff00000 {
+            // |x| >= 1 or NaN: acos(1) = 0, acos(-1) = pi, else NaN.
+            if ((ix - 0x3ff00000) | x.to_bits() as u32) == 0 {
+                return if (hx >> 31) != 0 { 2. * PIO2_HI + tiny } else { 0. };
+            }
+            return 0. / (x - x);
+        }
+        if ix < 0x3fe00000 {
+            // |x| < 0.5: pi/2 - (x + x^3 R(x^2)).
+            if ix <= 0x3c600000 {
+                return PIO2_HI + tiny;
+            }
+            return PIO2_HI - (x - (PIO2_LO - x * acos_r(x * x)));
+        }
+        if (hx >> 31) != 0 {
+            // x < -0.5: pi - 2 asin(sqrt((1 + x) / 2)).
+            let z = (1.0 + x) * 0.5;
+            let s = z.sqrt();
+            let w = acos_r(z) * s - PIO2_LO;
+            return 2. * (PIO2_HI - (s + w));
+        }
+        // x > 0.5: 2 asin(sqrt((1 - x) / 2)), the root split into a high part and a
+        // correction.
+        let z = (1.0 - x) * 0.5;
+        let s = z.sqrt();
+        let df = f64::from_bits(s.to_bits() & 0xff_ff_ff_ff_00_00_00_00);
+        let c = (z - df * df) / (s + df);
+        let w = acos_r(z) * s + c;
+        2. * (df + w)
+    }
+
+    /// The rational approximation R(z) of asin's odd part, as in libm's acos.
+    fn acos_r(z: f64) -> f64 {
+        const PS: [f64; 6] = [
+            1.66666666666666657415e-01,
+            -3.25565818622400915405e-01,
+            2.01212532134862925881e-01,
+            -4.00555345006794114027e-02,
+            7.91534994289814532176e-04,
+            3.47933107596021167570e-05,
+        ];
+        const QS: [f64; 4] = [
+            -2.40339491173441421878e+00,
+            2.02094576023350569471e+00,
+            -6.88283971605453293030e-01,
+            7.70381505559019352791e-02,
+        ];
+        let p = z * (PS[0] + z * (PS[1] + z * (PS[2] + z * (PS[3] + z * (PS[4] + z * PS[5])))));
+        let q = 1.0 + z * (QS[0] + z * (QS[1] + z * (QS[2] + z * QS[3])));
+        p / q
     }
 }
 
@@ -267,6 +331,21 @@ pub fn separated_triangle_distance(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn acos_is_libms_bit_for_bit() {
+        let mut x = -1.0f64;
+        while x <= 1.0 {
+            for v in [x, x.next_up(), x.next_down()] {
+                assert_eq!(det::acos(v).to_bits(), libm::acos(v).to_bits(), "acos({v})");
+            }
+            x += 1.0 / 4099.0;
+        }
+        for v in [-1.0, 1.0, 0.0, -0.0, 0.5, -0.5, 1e-300, 1.5, -2.0] {
+            assert_eq!(det::acos(v).to_bits(), libm::acos(v).to_bits(), "acos({v})");
+        }
+        assert!(det::acos(f64::NAN).is_nan());
+    }
 
     #[test]
     fn circumcentre_is_equidistant() {

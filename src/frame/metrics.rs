@@ -201,7 +201,7 @@ impl NodeAngles {
                     cmax = crate::geom::fmax(cmax, d[j].dot(d[k]));
                 }
             }
-            let a = libm::acos(cmax.clamp(-1.0, 1.0)).to_degrees();
+            let a = crate::geom::det::acos(cmax.clamp(-1.0, 1.0)).to_degrees();
             if a < out.min_deg {
                 (out.min_deg, out.min_node) = (a, frame.node_uid[i]);
             }
