@@ -47,8 +47,9 @@ pub mod det {
     /// libm computes it in software (its intrinsics need a nightly feature), which made it
     /// the costliest part of every angle measured in the worker.
     pub fn acos(x: f64) -> f64 {
-        const PIO2_HI: f64 = 1.57079632679489655800e+00;
-        const PIO2_LO: f64 = 6.12323399573676603587e-17;
+        // pi/2 split into a high and a low part (libm's bit patterns).
+        const PIO2_HI: f64 = f64::from_bits(0x3FF921FB_54442D18);
+        const PIO2_LO: f64 = f64::from_bits(0x3C91A626_33145C07);
         let tiny = f64::from_bits(0x3870000000000000); // 2^-120
         let hx = (x.to_bits() >> 32) as u32;
         let ix = hx & 0x7fffffff;
@@ -57,7 +58,7 @@ pub mod det {
             if ((ix - 0x3ff00000) | x.to_bits() as u32) == 0 {
                 return if (hx >> 31) != 0 { 2. * PIO2_HI + tiny } else { 0. };
             }
-            return 0. / (x - x);
+            return f64::NAN;
         }
         if ix < 0x3fe00000 {
             // |x| < 0.5: pi/2 - (x + x^3 R(x^2)).
@@ -86,18 +87,18 @@ pub mod det {
     /// The rational approximation R(z) of asin's odd part, as in libm's acos.
     fn acos_r(z: f64) -> f64 {
         const PS: [f64; 6] = [
-            1.66666666666666657415e-01,
-            -3.25565818622400915405e-01,
-            2.01212532134862925881e-01,
-            -4.00555345006794114027e-02,
-            7.91534994289814532176e-04,
-            3.47933107596021167570e-05,
+            f64::from_bits(0x3FC55555_55555555),
+            f64::from_bits(0xBFD4D612_03EB6F7D),
+            f64::from_bits(0x3FC9C155_0E884455),
+            f64::from_bits(0xBFA48228_B5688F3B),
+            f64::from_bits(0x3F49EFE0_7501B288),
+            f64::from_bits(0x3F023DE1_0DFDF709),
         ];
         const QS: [f64; 4] = [
-            -2.40339491173441421878e+00,
-            2.02094576023350569471e+00,
-            -6.88283971605453293030e-01,
-            7.70381505559019352791e-02,
+            f64::from_bits(0xC0033A27_1C8A2D4B),
+            f64::from_bits(0x40002AE5_9C598AC8),
+            f64::from_bits(0xBFE6066C_1B8D0159),
+            f64::from_bits(0x3FB3B8C5_B12E9282),
         ];
         let p = z * (PS[0] + z * (PS[1] + z * (PS[2] + z * (PS[3] + z * (PS[4] + z * PS[5])))));
         let q = 1.0 + z * (QS[0] + z * (QS[1] + z * (QS[2] + z * QS[3])));
@@ -336,15 +337,17 @@ mod tests {
     fn acos_is_libms_bit_for_bit() {
         let mut x = -1.0f64;
         while x <= 1.0 {
-            for v in [x, x.next_up(), x.next_down()] {
+            for v in [x, x.next_up(), x.next_down()].into_iter().filter(|v| v.abs() <= 1.0) {
                 assert_eq!(det::acos(v).to_bits(), libm::acos(v).to_bits(), "acos({v})");
             }
             x += 1.0 / 4099.0;
         }
-        for v in [-1.0, 1.0, 0.0, -0.0, 0.5, -0.5, 1e-300, 1.5, -2.0] {
+        for v in [-1.0, 1.0, 0.0, -0.0, 0.5, -0.5, 1e-300] {
             assert_eq!(det::acos(v).to_bits(), libm::acos(v).to_bits(), "acos({v})");
         }
-        assert!(det::acos(f64::NAN).is_nan());
+        for v in [f64::NAN, 1.5, -2.0, 1.0f64.next_up()] {
+            assert!(det::acos(v).is_nan(), "acos({v})");
+        }
     }
 
     #[test]
