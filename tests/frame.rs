@@ -324,3 +324,33 @@ fn csv_reads_back() {
     }
     assert!(read_bars_csv(&b"id,node_a\n1,x\n"[..]).unwrap_err().to_string().contains("line"));
 }
+
+/// The bottom nodes' distances measured in the offset check's walk (step 10 reports them)
+/// are the distances to the nearest cladding face, by brute force over every face, and the
+/// metrics built from them are those built by searching again.
+#[test]
+fn bottom_depths_from_the_offset_walk_are_the_nearest_distances() {
+    use spaceframe::frame::{double_layer_measured, frame_metrics_measured};
+    for (name, s, d) in [("ridge", ridge(8), 0.3), ("cylinder", cylinder(), 0.3)] {
+        let tree = triangle_tree(&s.mesh, &s.positions);
+        let depth = vec![d; s.positions.len()];
+        let (frame, measured) = double_layer_measured(&s, &tree, &depth, &|_, _| false).unwrap();
+        assert_eq!(measured.len(), s.mesh.face_count());
+        for (k, got) in measured.iter().enumerate() {
+            let p = frame.nodes[frame.top_count + k];
+            let want = s
+                .mesh
+                .faces()
+                .map(|f| {
+                    let t = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
+                    closest_on_triangle(p, t).distance(p)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!((got - want).abs() <= 1e-12 * want.max(1.0), "{name} node {k}: {got} {want}");
+        }
+        assert_eq!(
+            frame_metrics_measured(&frame, &measured, 0.01),
+            frame_metrics(&frame, &s, 0.01)
+        );
+    }
+}

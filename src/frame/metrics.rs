@@ -67,20 +67,25 @@ pub fn frame_metrics(frame: &Frame, cladding: &Surface, bin_tol: f64) -> FrameMe
     frame_metrics_in(frame, cladding, &tree, bin_tol)
 }
 
-/// [`frame_metrics`] with the cladding's [`crate::frame::offset::triangle_tree`] at hand
-/// (step 10 built it for the offset).
+/// [`frame_metrics`] with the cladding's [`crate::frame::offset::triangle_tree`] at hand.
 pub fn frame_metrics_in(
     frame: &Frame,
     cladding: &Surface,
     tree: &crate::frame::offset::Triangles,
     bin_tol: f64,
 ) -> FrameMetrics {
+    frame_metrics_measured(frame, &depths(frame, cladding, tree), bin_tol)
+}
+
+/// [`frame_metrics`] with each bottom node's distance to the cladding already measured
+/// (`depths`, in bottom-node order; step 10 has them from the offset check, see
+/// [`crate::frame::double_layer_measured`]).
+pub fn frame_metrics_measured(frame: &Frame, depths: &[f64], bin_tol: f64) -> FrameMetrics {
     let n = frame.nodes.len();
     let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
     let (by_kind, sorted) = by_kind(frame, &lengths, bin_tol);
     let length_bins = sorted_bin_sizes(&merge_sorted(&sorted), bin_tol).len();
     let angles = NodeAngles::of(frame);
-    let depths = depths(frame, cladding, tree);
     FrameMetrics {
         top_nodes: frame.top_count,
         bottom_nodes: n - frame.top_count,
@@ -94,7 +99,7 @@ pub fn frame_metrics_in(
         member_angle_min_node: angles.min_node,
         node_min_angle_deg: stats(&angles.node_min),
         node_min_angle_histogram: angles.histogram,
-        depth: stats(&depths),
+        depth: stats(depths),
         offset: frame.offset.clone(),
     }
 }

@@ -26,7 +26,7 @@ use thiserror::Error;
 use crate::mesh::{FaceId, NodeId, StableId, VertexId};
 use crate::topology::Surface;
 
-pub use metrics::{frame_metrics, frame_metrics_in, FrameMetrics};
+pub use metrics::{frame_metrics, frame_metrics_in, frame_metrics_measured, FrameMetrics};
 pub use offset::OffsetReport;
 
 /// What a bar is in the double layer.
@@ -326,8 +326,20 @@ pub fn double_layer_apart(
     depth: &[f64],
     apart: offset::Apart<'_>,
 ) -> Result<Frame, FrameError> {
+    double_layer_measured(cladding, tree, depth, apart).map(|(frame, _)| frame)
+}
+
+/// [`double_layer_apart`], with each bottom node's distance to the cladding (measured in the
+/// offset check's walk, see [`offset::variable_offset_apart`]), as
+/// [`frame_metrics_measured`] takes them.
+pub fn double_layer_measured(
+    cladding: &Surface,
+    tree: &offset::Triangles,
+    depth: &[f64],
+    apart: offset::Apart<'_>,
+) -> Result<(Frame, Vec<f64>), FrameError> {
     let (mesh, x) = (&cladding.mesh, &cladding.positions);
-    let (offset_positions, offset) =
+    let (offset_positions, offset, bottom_depth) =
         offset::variable_offset_apart(mesh, x, tree, depth, -1.0, apart)?;
     let (v, f, e) = (mesh.vertex_count(), mesh.face_count(), mesh.edge_count());
 
@@ -364,7 +376,7 @@ pub fn double_layer_apart(
     }
     debug_assert_eq!(bars.len(), n_bars, "bars = 6F");
     debug_assert_eq!(kind.iter().filter(|k| **k == BarKind::TopChord).count(), e);
-    Ok(Frame {
+    let frame = Frame {
         nodes,
         top_count: v,
         node_uid,
@@ -373,5 +385,6 @@ pub fn double_layer_apart(
         kind,
         depth: depth.to_vec(),
         offset,
-    })
+    };
+    Ok((frame, bottom_depth))
 }

@@ -80,7 +80,9 @@ pub fn variable_offset(
     required: &[f64],
     sign: f64,
 ) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
-    variable_offset_apart(mesh, x, &triangle_tree(mesh, x), required, sign, &|_, _| false)
+    let tree = triangle_tree(mesh, x);
+    let (y, report, _) = variable_offset_apart(mesh, x, &tree, required, sign, &|_, _| false)?;
+    Ok((y, report))
 }
 
 /// Pairs of faces (offset face, original face) the offset need not keep apart, because
@@ -89,7 +91,9 @@ pub fn variable_offset(
 pub type Apart<'a> = &'a dyn Fn(FaceId, FaceId) -> bool;
 
 /// [`variable_offset`], not checking the pairs `apart` names; `tree` is the mesh's
-/// [`triangle_tree`] (which the caller may use again).
+/// [`triangle_tree`] (which the caller may use again). Also returns, per face, the distance
+/// from the centroid of its offset corners (the double layer's bottom node) to the nearest
+/// original face, measured in the same walk of the grid as the face's check.
 ///
 /// After the closed form, every offset face is measured once; a correction then moves only
 /// the corners of the short faces, so only the faces around them are measured again (the
@@ -101,17 +105,19 @@ pub fn variable_offset_apart(
     required: &[f64],
     sign: f64,
     apart: Apart<'_>,
-) -> Result<(Vec<DVec3>, OffsetReport), FrameError> {
+) -> Result<(Vec<DVec3>, OffsetReport, Vec<f64>), FrameError> {
     let (vnorm, face_req, mut dist) = closed_form(mesh, x, required)?;
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
     let mut seen = Seen::default();
     let mut caps = Caps::NONE;
     let mut measured: Vec<(f64, f64)> = Vec::with_capacity(mesh.face_count());
+    let mut depth: Vec<f64> = Vec::with_capacity(mesh.face_count());
     for f in mesh.faces() {
-        let m = face_check(mesh, tree, &y, &face_req, apart, f, caps, &mut seen);
+        let (m, d) = face_check(mesh, tree, &y, &face_req, apart, f, caps, &mut seen);
         caps.lower(m);
         measured.push(m);
+        depth.push(d);
     }
     let mut corrections = 0;
     loop {
@@ -141,7 +147,7 @@ pub fn variable_offset_apart(
                 max_offset,
                 corrections,
             };
-            return Ok((y, report));
+            return Ok((y, report, depth));
         }
         corrections += 1;
         let mut scale: std::collections::BTreeMap<usize, f64> = Default::default();
@@ -166,9 +172,10 @@ pub fn variable_offset_apart(
             }
         }
         for f in again {
-            let m = face_check(mesh, tree, &y, &face_req, apart, FaceId::new(f), caps, &mut seen);
+            let (m, d) =
+                face_check(mesh, tree, &y, &face_req, apart, FaceId::new(f), caps, &mut seen);
             caps.lower(m);
-            measured[f] = m;
+            (measured[f], depth[f]) = (m, d);
         }
     }
 }
@@ -244,7 +251,7 @@ pub fn verify_apart(
     let mut seen = Seen::default();
     let measured: Vec<(f64, f64)> = mesh
         .faces()
-        .map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE, &mut seen))
+        .map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE, &mut seen).0)
         .collect();
     summary(&measured)
 }
@@ -291,7 +298,8 @@ impl Caps {
 }
 
 /// One offset face measured: (achieved / required, smallest distance) against every
-/// original face whose box comes within its requirement.
+/// original face whose box comes within its requirement; and the distance from the face's
+/// centroid (its bottom node) to the nearest original face, found in the same grid walk.
 ///
 /// The face's own original is measured first, then every other whose box meets; a pair
 /// whose lower bound ([`Measure::bound`]) shows it cannot lower either figure (or go below
@@ -307,7 +315,7 @@ fn face_check(
     f: FaceId,
     caps: Caps,
     seen: &mut Seen,
-) -> (f64, f64) {
+) -> ((f64, f64), f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
     let r = face_req[f.index()];
     let (lo, hi) = (
@@ -338,12 +346,54 @@ fn face_check(
     if let Some(g) = own {
         pair(g);
     }
-    tree.each_meeting(lo, hi, seen, |_, g| {
-        if g.face != f {
+    // The centroid exactly as the double layer places its bottom node.
+    let mut near = Nearest::new(t.iter().copied().sum::<DVec3>() / 3.0, own);
+    tree.each_meeting(vmin(lo, near.lo), vmax(hi, near.hi), seen, |_, g| {
+        if g.face != f && g.meets(lo, hi) {
             pair(g);
         }
+        near.offer(g);
     });
-    (m.ratio, m.min_distance)
+    let depth = near.distance(tree, r, seen);
+    ((m.ratio, m.min_distance), depth)
+}
+
+/// The nearest original triangle to a point, found in a face check's grid walk: the box
+/// around the point reaches as far as the face's own original (widened by far more than
+/// rounding), so the nearest of all meets it; the triangles met are measured as
+/// [`Triangles::nearest_d2_below`] measures them (the same set, the same distance). Without
+/// the face's own original at hand (a tree of other triangles) the box is empty and the
+/// point is searched on its own afterwards.
+struct Nearest {
+    p: DVec3,
+    d2: f64,
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Nearest {
+    fn new(p: DVec3, own: Option<&Tri>) -> Self {
+        let Some(g) = own else {
+            return Self { p, d2: f64::INFINITY, lo: DVec3::INFINITY, hi: DVec3::NEG_INFINITY };
+        };
+        let d2 = closest_on_triangle(p, g.corners).distance_squared(p);
+        let reach = DVec3::splat(crate::geom::widened2(d2).sqrt());
+        Self { p, d2, lo: p - reach, hi: p + reach }
+    }
+
+    fn offer(&mut self, t: &Tri) {
+        if t.meets(self.lo, self.hi) {
+            self.d2 = t.nearer_d2(self.p, self.d2);
+        }
+    }
+
+    fn distance(&self, tree: &Triangles, reach: f64, seen: &mut Seen) -> f64 {
+        if self.d2.is_finite() {
+            self.d2.sqrt()
+        } else {
+            tree.distance(self.p, reach, seen)
+        }
+    }
 }
 
 /// One face check in progress: the offset triangle, its plane and requirement, the
@@ -456,6 +506,27 @@ pub struct Tri {
     hi: DVec3,
 }
 
+impl Tri {
+    /// Whether its box meets the closed box [lo, hi] (as an R*-tree compares boxes).
+    #[inline(always)]
+    fn meets(&self, lo: DVec3, hi: DVec3) -> bool {
+        self.lo.cmple(hi).all() && self.hi.cmpge(lo).all()
+    }
+
+    /// The smaller of `d2` (a squared distance from `p` to some triangle, or infinity) and
+    /// this one's: not measured when its box or plane lies farther (by more than rounding).
+    #[inline(always)]
+    fn nearer_d2(&self, p: DVec3, d2: f64) -> f64 {
+        let gap2 = vmax(vmax(self.lo - p, p - self.hi), DVec3::ZERO).length_squared();
+        let off = self.plane.map_or(0.0, |q| q.n.dot(p) - q.c);
+        if fmax(gap2, off * off) <= crate::geom::widened2(d2) {
+            fmin(d2, closest_on_triangle(p, self.corners).distance_squared(p))
+        } else {
+            d2
+        }
+    }
+}
+
 /// Per triangle, the last query that met it (so a triangle in several cells is met once);
 /// reused between queries.
 #[derive(Default)]
@@ -559,10 +630,7 @@ impl Triangles {
                 &self.items[self.start[row + x0] as usize..self.start[row + x1 + 1] as usize];
             for &k in cells {
                 let t = &self.tris[k as usize];
-                if seen.stamp[k as usize] != seen.now
-                    && t.lo.cmple(hi).all()
-                    && t.hi.cmpge(lo).all()
-                {
+                if seen.stamp[k as usize] != seen.now && t.meets(lo, hi) {
                     seen.stamp[k as usize] = seen.now;
                     f(k, t);
                 }
@@ -591,13 +659,7 @@ impl Triangles {
     /// measured.
     fn nearest_d2_below(&self, p: DVec3, r: f64, mut d2: f64, seen: &mut Seen) -> f64 {
         let reach = DVec3::splat(r);
-        self.each_meeting(p - reach, p + reach, seen, |_, t| {
-            let gap2 = vmax(vmax(t.lo - p, p - t.hi), DVec3::ZERO).length_squared();
-            let off = t.plane.map_or(0.0, |q| q.n.dot(p) - q.c);
-            if fmax(gap2, off * off) <= crate::geom::widened2(d2) {
-                d2 = fmin(d2, closest_on_triangle(p, t.corners).distance_squared(p));
-            }
-        });
+        self.each_meeting(p - reach, p + reach, seen, |_, t| d2 = t.nearer_d2(p, d2));
         d2
     }
 

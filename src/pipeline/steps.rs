@@ -8,7 +8,7 @@ use glam::{DVec2, DVec3};
 
 use super::details::*;
 use super::{checks, parts, seams, Event, Model, RELAX_REPORT_EVERY};
-use crate::frame::{double_layer_apart, frame_metrics_in, BarKind, Frame, FrameMetrics};
+use crate::frame::{double_layer_measured, frame_metrics_measured, BarKind, Frame, FrameMetrics};
 use crate::metrics::DEFAULT_BIN_TOLERANCE;
 use crate::scenario::Scenario;
 use crate::shape::bridge::{place, template, PlacedBridge, Template};
@@ -487,7 +487,8 @@ pub fn frame(
         (a && !b && below_deck(g)) || (b && !a && below_deck(f))
     };
     let tree = crate::frame::offset::triangle_tree(&m.mesh, &m.positions);
-    let mut frame = double_layer_apart(m, &tree, &depth, &apart).map_err(|e| e.to_string())?;
+    let (mut frame, bottom_depth) =
+        double_layer_measured(m, &tree, &depth, &apart).map_err(|e| e.to_string())?;
     let by_ends: rustc_hash::FxHashMap<[u32; 2], f64> = relaxed
         .bars
         .iter()
@@ -499,7 +500,7 @@ pub fn frame(
             *slot = by_ends.get(&[i.0.min(j.0), i.0.max(j.0)]).copied();
         }
     }
-    let metrics = frame_metrics_in(&frame, &b.surface, &tree, DEFAULT_BIN_TOLERANCE);
+    let metrics = frame_metrics_measured(&frame, &bottom_depth, DEFAULT_BIN_TOLERANCE);
     let face_part = checks::face_parts(torso, b);
     let details = FrameDetails { bars: frame.bars.len(), nodes: frame.nodes.len() };
     Ok((Framed { frame, metrics, face_part }, details))
