@@ -22,7 +22,8 @@ use serde::{Deserialize, Serialize};
 
 use super::FrameError;
 use crate::geom::{
-    closest_on_triangle, fmax, fmin, separated_triangle_distance, triangle_distance, vmax, vmin,
+    closest_on_triangle, closest_segment_segment, fmax, fmin, separated_triangle_distance,
+    triangle_distance, vmax, vmin,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 
@@ -418,13 +419,7 @@ impl Measure {
     /// taken cheapest first.
     fn bound(&self, g: &Tri, req: f64) -> Option<(f64, f64)> {
         let pair = fmin(self.r, req);
-        let (d_cap, r_cap) =
-            (fmin(self.min_distance, self.distance_cap), fmin(self.ratio, self.ratio_cap));
-        let (d_cap, r_cap) = (d_cap * (1.0 - TIE), r_cap * (1.0 - TIE));
-        let keep = |bound: f64| {
-            let bound = bound * (1.0 - 1e-12) - 1e-11;
-            (bound < d_cap || bound / pair < r_cap).then_some((bound, pair))
-        };
+        let keep = |bound: f64| self.may_lower(bound, pair);
         let bound = self.plane.map_or(0.0, |p| p.separation(g.corners));
         keep(bound)?;
         let bound = g.plane.map_or(bound, |q| fmax(bound, q.separation(self.t)));
@@ -432,11 +427,29 @@ impl Measure {
         keep(fmax(bound, axis_gap(self.t, self.t_sum, g.corners)))
     }
 
+    /// `Some((discounted bound, pair))` unless `bound`, a lower bound of a pair's distance
+    /// (the pair requiring `pair`), shows it can lower neither figure below the caps, within
+    /// [`TIE`]; the discount is far more than the bound's rounding.
+    fn may_lower(&self, bound: f64, pair: f64) -> Option<(f64, f64)> {
+        let (d_cap, r_cap) =
+            (fmin(self.min_distance, self.distance_cap), fmin(self.ratio, self.ratio_cap));
+        let (d_cap, r_cap) = (d_cap * (1.0 - TIE), r_cap * (1.0 - TIE));
+        let bound = bound * (1.0 - 1e-12) - 1e-11;
+        (bound < d_cap || bound / pair < r_cap).then_some((bound, pair))
+    }
+
     /// The exact distance to `g`, whose discounted lower bound is `bound`, into the figures
-    /// (the ratio over the pair's requirement `pair`).
+    /// (the ratio over the pair's requirement `pair`). Two triangles a plane separates are
+    /// first bounded once more, along the line through the closest points of their edges
+    /// with the nearest midpoints ([`edge_axis_gap`]): for offset faces beside their
+    /// neighbours' originals the closest pair is usually two such edges, and then that
+    /// bound is the distance, which most often shows the pair cannot lower the figures.
     fn measure(&mut self, g: &Tri, bound: f64, pair: f64) {
         // A positive bound is a plane separating the two: they cannot meet.
         let d = if bound > SEPARATED_M {
+            if self.may_lower(fmax(bound, edge_axis_gap(self.t, g.corners)), pair).is_none() {
+                return;
+            }
             separated_triangle_distance(self.t, g.corners)
         } else {
             triangle_distance(self.t, g.corners)
@@ -452,6 +465,31 @@ impl Measure {
 /// for every pair of a face check).
 fn axis_gap(t: [DVec3; 3], t_sum: DVec3, u: [DVec3; 3]) -> f64 {
     let Some(a) = ((u[0] + u[1] + u[2]) - t_sum).try_normalize() else {
+        return 0.0;
+    };
+    let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, fmax);
+    let u_lo = u.iter().map(|p| a.dot(*p)).fold(f64::INFINITY, fmin);
+    fmax(u_lo - t_hi, 0.0)
+}
+
+/// A lower bound of the distance between triangles `t` and `u`: the gap between their
+/// projections on the line through the closest points of the edge of `t` and the edge of
+/// `u` whose midpoints lie nearest each other. When those points are the triangles' closest
+/// pair, the line separates them and the gap is their distance.
+fn edge_axis_gap(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
+    let mid = |p: [DVec3; 3], i: usize| p[i] + p[(i + 1) % 3];
+    let (mut best, mut at) = (f64::INFINITY, (0, 0));
+    for i in 0..3 {
+        for j in 0..3 {
+            let d2 = mid(t, i).distance_squared(mid(u, j));
+            if d2 < best {
+                (best, at) = (d2, (i, j));
+            }
+        }
+    }
+    let (i, j) = at;
+    let (x, y) = closest_segment_segment(t[i], t[(i + 1) % 3], u[j], u[(j + 1) % 3]);
+    let Some(a) = (y - x).try_normalize() else {
         return 0.0;
     };
     let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, fmax);
