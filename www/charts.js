@@ -45,11 +45,17 @@ export function drawValence(c, top, bottom) {
 export function drawHistogram(c, lengths) {
   const g = c.getContext('2d');
   const bins = 40;
+  // Indexed loops: iterating a typed array of 10^5 lengths with for-of costs several ms.
   let lo = Infinity, hi = -Infinity;
-  for (const l of lengths) { if (l < lo) lo = l; if (l > hi) hi = l; }
+  for (let k = 0; k < lengths.length; k++) {
+    const l = lengths[k];
+    if (l < lo) lo = l;
+    if (l > hi) hi = l;
+  }
   const counts = new Array(bins).fill(0);
-  for (const l of lengths) {
-    counts[Math.min(bins - 1, Math.floor((l - lo) / (hi - lo + 1e-9) * bins))]++;
+  const scale = bins / (hi - lo + 1e-9);
+  for (let k = 0; k < lengths.length; k++) {
+    counts[Math.min(bins - 1, Math.floor((lengths[k] - lo) * scale))]++;
   }
   const top = Math.max(...counts);
   g.clearRect(0, 0, c.width, c.height);

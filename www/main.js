@@ -321,9 +321,9 @@ function showModel(msg) {
   const first = !S.current;
   if (S.current && !S.current.imported) S.previous = S.current;
   const current = (S.current = msg);
-  // Top nodes come first and are the cladding's vertices.
-  current.topCount = msg.triangles.reduce((m, v) => Math.max(m, v + 1), 0);
   const r = (current.reportData = JSON.parse(msg.report));
+  // Top nodes come first and are the cladding's vertices.
+  current.topCount = r.frame.top_nodes;
   applyColours();
   if (first) namedView('overview');
   studio.runs += 1;
