@@ -128,27 +128,9 @@ pub fn variable_offset_apart(
             .filter(|(_, (r, _))| *r < 1.0 - SHORT)
             .map(|(f, (r, _))| (FaceId::new(f), *r))
             .collect();
-        let check = summary(&measured);
         if short.is_empty() || corrections == 20 {
-            if !short.is_empty() {
-                let (face, ratio) = (check.worst_face, check.min_ratio);
-                return Err(FrameError::OffsetInfeasible {
-                    face,
-                    distance: ratio * face_req[face.index()],
-                    required: face_req[face.index()],
-                });
-            }
-            let (min_offset, max_offset) =
-                dist.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
-            let report = OffsetReport {
-                min_distance: check.min_distance,
-                min_ratio: check.min_ratio,
-                worst_face: check.worst_face,
-                min_offset,
-                max_offset,
-                corrections,
-            };
-            return Ok((y, report, depth));
+            let report = finish(&summary(&measured), !short.is_empty(), &face_req, &dist)?;
+            return Ok((y, OffsetReport { corrections, ..report }, depth));
         }
         corrections += 1;
         let mut scale: std::collections::BTreeMap<usize, f64> = Default::default();
@@ -179,6 +161,34 @@ pub fn variable_offset_apart(
             (measured[f], depth[f]) = (m, d);
         }
     }
+}
+
+/// The report of a finished offset (its `corrections` 0), or the error naming the worst
+/// face when faces are still `short` after the last correction.
+fn finish(
+    check: &Verification,
+    short: bool,
+    face_req: &[f64],
+    dist: &[f64],
+) -> Result<OffsetReport, FrameError> {
+    if short {
+        let (face, ratio) = (check.worst_face, check.min_ratio);
+        return Err(FrameError::OffsetInfeasible {
+            face,
+            distance: ratio * face_req[face.index()],
+            required: face_req[face.index()],
+        });
+    }
+    let (min_offset, max_offset) =
+        dist.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
+    Ok(OffsetReport {
+        min_distance: check.min_distance,
+        min_ratio: check.min_ratio,
+        worst_face: check.worst_face,
+        min_offset,
+        max_offset,
+        corrections: 0,
+    })
 }
 
 /// The closed form d_v = max_f r_f / (n_v . n_f) over the faces around each vertex, with
