@@ -474,9 +474,12 @@ impl Measure {
 /// the distance for triangles side by side. `t_sum` is the sum of `t`'s corners (the same
 /// for every pair of a face check).
 fn axis_gap(t: [DVec3; 3], t_sum: DVec3, u: [DVec3; 3]) -> f64 {
-    let Some(a) = ((u[0] + u[1] + u[2]) - t_sum).try_normalize() else {
-        return 0.0;
-    };
+    ((u[0] + u[1] + u[2]) - t_sum).try_normalize().map_or(0.0, |a| gap_along(a, t, u))
+}
+
+/// The gap between the projections of `t` and `u` on the unit axis `a` (pointing from `t`
+/// towards `u`), zero where they overlap: a lower bound of their distance.
+fn gap_along(a: DVec3, t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
     let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, fmax);
     let u_lo = u.iter().map(|p| a.dot(*p)).fold(f64::INFINITY, fmin);
     fmax(u_lo - t_hi, 0.0)
@@ -499,12 +502,7 @@ fn edge_axis_gap(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
     }
     let (i, j) = at;
     let (x, y) = closest_segment_segment(t[i], t[(i + 1) % 3], u[j], u[(j + 1) % 3]);
-    let Some(a) = (y - x).try_normalize() else {
-        return 0.0;
-    };
-    let t_hi = t.iter().map(|p| a.dot(*p)).fold(f64::NEG_INFINITY, fmax);
-    let u_lo = u.iter().map(|p| a.dot(*p)).fold(f64::INFINITY, fmin);
-    fmax(u_lo - t_hi, 0.0)
+    (y - x).try_normalize().map_or(0.0, |a| gap_along(a, t, u))
 }
 
 /// A triangle's plane: unit normal and offset (n . p = c on the plane).

@@ -147,10 +147,13 @@ fn cross(a: DVec2, b: DVec2) -> f64 {
 fn first_crossing(poly: &[DVec2]) -> Option<(usize, usize)> {
     let m = poly.len();
     let seg = |k: usize| (poly[k], poly[(k + 1) % m]);
-    let span = |k: usize| {
-        let (a, b) = seg(k);
-        (a.x.min(b.x), a.x.max(b.x))
-    };
+    let spans: Vec<(f64, f64)> = (0..m)
+        .map(|k| {
+            let (a, b) = seg(k);
+            (a.x.min(b.x), a.x.max(b.x))
+        })
+        .collect();
+    let span = |k: usize| spans[k];
     let mut order: Vec<usize> = (0..m).collect();
     order.sort_by(|a, b| span(*a).0.total_cmp(&span(*b).0));
     let mut first: Option<(usize, usize)> = None;
