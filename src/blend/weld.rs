@@ -18,7 +18,7 @@ use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use crate::geom::{point_in_polygon, polygon_boundary_distance};
-use crate::mesh::{Mesh, StableId, VertexId};
+use crate::mesh::{FaceId, Mesh, StableId, VertexId};
 use crate::shape::bridge::{PlacedBridge, Template};
 use crate::shape::sides::Sides;
 use crate::topology::Surface;
@@ -633,13 +633,18 @@ impl Joined {
     ) -> Vec<[u32; 3]> {
         let zone: HashSet<u32> = tris.iter().flatten().copied().collect();
         let touches = |t: &[u32; 3]| t.iter().any(|v| zone.contains(v));
-        let mut outside: Vec<[u32; 3]> = m
-            .mesh
-            .faces()
+        // M's faces at the zone's vertices, in face order (a bridge's vertices lie past M's).
+        let n = m.mesh.vertex_count();
+        let mut near: Vec<FaceId> = zone
+            .iter()
+            .filter(|&&v| (v as usize) < n)
+            .flat_map(|&v| m.mesh.vertex_faces(VertexId(v)))
             .filter(|f| !self.removed_face[f.index()])
-            .map(|f| m.mesh.face_vertices(f).map(|v| v.0))
-            .filter(touches)
             .collect();
+        near.sort_unstable();
+        near.dedup();
+        let mut outside: Vec<[u32; 3]> =
+            near.into_iter().map(|f| m.mesh.face_vertices(f).map(|v| v.0)).collect();
         for g in group {
             let b0 = g.section[0];
             let tpl = bridges[g.index].surface.mesh.triangles();
