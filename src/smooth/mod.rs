@@ -10,22 +10,25 @@
 //! reports). Topology is never changed: the frame's valences are a design decision.
 //!
 //! On a curved surface the move is taken in the tangent plane and the vertex is then
-//! projected onto the reference form (the surface before smoothing, an R*-tree of its
-//! triangles), so the shape does not drift. Vertices on a constraint curve slide along it;
+//! projected onto the reference form (the surface before smoothing, its triangles in a
+//! uniform grid), so the shape does not drift. Vertices on a constraint curve slide along it;
 //! fixed vertices stay; axis locks zero components of the move.
 //!
-//! The sweep is Gauss-Seidel (vertices updated in place, in index order, so the result is
-//! deterministic): the inversion guard then checks the exact new triangles, and a move that
-//! would flip or collapse one is halved up to four times, then refused.
+//! A sweep is a Jacobi sweep: every target is taken from the previous sweep's positions
+//! (each face's cross product, area and circumcentre computed once per sweep), so the result
+//! does not depend on the vertex order and a mirror-symmetric mesh stays symmetric. A move
+//! that would flip or collapse one of the vertex's triangles is halved up to four times,
+//! then refused; a move that, with its neighbours' moves, would invert a face is undone.
 
 use std::cell::Cell;
 
 use glam::DVec3;
-use rstar::{PointDistance, RTree, RTreeObject, AABB};
 use serde::{Deserialize, Serialize};
 
-use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle};
-use crate::mesh::{Mesh, VertexId};
+use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle, fmax};
+use crate::mesh::{FaceId, Mesh, VertexId};
+
+mod grid;
 
 /// The smoothing rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -257,28 +260,9 @@ pub struct SmoothProgress {
     pub converged: bool,
 }
 
-/// A reference triangle and its index among the surface's triangles.
-#[derive(Clone, Copy)]
-struct RefTriangle([DVec3; 3], u32);
-
-impl RTreeObject for RefTriangle {
-    type Envelope = AABB<[f64; 3]>;
-    fn envelope(&self) -> Self::Envelope {
-        let [a, b, c] = self.0;
-        AABB::from_corners(a.min(b).min(c).to_array(), a.max(b).max(c).to_array())
-    }
-}
-
-impl PointDistance for RefTriangle {
-    fn distance_2(&self, p: &[f64; 3]) -> f64 {
-        let q = DVec3::from(*p);
-        closest_on_triangle(q, self.0).distance_squared(q)
-    }
-}
-
-/// The reference form vertices are projected back onto.
+/// The reference form vertices are projected back onto: its triangles, in a uniform grid.
 pub struct ReferenceSurface {
-    tree: RTree<RefTriangle>,
+    grid: grid::TriangleGrid,
     triangles: Vec<[DVec3; 3]>,
 }
 
@@ -295,48 +279,86 @@ impl ReferenceSurface {
 
     /// Indexes a triangle soup.
     pub fn from_triangles(triangles: Vec<[DVec3; 3]>) -> Self {
-        let tree = RTree::bulk_load(
-            triangles.iter().enumerate().map(|(i, t)| RefTriangle(*t, i as u32)).collect(),
-        );
-        Self { tree, triangles }
+        Self { grid: grid::TriangleGrid::new(&triangles), triangles }
+    }
+
+    /// The triangle nearest to `p` among those whose boxes meet the ball of squared radius
+    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered.
+    fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
+        let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
+        let mut best: Option<(f64, u32)> = None;
+        self.grid.each_near(p - r, p + r, |t| {
+            let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
+            if d2 <= reach2 && best.is_none_or(|b| (d2, t) < b) {
+                best = Some((d2, t));
+            }
+        });
+        best
+    }
+
+    /// The nearest triangle to `p` (the lowest-numbered on a tie): balls of doubling radius
+    /// until one holds a triangle, or covers them all.
+    fn nearest(&self, p: DVec3) -> Option<u32> {
+        let [lo, hi] = self.grid.bounds()?;
+        let outside = (lo - p).max(p - hi).max(DVec3::ZERO).length();
+        let all = outside + (hi - lo).length();
+        let mut r = outside + self.grid.cell_size();
+        loop {
+            if let Some((_, t)) = self.nearest_within(p, r * r) {
+                return Some(t);
+            }
+            if r > all {
+                return None;
+            }
+            r *= 2.0;
+        }
     }
 
     /// The closest point of the reference surface to `p`.
     pub fn project(&self, p: DVec3) -> DVec3 {
-        match self.tree.nearest_neighbor(&p.to_array()) {
-            Some(t) => closest_on_triangle(p, t.0),
+        match self.nearest(p) {
+            Some(t) => closest_on_triangle(p, self.triangles[t as usize]),
             None => p,
         }
     }
 
     /// [`Self::project`] through `hint`, the triangle the last projection of this vertex
     /// found (updated here): only the triangles within the hint's distance are measured,
-    /// and the nearest of them (the first on a tie) is the nearest of all, for a fraction
-    /// of a nearest-neighbour search.
+    /// and the nearest of them (the lowest-numbered on a tie) is the nearest of all.
     fn project_hinted(&self, p: DVec3, hint: &Cell<u32>) -> DVec3 {
-        let Some(t) = self.triangles.get(hint.get() as usize) else {
-            let Some(t) = self.tree.nearest_neighbor(&p.to_array()) else { return p };
-            hint.set(t.1);
-            return closest_on_triangle(p, t.0);
+        let found = match self.triangles.get(hint.get() as usize) {
+            Some(t) => self.nearest_within(p, crate::geom::hint_reach2(p, *t)).map(|b| b.1),
+            None => None,
         };
-        let q = p.to_array();
-        let reach = crate::geom::hint_reach2(p, *t);
-        let mut best: Option<(f64, &RefTriangle)> = None;
-        for c in self.tree.locate_within_distance(q, reach) {
-            let d2 = c.distance_2(&q);
-            if best.is_none_or(|(b, _)| d2 < b) {
-                best = Some((d2, c));
-            }
-        }
-        let Some((_, t)) = best else { return self.project(p) };
-        hint.set(t.1);
-        closest_on_triangle(p, t.0)
+        let Some(t) = found.or_else(|| self.nearest(p)) else { return p };
+        hint.set(t);
+        closest_on_triangle(p, self.triangles[t as usize])
     }
 
     /// The distance from `p` to the reference surface.
     pub fn distance(&self, p: DVec3) -> f64 {
         self.project(p).distance(p)
     }
+}
+
+/// The faces with a vertex that is not fixed: the faces a sweep reads.
+fn movable_faces(mesh: &Mesh, constraints: &Constraints) -> Vec<FaceId> {
+    let movable = |v: &VertexId| constraints.kind[v.index()] != Kind::Fixed;
+    mesh.faces().filter(|&f| mesh.face_vertices(f).iter().any(movable)).collect()
+}
+
+/// Each vertex's first hint: for a free vertex, one of its own faces, which the reference
+/// (the mesh as given) holds under the same index and on which the vertex lies, so its
+/// first projection searches only as far as its first move (a vertex on a constraint
+/// mesh, or without a face, starts without one).
+fn first_hints(mesh: &Mesh, constraints: &Constraints) -> Vec<Cell<u32>> {
+    mesh.vertices()
+        .map(|v| {
+            let free = constraints.kind[v.index()] == Kind::Free;
+            let face = mesh.vertex_faces(v).next().filter(|_| free);
+            Cell::new(face.map_or(NO_HINT, |f| f.0))
+        })
+        .collect()
 }
 
 /// A smoothing run: owns the positions; stepped from outside like the relaxation.
@@ -352,10 +374,42 @@ pub struct Smoother<'m> {
     /// Per vertex, the triangle its last projection found (see
     /// [`ReferenceSurface::project_hinted`]).
     hints: Vec<Cell<u32>>,
+    /// The faces with a vertex that may move, and per face what a sweep reads of it at `x`
+    /// (filled for those faces at the start of each sweep).
+    active: Vec<FaceId>,
+    terms: Vec<FaceTerms>,
     constraints: Constraints,
     settings: SmoothSettings,
     iteration: usize,
     last: SmoothProgress,
+}
+
+/// What a sweep reads of one face at the sweep's positions, computed once per sweep rather
+/// than once per corner: the cross product of its edges (ab x ac, twice its area along its
+/// normal) and, for ODT, its area and its area-weighted circumcentre |t| c_t.
+#[derive(Clone, Copy, Debug, Default)]
+struct FaceTerms {
+    cross: DVec3,
+    area: f64,
+    weighted_centre: DVec3,
+}
+
+impl FaceTerms {
+    /// The terms of triangle (a, b, c). Guard: a near-degenerate triangle's circumcentre
+    /// runs off to infinity; beyond twice its longest edge, its centroid stands in.
+    fn of(a: DVec3, b: DVec3, c: DVec3, odt: bool) -> Self {
+        let cross = (b - a).cross(c - a);
+        if !odt {
+            return Self { cross, ..Self::default() };
+        }
+        let area = 0.5 * cross.length();
+        let longest = fmax(fmax(a.distance(b), b.distance(c)), c.distance(a));
+        let centroid = (a + b + c) / 3.0;
+        let cc = circumcentre(a, b, c)
+            .filter(|o| o.distance(centroid) <= 2.0 * longest)
+            .unwrap_or(centroid);
+        Self { cross, area, weighted_centre: cc * area }
+    }
 }
 
 impl<'m> Smoother<'m> {
@@ -423,7 +477,9 @@ impl<'m> Smoother<'m> {
             next: positions.to_vec(),
             refused: vec![false; n],
             reference,
-            hints: vec![Cell::new(NO_HINT); n],
+            hints: first_hints(mesh, &constraints),
+            active: movable_faces(mesh, &constraints),
+            terms: vec![FaceTerms::default(); mesh.face_count()],
             constraint_meshes,
             constraints,
             settings: settings.clone(),
@@ -456,20 +512,11 @@ impl<'m> Smoother<'m> {
         let mut acc = DVec3::ZERO;
         let mut weight = 0.0;
         for f in m.vertex_faces(v) {
-            let [a, b, c] = m.face_vertices(f).map(|u| self.x[u.index()]);
-            let cross = (b - a).cross(c - a);
-            normal += cross;
+            let t = &self.terms[f.index()];
+            normal += t.cross;
             if self.settings.method == Method::Odt {
-                let area = 0.5 * cross.length();
-                // Guard: a near-degenerate triangle's circumcentre runs off to infinity;
-                // beyond twice its longest edge, use its centroid instead.
-                let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
-                let centroid = (a + b + c) / 3.0;
-                let cc = circumcentre(a, b, c)
-                    .filter(|o| o.distance(centroid) <= 2.0 * longest)
-                    .unwrap_or(centroid);
-                acc += cc * area;
-                weight += area;
+                acc += t.weighted_centre;
+                weight += t.area;
             }
         }
         if self.settings.method == Method::Laplacian {
@@ -490,8 +537,7 @@ impl<'m> Smoother<'m> {
         m.vertex_faces(v).all(|f| {
             let vs = m.face_vertices(f);
             let [a, b, c] = vs.map(|u| if u == v { q } else { self.x[u.index()] });
-            let [a0, b0, c0] = vs.map(|u| self.x[u.index()]);
-            let before = (b0 - a0).cross(c0 - a0);
+            let before = self.terms[f.index()].cross;
             let after = (b - a).cross(c - a);
             after.dot(before) > 0.05 * before.length_squared()
         })
@@ -564,12 +610,19 @@ impl<'m> Smoother<'m> {
     fn sweep_keeps_orientation(&self, v: VertexId) -> bool {
         let m = self.mesh;
         m.vertex_faces(v).all(|f| {
-            let vs = m.face_vertices(f);
-            let [a0, b0, c0] = vs.map(|u| self.x[u.index()]);
-            let [a, b, c] = vs.map(|u| self.next[u.index()]);
-            let before = (b0 - a0).cross(c0 - a0);
+            let [a, b, c] = m.face_vertices(f).map(|u| self.next[u.index()]);
+            let before = self.terms[f.index()].cross;
             (b - a).cross(c - a).dot(before) > 0.0
         })
+    }
+
+    /// The active faces' terms at the current positions.
+    fn fill_terms(&mut self) {
+        let odt = self.settings.method == Method::Odt;
+        for &f in &self.active {
+            let [a, b, c] = self.mesh.face_vertices(f).map(|u| self.x[u.index()]);
+            self.terms[f.index()] = FaceTerms::of(a, b, c, odt);
+        }
     }
 
     /// Runs up to `n` sweeps (fewer when converged); returns the last sweep's progress.
@@ -583,6 +636,7 @@ impl<'m> Smoother<'m> {
                 break;
             }
             let (mut guarded, mut moved) = (0, 0usize);
+            self.fill_terms();
             for v in self.mesh.vertices() {
                 let i = v.index();
                 self.next[i] = self.x[i];

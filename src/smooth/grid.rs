@@ -1,0 +1,204 @@
+//! A uniform grid over a triangle soup, for the nearest-triangle queries of
+//! [`super::ReferenceSurface`]. Smoothing moves every vertex a fraction of an edge per
+//! sweep, so each projection asks for the triangles within a small ball around a known
+//! point; a grid of cells about two triangles wide answers that by visiting a few cells,
+//! where a tree descends from its root every time. Built in two counting passes (no
+//! sorting), and exact: a triangle is listed in every cell its bounding box meets.
+
+use glam::DVec3;
+
+/// At most this many cells per triangle (plus a few): the cell size grows until it holds.
+const CELLS_PER_TRIANGLE: usize = 8;
+
+/// Triangles by the grid cells their bounding boxes meet (compressed rows).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct TriangleGrid {
+    /// The corner of cell (0, 0, 0).
+    origin: DVec3,
+    /// The cell's edge and its inverse.
+    size: f64,
+    inv: f64,
+    /// Cells along x, y and z.
+    dims: [usize; 3],
+    /// Cell c's triangles are `items[start[c]..start[c + 1]]`, ascending.
+    start: Vec<u32>,
+    items: Vec<u32>,
+    /// Per triangle, its bounding box and the first cell it meets along each axis.
+    boxes: Vec<[DVec3; 2]>,
+    first: Vec<[u32; 3]>,
+}
+
+impl TriangleGrid {
+    /// Indexes `triangles` (their indices are the queries' answers).
+    pub fn new(triangles: &[[DVec3; 3]]) -> Self {
+        let boxes: Vec<[DVec3; 2]> =
+            triangles.iter().map(|[a, b, c]| [a.min(*b).min(*c), a.max(*b).max(*c)]).collect();
+        let Some(lo) = boxes.iter().map(|b| b[0]).reduce(DVec3::min) else {
+            return Self::default();
+        };
+        let hi = boxes.iter().map(|b| b[1]).fold(lo, DVec3::max);
+        let extent: f64 = boxes.iter().map(|b| (b[1] - b[0]).max_element()).sum();
+        let n = boxes.len();
+        let span = (hi - lo).max_element().max(f64::MIN_POSITIVE);
+        let mut size = (2.0 * extent / n as f64).max(span * 1e-6);
+        let dims = loop {
+            let d = ((hi - lo) / size).to_array().map(|x| x.floor() as usize + 1);
+            if d.iter().product::<usize>() <= CELLS_PER_TRIANGLE * n + 64 {
+                break d;
+            }
+            size *= 1.25;
+        };
+        let mut grid = Self {
+            origin: lo,
+            size,
+            inv: 1.0 / size,
+            dims,
+            start: vec![0; dims.iter().product::<usize>() + 1],
+            items: Vec::new(),
+            boxes,
+            first: Vec::new(),
+        };
+        grid.first = grid.boxes.iter().map(|b| [0, 1, 2].map(|k| grid.cell(b[0], k))).collect();
+        grid.fill();
+        grid
+    }
+
+    /// The cell index along `axis` of coordinate `x` (clamped to the grid).
+    fn cell(&self, x: DVec3, axis: usize) -> u32 {
+        let c = ((x[axis] - self.origin[axis]) * self.inv).floor();
+        c.clamp(0.0, (self.dims[axis] - 1) as f64) as u32
+    }
+
+    /// The cells each triangle's box meets, along each axis.
+    fn cells_of(&self, b: &[DVec3; 2]) -> [std::ops::RangeInclusive<u32>; 3] {
+        [0, 1, 2].map(|k| self.cell(b[0], k)..=self.cell(b[1], k))
+    }
+
+    fn flat(&self, [i, j, k]: [u32; 3]) -> usize {
+        (k as usize * self.dims[1] + j as usize) * self.dims[0] + i as usize
+    }
+
+    /// Two counting passes: how many triangles each cell holds, then the triangles.
+    fn fill(&mut self) {
+        for t in 0..self.boxes.len() {
+            self.each_cell(t, |g, c| g.start[c + 1] += 1);
+        }
+        for c in 1..self.start.len() {
+            self.start[c] += self.start[c - 1];
+        }
+        self.items = vec![0; *self.start.last().unwrap_or(&0) as usize];
+        let mut at: Vec<u32> = self.start[..self.start.len() - 1].to_vec();
+        for t in 0..self.boxes.len() {
+            self.each_cell(t, |g, c| {
+                g.items[at[c] as usize] = t as u32;
+                at[c] += 1;
+            });
+        }
+    }
+
+    fn each_cell(&mut self, t: usize, mut f: impl FnMut(&mut Self, usize)) {
+        let [ri, rj, rk] = self.cells_of(&self.boxes[t]);
+        for k in rk {
+            for j in rj.clone() {
+                for i in ri.clone() {
+                    let c = self.flat([i, j, k]);
+                    f(self, c);
+                }
+            }
+        }
+    }
+
+    /// Calls `f` once for every triangle whose bounding box meets the box [lo, hi]: in each
+    /// cell of the query, a triangle counts only in the first cell it shares with it.
+    pub fn each_near(&self, lo: DVec3, hi: DVec3, mut f: impl FnMut(u32)) {
+        if self.boxes.is_empty() {
+            return;
+        }
+        let q = [lo, hi];
+        let [ri, rj, rk] = self.cells_of(&q);
+        let q0 = [*ri.start(), *rj.start(), *rk.start()];
+        for k in rk {
+            for j in rj.clone() {
+                for i in ri.clone() {
+                    let c = self.flat([i, j, k]);
+                    for &t in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
+                        let (b, f0) = (&self.boxes[t as usize], self.first[t as usize]);
+                        let own = [i, j, k] == [0, 1, 2].map(|a| f0[a].max(q0[a]));
+                        if own && b[0].cmple(hi).all() && b[1].cmpge(lo).all() {
+                            f(t);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The grid's bounds, for a search that must cover every triangle.
+    pub fn bounds(&self) -> Option<[DVec3; 2]> {
+        let hi = self.origin + DVec3::from(self.dims.map(|d| d as f64)) * self.size;
+        (!self.boxes.is_empty()).then_some([self.origin, hi])
+    }
+
+    /// The cell edge (the first radius of a nearest search).
+    pub fn cell_size(&self) -> f64 {
+        self.size
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed pseudo-random soup of small and a few large triangles over a flat box.
+    fn soup() -> Vec<[DVec3; 3]> {
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut r = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..600)
+            .map(|i| {
+                let c = DVec3::new(100.0 * r(), 60.0 * r(), 5.0 * r());
+                let size = if i % 97 == 0 { 40.0 } else { 2.0 };
+                [0, 1, 2].map(|_| c + size * DVec3::new(r() - 0.5, r() - 0.5, 0.2 * r()))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_query_box_meets_exactly_the_triangles_a_scan_finds_each_once() {
+        let tris = soup();
+        let grid = TriangleGrid::new(&tris);
+        for (k, t) in tris.iter().enumerate().step_by(7) {
+            let r = [0.0, 0.5, 3.0, 30.0][k % 4];
+            let (lo, hi) = (t[0] - DVec3::splat(r), t[0] + DVec3::splat(r));
+            let mut got = Vec::new();
+            grid.each_near(lo, hi, |i| got.push(i));
+            got.sort_unstable();
+            let want: Vec<u32> = (0..tris.len() as u32)
+                .filter(|&i| {
+                    let b = &grid.boxes[i as usize];
+                    b[0].cmple(hi).all() && b[1].cmpge(lo).all()
+                })
+                .collect();
+            assert_eq!(got, want, "query {k} of half-width {r}");
+        }
+    }
+
+    #[test]
+    fn a_nearest_search_agrees_with_brute_force_inside_and_outside_the_grid() {
+        let tris = soup();
+        let surface = crate::smooth::ReferenceSurface::from_triangles(tris.clone());
+        for k in 0..200 {
+            let f = k as f64;
+            let p = DVec3::new(-50.0 + 1.3 * f, -20.0 + 0.7 * f, 2.0 * (f * 0.37).sin());
+            let brute = tris
+                .iter()
+                .map(|t| crate::geom::closest_on_triangle(p, *t).distance(p))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(surface.distance(p), brute, "point {k} at {p}");
+        }
+    }
+}
