@@ -16,8 +16,6 @@ pub mod weld;
 
 pub use ids::{BarId, EdgeId, FaceId, HalfedgeId, NodeId, StableId, VertexId};
 
-use rustc_hash::FxHashMap;
-
 /// Why a face list does not describe an oriented 2-manifold triangle mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum MeshError {
@@ -116,7 +114,7 @@ impl Mesh {
         assert_eq!(v_uid.len(), vertex_count, "one stable id per vertex");
         assert_eq!(f_uid.len(), triangles.len(), "one stable id per face");
         check_triangles(vertex_count, triangles)?;
-        let (mut he, f_he) = face_halfedges(triangles)?;
+        let (mut he, f_he) = face_halfedges(triangles, vertex_count)?;
         let boundary_out = link_boundary(&mut he, vertex_count)?;
         let (v_out, out_count) = vertex_out(&he, &boundary_out)?;
         let Halfedges { next: he_next, tail: he_tail, face: he_face } = he;
@@ -380,30 +378,79 @@ fn check_triangles(vertex_count: usize, triangles: &[[u32; 3]]) -> Result<(), Me
     Ok(())
 }
 
+/// The directed edges (corner k of face f is edge 3f + k, from that corner to the next)
+/// by their tail, in compressed rows, each with its head: a vertex's few edges sit together,
+/// so an edge's twin is found by scanning its head's row, with no hashing.
+struct DirectedEdges {
+    start: Vec<u32>,
+    /// (edge, head) per row entry, edges ascending within a row.
+    entries: Vec<(u32, u32)>,
+}
+
+impl DirectedEdges {
+    fn new(triangles: &[[u32; 3]], vertex_count: usize) -> Self {
+        let mut start = vec![0u32; vertex_count + 1];
+        for t in triangles {
+            for &a in t {
+                start[a as usize + 1] += 1;
+            }
+        }
+        for v in 1..start.len() {
+            start[v] += start[v - 1];
+        }
+        let mut at = start[..vertex_count].to_vec();
+        let mut entries = vec![(0, 0); 3 * triangles.len()];
+        for (f, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                let a = t[k] as usize;
+                entries[at[a] as usize] = ((3 * f + k) as u32, t[(k + 1) % 3]);
+                at[a] += 1;
+            }
+        }
+        Self { start, entries }
+    }
+
+    /// The first edge from `a` to `b`.
+    fn find(&self, a: u32, b: u32) -> Option<usize> {
+        let row =
+            &self.entries[self.start[a as usize] as usize..self.start[a as usize + 1] as usize];
+        row.iter().find(|e| e.1 == b).map(|e| e.0 as usize)
+    }
+}
+
 /// The faces' half-edges, each edge a twin pair, with each face's first half-edge;
-/// refuses an edge used twice in the same direction.
-fn face_halfedges(triangles: &[[u32; 3]]) -> Result<(Halfedges, Vec<HalfedgeId>), MeshError> {
+/// refuses an edge used twice in the same direction. Half-edges are numbered in the order
+/// their edges first appear (face by face, corner by corner), the first use of an edge
+/// getting the even half-edge of its pair.
+fn face_halfedges(
+    triangles: &[[u32; 3]],
+    vertex_count: usize,
+) -> Result<(Halfedges, Vec<HalfedgeId>), MeshError> {
     let n_he_max = triangles.len() * 3 + 6;
     let mut he = Halfedges {
         next: Vec::with_capacity(n_he_max),
         tail: Vec::with_capacity(n_he_max),
         face: Vec::with_capacity(n_he_max),
     };
-    // Directed edge (a, b) -> (half-edge, face that uses it).
-    let mut directed: FxHashMap<u64, (HalfedgeId, usize)> = FxHashMap::default();
-    directed.reserve(triangles.len() * 3);
-    let key = |a: u32, b: u32| ((a as u64) << 32) | b as u64;
+    let directed = DirectedEdges::new(triangles, vertex_count);
+    // Per directed edge, its half-edge (set once the edge is reached).
+    let mut half = vec![HalfedgeId::INVALID; 3 * triangles.len()];
     let mut f_he = Vec::with_capacity(triangles.len());
     for (f, t) in triangles.iter().enumerate() {
         let mut hs = [HalfedgeId::INVALID; 3];
         for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if let Some(&(_, first)) = directed.get(&key(a, b)) {
-                return Err(MeshError::InconsistentOrientation { first, second: f, a, b });
+            let (e, a, b) = (3 * f + k, t[k], t[(k + 1) % 3]);
+            if let Some(first) = directed.find(a, b).filter(|&d| d < e) {
+                return Err(MeshError::InconsistentOrientation {
+                    first: first / 3,
+                    second: f,
+                    a,
+                    b,
+                });
             }
-            let h = match directed.get(&key(b, a)) {
-                // The opposite direction exists: we are its twin (still a boundary slot).
-                Some(&(g, _)) => g.twin(),
+            let h = match directed.find(b, a).filter(|&d| d < e) {
+                // The opposite direction came first: we are its twin (still a boundary slot).
+                Some(d) => half[d].twin(),
                 None => {
                     let h = HalfedgeId::new(he.next.len());
                     he.next.extend([HalfedgeId::INVALID; 2]);
@@ -413,7 +460,7 @@ fn face_halfedges(triangles: &[[u32; 3]]) -> Result<(Halfedges, Vec<HalfedgeId>)
                 }
             };
             he.face[h.index()] = FaceId::new(f);
-            directed.insert(key(a, b), (h, f));
+            half[e] = h;
             hs[k] = h;
         }
         for k in 0..3 {
