@@ -4,7 +4,7 @@
 
 use glam::DVec2;
 
-use crate::geom::det;
+use crate::geom::{det, fmin};
 use serde::{Deserialize, Serialize};
 
 /// A closed plan outline, counter-clockwise (clockwise input is reversed on validation).
@@ -290,49 +290,92 @@ impl Boundary {
         out
     }
 
-    /// The closest point on the boundary to `p`, as (distance, global parameter).
+    /// No nearer than this to `p` is any point of segment `s`, less rounding: the distance
+    /// to its circle for an arc, to the disc around its midpoint for a straight segment.
+    fn lower_bound(&self, s: usize, p: DVec2) -> f64 {
+        let n = self.points.len();
+        match self.arcs[s] {
+            Some((centre, radius, _, _)) => (p.distance(centre) - radius).abs(),
+            None => {
+                let (a, b) = (self.points[s], self.points[(s + 1) % n]);
+                p.distance(a.midpoint(b)) - 0.5 * a.distance(b)
+            }
+        }
+    }
+
+    /// The closest point on the boundary to `p`, as (distance, global parameter): the first
+    /// segment at the least distance. The segment of the least lower bound is measured
+    /// first; its distance then spares every segment whose lower bound exceeds it (with a
+    /// margin for rounding), so the scan that follows finds the same segment and point as
+    /// measuring every one.
     pub fn closest(&self, p: DVec2) -> (f64, f64) {
+        let n = self.points.len();
+        let bounds = (0..n).map(|s| (self.lower_bound(s, p), s));
+        let Some((_, first)) = bounds.min_by(|a, b| a.0.total_cmp(&b.0)) else {
+            return (f64::INFINITY, 0.0);
+        };
+        let reach = self.closest_on(first, p).0;
+        let margin = 1e-9 * (1.0 + p.length() + reach);
         let mut best = (f64::INFINITY, 0.0);
-        for s in 0..self.points.len() {
-            let n = self.points.len();
-            let (a, b) = (self.points[s], self.points[(s + 1) % n]);
-            let t = match self.arc(s) {
-                None => ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0),
-                // No nearer than the whole circle: an arc that cannot beat the best so far is
-                // not measured (the margin covers rounding, so the result is the same).
-                Some((centre, radius, _, _))
-                    if (p.distance(centre) - radius).abs() > best.0 + 1e-9 * (1.0 + radius) =>
-                {
-                    continue
-                }
-                // The circle's closest point is along the ray from the centre; outside the
-                // arc's angular range the nearer end wins.
-                Some((centre, _, start, theta)) => {
-                    let rel = (det::to_angle(p - centre) - start) * theta.signum();
-                    let u = rel.rem_euclid(std::f64::consts::TAU) / theta.abs();
-                    if u <= 1.0 {
-                        u
-                    } else if self.point(s, 0.0).distance_squared(p)
-                        <= self.point(s, 1.0).distance_squared(p)
-                    {
-                        0.0
-                    } else {
-                        1.0
-                    }
-                }
-            };
-            let d = self.point(s, t).distance(p);
+        for s in 0..n {
+            if self.lower_bound(s, p) > fmin(reach, best.0) + margin {
+                continue;
+            }
+            let (d, t) = self.closest_on(s, p);
             if d < best.0 {
                 best = (d, s as f64 + t);
             }
         }
         best
     }
+
+    /// The closest point of segment `s` to `p` as (distance, local parameter).
+    fn closest_on(&self, s: usize, p: DVec2) -> (f64, f64) {
+        let n = self.points.len();
+        let (a, b) = (self.points[s], self.points[(s + 1) % n]);
+        let t = match self.arc(s) {
+            None => ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0),
+            // The circle's closest point is along the ray from the centre; outside the arc's
+            // angular range the nearer end wins.
+            Some((centre, _, start, theta)) => {
+                let rel = (det::to_angle(p - centre) - start) * theta.signum();
+                let u = rel.rem_euclid(std::f64::consts::TAU) / theta.abs();
+                if u <= 1.0 {
+                    u
+                } else if self.point(s, 0.0).distance_squared(p)
+                    <= self.point(s, 1.0).distance_squared(p)
+                {
+                    0.0
+                } else {
+                    1.0
+                }
+            }
+        };
+        (self.point(s, t).distance(p), t)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pruned_closest_point_is_the_full_scans() {
+        let outline = crate::presets::airport().outline;
+        let b = outline.validate().unwrap();
+        for k in 0..2000 {
+            let f = k as f64;
+            let p = DVec2::new(-900.0 + 0.9 * f, 700.0 * (0.013 * f).sin());
+            let mut scan = (f64::INFINITY, 0.0);
+            for s in 0..b.segment_count() {
+                let (d, t) = b.closest_on(s, p);
+                if d < scan.0 {
+                    scan = (d, s as f64 + t);
+                }
+            }
+            assert_eq!(b.closest(p), scan, "point {k} at {p}");
+        }
+    }
 
     #[test]
     fn disc_area_and_points_lie_on_the_circle() {
