@@ -87,6 +87,10 @@ pub struct Renderer {
     bar_pipeline: wgpu::RenderPipeline,
     /// The model on screen.
     model: GpuModel,
+    /// What the model's cladding buffers were built from: its triangles and the positions
+    /// they use (a new model with the same keeps them; a depth edit moves only the bottom
+    /// layer).
+    cladding_from: (Vec<u32>, Vec<f32>),
     /// Another model drawn beside it, in the left half (the comparison view).
     other: Option<GpuModel>,
     bounds: Option<(glam::Vec3, glam::Vec3)>,
@@ -387,6 +391,7 @@ impl Renderer {
             mesh_pipeline,
             bar_pipeline,
             model: GpuModel::default(),
+            cladding_from: (Vec::new(), Vec::new()),
             other: None,
             interactive: false,
             bounds: None,
@@ -466,7 +471,13 @@ impl Renderer {
         self.pick_positions = positions.to_vec();
         self.pick_bars = bars.to_vec();
         self.typical_bar = prep::mean_bar_length(positions, bars).unwrap_or(1.0);
-        self.model = self.upload(positions, bars, triangles, bar_colors);
+        let used = &positions[..3 * prep::used_vertices(triangles)];
+        let same = self.cladding_from.0 == triangles && self.cladding_from.1 == used;
+        let kept = self.model.cladding.take().filter(|_| same);
+        if kept.is_none() {
+            self.cladding_from = (triangles.to_vec(), used.to_vec());
+        }
+        self.model = self.upload(positions, bars, triangles, bar_colors, kept);
         Ok(())
     }
 
@@ -481,7 +492,7 @@ impl Renderer {
         bar_colors: &[u32],
     ) -> Result<(), String> {
         check_model(positions, bars, triangles)?;
-        self.other = Some(self.upload(positions, bars, triangles, bar_colors));
+        self.other = Some(self.upload(positions, bars, triangles, bar_colors, None));
         Ok(())
     }
 
@@ -505,34 +516,48 @@ impl Renderer {
         bars: &[u32],
         triangles: &[u32],
         bar_colors: &[u32],
+        cladding: Option<(Gpu, Gpu)>,
     ) -> GpuModel {
         let texels = prep::bar_texels(positions, bars, bar_colors);
         let coarse_bars = prep::decimated_texels(&texels, prep::INTERACTIVE_BARS)
             .and_then(|(coarse, count)| self.bar_texture("bars while moving", coarse, count));
         let count = (bars.len() / 2) as u32;
         let bars = if bars.is_empty() { None } else { self.bar_texture("bars", texels, count) };
-        let cladding = (!triangles.is_empty()).then(|| {
-            let vertices = prep::cladding_vertices(positions, triangles);
-            (
-                Gpu {
-                    buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("cladding vertices"),
-                        contents: bytemuck::cast_slice(&vertices),
-                        usage: wgpu::BufferUsages::VERTEX,
-                    }),
-                    count: (positions.len() / 3) as u32,
-                },
-                Gpu {
-                    buffer: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("cladding indices"),
-                        contents: bytemuck::cast_slice(triangles),
-                        usage: wgpu::BufferUsages::INDEX,
-                    }),
-                    count: triangles.len() as u32,
-                },
-            )
-        });
+        let cladding = cladding
+            .or_else(|| (!triangles.is_empty()).then(|| self.cladding(positions, triangles)));
         GpuModel { bars, coarse_bars, cladding }
+    }
+
+    /// The cladding's vertex buffer (the vertices its triangles use, with normals) and
+    /// index buffer.
+    fn cladding(&self, positions: &[f32], triangles: &[u32]) -> (Gpu, Gpu) {
+        let used = prep::used_vertices(triangles);
+        let vertices = prep::cladding_vertices(&positions[..3 * used], triangles);
+        let buffer = |label, contents: &[u8], usage| {
+            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        (
+            Gpu {
+                buffer: buffer(
+                    "cladding vertices",
+                    bytemuck::cast_slice(&vertices),
+                    wgpu::BufferUsages::VERTEX,
+                ),
+                count: used as u32,
+            },
+            Gpu {
+                buffer: buffer(
+                    "cladding indices",
+                    bytemuck::cast_slice(triangles),
+                    wgpu::BufferUsages::INDEX,
+                ),
+                count: triangles.len() as u32,
+            },
+        )
     }
 
     /// `count` bars' words as a texture bound for the bar shader (`None` when the device's

@@ -69,6 +69,12 @@ pub fn visible_quads(texels: &[u32], f: &Frustum, out: &mut Vec<u32>) {
     }
 }
 
+/// How many of the first vertices `triangles` use: one past its largest index (the
+/// cladding's are the frame's top nodes, which come first).
+pub fn used_vertices(triangles: &[u32]) -> usize {
+    triangles.iter().max().map_or(0, |&i| i as usize + 1)
+}
+
 /// Interleaves positions with area-weighted vertex normals for the shaded cladding.
 ///
 /// `positions` is `3n` floats, `triangles` is `3m` indices (already checked in range).
