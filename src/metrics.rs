@@ -76,8 +76,46 @@ pub fn count_bins(lengths: &mut [f64], tol: f64) -> usize {
 /// 1]);
 /// ```
 pub fn bin_sizes(lengths: &mut [f64], tol: f64) -> Vec<usize> {
-    lengths.sort_unstable_by(f64::total_cmp);
+    sort_floats(lengths);
     sorted_bin_sizes(lengths, tol)
+}
+
+/// Sorts `v` ascending in [`f64::total_cmp`]'s order, as `sort_unstable_by(f64::total_cmp)`
+/// does (floats equal in that order have equal bits, so the result is the same), by a
+/// least-significant-byte radix sort of keys that order like the floats; a byte every key
+/// shares (most of the exponent, for lengths) costs one counting pass and no moves.
+pub fn sort_floats(v: &mut [f64]) {
+    const TOP: u64 = 1 << 63;
+    if v.len() < 512 {
+        v.sort_unstable_by(f64::total_cmp);
+        return;
+    }
+    // Negative floats (sign bit set) flip entirely, the others get the sign bit set.
+    let mut keys: Vec<u64> =
+        v.iter().map(|x| x.to_bits()).map(|b| if b & TOP != 0 { !b } else { b | TOP }).collect();
+    let mut moved = vec![0u64; keys.len()];
+    for shift in (0..64).step_by(8) {
+        let mut at = [0usize; 256];
+        for &k in &keys {
+            at[(k >> shift) as usize & 255] += 1;
+        }
+        if at.contains(&keys.len()) {
+            continue;
+        }
+        let mut sum = 0;
+        for slot in at.iter_mut() {
+            (*slot, sum) = (sum, sum + *slot);
+        }
+        for &k in &keys {
+            let digit = (k >> shift) as usize & 255;
+            moved[at[digit]] = k;
+            at[digit] += 1;
+        }
+        std::mem::swap(&mut keys, &mut moved);
+    }
+    for (x, k) in v.iter_mut().zip(&keys) {
+        *x = f64::from_bits(if k & TOP != 0 { k & !TOP } else { !k });
+    }
 }
 
 /// [`bin_sizes`] of lengths already sorted ascending.
@@ -217,6 +255,33 @@ pub fn radius_ratio(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_radix_sort_orders_floats_as_total_cmp_does() {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut v: Vec<f64> = (0..5000)
+            .map(|i| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                match i % 50 {
+                    0 => -0.0,
+                    1 => 0.0,
+                    2 => f64::NAN,
+                    3 => f64::NEG_INFINITY,
+                    4 => f64::INFINITY,
+                    5 => -f64::NAN,
+                    _ => f64::from_bits(s) % 1e6,
+                }
+            })
+            .chain((0..3000).map(|i| 2.0 + (i % 97) as f64 * 1e-3))
+            .collect();
+        let mut want = v.clone();
+        want.sort_unstable_by(f64::total_cmp);
+        super::sort_floats(&mut v);
+        let bits = |x: &[f64]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&v), bits(&want));
+    }
     use super::*;
     use crate::topology::hex_patch;
 

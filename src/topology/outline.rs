@@ -64,6 +64,9 @@ pub struct Boundary {
     /// Per segment, its circle (see [`Boundary::arc`]), computed once: the queries
     /// (`closest`, `point`) run per node of the plan and need no trigonometry of their own.
     arcs: Vec<Option<(DVec2, f64, f64, f64)>>,
+    /// Per segment, the disc of [`Boundary::lower_bound`]: an arc's circle, a straight
+    /// segment's midpoint and half length.
+    discs: Vec<(DVec2, f64)>,
 }
 
 impl Outline {
@@ -220,8 +223,17 @@ impl Boundary {
                 let radius = (half / det::sin(0.5 * theta)).abs();
                 Some((centre, radius, det::to_angle(a - centre), theta))
             })
+            .collect::<Vec<_>>();
+        let discs = (0..n)
+            .map(|s| match arcs[s] {
+                Some((centre, radius, _, _)) => (centre, radius),
+                None => {
+                    let (a, b) = (points[s], points[(s + 1) % n]);
+                    (a.midpoint(b), 0.5 * a.distance(b))
+                }
+            })
             .collect();
-        Self { points, bulges, arcs }
+        Self { points, bulges, arcs, discs }
     }
 
     /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
@@ -292,14 +304,14 @@ impl Boundary {
 
     /// No nearer than this to `p` is any point of segment `s`, less rounding: the distance
     /// to its circle for an arc, to the disc around its midpoint for a straight segment.
+    #[inline]
     fn lower_bound(&self, s: usize, p: DVec2) -> f64 {
-        let n = self.points.len();
-        match self.arcs[s] {
-            Some((centre, radius, _, _)) => (p.distance(centre) - radius).abs(),
-            None => {
-                let (a, b) = (self.points[s], self.points[(s + 1) % n]);
-                p.distance(a.midpoint(b)) - 0.5 * a.distance(b)
-            }
+        let (centre, radius) = self.discs[s];
+        let d = p.distance(centre) - radius;
+        if self.arcs[s].is_some() {
+            d.abs()
+        } else {
+            d
         }
     }
 
