@@ -503,18 +503,19 @@ impl Relaxation {
     }
 
     /// T / L = (k + q) + (p - k L0) / L per bar, one square root and one division each
-    /// (nothing to do for force-density nets, whose T / L is k + q).
+    /// (nothing to do for force-density nets, whose T / L is k + q). Two loops: the squared
+    /// lengths (gathering the ends), then the roots and quotients over contiguous arrays,
+    /// which compile to two-lane vector instructions (exact IEEE lanes, so the same bits).
     fn tensions(&mut self) {
         if self.linear {
             return;
         }
         let x = &self.x;
-        for (t, ((&a, &b), (&kq, &c))) in self
-            .t_over_l
-            .iter_mut()
-            .zip(self.bar_a.iter().zip(&self.bar_b).zip(self.kq.iter().zip(&self.c)))
-        {
-            *t = kq + c / x[b as usize].distance(x[a as usize]);
+        for (t, (&a, &b)) in self.t_over_l.iter_mut().zip(self.bar_a.iter().zip(&self.bar_b)) {
+            *t = (x[b as usize] - x[a as usize]).length_squared();
+        }
+        for (t, (&kq, &c)) in self.t_over_l.iter_mut().zip(self.kq.iter().zip(&self.c)) {
+            *t = kq + c / t.sqrt();
         }
     }
 
