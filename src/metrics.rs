@@ -255,6 +255,8 @@ pub fn radius_ratio(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::topology::hex_patch;
 
     #[test]
     fn the_radix_sort_orders_floats_as_total_cmp_does() {
@@ -278,12 +280,10 @@ mod tests {
             .collect();
         let mut want = v.clone();
         want.sort_unstable_by(f64::total_cmp);
-        super::sort_floats(&mut v);
+        sort_floats(&mut v);
         let bits = |x: &[f64]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&v), bits(&want));
     }
-    use super::*;
-    use crate::topology::hex_patch;
 
     #[test]
     fn a_regular_equilateral_patch_is_exact() {

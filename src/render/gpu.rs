@@ -523,16 +523,17 @@ impl Renderer {
             .and_then(|(coarse, count)| self.bar_texture("bars while moving", coarse, count));
         let count = (bars.len() / 2) as u32;
         let bars = if bars.is_empty() { None } else { self.bar_texture("bars", texels, count) };
-        let cladding = cladding
-            .or_else(|| (!triangles.is_empty()).then(|| self.cladding(positions, triangles)));
+        let cladding = cladding.or_else(|| {
+            let used = &positions[..3 * prep::used_vertices(triangles)];
+            (!triangles.is_empty()).then(|| self.cladding(used, triangles))
+        });
         GpuModel { bars, coarse_bars, cladding }
     }
 
-    /// The cladding's vertex buffer (the vertices its triangles use, with normals) and
-    /// index buffer.
-    fn cladding(&self, positions: &[f32], triangles: &[u32]) -> (Gpu, Gpu) {
-        let used = prep::used_vertices(triangles);
-        let vertices = prep::cladding_vertices(&positions[..3 * used], triangles);
+    /// The cladding's vertex buffer (`used`: the positions its triangles use, with normals)
+    /// and index buffer.
+    fn cladding(&self, used: &[f32], triangles: &[u32]) -> (Gpu, Gpu) {
+        let vertices = prep::cladding_vertices(used, triangles);
         let buffer = |label, contents: &[u8], usage| {
             self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -547,7 +548,7 @@ impl Renderer {
                     bytemuck::cast_slice(&vertices),
                     wgpu::BufferUsages::VERTEX,
                 ),
-                count: used as u32,
+                count: (used.len() / 3) as u32,
             },
             Gpu {
                 buffer: buffer(
