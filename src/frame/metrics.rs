@@ -105,7 +105,7 @@ pub fn frame_metrics_measured(frame: &Frame, depths: &[f64], bin_tol: f64) -> Fr
 }
 
 /// Each bottom node's distance to the cladding; bottom node k hangs under cladding face k,
-/// which bounds the search (in the offset check's plan grid of the cladding's triangles).
+/// which bounds the search (in the offset check's grid of the cladding's triangles).
 fn depths(frame: &Frame, cladding: &Surface, tris: &crate::frame::offset::Triangles) -> Vec<f64> {
     let bottom = &frame.nodes[frame.top_count..];
     let x = &cladding.positions;
@@ -113,9 +113,8 @@ fn depths(frame: &Frame, cladding: &Surface, tris: &crate::frame::offset::Triang
         let reference = ReferenceSurface::new(&cladding.mesh, x);
         return bottom.iter().map(|p| reference.distance(*p)).collect();
     }
-    let mut seen = crate::frame::offset::Seen::default();
     let face = |k: usize| cladding.mesh.face_vertices(FaceId::new(k)).map(|v| x[v.index()]);
-    bottom.iter().enumerate().map(|(k, p)| tris.distance_near(*p, face(k), &mut seen)).collect()
+    bottom.iter().enumerate().map(|(k, p)| tris.distance_near(*p, face(k))).collect()
 }
 
 /// The ascending lists merged into one ascending list.

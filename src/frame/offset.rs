@@ -13,7 +13,7 @@
 //! r_f above that face's plane, hence the whole offset triangle (a convex combination).
 //! Across a concave crease an offset face can still come closer to a *neighbouring* original
 //! face, so the result is verified with exact triangle-triangle distances against every
-//! original face near it (a query of a plan grid of their boxes), and the offsets of the
+//! original face near it (a query of the grid of their boxes, `geom::grid`), and the offsets of the
 //! corners of a face that falls short are scaled up by the shortfall and checked again.
 //! The report gives the smallest ratio of achieved to required distance found by that check.
 
@@ -21,6 +21,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::FrameError;
+use crate::geom::grid::{meets, triangle_box, BoxGrid};
 use crate::geom::{
     closest_on_triangle, closest_segment_segment, fmax, fmin, separated_triangle_distance,
     triangle_distance, vmax, vmin,
@@ -110,12 +111,11 @@ pub fn variable_offset_apart(
     let (vnorm, face_req, mut dist) = closed_form(mesh, x, required)?;
     let at = |i: usize, d: f64| x[i] + vnorm[i] * (sign * d);
     let mut y: Vec<DVec3> = (0..x.len()).map(|i| at(i, dist[i])).collect();
-    let mut seen = Seen::default();
     let mut caps = Caps::NONE;
     let mut measured: Vec<(f64, f64)> = Vec::with_capacity(mesh.face_count());
     let mut depth: Vec<f64> = Vec::with_capacity(mesh.face_count());
     for f in mesh.faces() {
-        let (m, d) = face_check(mesh, tree, &y, &face_req, apart, f, caps, &mut seen);
+        let (m, d) = face_check(mesh, tree, &y, &face_req, apart, f, caps);
         caps.lower(m);
         measured.push(m);
         depth.push(d);
@@ -155,8 +155,7 @@ pub fn variable_offset_apart(
             }
         }
         for f in again {
-            let (m, d) =
-                face_check(mesh, tree, &y, &face_req, apart, FaceId::new(f), caps, &mut seen);
+            let (m, d) = face_check(mesh, tree, &y, &face_req, apart, FaceId::new(f), caps);
             caps.lower(m);
             (measured[f], depth[f]) = (m, d);
         }
@@ -259,11 +258,8 @@ pub fn verify_apart(
     face_req: &[f64],
     apart: Apart<'_>,
 ) -> Verification {
-    let mut seen = Seen::default();
-    let measured: Vec<(f64, f64)> = mesh
-        .faces()
-        .map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE, &mut seen).0)
-        .collect();
+    let measured: Vec<(f64, f64)> =
+        mesh.faces().map(|f| face_check(mesh, tree, y, face_req, apart, f, Caps::NONE).0).collect();
     summary(&measured)
 }
 
@@ -314,8 +310,7 @@ impl Caps {
 ///
 /// The face's own original is measured first, then every other whose box meets; a pair
 /// whose lower bound ([`Measure::bound`]) shows it cannot lower either figure (or go below
-/// `caps`, within [`TIE`]) is not measured, for a fraction of the work. `seen` is reused
-/// between calls.
+/// `caps`, within [`TIE`]) is not measured, for a fraction of the work.
 #[allow(clippy::too_many_arguments)]
 fn face_check(
     mesh: &Mesh,
@@ -325,7 +320,6 @@ fn face_check(
     apart: Apart<'_>,
     f: FaceId,
     caps: Caps,
-    seen: &mut Seen,
 ) -> ((f64, f64), f64) {
     let t = mesh.face_vertices(f).map(|v| y[v.index()]);
     let r = face_req[f.index()];
@@ -359,13 +353,13 @@ fn face_check(
     }
     // The centroid exactly as the double layer places its bottom node.
     let mut near = Nearest::new(t.iter().copied().sum::<DVec3>() / 3.0, own);
-    tree.each_meeting(vmin(lo, near.lo), vmax(hi, near.hi), seen, |_, g| {
-        if g.face != f && g.meets(lo, hi) {
+    tree.each_meeting(vmin(lo, near.lo), vmax(hi, near.hi), |g, b| {
+        if g.face != f && meets(b, lo, hi) {
             pair(g);
         }
-        near.offer(g);
+        near.offer(g, b);
     });
-    let depth = near.distance(tree, r, seen);
+    let depth = near.distance(tree, r);
     ((m.ratio, m.min_distance), depth)
 }
 
@@ -392,17 +386,17 @@ impl Nearest {
         Self { p, d2, lo: p - reach, hi: p + reach }
     }
 
-    fn offer(&mut self, t: &Tri) {
-        if t.meets(self.lo, self.hi) {
-            self.d2 = t.nearer_d2(self.p, self.d2);
+    fn offer(&mut self, t: &Tri, b: &[DVec3; 2]) {
+        if meets(b, self.lo, self.hi) {
+            self.d2 = t.nearer_d2(b, self.p, self.d2);
         }
     }
 
-    fn distance(&self, tree: &Triangles, reach: f64, seen: &mut Seen) -> f64 {
+    fn distance(&self, tree: &Triangles, reach: f64) -> f64 {
         if self.d2.is_finite() {
             self.d2.sqrt()
         } else {
-            tree.distance(self.p, reach, seen)
+            tree.distance(self.p, reach)
         }
     }
 }
@@ -542,28 +536,22 @@ fn summary(measured: &[(f64, f64)]) -> Verification {
     Verification { ratios, min_distance, min_ratio, worst_face: FaceId::new(worst) }
 }
 
-/// An original triangle of the offset check: corners, face, plane and box.
+/// An original triangle of the offset check: corners, face and plane (its box is in the
+/// grid).
 #[derive(Clone, Copy, Debug)]
 pub struct Tri {
     corners: [DVec3; 3],
     face: FaceId,
     plane: Option<Plane>,
-    lo: DVec3,
-    hi: DVec3,
 }
 
 impl Tri {
-    /// Whether its box meets the closed box [lo, hi] (as an R*-tree compares boxes).
-    #[inline(always)]
-    fn meets(&self, lo: DVec3, hi: DVec3) -> bool {
-        self.lo.cmple(hi).all() && self.hi.cmpge(lo).all()
-    }
-
     /// The smaller of `d2` (a squared distance from `p` to some triangle, or infinity) and
-    /// this one's: not measured when its box or plane lies farther (by more than rounding).
+    /// this one's (whose box is `b`): not measured when its box or plane lies farther (by
+    /// more than rounding).
     #[inline(always)]
-    fn nearer_d2(&self, p: DVec3, d2: f64) -> f64 {
-        let gap2 = vmax(vmax(self.lo - p, p - self.hi), DVec3::ZERO).length_squared();
+    fn nearer_d2(&self, b: &[DVec3; 2], p: DVec3, d2: f64) -> f64 {
+        let gap2 = vmax(vmax(b[0] - p, p - b[1]), DVec3::ZERO).length_squared();
         let off = self.plane.map_or(0.0, |q| q.n.dot(p) - q.c);
         if fmax(gap2, off * off) <= crate::geom::widened2(d2) {
             fmin(d2, closest_on_triangle(p, self.corners).distance_squared(p))
@@ -573,152 +561,51 @@ impl Tri {
     }
 }
 
-/// Per triangle, the last query that met it (so a triangle in several cells is met once);
-/// reused between queries.
-#[derive(Default)]
-pub struct Seen {
-    stamp: Vec<u32>,
-    now: u32,
-}
-
-/// The original triangles of the offset check, bucketed in a uniform plan grid by their
-/// boxes (about two triangles wide per cell; every cell a box overlaps holds it). A query
-/// meets exactly the triangles whose box meets the query box, the set an R*-tree query
-/// gives, for less work on these small, local queries.
+/// The original triangles of the offset check and the crate's grid of their boxes
+/// ([`BoxGrid`]): a query meets exactly the triangles whose box meets the query box, each
+/// once, in a fixed order.
 pub struct Triangles {
     tris: Vec<Tri>,
-    origin: glam::DVec2,
-    cell: f64,
-    dims: [usize; 2],
-    /// Cell c holds `items[start[c]..start[c + 1]]`.
-    start: Vec<u32>,
-    items: Vec<u32>,
+    grid: BoxGrid,
 }
 
 impl Triangles {
-    fn new(tris: Vec<Tri>) -> Self {
-        let (lo, hi) = tris
-            .iter()
-            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), t| (l.min(t.lo), h.max(t.hi)));
-        let (origin, size) = if tris.is_empty() {
-            (glam::DVec2::ZERO, glam::DVec2::ONE)
-        } else {
-            (lo.truncate(), (hi - lo).truncate().max(glam::DVec2::splat(1e-9)))
-        };
-        let mean = tris.iter().map(|t| (t.hi - t.lo).truncate().max_element()).sum::<f64>()
-            / tris.len().max(1) as f64;
-        let mut cell = (2.0 * mean).max(1e-6 * size.max_element());
-        let dims = loop {
-            let d = [(size.x / cell) as usize + 1, (size.y / cell) as usize + 1];
-            if d[0] * d[1] <= 4 * tris.len() + 16 {
-                break d;
-            }
-            cell *= 1.5;
-        };
-        let mut grid =
-            Self { tris, origin, cell, dims, start: vec![0; dims[0] * dims[1] + 1], items: vec![] };
-        grid.fill();
-        grid
-    }
-
-    /// The cell ranges (inclusive, clamped to the grid) a plan box overlaps.
-    fn span(&self, lo: DVec3, hi: DVec3) -> [[usize; 2]; 2] {
-        let at =
-            |v: f64, o: f64, n: usize| (((v - o) / self.cell).floor().max(0.0) as usize).min(n - 1);
-        [
-            [at(lo.x, self.origin.x, self.dims[0]), at(hi.x, self.origin.x, self.dims[0])],
-            [at(lo.y, self.origin.y, self.dims[1]), at(hi.y, self.origin.y, self.dims[1])],
-        ]
-    }
-
-    /// Buckets every triangle into the cells its box overlaps (a counting sort).
-    fn fill(&mut self) {
-        let nx = self.dims[0];
-        let spans: Vec<[[usize; 2]; 2]> = self.tris.iter().map(|t| self.span(t.lo, t.hi)).collect();
-        for [[x0, x1], [y0, y1]] in &spans {
-            for y in *y0..=*y1 {
-                for x in *x0..=*x1 {
-                    self.start[y * nx + x + 1] += 1;
-                }
-            }
-        }
-        for c in 1..self.start.len() {
-            self.start[c] += self.start[c - 1];
-        }
-        let mut fill = self.start.clone();
-        self.items = vec![0; *self.start.last().unwrap_or(&0) as usize];
-        for (k, [[x0, x1], [y0, y1]]) in spans.iter().enumerate() {
-            for y in *y0..=*y1 {
-                for x in *x0..=*x1 {
-                    let c = y * nx + x;
-                    self.items[fill[c] as usize] = k as u32;
-                    fill[c] += 1;
-                }
-            }
-        }
-    }
-
-    /// Calls `f` once for every triangle (index, triangle) whose box meets the box
-    /// [lo, hi] (closed boxes, compared as an R*-tree compares them).
-    fn each_meeting(&self, lo: DVec3, hi: DVec3, seen: &mut Seen, mut f: impl FnMut(u32, &Tri)) {
-        if seen.stamp.len() != self.tris.len() {
-            *seen = Seen { stamp: vec![u32::MAX; self.tris.len()], now: 0 };
-        }
-        seen.now = seen.now.wrapping_add(1);
-        if seen.now == u32::MAX {
-            seen.stamp.fill(u32::MAX);
-            seen.now = 0;
-        }
-        let [[x0, x1], [y0, y1]] = self.span(lo, hi);
-        for y in y0..=y1 {
-            let row = y * self.dims[0];
-            let cells =
-                &self.items[self.start[row + x0] as usize..self.start[row + x1 + 1] as usize];
-            for &k in cells {
-                let t = &self.tris[k as usize];
-                if seen.stamp[k as usize] != seen.now && t.meets(lo, hi) {
-                    seen.stamp[k as usize] = seen.now;
-                    f(k, t);
-                }
-            }
-        }
+    /// Calls `f` once for every triangle (and its box) whose box meets the closed box
+    /// [lo, hi].
+    #[inline]
+    fn each_meeting(&self, lo: DVec3, hi: DVec3, mut f: impl FnMut(&Tri, &[DVec3; 2])) {
+        self.grid.each_near(lo, hi, |k, b| f(&self.tris[k as usize], b));
     }
 
     /// The distance from `p` to the nearest triangle, `near` being one of them (or any
     /// triangle at least as near): only the triangles whose box meets the box of the ball
     /// through `near`'s closest point are measured, and the nearest of all is among them.
-    pub fn distance_near(&self, p: DVec3, near: [DVec3; 3], seen: &mut Seen) -> f64 {
+    pub fn distance_near(&self, p: DVec3, near: [DVec3; 3]) -> f64 {
         let d2 = closest_on_triangle(p, near).distance_squared(p);
         let r = crate::geom::widened2(d2).sqrt();
-        self.nearest_d2_below(p, r, d2, seen).sqrt()
-    }
-
-    /// The smallest squared distance from `p` to the triangles whose box meets the box
-    /// `r` wide each way around it (infinite if none).
-    fn nearest_d2_within(&self, p: DVec3, r: f64, seen: &mut Seen) -> f64 {
-        self.nearest_d2_below(p, r, f64::INFINITY, seen)
+        self.nearest_d2_below(p, r, d2).sqrt()
     }
 
     /// The smaller of `d2` (a squared distance from `p` to one of the triangles, or
-    /// infinity) and [`Self::nearest_d2_within`]: a triangle whose box or plane lies
-    /// farther than the nearest so far (by more than rounding) cannot be nearer and is not
-    /// measured.
-    fn nearest_d2_below(&self, p: DVec3, r: f64, mut d2: f64, seen: &mut Seen) -> f64 {
+    /// infinity) and the smallest squared distance to the triangles whose box meets the box
+    /// `r` wide each way around `p`: a triangle whose box or plane lies farther than the
+    /// nearest so far (by more than rounding) cannot be nearer and is not measured.
+    fn nearest_d2_below(&self, p: DVec3, r: f64, mut d2: f64) -> f64 {
         let reach = DVec3::splat(r);
-        self.each_meeting(p - reach, p + reach, seen, |_, t| d2 = t.nearer_d2(p, d2));
+        self.each_meeting(p - reach, p + reach, |t, b| d2 = t.nearer_d2(b, p, d2));
         d2
     }
 
     /// The distance from `p` to the nearest triangle (infinite without triangles): the
     /// search box starts `reach` wide each way and doubles until the nearest triangle met
     /// lies within it (no triangle outside it is nearer).
-    pub fn distance(&self, p: DVec3, reach: f64, seen: &mut Seen) -> f64 {
+    pub fn distance(&self, p: DVec3, reach: f64) -> f64 {
         if self.tris.is_empty() {
             return f64::INFINITY;
         }
         let mut reach = reach.max(1e-9);
         loop {
-            let d2 = self.nearest_d2_within(p, reach, seen);
+            let d2 = self.nearest_d2_below(p, reach, f64::INFINITY);
             if d2 <= reach * reach {
                 return d2.sqrt();
             }
@@ -727,18 +614,17 @@ impl Triangles {
     }
 }
 
-/// The original triangles of a mesh for [`verify`].
+/// The original triangles of a mesh for [`verify`] (face k is triangle k).
 pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> Triangles {
-    Triangles::new(
-        mesh.faces()
-            .map(|f| {
-                let corners = mesh.face_vertices(f).map(|v| x[v.index()]);
-                let [a, b, c] = corners;
-                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                Tri { corners, face: f, plane: Plane::of(corners), lo, hi }
-            })
-            .collect(),
-    )
+    let corners: Vec<[DVec3; 3]> =
+        mesh.faces().map(|f| mesh.face_vertices(f).map(|v| x[v.index()])).collect();
+    let grid = BoxGrid::new(corners.iter().map(triangle_box).collect());
+    let tris = corners
+        .into_iter()
+        .zip(mesh.faces())
+        .map(|(corners, face)| Tri { corners, face, plane: Plane::of(corners) })
+        .collect();
+    Triangles { tris, grid }
 }
 
 /// A constant offset along the averaged normals (for comparison: it falls short where the

@@ -405,11 +405,10 @@ pub(super) fn wall_gap(
     edge: f64,
 ) -> f64 {
     let faces = crate::frame::offset::triangle_tree(&smoothed.mesh, &smoothed.positions);
-    let mut seen = crate::frame::offset::Seen::default();
     bridges
         .iter()
         .flat_map(|b| &b.surface.positions[..tpl.arch + 1])
-        .map(|p| faces.distance(*p, edge, &mut seen))
+        .map(|p| faces.distance(*p, edge))
         .fold(0.0, f64::max)
 }
 

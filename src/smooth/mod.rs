@@ -25,10 +25,9 @@ use std::cell::Cell;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::geom::grid::BoxGrid;
 use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle, fmax};
 use crate::mesh::{FaceId, Mesh, VertexId};
-
-mod grid;
 
 /// The smoothing rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -262,7 +261,7 @@ pub struct SmoothProgress {
 
 /// The reference form vertices are projected back onto: its triangles, in a uniform grid.
 pub struct ReferenceSurface {
-    grid: grid::TriangleGrid,
+    grid: BoxGrid,
     triangles: Vec<[DVec3; 3]>,
 }
 
@@ -279,7 +278,7 @@ impl ReferenceSurface {
 
     /// Indexes a triangle soup.
     pub fn from_triangles(triangles: Vec<[DVec3; 3]>) -> Self {
-        Self { grid: grid::TriangleGrid::new(&triangles), triangles }
+        Self { grid: BoxGrid::of_triangles(&triangles), triangles }
     }
 
     /// The triangle nearest to `p` among those whose boxes meet the ball of squared radius
@@ -287,7 +286,7 @@ impl ReferenceSurface {
     fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
         let mut best: Option<(f64, u32)> = None;
-        self.grid.each_near(p - r, p + r, |t| {
+        self.grid.each_near(p - r, p + r, |t, _| {
             let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
             if d2 <= reach2 && best.is_none_or(|b| (d2, t) < b) {
                 best = Some((d2, t));

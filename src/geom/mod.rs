@@ -3,6 +3,8 @@
 
 use glam::{DVec2, DVec3};
 
+pub(crate) mod grid;
+
 /// Transcendental functions from the `libm` crate, the same code natively and in wasm.
 ///
 /// `f64::sin` and friends call the platform's C library natively but a Rust port in wasm;
