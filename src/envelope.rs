@@ -5,7 +5,6 @@
 //! either side ("kink excess": a seam whose kink equals its neighbours' faceting does not
 //! show; one that kinks more does).
 
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::geom::det;
@@ -71,17 +70,6 @@ pub fn vertex_parts(s: &Surface, face_part: &[Part]) -> Vec<Part> {
     out.into_iter().map(|p| p.unwrap_or(Part::Seam)).collect()
 }
 
-/// Unit normal of every face (zero for a degenerate face), indexed by `FaceId`.
-pub fn face_normals(s: &Surface) -> Vec<DVec3> {
-    s.mesh
-        .faces()
-        .map(|f| {
-            let [a, b, c] = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
-            (b - a).cross(c - a).normalize_or_zero()
-        })
-        .collect()
-}
-
 /// The dihedral angle across every edge, degrees (0 = the two faces are coplanar),
 /// indexed by `EdgeId`; NaN on boundary edges.
 ///
@@ -97,7 +85,7 @@ pub fn face_normals(s: &Surface) -> Vec<DVec3> {
 /// assert!((folded[0] - 90.0).abs() < 1e-9);
 /// ```
 pub fn dihedral_deg(s: &Surface) -> Vec<f64> {
-    let n = face_normals(s);
+    let n = crate::frame::offset::face_normals(&s.mesh, &s.positions);
     s.mesh
         .edges()
         .map(|e| {

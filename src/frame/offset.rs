@@ -24,7 +24,7 @@ use super::FrameError;
 use crate::geom::grid::{meets, triangle_box, BoxGrid};
 use crate::geom::{
     closest_on_triangle, closest_segment_segment, fmax, fmin, separated_triangle_distance,
-    triangle_distance, vmax, vmin,
+    triangle_distance, unit_normal, vmax, vmin,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 
@@ -46,14 +46,10 @@ pub struct OffsetReport {
     pub corrections: usize,
 }
 
-/// Unit face normals (counter-clockwise faces, right-hand rule).
+/// Unit face normals (counter-clockwise faces, right-hand rule; [`unit_normal`]), indexed
+/// by `FaceId`.
 pub fn face_normals(mesh: &Mesh, x: &[DVec3]) -> Vec<DVec3> {
-    mesh.faces()
-        .map(|f| {
-            let [a, b, c] = mesh.face_vertices(f).map(|v| x[v.index()]);
-            (b - a).cross(c - a).normalize_or_zero()
-        })
-        .collect()
+    mesh.faces().map(|f| unit_normal(mesh.face_vertices(f).map(|v| x[v.index()]))).collect()
 }
 
 /// Averaged vertex normals: the normalised sum of the unit normals of the incident faces

@@ -214,6 +214,13 @@ pub fn closest_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> DVec3 {
     a + ab * (vb * denom) + ac * (vc * denom)
 }
 
+/// The unit normal of triangle [a, b, c] (counter-clockwise, right-hand rule), zero when
+/// it is degenerate: the one definition of a face normal (`frame::offset::face_normals`,
+/// the envelope's dihedrals, the seams').
+pub fn unit_normal([a, b, c]: [DVec3; 3]) -> DVec3 {
+    (b - a).cross(c - a).normalize_or_zero()
+}
+
 /// The circumcentre of a triangle in 3D (in its plane); `None` when degenerate.
 ///
 /// c = a + ((|ac|^2 (ab x ac) x ab + |ab|^2 ac x (ab x ac)) / (2 |ab x ac|^2)).

@@ -120,6 +120,5 @@ pub fn stitch(
 
 /// The unit normal of face `f`.
 pub fn face_normal(s: &Surface, f: crate::mesh::FaceId) -> DVec3 {
-    let [a, b, c] = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
-    (b - a).cross(c - a).normalize_or_zero()
+    crate::geom::unit_normal(s.mesh.face_vertices(f).map(|v| s.positions[v.index()]))
 }
