@@ -380,6 +380,7 @@ pub fn components(s: &Surface) -> usize {
 mod tests {
     use super::*;
     use crate::topology::hex_patch;
+    use glam::DVec3;
 
     /// A cylinder of `k` facets around, `rows` rows high: every vertical edge has the
     /// exterior angle 360 / k, every ring edge 0.
