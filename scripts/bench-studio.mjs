@@ -1,6 +1,8 @@
 // Studio benchmark (not a test): page load to first frame, and an edit (side pressure +10 %)
 // to the updated frame, at review and full level, in the system Chromium; and, in the same
 // run, the native pipeline on the same scenario as the baseline (worker solve / native).
+// The live drag: funnel 3 dragged on the plan for a few seconds, the previews drawn per
+// second (the page's own count, window.studio.preview), on any version that has it.
 // With BASELINE_DIR (a worktree of an earlier commit with its pkg/ built, see bench.sh),
 // the what-if edits (load, depth, a small funnel move) are timed on both, in the page
 // (click to the first frame drawn with the result; with SwiftShader, the software GPU here,
@@ -55,6 +57,28 @@ async function recold(page, level) {
   return timedEdit(page, async () => {});
 }
 
+// The live drag on the page: funnel 3 held and moved to and fro within 3 px for `seconds`
+// (a move every 50 ms), the previews the page drew and their rate, then let go and the
+// committed run awaited. `null` on a page without live drag.
+async function drag(page, seconds = 4) {
+  const ok = await page.evaluate(() => !!(window.studio.preview && window.studio.plan?.clientPoint));
+  if (!ok) return null;
+  const [x, y] = await page.evaluate(() => window.studio.plan.clientPoint(3));
+  const before = await page.evaluate(() => window.studio.model.checksum);
+  await page.mouse.move(x, y);
+  await page.mouse.down();
+  const t0 = Date.now();
+  for (let i = 0; Date.now() - t0 < seconds * 1000; i++) {
+    await page.mouse.move(x + 1 + (i % 3), y);
+    await page.waitForTimeout(50);
+  }
+  await page.waitForFunction(() => !window.studio.preview.busy, null, { timeout: 60_000 });
+  const pv = await page.evaluate(() => ({ ...window.studio.preview }));
+  await page.mouse.up();
+  await page.waitForFunction((c) => window.studio.state === 'ready' && !window.studio.model.preview && window.studio.model.checksum !== c, before, { timeout: 300_000 });
+  return { previews: pv.drawn, per_second: +pv.perSecond.toFixed(2) };
+}
+
 // The what-if edits on the studio at `url`, three of each (the median), after a cold load.
 async function edits(browser, url, level, which) {
   const { page } = await openStudio(browser, `${url}?level=${level}`);
@@ -71,8 +95,9 @@ async function edits(browser, url, level, which) {
     out[`${name}_ms`] = median(times.map((t) => t[0]));
     out[`${name}_worker_ms`] = median(times.map((t) => t[1]));
   }
+  const live = level === 'review' ? await drag(page) : null;
   await page.close();
-  return out;
+  return { times: out, live };
 }
 
 async function compare(level, which) {
@@ -81,10 +106,10 @@ async function compare(level, which) {
   const baseUrl = `http://127.0.0.1:${server.address().port}/`;
   const env = await launch();
   try {
-    const now = await edits(env.browser, env.url, level, which);
-    const then = await edits(env.browser, baseUrl, level, which);
+    const { times: now, live } = await edits(env.browser, env.url, level, which);
+    const { times: then, live: liveThen } = await edits(env.browser, baseUrl, level, which);
     const ratios = Object.fromEntries(Object.keys(now).map((k) => [k.replace(/_ms$/, '_ratio'), +(now[k] / then[k]).toFixed(2)]));
-    return { now, baseline: then, ratios };
+    return { now, baseline: then, ratios, ...(live ? { live_drag: { now: live, baseline: liveThen } } : {}) };
   } finally {
     await env.close();
     server.close();
