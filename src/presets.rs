@@ -292,21 +292,21 @@ impl AirportPlan {
 
 /// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
 /// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full
-/// --target 0.005` finds them from none in five rounds (largest lean 6.07 -> 0.004 degrees,
-/// overhang 789 -> 0 m^2), rounded to the millimetre.
+/// --target 0.005` finds them from none in five rounds (largest lean 6.64 -> 0.0008
+/// degrees, overhang 792 -> 0 m^2), rounded to the millimetre.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -0.021], 1.06),
-    ([155.000, 179.000], [-0.073, 2.167], 1.04),
-    ([97.000, 91.000], [1.701, -0.348], 1.04),
-    ([0.000, 84.000], [0.000, 2.722], 1.02),
-    ([0.000, 206.000], [0.000, 1.018], 1.02),
-    ([297.047, 171.500], [-0.030, -1.097], 1.08),
-    ([450.333, 260.000], [-1.208, -0.939], 1.04),
-    ([562.917, 325.000], [1.752, 1.583], 1.04),
-    ([112.583, -65.000], [1.466, -1.620], 1.04),
-    ([259.808, -150.000], [-0.453, 0.561], 1.02),
-    ([407.032, -235.000], [0.887, 1.239], 1.02),
-    ([554.256, -320.000], [0.779, 1.416], 1.02),
+    ([0.000, 0.000], [0.000, -1.246], 1.06),
+    ([155.000, 179.000], [-1.846, 0.299], 1.02),
+    ([97.000, 91.000], [1.703, -0.640], 1.04),
+    ([0.000, 84.000], [0.000, 1.754], 1.02),
+    ([0.000, 206.000], [0.000, 0.916], 1.02),
+    ([297.047, 171.500], [0.151, -0.135], 1.08),
+    ([450.333, 260.000], [-1.140, -1.130], 1.04),
+    ([562.917, 325.000], [0.863, 2.457], 1.02),
+    ([112.583, -65.000], [1.515, -1.876], 1.04),
+    ([259.808, -150.000], [-0.168, 0.587], 1.02),
+    ([407.032, -235.000], [0.546, 2.035], 1.02),
+    ([554.256, -320.000], [0.398, 0.896], 1.02),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
@@ -327,7 +327,7 @@ pub fn airport() -> Scenario {
         end_caps,
         // 20 m and wider leave a level shelf with puddles of 2 to 4 mm at the four tips
         // (the end caps' steep spheres against a flat roof); 16 to 19 m drain, and 19 m
-        // kinks least there (18.4 degrees at the crease one row inside the cap's top).
+        // kinks least there (19.1 degrees at the crease one row inside the cap's top).
         blend_width: 19.0,
     };
     let p1 = tangent_p1(&perimeter, 18.0, 0.0, 40.0);
