@@ -85,7 +85,7 @@ pub fn vertex_parts(s: &Surface, face_part: &[Part]) -> Vec<Part> {
 /// assert!((folded[0] - 90.0).abs() < 1e-9);
 /// ```
 pub fn dihedral_deg(s: &Surface) -> Vec<f64> {
-    let n = crate::frame::offset::face_normals(&s.mesh, &s.positions);
+    let n = crate::geom::face_normals(&s.mesh, &s.positions);
     s.mesh
         .edges()
         .map(|e| {

@@ -552,7 +552,7 @@ fn cladding(
     local: &Local,
 ) -> Result<json::Index<json::scene::Node>, ExportError> {
     let (mesh, x) = (&cladding.mesh, &cladding.positions);
-    let fnorm = offset::face_normals(mesh, x);
+    let fnorm = crate::geom::face_normals(mesh, x);
     let vnorm = offset::vertex_normals(mesh, &fnorm);
     let pos: Vec<[f32; 3]> = x.iter().map(|p| local.of(*p)).collect();
     let nrm: Vec<[f32; 3]> = vnorm

@@ -21,10 +21,10 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::FrameError;
-use crate::geom::grid::{meets, triangle_box, BoxGrid};
+use crate::geom::grid::{meets, BoxGrid};
 use crate::geom::{
-    closest_on_triangle, closest_segment_segment, fmax, fmin, separated_triangle_distance,
-    triangle_distance, unit_normal, vmax, vmin,
+    closest_on_triangle, closest_segment_segment, face_normals, fmax, fmin,
+    separated_triangle_distance, triangle_distance, vmax, vmin,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 
@@ -44,12 +44,6 @@ pub struct OffsetReport {
     pub max_offset: f64,
     /// Correction rounds after the closed-form offset (0 when it already held).
     pub corrections: usize,
-}
-
-/// Unit face normals (counter-clockwise faces, right-hand rule; [`unit_normal`]), indexed
-/// by `FaceId`.
-pub fn face_normals(mesh: &Mesh, x: &[DVec3]) -> Vec<DVec3> {
-    mesh.faces().map(|f| unit_normal(mesh.face_vertices(f).map(|v| x[v.index()]))).collect()
 }
 
 /// Averaged vertex normals: the normalised sum of the unit normals of the incident faces
@@ -617,7 +611,7 @@ impl Triangles {
 pub fn triangle_tree(mesh: &Mesh, x: &[DVec3]) -> Triangles {
     let corners: Vec<[DVec3; 3]> =
         mesh.faces().map(|f| mesh.face_vertices(f).map(|v| x[v.index()])).collect();
-    let grid = BoxGrid::new(corners.iter().map(triangle_box).collect());
+    let grid = BoxGrid::of_triangles(&corners);
     let tris = corners
         .into_iter()
         .zip(mesh.faces())

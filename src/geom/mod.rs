@@ -215,10 +215,15 @@ pub fn closest_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> DVec3 {
 }
 
 /// The unit normal of triangle [a, b, c] (counter-clockwise, right-hand rule), zero when
-/// it is degenerate: the one definition of a face normal (`frame::offset::face_normals`,
-/// the envelope's dihedrals, the seams').
+/// it is degenerate: the one definition of a face normal ([`face_normals`], the seams').
 pub fn unit_normal([a, b, c]: [DVec3; 3]) -> DVec3 {
     (b - a).cross(c - a).normalize_or_zero()
+}
+
+/// The [`unit_normal`] of every face of `mesh` at positions `x`, indexed by `FaceId` (the
+/// offset's, the envelope's dihedrals, the GLB's shading normals).
+pub fn face_normals(mesh: &crate::mesh::Mesh, x: &[DVec3]) -> Vec<DVec3> {
+    mesh.faces().map(|f| unit_normal(mesh.face_vertices(f).map(|v| x[v.index()]))).collect()
 }
 
 /// The circumcentre of a triangle in 3D (in its plane); `None` when degenerate.
