@@ -275,11 +275,23 @@ pub struct PartReport {
     pub name: String,
     /// Its faces.
     pub faces: usize,
+    /// Its area, m^2 (the weight of its angle deviation in the envelope's).
+    pub area_m2: f64,
     /// Dihedral across the edges inside it.
     pub dihedral: DihedralStats,
     /// Area-weighted mean deviation of its triangles' corner angles from 60 degrees (the
     /// paper's grid criterion), degrees.
     pub angle_dev_deg: f64,
+}
+
+/// The area of `faces`, m^2.
+pub fn area(s: &Surface, faces: impl Iterator<Item = FaceId>) -> f64 {
+    faces
+        .map(|f| {
+            let p = s.mesh.face_vertices(f).map(|v| s.positions[v.index()]);
+            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
+        })
+        .sum()
 }
 
 /// The area-weighted mean deviation of the corner angles of `faces` from 60 degrees

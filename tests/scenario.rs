@@ -655,7 +655,8 @@ fn the_drainage_search_stands_every_funnel_upright() {
     let levels = sc.topology.review_level;
     let s = search(&bare, levels, 1.0, 6).unwrap();
     let first = &s.rounds[0];
-    assert!(first.max_lean_deg > 5.0 && first.negative_slope_area > 10.0, "{first:?}");
+    // Without controls the funnels lean by degrees (4.0 at review level) and water stands.
+    assert!(first.max_lean_deg > 3.0 && first.negative_slope_area > 10.0, "{first:?}");
     assert!(s.reached && s.rounds.len() <= 5, "{:?}", s.rounds);
     let best = &s.rounds[s.best];
     assert!(best.max_lean_deg <= 1.0 && best.negative_slope_area == 0.0, "{best:?}");

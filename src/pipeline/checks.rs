@@ -68,12 +68,15 @@ pub fn envelope_report(
         let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
         let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
         let angle_dev_deg = envelope::angle_deviation(m, m.mesh.faces().filter(|f| in_part(*f)));
-        parts.push(PartReport { name: name.into(), faces, dihedral, angle_dev_deg });
+        let area_m2 = envelope::area(m, m.mesh.faces().filter(|f| in_part(*f)));
+        parts.push(PartReport { name: name.into(), faces, area_m2, dihedral, angle_dev_deg });
     }
     let faces = m.mesh.faces().filter(|f| is_foot(*f)).count();
     let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &is_foot));
     let angle_dev_deg = envelope::angle_deviation(m, m.mesh.faces().filter(|f| is_foot(*f)));
-    parts.push(PartReport { name: "funnel feet".into(), faces, dihedral, angle_dev_deg });
+    let area_m2 = envelope::area(m, m.mesh.faces().filter(|f| is_foot(*f)));
+    let name = "funnel feet".into();
+    parts.push(PartReport { name, faces, area_m2, dihedral, angle_dev_deg });
     let rims: Vec<[VertexId; 2]> =
         torso.funnels.iter().flat_map(|f| envelope::loop_pairs(&f.rim)).collect();
     // The interface over the entry arches, where the sides are squeezed above the opening.

@@ -345,6 +345,9 @@ pub fn coarse_mesh(
         input.push(p, None, None);
     }
     let (mut points, mut tris) = triangulate(&input, h, min_angle)?;
+    if kind == super::ptq::PlanKind::Ptq {
+        spread_half(&mut points, &mut tris, &input, m, h)?;
+    }
     regularise(&mut tris, &points, &input, m);
     smooth_half(&mut points, &tris, &input, m, h)?;
     mirror_half(boundary, m, &input, &points, &tris, &partners)
@@ -404,6 +407,36 @@ fn triangulate(
         tris.push(t);
     }
     Ok((points, tris))
+}
+
+/// The half's free points spread by [`super::spread::spread`] and retriangulated: the
+/// outline's and rims' samples stay (and any point no triangle uses), the axis row slides
+/// along the axis.
+fn spread_half(
+    points: &mut [DVec2],
+    tris: &mut Vec<[usize; 3]>,
+    input: &HalfInput,
+    m: &Mirror,
+    h: f64,
+) -> Result<(), TopologyError> {
+    use super::spread::Move;
+    let mut used = vec![false; points.len()];
+    tris.iter().flatten().for_each(|&v| used[v] = true);
+    let moves: Vec<Move> = (0..points.len())
+        .map(|v| {
+            let sample =
+                v < input.points.len() && (input.param[v].is_some() || input.hole[v].is_some());
+            if sample || !used[v] {
+                Move::Fixed
+            } else if m.side(points[v]).abs() <= SAME_POINT_M {
+                Move::Along(m.direction)
+            } else {
+                Move::Free
+            }
+        })
+        .collect();
+    *tris = super::spread::spread(points, &input.constraints, &moves, h)?;
+    Ok(())
 }
 
 /// Edge flips towards valence 6 inside the half (see [`crate::mesh::flips`]): the

@@ -6,6 +6,7 @@ pub mod mirror;
 pub mod outline;
 pub mod ptq;
 pub(crate) mod region;
+pub mod spread;
 pub mod voronoi;
 
 use glam::DVec3;

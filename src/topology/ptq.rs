@@ -206,6 +206,9 @@ pub fn ptq_mirrored(
                 &seeds,
                 Some(settings.min_angle_deg),
             )?;
+            if settings.kind == PlanKind::Ptq {
+                super::spread::spread_surface(&mut s, h)?;
+            }
             let pinned = |v: usize| params[v].is_some() || hole_of[v].is_some();
             super::even::even_out(&s.mesh, &mut s.positions, pinned, None, h)?;
             (s, params, hole_of)
