@@ -3,7 +3,8 @@
 //! triangle's shape into its 4^k children, so the coarse mesh's angles are the fine
 //! mesh's: the lattice seeds and the refinement's Steiner points, left where spade put
 //! them, give triangles 15 degrees from equilateral on average on the airport; smoothed,
-//! 11. Vertices on the outline and on the rims stay (the sides' columns and the funnels'
+//! 11; spread and retriangulated first ([`super::spread`], PTQ), then flipped and smoothed,
+//! 8.6. Vertices on the outline and on the rims stay (the sides' columns and the funnels'
 //! hoops are welded to their fine descendants); vertices on a mirror axis slide along it.
 
 use glam::DVec3;
