@@ -47,11 +47,13 @@ impl Template {
 
 /// The largest angle, degrees, between neighbouring segments of the template (across its
 /// sections and its fillet rings) at plan edge `edge`: proportional to the edge, within
-/// [8, 45]. 8 at the default's full level (edge 3.36 m), so no edge of the bridge kinks
-/// more than the 99th percentile the cladding allows (issue 13: 8 degrees); the roof around
-/// it is smoother still (its 99th percentile about 4.4).
+/// [8, 45]. 8 at the default's full level (mean plan edge 3.17 m), so no edge of the bridge
+/// kinks more than the 99th percentile the cladding allows (issue 13: 8 degrees); the roof
+/// around it is smoother still (its 99th percentile about 4.1). The factor follows that
+/// edge (it was 2.38 for 3.36 m): at 2.38 the review level's 12.59 m edge asked for 29.97
+/// degrees, just under 30, and the arch took 8 segments instead of 6 (16 % more bars).
 fn max_turn_deg(edge: f64) -> f64 {
-    (2.38 * edge).clamp(8.0, 45.0)
+    (2.53 * edge).clamp(8.0, 45.0)
 }
 
 /// The section's point and unit outward normal at parameter s in [0, 1] (foot at w = +a,
@@ -282,7 +284,7 @@ mod tests {
     #[test]
     fn template_turns_no_more_than_its_largest_turn() {
         let b = crate::presets::airport().bridge;
-        let edge = 3.356; // the default's mean plan edge at its full level
+        let edge = 3.167; // the default's mean plan edge at its full level
         let t = template(&b, edge);
         assert_eq!((t.arch, t.rings), (24, 12));
         let s = Surface::new(t.local.clone(), &t.triangles).unwrap();
