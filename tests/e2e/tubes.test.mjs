@@ -46,7 +46,7 @@ test('tubes: validator, three.js GLTFLoader, and the studio with picking', { tim
   }
   writeFileSync(join(artifacts, 'sizes.json'), JSON.stringify(sizes, null, 1));
   console.log('sizes (MB):', Object.entries(sizes).map(([k, v]) => `${k} ${(v / 1e6).toFixed(1)}`).join(', '));
-  // 1,281,864 bars with the 46 bridges' 7.5-degree sections: 33.9 MB (26.5 bytes a bar).
+  // 1,289,544 bars with the 46 bridges' 7.5-degree sections: 34.0 MB (26.4 bytes a bar).
   const report = JSON.parse(readFileSync(join(artifacts, 'airport-full-report.json'), 'utf8'));
   const perBar = sizes['airport-full-tubes-meshopt'] / report.bars;
   assert.ok(perBar < 28, `full-level tubes with meshopt under 28 bytes a bar (${perBar.toFixed(1)})`);
