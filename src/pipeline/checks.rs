@@ -40,6 +40,19 @@ pub fn face_parts(torso: &Torso, b: &Blended) -> Vec<Part> {
 
 /// The envelope's smoothness on the cladding: the dihedral across every edge, per part
 /// (the funnel feet, below a quarter of the funnel's height, on their own) and across the
+/// One part's figures: its faces, their area, the dihedral across its inner edges, its
+/// angle deviation from 60 degrees.
+fn part_report(name: &str, m: &Surface, d: &[f64], in_part: impl Fn(FaceId) -> bool) -> PartReport {
+    let faces: Vec<FaceId> = m.mesh.faces().filter(|f| in_part(*f)).collect();
+    PartReport {
+        name: name.into(),
+        faces: faces.len(),
+        area_m2: envelope::area(m, faces.iter().copied()),
+        dihedral: envelope::dihedral_stats(m, d, envelope::part_edges(m, &in_part)),
+        angle_dev_deg: envelope::angle_deviation(m, faces.iter().copied()),
+    }
+}
+
 /// seams between sides and roof, at the funnel rims and where the bridges meet the sides.
 pub fn envelope_report(
     torso: &Torso,
@@ -65,18 +78,9 @@ pub fn envelope_report(
     ];
     for (kind, name) in names {
         let in_part = move |f: FaceId| face_part[f.index()] == kind;
-        let faces = m.mesh.faces().filter(|f| in_part(*f)).count();
-        let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &in_part));
-        let angle_dev_deg = envelope::angle_deviation(m, m.mesh.faces().filter(|f| in_part(*f)));
-        let area_m2 = envelope::area(m, m.mesh.faces().filter(|f| in_part(*f)));
-        parts.push(PartReport { name: name.into(), faces, area_m2, dihedral, angle_dev_deg });
+        parts.push(part_report(name, m, &d, in_part));
     }
-    let faces = m.mesh.faces().filter(|f| is_foot(*f)).count();
-    let dihedral = envelope::dihedral_stats(m, &d, envelope::part_edges(m, &is_foot));
-    let angle_dev_deg = envelope::angle_deviation(m, m.mesh.faces().filter(|f| is_foot(*f)));
-    let area_m2 = envelope::area(m, m.mesh.faces().filter(|f| is_foot(*f)));
-    let name = "funnel feet".into();
-    parts.push(PartReport { name, faces, area_m2, dihedral, angle_dev_deg });
+    parts.push(part_report("funnel feet", m, &d, is_foot));
     let rims: Vec<[VertexId; 2]> =
         torso.funnels.iter().flat_map(|f| envelope::loop_pairs(&f.rim)).collect();
     // The interface over the entry arches, where the sides are squeezed above the opening.

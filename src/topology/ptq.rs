@@ -302,10 +302,10 @@ pub(crate) fn coarse_mesh(
     coarse_mesh_with_holes(boundary, &[], (h, h), seeds, min_angle).map(|(s, p, _)| (s, p))
 }
 
-type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+pub(super) type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 type Handle = spade::handles::FixedVertexHandle;
 
-fn insert(cdt: &mut Cdt, p: DVec2) -> Result<Handle, TopologyError> {
+pub(super) fn insert(cdt: &mut Cdt, p: DVec2) -> Result<Handle, TopologyError> {
     cdt.insert(Point2::new(p.x, p.y)).map_err(|e| TopologyError::Triangulation(format!("{e:?}")))
 }
 
@@ -370,7 +370,11 @@ fn coarse_mesh_with_holes(
 
 /// Refines the triangulation (Ruppert-style, spade) to `min_angle` and faces of about edge
 /// `h`, or not at all without a minimum angle; returns the faces outside the outline.
-fn refine(cdt: &mut Cdt, h: f64, min_angle: Option<f64>) -> std::collections::HashSet<usize> {
+pub(super) fn refine(
+    cdt: &mut Cdt,
+    h: f64,
+    min_angle: Option<f64>,
+) -> std::collections::HashSet<usize> {
     let params = spade::RefinementParameters::<f64>::new()
         .exclude_outer_faces(true)
         .keep_constraint_edges()

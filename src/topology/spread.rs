@@ -14,9 +14,10 @@
 //! not lie on, so the triangulation keeps every point inside the plan.
 
 use glam::DVec2;
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use spade::Triangulation;
 
-use super::ptq::TopologyError;
+use super::ptq::{insert, refine, Cdt, TopologyError};
+use crate::geom::closest_on_segment;
 
 /// Sweeps of the bar forces (fewer leave the plan's angles worse: 50 give 8.4 degrees on
 /// the airport, 100 give 7.9, 200 give 7.8).
@@ -171,11 +172,10 @@ fn nearby_constraints(points: &[DVec2], constraints: &[[usize; 2]], h: f64) -> V
         .collect()
 }
 
-/// The distance from `p` to the segment `a`-`b`.
+/// The distance from `p` to the segment `a`-`b` ([`closest_on_segment`] in the plane).
 fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let e = b - a;
-    let t = ((p - a).dot(e) / e.length_squared().max(1e-300)).clamp(0.0, 1.0);
-    (a + t * e).distance(p)
+    let p = p.extend(0.0);
+    closest_on_segment(p, a.extend(0.0), b.extend(0.0)).distance(p)
 }
 
 /// The constrained Delaunay triangulation of `points` with `constraints`, the faces the
@@ -185,12 +185,8 @@ pub fn delaunay(
     points: &[DVec2],
     constraints: &[[usize; 2]],
 ) -> Result<Vec<[usize; 3]>, TopologyError> {
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
-    let fail = |e: spade::InsertionError| TopologyError::Triangulation(format!("{e:?}"));
-    let handles: Vec<_> = points
-        .iter()
-        .map(|p| cdt.insert(Point2::new(p.x, p.y)).map_err(fail))
-        .collect::<Result<_, _>>()?;
+    let mut cdt = Cdt::new();
+    let handles: Vec<_> = points.iter().map(|p| insert(&mut cdt, *p)).collect::<Result<_, _>>()?;
     let mut ours = vec![usize::MAX; cdt.num_vertices()];
     for (i, hd) in handles.iter().enumerate() {
         if ours[hd.index()] != usize::MAX {
@@ -207,12 +203,8 @@ pub fn delaunay(
         }
         cdt.add_constraint(ha, hb);
     }
-    let params = spade::RefinementParameters::<f64>::new()
-        .exclude_outer_faces(true)
-        .keep_constraint_edges()
-        .with_max_additional_vertices(0);
-    let outer: std::collections::HashSet<usize> =
-        cdt.refine(params).excluded_faces.iter().map(|f| f.index()).collect();
+    // No refinement, only the outside and the holes found.
+    let outer = refine(&mut cdt, 0.0, None);
     Ok(cdt
         .inner_faces()
         .filter(|f| !outer.contains(&f.fix().index()))
