@@ -67,10 +67,10 @@ pub struct OverBudget {
     pub budget_mib: f64,
 }
 
-/// Estimates a run of `sc` at `levels` PTQ levels (cheap: no meshing).
-pub fn estimate(sc: &Scenario, levels: u32) -> Estimate {
-    let h = sc.topology.coarse_edge.max(1e-9);
-    let edge = h / 2f64.powi(levels as i32);
+/// Estimates a run of `sc` at resolution `res` (cheap: no meshing).
+pub fn estimate(sc: &Scenario, res: crate::pipeline::Resolution) -> Estimate {
+    let h = res.coarse_edge.max(1e-9);
+    let edge = h / 2f64.powi(res.levels as i32);
     let face_area = 3f64.sqrt() / 4.0 * edge * edge;
     let (area, perimeter) = sc.outline.validate().map_or((0.0, 0.0), |b| {
         let len: f64 = (0..b.segment_count()).map(|s| b.segment_length(s)).sum();

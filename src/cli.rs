@@ -48,16 +48,18 @@ commands:
                   after
   init [FILE] [--small]
                   write the default (airport) scenario, or the small test one, to FILE or stdout
-  run [SCENARIO.json] [--level review|full|K] [--out envelope.glb] [--report report.json]
-        [--csv PREFIX] [--stages DIR] [--strict] [--members lines|tubes] [--meshopt]
+  run [SCENARIO.json] [--level review|full|preview:L|K] [--out envelope.glb]
+        [--report report.json] [--csv PREFIX] [--stages DIR] [--strict]
+        [--members lines|tubes] [--meshopt]
                   the whole pipeline (steps 1-10) on the scenario (default: the airport);
                   prints counts and times; the GLB has line bars or instanced tubes
                   (EXT_mesh_gpu_instancing), meshopt-compressed on request; warns of
                   unconverged form finding and violated clearances (--strict: exit 1 on any)
-  compare-topology [SCENARIO.json] [--level review|full|K] [--markdown]
+  compare-topology [SCENARIO.json] [--level review|full|preview:L|K] [--markdown]
                   the plan by PTQ against the Voronoi alternative at a matched node count
                   (JSON or a table)
-  drain [SCENARIO.json] [--level review|full|K] [--target DEG] [--rounds N] [--out OUT.json]
+  drain [SCENARIO.json] [--level review|full|preview:L|K] [--target DEG] [--rounds N]
+        [--out OUT.json]
                   searches the funnels' drainage controls (foot offsets, foot hoops) until
                   after form finding the largest lean is at most DEG (default 1) and nothing
                   overhangs; prints each round as JSON, writes the best round's scenario
@@ -73,17 +75,12 @@ commands:
                   the studio's test surface (default 10 rings, 8 m): counts and checksum as JSON
   version         print the version";
 
-/// `--level review|full|K` (default review).
+/// `--level review|full|preview:L|K` (default review; [`crate::pipeline::Level`]'s grammar).
 fn level_arg(a: &mut Args) -> Result<crate::pipeline::Level, CliError> {
-    Ok(match a.value("--level")?.as_deref() {
-        None | Some("review") => crate::pipeline::Level::Review,
-        Some("full") => crate::pipeline::Level::Full,
-        Some(k) => {
-            crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(
-                || CliError::Usage(format!("--level must be review, full or 0 to 6, not {k:?}")),
-            )?)
-        }
-    })
+    match a.value("--level")?.as_deref() {
+        None => Ok(crate::pipeline::Level::Review),
+        Some(k) => k.parse().map_err(|e| CliError::Usage(format!("--{e}"))),
+    }
 }
 
 /// Runs one command line (without the program name), writing results to `out`.
@@ -120,7 +117,7 @@ fn cmd_compare_topology(args: &[String], out: &mut dyn Write) -> Result<(), CliE
         Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
         None => crate::scenario::airport(),
     };
-    let c = crate::compare::ptq_vs_voronoi(&sc, level.levels(&sc)).map_err(|e| {
+    let c = crate::compare::ptq_vs_voronoi(&sc, level.resolution(&sc)).map_err(|e| {
         CliError::Input { path: file.clone().unwrap_or("(default scenario)".into()), message: e }
     })?;
     if markdown {
@@ -147,14 +144,13 @@ fn cmd_drain(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
         Some(f) => crate::scenario::Scenario::parse(&read(f)?).map_err(|e| input(f, e))?,
         None => crate::scenario::airport(),
     };
-    let levels = level.levels(&sc);
-    let s =
-        crate::pipeline::drainage::search(&sc, levels, target, rounds as usize).map_err(|e| {
-            CliError::Input {
-                path: file.clone().unwrap_or("(default scenario)".into()),
-                message: e.to_string(),
-            }
-        })?;
+    let res = level.resolution(&sc);
+    let s = crate::pipeline::drainage::search(&sc, res, target, rounds as usize).map_err(|e| {
+        CliError::Input {
+            path: file.clone().unwrap_or("(default scenario)".into()),
+            message: e.to_string(),
+        }
+    })?;
     for (i, r) in s.rounds.iter().enumerate() {
         let mut line = serde_json::to_value(r).expect("a round serialises");
         line["round"] = i.into();

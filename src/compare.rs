@@ -12,6 +12,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{metrics, Metrics, DEFAULT_BIN_TOLERANCE};
+use crate::pipeline::Resolution;
 use crate::scenario::Scenario;
 use crate::topology::ptq::PlanKind;
 
@@ -101,16 +102,16 @@ impl Comparison {
 /// mirror axis kept) and measures them: PTQ at `levels` from the scenario's coarse edge;
 /// Voronoi one level fewer (where `levels` > 0) from about half that edge, so its rings
 /// fit between the funnels, the edge scanned to match PTQ's node count.
-pub fn ptq_vs_voronoi(sc: &Scenario, levels: u32) -> Result<Comparison, String> {
-    let plan_of = |kind: PlanKind, h: f64, levels: u32| -> Result<Metrics, String> {
+pub fn ptq_vs_voronoi(sc: &Scenario, res: Resolution) -> Result<Comparison, String> {
+    let levels = res.levels;
+    let plan_of = |kind: PlanKind, coarse_edge: f64, levels: u32| -> Result<Metrics, String> {
         let mut s = sc.clone();
         s.topology.kind = kind;
-        s.topology.coarse_edge = h;
-        let (p, _) = crate::pipeline::steps::plan(&s, levels)?;
+        let (p, _) = crate::pipeline::steps::plan(&s, Resolution { coarse_edge, levels })?;
         let ps = p.surface();
         Ok(metrics(&ps.mesh, &ps.positions, DEFAULT_BIN_TOLERANCE))
     };
-    let h0 = sc.topology.coarse_edge;
+    let h0 = res.coarse_edge;
     let pm = plan_of(PlanKind::Ptq, h0, levels)?;
     let target = pm.vertices as f64;
     let lv = levels.saturating_sub(1);

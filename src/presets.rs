@@ -67,6 +67,7 @@ pub fn small() -> Scenario {
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 12.0, patches: vec![] },
         topology: TopologySettings {
             coarse_edge: 16.0,
+            review_coarse_edge: None,
             review_level: 2,
             full_level: 3,
             kind: crate::topology::ptq::PlanKind::Ptq,
@@ -371,6 +372,7 @@ pub fn airport() -> Scenario {
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches: vec![] },
         topology: TopologySettings {
             coarse_edge: 33.0,
+            review_coarse_edge: None,
             review_level: 1,
             full_level: 3,
             kind: crate::topology::ptq::PlanKind::Ptq,

@@ -372,6 +372,12 @@ pub struct TopologySettings {
     pub coarse_edge: f64,
     /// PTQ levels for review models.
     pub review_level: u32,
+    /// Coarse edge of the review models' plan, m (default `coarse_edge`). A review model
+    /// is a lighter one for what-if edits in the studio: its own coarse plan, PTQ'd
+    /// `review_level` times, so that the full model's density (`coarse_edge` halved
+    /// `full_level` times) need not be a power of two above it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub review_coarse_edge: Option<f64>,
     /// PTQ levels for the full model.
     pub full_level: u32,
     /// How the coarse plan mesh is seeded: `ptq` (a lattice, the default) or `voronoi`
@@ -394,6 +400,23 @@ fn whole_edge() -> f64 {
 
 fn is_whole_edge(s: &f64) -> bool {
     *s == whole_edge()
+}
+
+impl TopologySettings {
+    /// The review models' coarse edge, m.
+    pub fn review_edge(&self) -> f64 {
+        self.review_coarse_edge.unwrap_or(self.coarse_edge)
+    }
+
+    /// The larger of the two coarse edges (what funnel gaps and outline clearances need).
+    pub fn coarsest_edge(&self) -> f64 {
+        self.coarse_edge.max(self.review_edge())
+    }
+
+    /// The smaller of the two coarse edges.
+    pub fn finest_edge(&self) -> f64 {
+        self.coarse_edge.min(self.review_edge())
+    }
 }
 
 fn is_ptq(k: &crate::topology::ptq::PlanKind) -> bool {
@@ -660,6 +683,7 @@ impl Scenario {
         let boundary = self.outline.validate().map_err(|e| err("outline", e.to_string()))?;
         let region = crate::topology::region::Region::new(&boundary);
 
+        self.validate_levels()?;
         self.validate_plan(&boundary, &region)?;
         self.validate_shape()?;
         self.validate_perimeter()?;
@@ -800,7 +824,7 @@ impl Scenario {
                 ));
             }
             f.validate_drainage(&format!("funnels[{i}]"))?;
-            if !region_ok(c, f.roof_radius + self.topology.coarse_edge) {
+            if !region_ok(c, f.roof_radius + self.topology.coarsest_edge()) {
                 return Err(err(
                     format!("funnels[{i}].centre"),
                     format!(
@@ -812,7 +836,7 @@ impl Scenario {
             }
             for (j, g) in self.funnels.iter().enumerate().take(i) {
                 let gap = c.distance(DVec2::from(g.centre)) - f.roof_radius - g.roof_radius;
-                if gap < self.topology.coarse_edge {
+                if gap < self.topology.coarsest_edge() {
                     return Err(err(
                         format!("funnels[{i}]"),
                         format!(
@@ -885,13 +909,14 @@ impl Scenario {
         if !(p.width > 0.0 && p.ground_angle_deg > 0.0 && p.ground_angle_deg <= 90.0) {
             return Err(err("perimeter", "width must be positive and ground_angle_deg in (0, 90]"));
         }
-        if !(p.blend_width >= 0.0 && p.blend_width <= self.topology.coarse_edge) {
+        let finest = self.topology.finest_edge();
+        if !(p.blend_width >= 0.0 && p.blend_width <= finest) {
             return Err(err(
                 "perimeter.blend_width",
                 format!(
-                    "{} must lie in [0, topology.coarse_edge = {}] (funnel rims keep that far \
-                     from the outline)",
-                    p.blend_width, self.topology.coarse_edge
+                    "{} must lie in [0, {finest}] (topology.coarse_edge and review_coarse_edge: \
+                     funnel rims keep that far from the outline)",
+                    p.blend_width
                 ),
             ));
         }
@@ -943,8 +968,9 @@ impl Scenario {
             if !(c.height > 0.0) {
                 return Err(err(format!("canopies[{i}].height"), "must be positive"));
             }
-            let clear = self.perimeter.width + self.topology.coarse_edge * 0.5;
-            for (q, _) in cb.sample(self.topology.coarse_edge.max(1.0)) {
+            let h = self.topology.coarsest_edge();
+            let clear = self.perimeter.width + h * 0.5;
+            for (q, _) in cb.sample(h.max(1.0)) {
                 let (d, _) = boundary.closest(q);
                 if region.inside(q) || d < clear {
                     return Err(err(
@@ -1005,19 +1031,33 @@ impl Scenario {
         Ok(())
     }
 
+    /// The coarse edges and PTQ levels (checked first: other checks read the edges).
+    fn validate_levels(&self) -> Result<(), ScenarioError> {
+        let t = &self.topology;
+        if let Some(h) = t.review_coarse_edge {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(err("topology.review_coarse_edge", format!("{h} must be positive")));
+            }
+        }
+        if !(t.coarse_edge > 0.0)
+            || t.full_level > crate::pipeline::MAX_LEVELS
+            || t.review_level > t.full_level
+        {
+            return Err(err(
+                "topology",
+                format!(
+                    "coarse_edge must be positive and review_level <= full_level <= {}",
+                    crate::pipeline::MAX_LEVELS
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The bridge, topology, relaxation, smoothing, load, depth and section settings, each
     /// within its range (every iterative step capped).
     fn validate_settings(&self) -> Result<(), ScenarioError> {
         self.validate_bridge()?;
-        if !(self.topology.coarse_edge > 0.0)
-            || self.topology.full_level > 6
-            || self.topology.review_level > self.topology.full_level
-        {
-            return Err(err(
-                "topology",
-                "coarse_edge must be positive and review_level <= full_level <= 6",
-            ));
-        }
         let spacing = self.topology.outline_spacing;
         if !crate::topology::ptq::OUTLINE_SPACING_RANGE.contains(&spacing) {
             let range = crate::topology::ptq::OUTLINE_SPACING_RANGE;

@@ -318,13 +318,7 @@ fn run_scenario_from(
 ) -> Result<ScenarioRun, JsError> {
     let sc = crate::scenario::Scenario::parse(scenario_json)
         .map_err(|e| JsError::new(&format!("scenario: {e}")))?;
-    let level = match level {
-        "review" => crate::pipeline::Level::Review,
-        "full" => crate::pipeline::Level::Full,
-        k => crate::pipeline::Level::Levels(k.parse().ok().filter(|k: &u32| *k <= 6).ok_or_else(
-            || JsError::new(&format!("level must be review, full or 0 to 6, not {k:?}")),
-        )?),
-    };
+    let level: crate::pipeline::Level = level.parse().map_err(|e: String| JsError::new(&e))?;
     // progress(step) as a step starts; progress(iteration, residual, relative) while relaxing.
     let mut report = |e: crate::pipeline::Event| {
         let _ = match e {

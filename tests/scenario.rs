@@ -561,7 +561,7 @@ fn runs_over_budget_are_refused_before_any_work() {
     use spaceframe::budget::estimate;
     for (sc, level) in [(small(), Level::Review), (airport(), Level::Review)] {
         let m = run(&sc, level, &mut |_| {}).unwrap();
-        let e = estimate(&sc, level.levels(&sc));
+        let e = estimate(&sc, level.resolution(&sc));
         let ratio = e.bars / m.report.bars as f64;
         eprintln!("{}: estimate {:.0} bars, built {} ({ratio:.2})", sc.name, e.bars, m.report.bars);
         assert!((0.67..1.5).contains(&ratio), "{}: {ratio}", sc.name);
@@ -652,7 +652,7 @@ fn the_drainage_search_stands_every_funnel_upright() {
         f.foot_offset = [0.0, 0.0];
         f.foot_hoops = None;
     }
-    let levels = sc.topology.review_level;
+    let levels = spaceframe::pipeline::Level::Review.resolution(&sc);
     let s = search(&bare, levels, 1.0, 6).unwrap();
     let first = &s.rounds[0];
     // Without controls the funnels lean by degrees (4.0 at review level) and water stands.
@@ -717,4 +717,50 @@ fn sampling_the_outline_as_close_as_the_interior_makes_the_sides_panels_rounder(
     };
     let (close, whole) = (sides(airport().topology.outline_spacing), sides(1.0));
     assert!(close < 0.7 * whole, "sides' angle deviation {close} against {whole}");
+}
+
+/// One level grammar for the CLI and the page: `preview:<level>` is the drag preview of a
+/// model (one PTQ level down; the review model for the full one), and anything else is
+/// refused with the allowed forms.
+#[test]
+fn levels_parse_once_for_the_cli_and_the_page() {
+    let parse = |s: &str| s.parse::<Level>();
+    assert_eq!(parse("review"), Ok(Level::Review));
+    assert_eq!(parse("full"), Ok(Level::Full));
+    assert_eq!(parse("3"), Ok(Level::Levels(3)));
+    assert_eq!(parse("preview:review"), Ok(Level::BelowReview));
+    assert_eq!(parse("preview:full"), Ok(Level::Review));
+    assert_eq!(parse("preview:2"), Ok(Level::Levels(1)));
+    assert_eq!(parse("preview:0"), Ok(Level::Levels(0)));
+    for bad in ["7", "x", "preview:", "preview:7", "-1"] {
+        let e = parse(bad).unwrap_err();
+        assert!(e.contains("0 to 6") && e.contains(&format!("{bad:?}")[1..]), "{bad}: {e}");
+    }
+    let sc = small();
+    let below = Level::BelowReview.resolution(&sc);
+    assert_eq!((below.coarse_edge, below.levels), (16.0, sc.topology.review_level - 1));
+}
+
+/// A review model on its own coarse edge: the review run (and its drag preview) refine
+/// `review_coarse_edge`, the full run and explicit levels `coarse_edge`; the report says
+/// which edge was refined, and a bad edge is refused by its path.
+#[test]
+fn a_review_model_can_have_its_own_coarse_edge() {
+    let mut sc = small();
+    sc.topology.review_coarse_edge = Some(24.0);
+    let review = run(&sc, Level::Review, &mut |_| {}).unwrap();
+    let same = run(&small(), Level::Review, &mut |_| {}).unwrap();
+    assert_eq!((review.report.coarse_edge_m, same.report.coarse_edge_m), (24.0, 16.0));
+    assert!(review.report.bars < same.report.bars, "{} bars", review.report.bars);
+    let levels = Level::Levels(sc.topology.review_level);
+    let explicit = run(&sc, levels, &mut |_| {}).unwrap();
+    assert_eq!(explicit.frame.nodes, same.frame.nodes);
+    let below = Level::BelowReview.resolution(&sc);
+    assert_eq!((below.coarse_edge, below.levels), (24.0, sc.topology.review_level - 1));
+    // Round trip through JSON, and absent when unset.
+    let json = serde_json::to_string(&sc).unwrap();
+    assert_eq!(Scenario::parse(&json).unwrap().topology.review_coarse_edge, Some(24.0));
+    assert!(!serde_json::to_string(&small()).unwrap().contains("review_coarse_edge"));
+    let e = bad(|v| v["topology"]["review_coarse_edge"] = serde_json::json!(-2.0));
+    assert!(e.starts_with("topology.review_coarse_edge:"), "{e}");
 }

@@ -188,7 +188,11 @@ fn ptq_with_a_hole_keeps_the_rim_on_its_circle() {
 #[test]
 fn ptq_and_voronoi_compare_at_a_matched_node_count() {
     let sc = spaceframe::scenario::airport();
-    let c = spaceframe::compare::ptq_vs_voronoi(&sc, 0).unwrap();
+    let c = spaceframe::compare::ptq_vs_voronoi(
+        &sc,
+        spaceframe::pipeline::Level::Levels(0).resolution(&sc),
+    )
+    .unwrap();
     let (p, v) = (&c.ptq, &c.voronoi);
     let off = (v.nodes as f64 - p.nodes as f64).abs() / p.nodes as f64;
     assert!(off <= spaceframe::compare::MATCH_TOLERANCE, "{} vs {} nodes", p.nodes, v.nodes);

@@ -127,13 +127,9 @@ async function previewDrag() {
   }
 }
 
-// One PTQ level below the level on screen.
-function previewLevel() {
-  const level = $('level').value;
-  const topo = JSON.parse(S.scenarioText ?? S.baseText).topology;
-  const k = { review: topo.review_level, full: topo.full_level }[level] ?? Number(level);
-  return String(Math.max(0, k - 1));
-}
+// The preview of the level on screen (the solver's rule, `Level::preview`: one PTQ level
+// down, and the review model for the full one).
+const previewLevel = () => `preview:${$('level').value}`;
 
 // ---- running the pipeline ---------------------------------------------------------------
 

@@ -7,8 +7,9 @@
 export const request = {
   // The default scenario's JSON text: which = 'airport' | 'small'.
   defaults: (which) => ({ type: 'defaults', which }),
-  // Run a scenario (JSON text) at level 'review' | 'full' | K; steps whose inputs are
-  // unchanged are taken from the last result; warm: form finding starts from its form.
+  // Run a scenario (JSON text) at level 'review' | 'full' | K | 'preview:' + level (a drag
+  // preview); steps whose inputs are unchanged are taken from the last result; warm: form
+  // finding starts from its form.
   run: (scenario, level, warm) => ({ type: 'run', scenario, level: String(level), warm: !!warm }),
   // Export the last result: format 'glb' | 'nodes.csv' | 'bars.csv'; members 'lines' | 'tubes'.
   export: (format, colorBy, members) => ({ type: 'export', format, colorBy, members }),

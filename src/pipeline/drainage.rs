@@ -50,18 +50,18 @@ pub struct Search {
 }
 
 /// Searches the drainage controls of every funnel for at most `rounds` form findings at
-/// `levels` PTQ levels, until the largest lean is at most `target_deg` and no funnel face
+/// resolution `res`, until the largest lean is at most `target_deg` and no funnel face
 /// overhangs; keeps the best round's controls (least overhang, then least lean) when the
 /// target is not reached.
 pub fn search(
     sc: &Scenario,
-    levels: u32,
+    res: super::Resolution,
     target_deg: f64,
     rounds: usize,
 ) -> Result<Search, PipelineError> {
     let refuse = |step: &'static str| move |message: String| PipelineError { step, message };
     sc.validate().map_err(|e| refuse("scenario")(e.to_string()))?;
-    let (plan, _) = steps::plan(sc, levels).map_err(refuse(Step::Plan.label()))?;
+    let (plan, _) = steps::plan(sc, res).map_err(refuse(Step::Plan.label()))?;
     let mut trial = sc.clone();
     let mut found: Vec<(Round, Scenario)> = Vec::new();
     for _ in 0..rounds.max(1) {

@@ -64,25 +64,83 @@ pub const RELAX_REPORT_EVERY: usize = 50;
 /// figures, no ponding and no negative slope.
 pub const AREA_LOAD_EVERY: usize = 8;
 
-/// Which PTQ level to run.
+/// Which model to run: the review or the full one, an explicit number of PTQ levels on the
+/// full model's coarse edge, or the review model one PTQ level down (the studio's drag
+/// preview of a review model).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Level {
-    /// The scenario's review level.
+    /// The scenario's review level, on the review coarse edge.
     Review,
     /// The scenario's full level.
     Full,
     /// An explicit number of PTQ levels.
     Levels(u32),
+    /// One PTQ level below the review model (at least 0), on the review coarse edge.
+    BelowReview,
 }
 
+/// A plan's resolution: the coarse edge before PTQ and the PTQ levels after it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Resolution {
+    /// Coarse edge, m.
+    pub coarse_edge: f64,
+    /// PTQ levels.
+    pub levels: u32,
+}
+
+/// The largest number of PTQ levels a run may ask for.
+pub const MAX_LEVELS: u32 = 6;
+
 impl Level {
+    /// The resolution of this model of `sc`.
+    pub fn resolution(self, sc: &Scenario) -> Resolution {
+        let t = &sc.topology;
+        let (coarse_edge, levels) = match self {
+            Level::Review => (t.review_edge(), t.review_level),
+            Level::Full => (t.coarse_edge, t.full_level),
+            Level::Levels(k) => (t.coarse_edge, k),
+            Level::BelowReview => (t.review_edge(), t.review_level.saturating_sub(1)),
+        };
+        Resolution { coarse_edge, levels }
+    }
+
     /// PTQ levels for a scenario.
     pub fn levels(self, sc: &Scenario) -> u32 {
+        self.resolution(sc).levels
+    }
+
+    /// The studio's live preview of this model while a funnel is dragged: one PTQ level
+    /// down, and the review model for the full one (which is at least as coarse).
+    pub fn preview(self) -> Level {
         match self {
-            Level::Review => sc.topology.review_level,
-            Level::Full => sc.topology.full_level,
-            Level::Levels(k) => k,
+            Level::Review | Level::BelowReview => Level::BelowReview,
+            Level::Full => Level::Review,
+            Level::Levels(k) => Level::Levels(k.saturating_sub(1)),
+        }
+    }
+}
+
+/// `review`, `full`, `preview:<level>` ([`Level::preview`] of `<level>`) or 0 to
+/// [`MAX_LEVELS`], as the CLI's `--level` and the page's runs spell them.
+impl std::str::FromStr for Level {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Level, String> {
+        let refused =
+            || format!("level must be review, full, preview:LEVEL or 0 to {MAX_LEVELS}, not {s:?}");
+        if let Some(of) = s.strip_prefix("preview:") {
+            return of.parse::<Level>().map(Level::preview).map_err(|_| refused());
+        }
+        match s {
+            "review" => Ok(Level::Review),
+            "full" => Ok(Level::Full),
+            k => k
+                .parse()
+                .ok()
+                .filter(|k: &u32| *k <= MAX_LEVELS)
+                .map(Level::Levels)
+                .ok_or_else(refused),
         }
     }
 }
@@ -138,6 +196,9 @@ pub struct Report {
     pub scenario: String,
     /// PTQ levels used.
     pub levels: u32,
+    /// The coarse edge they refined, m.
+    #[serde(default)]
+    pub coarse_edge_m: f64,
     /// Every step in order.
     pub steps: Vec<StepReport>,
     /// Number of funnels.
@@ -263,18 +324,15 @@ pub fn run_from(
 ) -> Result<Model, PipelineError> {
     let refuse = |e: String| PipelineError { step: "scenario", message: e };
     sc.validate().map_err(|e| refuse(e.to_string()))?;
-    let levels = level.levels(sc);
-    let estimate = crate::budget::estimate(sc, levels);
-    crate::budget::DEFAULT.check(&estimate, levels).map_err(|e| refuse(e.to_string()))?;
-    let keys = Keys::new(sc, levels);
+    let res = level.resolution(sc);
+    let estimate = crate::budget::estimate(sc, res);
+    crate::budget::DEFAULT.check(&estimate, res.levels).map_err(|e| refuse(e.to_string()))?;
+    let keys = Keys::new(sc, res);
     let t0 = web_time::Instant::now();
     let mut c = Ctx { prev: prev.map(|p| p.model), keys, steps: vec![], progress };
     let warm = prev.filter(|p| p.warm_start).map(|p| p.model);
-    let (plan, d_plan) = c.step(
-        Step::Plan,
-        |m| (m.plan.clone(), m.details.plan.clone()),
-        |_| steps::plan(sc, levels),
-    )?;
+    let (plan, d_plan) =
+        c.step(Step::Plan, |m| (m.plan.clone(), m.details.plan.clone()), |_| steps::plan(sc, res))?;
     let edge = d_plan.mean_edge_m;
     let (torso, d_torso) = c.step(
         Step::Torso,
@@ -295,7 +353,7 @@ pub fn run_from(
         steps::relax(sc, &plan, &torso, warm, progress)
     })?;
     let (stitched, d_stitch) = c.step(Step::Stitch, reuse_stitched, |_| {
-        steps::stitch(sc, levels, &plan, &torso, &sides, &relaxed)
+        steps::stitch(sc, res, &plan, &torso, &sides, &relaxed)
     })?;
     let (smoothed, d_smooth) = c.step(
         Step::Smooth,
@@ -329,7 +387,7 @@ pub fn run_from(
     };
     let stages =
         Stages { plan, sides, bridges, torso, relaxed, stitched, smoothed, blended, framed };
-    Ok(assemble(sc, levels, stages, details, c, t0))
+    Ok(assemble(sc, res, stages, details, c, t0))
 }
 
 fn reuse_relaxed(m: &Model) -> (Relaxed, details::RelaxDetails) {
@@ -464,7 +522,7 @@ struct Stages {
 /// other fields no step reads).
 fn assemble(
     sc: &Scenario,
-    levels: u32,
+    res: Resolution,
     st: Stages,
     details: Details,
     c: Ctx<'_, '_>,
@@ -485,7 +543,8 @@ fn assemble(
         ponding: e.ponding,
         warnings,
         scenario: sc.name.clone(),
-        levels,
+        levels: res.levels,
+        coarse_edge_m: res.coarse_edge,
         steps,
         funnels: st.torso.funnels.len(),
         bridges: st.bridges.len(),

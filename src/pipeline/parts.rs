@@ -6,6 +6,7 @@ use std::ops::Range;
 use glam::{DVec2, DVec3};
 
 use super::details::CanopyDetails;
+use super::Resolution;
 use crate::mesh::StableId;
 use crate::relax::{AreaLoads, Network, PressurePatch, Support};
 use crate::scenario::Scenario;
@@ -24,7 +25,11 @@ pub struct Canopies {
 
 /// Builds, relaxes and appends the scenario's canopies to `m`; returns the grown surface,
 /// each canopy's vertex range and a report.
-pub fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, Canopies), String> {
+pub fn add_canopies(
+    sc: &Scenario,
+    res: Resolution,
+    m: Surface,
+) -> Result<(Surface, Canopies), String> {
     if sc.canopies.is_empty() {
         return Ok((m, Canopies::default()));
     }
@@ -35,7 +40,7 @@ pub fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, 
     let mut ranges = Vec::new();
     let mut details = Vec::new();
     for (i, c) in sc.canopies.iter().enumerate() {
-        let plan = canopy_plan(sc, c, levels).map_err(|e| format!("canopies[{i}]: {e}"))?;
+        let plan = canopy_plan(sc, c, res).map_err(|e| format!("canopies[{i}]: {e}"))?;
         let s = plan.surface();
         let x: Vec<DVec3> = s.positions.iter().map(|p| DVec3::new(p.x, p.y, c.height)).collect();
         let bars = s.mesh.edge_list();
@@ -104,10 +109,10 @@ pub fn add_canopies(sc: &Scenario, levels: u32, m: Surface) -> Result<(Surface, 
 fn canopy_plan(
     sc: &Scenario,
     c: &crate::scenario::Canopy,
-    levels: u32,
+    res: Resolution,
 ) -> Result<Plan, crate::topology::ptq::TopologyError> {
     let settings =
-        PlanSettings { coarse_edge: sc.topology.coarse_edge, levels, ..Default::default() };
+        PlanSettings { coarse_edge: res.coarse_edge, levels: res.levels, ..Default::default() };
     let own_image = sc.symmetry.and_then(|a| a.mirror()).filter(|m| {
         c.outline
             .validate()

@@ -197,13 +197,14 @@ pub struct Keys {
 }
 
 impl Keys {
-    /// The keys of a run of `sc` at `levels` PTQ levels.
-    pub fn new(sc: &Scenario, levels: u32) -> Keys {
+    /// The keys of a run of `sc` at resolution `res`.
+    pub fn new(sc: &Scenario, res: super::Resolution) -> Keys {
         let json = serde_json::to_value(sc).unwrap_or_default();
         let mut keys = Keys::default();
         let hash = |keys: &Keys, tag: &[&str], fields: &[Field], upstream: &[Step]| {
             let mut h = Fnv::default();
-            h.write(&levels.to_le_bytes());
+            h.write(&res.levels.to_le_bytes());
+            h.write(&res.coarse_edge.to_bits().to_le_bytes());
             tag.iter().for_each(|t| h.write(t.as_bytes()));
             for f in fields {
                 h.write(f.name().as_bytes());
@@ -284,11 +285,16 @@ mod tests {
         let sc = crate::scenario::small();
         let mut deeper = sc.clone();
         deeper.frame.min *= 1.5;
-        let (a, b) = (Keys::new(&sc, 1), Keys::new(&deeper, 1));
+        let res = |coarse_edge, levels| super::super::Resolution { coarse_edge, levels };
+        let (a, b) = (Keys::new(&sc, res(16.0, 1)), Keys::new(&deeper, res(16.0, 1)));
         for s in Step::ALL {
             assert_eq!(a.of(s) == b.of(s), s != Step::Frame, "{s:?}");
         }
-        assert_ne!(Keys::new(&sc, 1).of(Step::Plan), Keys::new(&sc, 2).of(Step::Plan));
+        let plan = |r| Keys::new(&sc, r).of(Step::Plan);
+        assert_ne!(plan(res(16.0, 1)), plan(res(16.0, 2)));
+        // The same levels on another coarse edge (a review model on its own edge) are
+        // another plan.
+        assert_ne!(plan(res(16.0, 1)), plan(res(20.0, 1)));
     }
 
     #[test]
@@ -298,7 +304,7 @@ mod tests {
         heavier.loads.gravity *= 1.2;
         let mut moved = sc.clone();
         moved.gates[0][0] += 1.0;
-        let k = |s: &Scenario| Keys::new(s, 1);
+        let k = |s: &Scenario| Keys::new(s, crate::pipeline::Level::Review.resolution(s));
         assert_ne!(k(&sc).of(Step::Blend), k(&heavier).of(Step::Blend));
         assert_eq!(k(&sc).layout(Step::Blend), k(&heavier).layout(Step::Blend));
         assert!(k(&sc).layout(Step::Blend).is_some());

@@ -7,7 +7,7 @@ use std::ops::Range;
 use glam::{DVec2, DVec3};
 
 use super::details::*;
-use super::{checks, parts, seams, Event, Model, RELAX_REPORT_EVERY};
+use super::{checks, parts, seams, Event, Model, Resolution, RELAX_REPORT_EVERY};
 use crate::frame::{double_layer_measured, frame_metrics_measured, BarKind, Frame, FrameMetrics};
 use crate::metrics::DEFAULT_BIN_TOLERANCE;
 use crate::scenario::Scenario;
@@ -53,12 +53,12 @@ pub struct Framed {
 
 /// Step 1: M_2D by PTQ (from a lattice or, `topology.kind = voronoi`, rings around the
 /// funnels) with the funnels' roof circles as openings.
-pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
+pub fn plan(sc: &Scenario, res: Resolution) -> Result<(Plan, PlanDetails), String> {
     let holes: Vec<(DVec2, f64)> =
         sc.funnels.iter().map(|f| (DVec2::from(f.centre), f.roof_radius)).collect();
     let settings = PlanSettings {
-        coarse_edge: sc.topology.coarse_edge,
-        levels,
+        coarse_edge: res.coarse_edge,
+        levels: res.levels,
         kind: sc.topology.kind,
         outline_spacing: sc.topology.outline_spacing,
         ..Default::default()
@@ -67,7 +67,7 @@ pub fn plan(sc: &Scenario, levels: u32) -> Result<(Plan, PlanDetails), String> {
     let plan =
         ptq_mirrored(&sc.outline, &holes, &settings, mirror.as_ref()).map_err(|e| e.to_string())?;
     let mean_edge_m = mean_edge(&plan.surface().mesh, &plan.surface().positions);
-    Ok((plan, PlanDetails { ptq_levels: levels, mean_edge_m }))
+    Ok((plan, PlanDetails { ptq_levels: res.levels, mean_edge_m }))
 }
 
 /// Steps 4-5: heights by Eq. 1 and the funnels.
@@ -240,7 +240,7 @@ pub fn relax(
 /// appended as separate components.
 pub fn stitch(
     sc: &Scenario,
-    levels: u32,
+    res: Resolution,
     plan: &Plan,
     torso: &Torso,
     s: &Sides,
@@ -257,7 +257,7 @@ pub fn stitch(
     );
     let (m, torso_vertices, mut details) = seams::stitch(&blended, s, torso)?;
     details.interface_blend = band;
-    let (surface, canopies) = parts::add_canopies(sc, levels, m)?;
+    let (surface, canopies) = parts::add_canopies(sc, res, m)?;
     details.canopies = canopies.details;
     Ok((Stitched { surface, torso_vertices, canopies: canopies.ranges }, details))
 }
