@@ -720,8 +720,8 @@ fn sampling_the_outline_as_close_as_the_interior_makes_the_sides_panels_rounder(
 }
 
 /// One level grammar for the CLI and the page: `preview:<level>` is the drag preview of a
-/// model (one PTQ level down; the review model for the full one), and anything else is
-/// refused with the allowed forms.
+/// model (the same model one PTQ level down), and anything else is refused with the
+/// allowed forms.
 #[test]
 fn levels_parse_once_for_the_cli_and_the_page() {
     let parse = |s: &str| s.parse::<Level>();
@@ -729,7 +729,7 @@ fn levels_parse_once_for_the_cli_and_the_page() {
     assert_eq!(parse("full"), Ok(Level::Full));
     assert_eq!(parse("3"), Ok(Level::Levels(3)));
     assert_eq!(parse("preview:review"), Ok(Level::BelowReview));
-    assert_eq!(parse("preview:full"), Ok(Level::Review));
+    assert_eq!(parse("preview:full"), Ok(Level::BelowFull));
     assert_eq!(parse("preview:2"), Ok(Level::Levels(1)));
     assert_eq!(parse("preview:0"), Ok(Level::Levels(0)));
     for bad in ["7", "x", "preview:", "preview:7", "-1"] {
@@ -739,6 +739,8 @@ fn levels_parse_once_for_the_cli_and_the_page() {
     let sc = small();
     let below = Level::BelowReview.resolution(&sc);
     assert_eq!((below.coarse_edge, below.levels), (16.0, sc.topology.review_level - 1));
+    let below = Level::BelowFull.resolution(&sc);
+    assert_eq!((below.coarse_edge, below.levels), (16.0, sc.topology.full_level - 1));
 }
 
 /// A review model on its own coarse edge: the review run (and its drag preview) refine

@@ -127,8 +127,8 @@ async function previewDrag() {
   }
 }
 
-// The preview of the level on screen (the solver's rule, `Level::preview`: one PTQ level
-// down, and the review model for the full one).
+// The preview of the level on screen (the solver's rule, `Level::preview`: the same model
+// one PTQ level down).
 const previewLevel = () => `preview:${$('level').value}`;
 
 // ---- running the pipeline ---------------------------------------------------------------

@@ -65,8 +65,8 @@ pub const RELAX_REPORT_EVERY: usize = 50;
 pub const AREA_LOAD_EVERY: usize = 8;
 
 /// Which model to run: the review or the full one, an explicit number of PTQ levels on the
-/// full model's coarse edge, or the review model one PTQ level down (the studio's drag
-/// preview of a review model).
+/// full model's coarse edge, or either model one PTQ level down (the studio's drag
+/// previews, [`Level::preview`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Level {
@@ -78,6 +78,8 @@ pub enum Level {
     Levels(u32),
     /// One PTQ level below the review model (at least 0), on the review coarse edge.
     BelowReview,
+    /// One PTQ level below the full model (at least 0).
+    BelowFull,
 }
 
 /// A plan's resolution: the coarse edge before PTQ and the PTQ levels after it.
@@ -101,6 +103,7 @@ impl Level {
             Level::Full => (t.coarse_edge, t.full_level),
             Level::Levels(k) => (t.coarse_edge, k),
             Level::BelowReview => (t.review_edge(), t.review_level.saturating_sub(1)),
+            Level::BelowFull => (t.coarse_edge, t.full_level.saturating_sub(1)),
         };
         Resolution { coarse_edge, levels }
     }
@@ -110,12 +113,12 @@ impl Level {
         self.resolution(sc).levels
     }
 
-    /// The studio's live preview of this model while a funnel is dragged: one PTQ level
-    /// down, and the review model for the full one (which is at least as coarse).
+    /// The studio's live preview of this model while a funnel is dragged: the same model
+    /// one PTQ level down (a preview's preview is itself).
     pub fn preview(self) -> Level {
         match self {
             Level::Review | Level::BelowReview => Level::BelowReview,
-            Level::Full => Level::Review,
+            Level::Full | Level::BelowFull => Level::BelowFull,
             Level::Levels(k) => Level::Levels(k.saturating_sub(1)),
         }
     }
