@@ -250,3 +250,20 @@ fn constraints_by_proximity_slide_vertices_on_a_constraint_mesh() {
         }
     }
 }
+
+/// Many ODT sweeps do not wear triangles thin: a move may not take a face's shape quality
+/// below the smaller of `MIN_SHAPE_QUALITY` and what it had. On the airport's review model,
+/// 30 sweeps of step 8 left a smallest angle of 10.2 degrees without that guard (a vertex
+/// beside a thin triangle pulled into it by the circumcentres, sweep after sweep; at full
+/// level 10 sweeps folded two faces on the mirror axis by 32 degrees); with it 17.6, as
+/// after 15 sweeps.
+#[test]
+fn many_odt_sweeps_keep_the_triangles_shape() {
+    use spaceframe::pipeline::{run, Level, Step};
+    let mut sc = spaceframe::scenario::airport();
+    sc.smooth.iterations = 30;
+    let m = run(&sc, Level::Review, &mut |_| {}).unwrap();
+    let step = m.report.steps.iter().find(|s| s.step == Step::Smooth.label()).unwrap();
+    let smallest = step.metrics.as_ref().unwrap().angle_deg.min;
+    assert!(smallest > 15.0, "smallest angle after 30 sweeps: {smallest:.2} degrees");
+}

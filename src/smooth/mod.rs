@@ -26,7 +26,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::geom::grid::BoxGrid;
-use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle, fmax};
+use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle, fmax, fmin};
 use crate::mesh::{FaceId, Mesh, VertexId};
 
 /// The smoothing rule.
@@ -391,6 +391,25 @@ struct FaceTerms {
     cross: DVec3,
     area: f64,
     weighted_centre: DVec3,
+    /// [`shape_quality`] at the sweep's start.
+    quality: f64,
+}
+
+/// A move may not take a triangle's [`shape_quality`] below the smaller of this and what
+/// it had: ODT's circumcentres pull a vertex beside a thin triangle further into it, sweep
+/// after sweep (on the airport at full level, 10 sweeps folded a pair of faces on the mirror
+/// axis by 32 degrees, both neighbours of an axis node creeping towards the axis).
+pub const MIN_SHAPE_QUALITY: f64 = 0.5;
+
+/// 4 sqrt(3) area / (sum of squared edges): 1 for an equilateral triangle, 0 for a
+/// degenerate one (from the cross product of two edges).
+fn shape_quality(a: DVec3, b: DVec3, c: DVec3, cross: DVec3) -> f64 {
+    let sum = a.distance_squared(b) + b.distance_squared(c) + c.distance_squared(a);
+    if sum > 0.0 {
+        2.0 * 3f64.sqrt() * cross.length() / sum
+    } else {
+        0.0
+    }
 }
 
 impl FaceTerms {
@@ -398,8 +417,9 @@ impl FaceTerms {
     /// runs off to infinity; beyond twice its longest edge, its centroid stands in.
     fn of(a: DVec3, b: DVec3, c: DVec3, odt: bool) -> Self {
         let cross = (b - a).cross(c - a);
+        let quality = shape_quality(a, b, c, cross);
         if !odt {
-            return Self { cross, ..Self::default() };
+            return Self { cross, quality, ..Self::default() };
         }
         let area = 0.5 * cross.length();
         let longest = fmax(fmax(a.distance(b), b.distance(c)), c.distance(a));
@@ -407,7 +427,7 @@ impl FaceTerms {
         let cc = circumcentre(a, b, c)
             .filter(|o| o.distance(centroid) <= 2.0 * longest)
             .unwrap_or(centroid);
-        Self { cross, area, weighted_centre: cc * area }
+        Self { cross, area, weighted_centre: cc * area, quality }
     }
 }
 
@@ -530,15 +550,17 @@ impl<'m> Smoother<'m> {
     }
 
     /// Whether placing `v` at `q` keeps every incident triangle oriented along `normal`
-    /// with at least a small fraction of its current area.
+    /// with at least a small fraction of its current area, and its shape quality at least
+    /// the smaller of [`MIN_SHAPE_QUALITY`] and what it had.
     fn keeps_orientation(&self, v: VertexId, q: DVec3) -> bool {
         let m = self.mesh;
         m.vertex_faces(v).all(|f| {
             let vs = m.face_vertices(f);
             let [a, b, c] = vs.map(|u| if u == v { q } else { self.x[u.index()] });
-            let before = self.terms[f.index()].cross;
-            let after = (b - a).cross(c - a);
+            let terms = &self.terms[f.index()];
+            let (before, after) = (terms.cross, (b - a).cross(c - a));
             after.dot(before) > 0.05 * before.length_squared()
+                && shape_quality(a, b, c, after) >= fmin(terms.quality, MIN_SHAPE_QUALITY)
         })
     }
 
