@@ -6,7 +6,8 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
         if let Ok(sc) = spaceframe::scenario::Scenario::parse(text) {
             // What parses also survives the budget estimate.
-            let _ = spaceframe::budget::estimate(&sc, sc.topology.review_level);
+            let res = spaceframe::pipeline::Level::Review.resolution(&sc);
+            let _ = spaceframe::budget::estimate(&sc, res);
         }
     }
 });
