@@ -214,6 +214,19 @@ pub fn closest_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> DVec3 {
     a + ab * (vb * denom) + ac * (vc * denom)
 }
 
+/// The barycentric coordinates of `p` (a point in the triangle's plane) in [a, b, c], from
+/// the areas of the sub-triangles; the centroid's for a degenerate triangle.
+pub fn barycentric(p: DVec3, [a, b, c]: [DVec3; 3]) -> [f64; 3] {
+    let n = (b - a).cross(c - a);
+    let n2 = n.length_squared();
+    if n2 == 0.0 {
+        return [1.0 / 3.0; 3];
+    }
+    let wa = (b - p).cross(c - p).dot(n) / n2;
+    let wb = (c - p).cross(a - p).dot(n) / n2;
+    [wa, wb, 1.0 - wa - wb]
+}
+
 /// The unit normal of triangle [a, b, c] (counter-clockwise, right-hand rule), zero when
 /// it is degenerate: the one definition of a face normal ([`face_normals`], the seams').
 pub fn unit_normal([a, b, c]: [DVec3; 3]) -> DVec3 {

@@ -101,6 +101,12 @@ pub struct RelaxDetails {
     pub largest_move_m: f64,
     /// Whether it started from the previous run's form.
     pub warm_start: bool,
+    /// V-cycles of multigrid (0: single-level relaxation).
+    #[serde(default)]
+    pub multigrid_cycles: usize,
+    /// Iterations on each coarse level of the multigrid, next coarser first.
+    #[serde(default)]
+    pub coarse_iterations: Vec<usize>,
 }
 
 /// A canopy built in step 7.

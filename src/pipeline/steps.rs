@@ -189,9 +189,11 @@ fn warm_start(net: &crate::relax::Network, prev: &Model) -> Option<Vec<DVec3>> {
 }
 
 /// Step 6: M_DR by dynamic relaxation (Barnes 1999), stepped in chunks so the page can draw
-/// the residual; warm-started from `warm` when its plan is this one.
+/// the residual; warm-started from `warm` when its plan is this one, else by multigrid over
+/// the plan's coarser levels when the network is large ([`super::multigrid`]).
 pub fn relax(
     sc: &Scenario,
+    res: Resolution,
     plan: &Plan,
     torso: &Torso,
     warm: Option<&Model>,
@@ -211,12 +213,24 @@ pub fn relax(
     if let Some(x) = &start {
         r.set_positions(x).map_err(err)?;
     }
-    let mut p = r.step(0).map_err(err)?;
-    while !r.is_converged() && r.iterations() < settings.max_iterations {
-        p = r.step(RELAX_REPORT_EVERY).map_err(err)?;
-        let (iteration, residual, relative) = (p.iteration, p.residual, p.relative_residual);
-        progress(Event::Relax { iteration, residual, relative });
-    }
+    let coarse = if start.is_none() && net.nodes.len() >= super::multigrid::MULTIGRID_MIN_NODES {
+        super::multigrid::coarse_levels(sc, res, torso, &settings)?
+    } else {
+        vec![]
+    };
+    let (r, p, cycles, coarse_iterations) = if coarse.is_empty() {
+        let mut p = r.step(0).map_err(err)?;
+        while !r.is_converged() && r.iterations() < settings.max_iterations {
+            p = r.step(RELAX_REPORT_EVERY).map_err(err)?;
+            let (iteration, residual, relative) = (p.iteration, p.residual, p.relative_residual);
+            progress(Event::Relax { iteration, residual, relative });
+        }
+        (r, p, 0, vec![])
+    } else {
+        let s =
+            super::multigrid::solve(r, coarse, settings.max_iterations, progress).map_err(err)?;
+        (s.fine, s.progress, s.cycles, s.coarse_iterations)
+    };
     let surface = Surface { mesh: torso.surface.mesh.clone(), positions: r.positions().to_vec() };
     let moved = surface
         .positions
@@ -231,6 +245,8 @@ pub fn relax(
         bars: net.bars.len(),
         largest_move_m: moved,
         warm_start: start.is_some(),
+        multigrid_cycles: cycles,
+        coarse_iterations,
     };
     Ok((Relaxed { surface, forces: r.bar_forces(), bars: net.bars }, details))
 }

@@ -7,11 +7,13 @@
 //! (m), force density q (N/m) and prestress p (N). With L0 = 0 and k = q this is the
 //! force-density method of Schek (1974), whose linear solution the solver must reproduce.
 
+mod fas;
 mod file;
 mod levels;
 mod network;
 mod solver;
 
+pub use fas::{CoarseLevel, Fas, FasSettings, Transfer};
 pub use file::{NetworkFile, NetworkResult, PerBar};
 pub use levels::{relax_levels, LevelsResult, Multigrid, MultigridSettings};
 pub use network::{Anchor, AreaLoads, Constraint, Network, NetworkError, PressurePatch, Support};

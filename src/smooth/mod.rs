@@ -313,6 +313,16 @@ impl ReferenceSurface {
         }
     }
 
+    /// The index (in the mesh's face order) of the triangle nearest to `p`, the lowest-
+    /// numbered on a tie; `None` without triangles. `hint`, a triangle near `p` (one at the
+    /// nearest vertex, say), bounds the search to the triangles within its distance.
+    pub fn nearest_triangle(&self, p: DVec3, hint: Option<u32>) -> Option<u32> {
+        let near = hint.and_then(|h| self.triangles.get(h as usize));
+        near.and_then(|t| self.nearest_within(p, crate::geom::hint_reach2(p, *t)))
+            .map(|b| b.1)
+            .or_else(|| self.nearest(p))
+    }
+
     /// The closest point of the reference surface to `p`.
     pub fn project(&self, p: DVec3) -> DVec3 {
         match self.nearest(p) {

@@ -1,0 +1,135 @@
+//! Step 6 by multigrid (`relax::Fas`): the same scenario's plan and torso one and two PTQ
+//! levels down are the coarse levels of the form-finding network. Used for a cold run of a
+//! large network (a warm start is already near its form, and a small net converges in few
+//! iterations anyway); the finest level's own settings judge convergence, so the form is
+//! converged to the same tolerance as by single-level relaxation.
+
+use super::{steps, Event, Resolution};
+use crate::relax::{
+    CoarseLevel, Fas, FasSettings, Network, Progress, Relaxation, Settings, Transfer,
+};
+use crate::scenario::Scenario;
+use crate::shape::torso::Torso;
+
+/// Form finding goes multigrid from this many network nodes up (a cold run; the airport's
+/// full level has 63,884, its review level 16,500).
+pub const MULTIGRID_MIN_NODES: usize = 40_000;
+
+/// Coarse levels below the network's own, as far as the plan's PTQ levels reach.
+pub const MULTIGRID_COARSE_LEVELS: u32 = 2;
+
+/// V-cycles before the finest level carries on alone (should the cycles stall).
+pub const MAX_CYCLES: usize = 200;
+
+/// How the multigrid solve went, for step 6's details.
+pub struct Solved {
+    /// The finest level's solver at the end.
+    pub fine: Relaxation,
+    /// Its last progress.
+    pub progress: Progress,
+    /// V-cycles run.
+    pub cycles: usize,
+    /// Iterations on each coarse level, next coarser first.
+    pub coarse_iterations: Vec<usize>,
+}
+
+/// The coarse levels of `torso`'s network at resolution `res` (next coarser first): each
+/// level's plan, torso and network built as steps 1, 4-5 and 6 build them, with transfers
+/// by nearest triangle of M_3D both ways.
+pub fn coarse_levels(
+    sc: &Scenario,
+    res: Resolution,
+    torso: &Torso,
+    settings: &Settings,
+) -> Result<Vec<CoarseLevel>, String> {
+    let coarse_settings = Settings {
+        max_iterations: usize::MAX,
+        tolerance: 0.0,
+        relative_tolerance: 0.0,
+        ..settings.clone()
+    };
+    let axis = sc.symmetry.and_then(|a| a.mirror());
+    let mut levels = Vec::new();
+    let mut finer = torso.surface.clone();
+    for k in 1..=MULTIGRID_COARSE_LEVELS.min(res.levels) {
+        let res_k = Resolution { levels: res.levels - k, ..res };
+        let (plan, _) = steps::plan(sc, res_k)?;
+        let (coarse, _) = steps::torso(sc, &plan)?;
+        let net: Network = super::parts::network(sc, &plan, &coarse);
+        let solver = Relaxation::new(&net, &coarse_settings).map_err(|e| e.to_string())?;
+        let s = &coarse.surface;
+        let (mesh, x) = (&s.mesh, &s.positions);
+        let up = Transfer::nearest(&finer.positions, mesh, x, axis.as_ref());
+        let down = Transfer::nearest(x, &finer.mesh, &finer.positions, axis.as_ref());
+        levels.push(CoarseLevel { solver, up, down });
+        finer = coarse.surface;
+    }
+    Ok(levels)
+}
+
+/// V-cycles of `fine` over `coarse` until the finest level converges or reaches its
+/// iteration cap (single-level steps after [`MAX_CYCLES`]), reporting each cycle.
+pub fn solve(
+    fine: Relaxation,
+    coarse: Vec<CoarseLevel>,
+    max_iterations: usize,
+    progress: &mut dyn FnMut(Event),
+) -> Result<Solved, crate::relax::RelaxError> {
+    let mut fas = Fas::new(fine, coarse, FasSettings::default());
+    let mut p = fas.fine.step(0)?;
+    while !fas.fine.is_converged() && fas.fine.iterations() < max_iterations {
+        p = if fas.cycles() < MAX_CYCLES {
+            fas.cycle()?
+        } else {
+            fas.fine.step(super::RELAX_REPORT_EVERY)?
+        };
+        let (iteration, residual, relative) = (p.iteration, p.residual, p.relative_residual);
+        progress(Event::Relax { iteration, residual, relative });
+    }
+    let (cycles, coarse_iterations) = (fas.cycles(), fas.coarse_iterations());
+    Ok(Solved { fine: fas.fine, progress: p, cycles, coarse_iterations })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::Level;
+
+    /// On the small scenario's full level, multigrid converges to the tolerance of the
+    /// single-level relaxation, to the same form within a few millimetres, in a fraction of
+    /// its fine iterations.
+    #[test]
+    fn multigrid_finds_the_single_level_form_in_fewer_fine_iterations() {
+        let sc = crate::scenario::small();
+        let res = Level::Full.resolution(&sc);
+        let (plan, _) = steps::plan(&sc, res).unwrap();
+        let (torso, _) = steps::torso(&sc, &plan).unwrap();
+        let net = super::super::parts::network(&sc, &plan, &torso);
+        let settings = Settings {
+            max_iterations: sc.relax.max_iterations,
+            tolerance: 0.0,
+            relative_tolerance: sc.relax.relative_tolerance,
+            area_load_every: super::super::AREA_LOAD_EVERY,
+            ..Default::default()
+        };
+        let mut single = Relaxation::new(&net, &settings).unwrap();
+        single.step(settings.max_iterations).unwrap();
+        assert!(single.is_converged());
+        let coarse = coarse_levels(&sc, res, &torso, &settings).unwrap();
+        assert_eq!(coarse.len() as u32, MULTIGRID_COARSE_LEVELS.min(res.levels));
+        let fine = Relaxation::new(&net, &settings).unwrap();
+        let mut events = 0;
+        let s = solve(fine, coarse, settings.max_iterations, &mut |_| events += 1).unwrap();
+        assert!(s.fine.is_converged() && s.cycles > 0 && events > 0);
+        assert!(s.progress.relative_residual <= sc.relax.relative_tolerance);
+        let apart = single
+            .positions()
+            .iter()
+            .zip(s.fine.positions())
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        assert!(apart < 0.01, "multigrid form {apart} m from the single-level one");
+        let (fine_its, single_its) = (s.fine.iterations(), single.iterations());
+        assert!(2 * fine_its < single_its, "{fine_its} fine iterations against {single_its}");
+    }
+}

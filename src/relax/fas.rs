@@ -1,0 +1,295 @@
+//! Full-approximation-scheme (FAS) multigrid over networks that are not nested (Brandt
+//! 1977; Trottenberg, Oosterlee and Schueller 2001, ch. 5): the form-finding networks of
+//! one plan at successive PTQ levels. Their nodes are not subsets of one another (each
+//! level's plan is spread, flipped and smoothed, and the funnels' hoops are their own), so
+//! the levels exchange data through [`Transfer`]s, barycentric weights on the nearest
+//! triangle of the other level's M_3D, instead of injection.
+//!
+//! Dynamic relaxation (Barnes 1999) alone needs iterations in proportion to the nodes
+//! across the net: kinetic damping removes the rough error at once and the smooth error
+//! slowly. A V-cycle relaxes the fine level a few steps, hands the residual to the coarser
+//! level (R = P^T, force conserving), which solves for the smooth correction in fewer,
+//! cheaper iterations, and adds the correction back (P). On the airport at full level
+//! (63,884 nodes) form finding needs 763 single-level iterations; with three levels, about a
+//! hundred fine iterations and a few hundred on the coarser levels.
+
+use glam::DVec3;
+
+use crate::geom::closest_on_triangle;
+
+use super::{Progress, RelaxError, Relaxation};
+use crate::mesh::Mesh;
+use crate::smooth::ReferenceSurface;
+use crate::topology::mirror::Mirror;
+
+/// Per-node values of one network interpolated from another's: for each target node, six
+/// source nodes and their weights (summing to 1), the barycentric weights on the nearest
+/// triangle, twice at half weight; for a target on a mirror axis, the second half are those
+/// of its image carried back by the sources' mirror partners. That makes the transfer
+/// commute with the mirror: a node on the axis above a valley has two nearest triangles,
+/// one either side, and taking one would move it off the axis. (Elsewhere a node and its
+/// image find mirror-image triangles, or a shared edge when they tie.)
+#[derive(Clone, Debug, Default)]
+pub struct Transfer {
+    weights: Vec<[(u32, f64); 6]>,
+    sources: usize,
+}
+
+/// The source surface of a [`Transfer`]: its triangles and vertices, searchable.
+struct Source<'a> {
+    mesh: &'a Mesh,
+    x: &'a [DVec3],
+    surface: ReferenceSurface,
+    vertices: rstar::RTree<rstar::primitives::GeomWithData<[f64; 3], u32>>,
+}
+
+impl<'a> Source<'a> {
+    fn new(mesh: &'a Mesh, x: &'a [DVec3]) -> Self {
+        let items = x.iter().enumerate();
+        let items =
+            items.map(|(i, p)| rstar::primitives::GeomWithData::new(p.to_array(), i as u32));
+        let vertices = rstar::RTree::bulk_load(items.collect());
+        Self { mesh, x, surface: ReferenceSurface::new(mesh, x), vertices }
+    }
+
+    /// The nearest vertex to `p` and its distance.
+    fn nearest_vertex(&self, p: DVec3) -> Option<(u32, f64)> {
+        let near = self.vertices.nearest_neighbor(&p.to_array())?;
+        Some((near.data, DVec3::from(*near.geom()).distance(p)))
+    }
+
+    /// Barycentric weights of `p`'s closest point on the nearest triangle (searched from a
+    /// triangle at the nearest vertex).
+    fn stencil(&self, p: DVec3) -> [(u32, f64); 3] {
+        let corners =
+            |f: crate::mesh::FaceId| self.mesh.face_vertices(f).map(|v| self.x[v.index()]);
+        let d2 = |f: crate::mesh::FaceId| closest_on_triangle(p, corners(f)).distance_squared(p);
+        let hint = self.nearest_vertex(p).and_then(|(v, _)| {
+            let faces = self.mesh.vertex_faces(crate::mesh::VertexId::new(v as usize));
+            faces.min_by(|a, b| d2(*a).total_cmp(&d2(*b)))
+        });
+        let Some(t) = self.surface.nearest_triangle(p, hint.map(|f| f.index() as u32)) else {
+            return [(0, 0.0); 3];
+        };
+        let vs = self.mesh.face_vertices(crate::mesh::FaceId::new(t as usize));
+        let corners = vs.map(|v| self.x[v.index()]);
+        let w = crate::geom::barycentric(closest_on_triangle(p, corners), corners);
+        [0, 1, 2].map(|k| (vs[k].index() as u32, w[k]))
+    }
+
+    /// Vertex `v`'s mirror partner, if one lies within `PARTNER_TOLERANCE_M` of its image.
+    fn partner(&self, v: u32, axis: &Mirror) -> Option<u32> {
+        let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
+        let (w, d) = self.nearest_vertex(axis.reflect3(self.x[v as usize]))?;
+        (d < tol).then_some(w)
+    }
+}
+
+impl Transfer {
+    /// Each of `points` on the nearest triangle of the surface (`mesh`, `x`), the lowest-
+    /// numbered on a tie, by the barycentric coordinates of its closest point there; with
+    /// `axis`, averaged with its mirror image's (see [`Transfer`]).
+    pub fn nearest(points: &[DVec3], mesh: &Mesh, x: &[DVec3], axis: Option<&Mirror>) -> Self {
+        let source = Source::new(mesh, x);
+        let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
+        let half = |[a, b, c]: [(u32, f64); 3], [d, e, f]: [(u32, f64); 3]| {
+            [a, b, c, d, e, f].map(|(i, w)| (i, 0.5 * w))
+        };
+        let weights = points
+            .iter()
+            .map(|p| {
+                let own = source.stencil(*p);
+                let Some(m) = axis.filter(|m| m.side(p.truncate()).abs() < tol) else {
+                    return half(own, own);
+                };
+                let image = source.stencil(m.reflect3(*p));
+                match image.map(|(i, w)| source.partner(i, m).map(|j| (j, w))) {
+                    [Some(a), Some(b), Some(c)] => half(own, [a, b, c]),
+                    _ => half(own, own),
+                }
+            })
+            .collect();
+        Self { weights, sources: x.len() }
+    }
+
+    /// The source values `v` interpolated at the targets.
+    pub fn apply(&self, v: &[DVec3]) -> Vec<DVec3> {
+        self.weights.iter().map(|w| w.iter().map(|&(i, a)| v[i as usize] * a).sum()).collect()
+    }
+
+    /// The transpose: target values `v` spread onto the sources with the same weights (sums
+    /// are kept: a force restricted this way keeps its resultant).
+    pub fn spread(&self, v: &[DVec3]) -> Vec<DVec3> {
+        let mut out = vec![DVec3::ZERO; self.sources];
+        for (w, x) in self.weights.iter().zip(v) {
+            for &(i, a) in w {
+                out[i as usize] += *x * a;
+            }
+        }
+        out
+    }
+}
+
+/// V-cycle parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FasSettings {
+    /// Relaxation steps on each level before its coarse correction.
+    pub pre_smooth: usize,
+    /// And after it.
+    pub post_smooth: usize,
+    /// Steps on the coarsest level per cycle.
+    pub coarsest: usize,
+}
+
+impl Default for FasSettings {
+    fn default() -> Self {
+        Self { pre_smooth: 4, post_smooth: 4, coarsest: 40 }
+    }
+}
+
+/// One coarse level: its solver and the transfers to and from the next finer level.
+pub struct CoarseLevel {
+    /// Dynamic relaxation of the coarse network (its tolerances unused: it runs the steps
+    /// it is given).
+    pub solver: Relaxation,
+    /// Finer level's nodes on this level's M_3D (prolongation P; its transpose restricts).
+    pub up: Transfer,
+    /// This level's nodes on the finer level's M_3D (the finer form carried down).
+    pub down: Transfer,
+}
+
+/// FAS multigrid: the finest solver and its coarse levels (next coarser first).
+pub struct Fas {
+    /// The finest level: its settings judge convergence and cap the iterations.
+    pub fine: Relaxation,
+    coarse: Vec<CoarseLevel>,
+    settings: FasSettings,
+    cycles: usize,
+}
+
+impl Fas {
+    /// Multigrid of `fine` over `coarse` (next coarser first).
+    pub fn new(fine: Relaxation, coarse: Vec<CoarseLevel>, settings: FasSettings) -> Self {
+        Self { fine, coarse, settings, cycles: 0 }
+    }
+
+    /// V-cycles done.
+    pub fn cycles(&self) -> usize {
+        self.cycles
+    }
+
+    /// Iterations done on the coarse levels, next coarser first.
+    pub fn coarse_iterations(&self) -> Vec<usize> {
+        self.coarse.iter().map(|c| c.solver.iterations()).collect()
+    }
+
+    /// One V-cycle; stops early (and reports it) once the finest level converges.
+    pub fn cycle(&mut self) -> Result<Progress, RelaxError> {
+        let (pre, post) = (self.settings.pre_smooth, self.settings.post_smooth);
+        let p = self.fine.step(pre)?;
+        if self.fine.is_converged() || p.status != super::Status::Running {
+            return Ok(p);
+        }
+        if let Some((first, rest)) = self.coarse.split_first_mut() {
+            correct(&mut self.fine, first, rest, &self.settings)?;
+        }
+        self.cycles += 1;
+        self.fine.step(post)
+    }
+}
+
+/// The coarse correction of `fine` from `level` (and the levels below it, `rest`): carries
+/// the form down, solves there with the load tau = R r_fine - r_coarse(form carried down),
+/// adds the prolonged change to `fine`.
+fn correct(
+    fine: &mut Relaxation,
+    level: &mut CoarseLevel,
+    rest: &mut [CoarseLevel],
+    settings: &FasSettings,
+) -> Result<(), RelaxError> {
+    let x_fine = fine.positions().to_vec();
+    let restricted = level.up.spread(fine.residual());
+    let c = &mut level.solver;
+    c.set_extra_loads(&[])?;
+    c.set_positions(&level.down.apply(&x_fine))?;
+    let x0 = c.positions().to_vec();
+    let tau: Vec<DVec3> = restricted.iter().zip(c.residual()).map(|(a, b)| *a - *b).collect();
+    c.set_extra_loads(&tau)?;
+    match rest.split_first_mut() {
+        None => {
+            c.step(settings.coarsest)?;
+        }
+        Some((next, below)) => {
+            c.step(settings.pre_smooth)?;
+            correct(c, next, below, settings)?;
+            c.step(settings.post_smooth)?;
+        }
+    }
+    let delta: Vec<DVec3> = c.positions().iter().zip(&x0).map(|(a, b)| *a - *b).collect();
+    let mut change = level.up.apply(&delta);
+    fine.mask_supported(&mut change);
+    let moved: Vec<DVec3> = x_fine.iter().zip(&change).map(|(a, b)| *a + *b).collect();
+    fine.set_positions(&moved)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec2;
+
+    /// A curved hexagonal patch (z = a quadratic bowl), symmetric about the x axis.
+    fn bowl(rings: u32, edge: f64) -> crate::topology::Surface {
+        let mut s = crate::topology::hex_patch(rings, edge).unwrap();
+        for p in &mut s.positions {
+            p.z = 0.02 * (p.x * p.x + p.y * p.y);
+        }
+        s
+    }
+
+    #[test]
+    fn a_transfer_reproduces_linear_fields_and_keeps_sums() {
+        let (coarse, fine) = (bowl(4, 2.0), bowl(8, 1.0));
+        let t = Transfer::nearest(&fine.positions, &coarse.mesh, &coarse.positions, None);
+        let field = |p: DVec3| DVec3::new(1.0 + 2.0 * p.x - p.y, 3.0 * p.y, -0.5 * p.x);
+        let values: Vec<DVec3> = coarse.positions.iter().map(|p| field(*p)).collect();
+        // The fine nodes inside the coarse patch sit near its facets: interpolating the
+        // field of the plan coordinates gives it at their closest points, within the bowl's
+        // sag over a facet.
+        for (p, v) in fine.positions.iter().zip(t.apply(&values)) {
+            if p.truncate().length() < 6.0 {
+                assert!(v.distance(field(*p)) < 0.2, "at {p}: {v} against {}", field(*p));
+            }
+        }
+        let loads: Vec<DVec3> = (0..fine.positions.len()).map(|i| DVec3::splat(i as f64)).collect();
+        let total: DVec3 = loads.iter().sum();
+        let spread: DVec3 = t.spread(&loads).iter().sum();
+        assert!((total - spread).length() < 1e-9 * total.length());
+    }
+
+    /// A saddle across the x axis (a valley across it, a ridge along it): a fine node on
+    /// the axis lies above the coarse valley, equally near the facets either side of it.
+    fn saddle(rings: u32, edge: f64) -> crate::topology::Surface {
+        let mut s = crate::topology::hex_patch(rings, edge).unwrap();
+        for p in &mut s.positions {
+            p.z = 0.05 * (p.y * p.y - p.x * p.x);
+        }
+        s
+    }
+
+    #[test]
+    fn a_transfer_with_a_mirror_commutes_with_it() {
+        let (coarse, fine) = (saddle(4, 2.0), saddle(8, 1.0));
+        let axis = Mirror::new(DVec2::ZERO, DVec2::X).unwrap();
+        let t = Transfer::nearest(&fine.positions, &coarse.mesh, &coarse.positions, Some(&axis));
+        // A mirror-symmetric field (reflected vectors at reflected nodes).
+        let field = |p: DVec3| DVec3::new(p.x * p.x, p.y * (1.0 + p.x), p.y * p.y + p.x);
+        let values: Vec<DVec3> = coarse.positions.iter().map(|p| field(*p)).collect();
+        let out = t.apply(&values);
+        for (i, p) in fine.positions.iter().enumerate() {
+            let j = fine.positions.iter().position(|q| q.distance(axis.reflect3(*p)) < 1e-9);
+            let j = j.expect("the patch is symmetric");
+            let image = DVec3::new(out[j].x, -out[j].y, out[j].z);
+            assert!(out[i].distance(image) < 1e-12, "node {i}: {} against {image}", out[i]);
+        }
+    }
+}
