@@ -6,7 +6,7 @@
 
 use super::{steps, Event, Resolution};
 use crate::relax::{
-    CoarseLevel, Fas, FasSettings, Network, Progress, Relaxation, Settings, Transfer,
+    CoarseLevel, Fas, MultigridSettings, Network, Progress, Relaxation, Settings, Transfer,
 };
 use crate::scenario::Scenario;
 use crate::shape::torso::Torso;
@@ -20,6 +20,16 @@ pub const MULTIGRID_COARSE_LEVELS: u32 = 2;
 
 /// V-cycles before the finest level carries on alone (should the cycles stall).
 pub const MAX_CYCLES: usize = 200;
+
+/// Step 6's V-cycle: short smoothing on each level (each pair of transfers between levels
+/// that are not nested costs about as much as a few fine steps) and 40 steps on the
+/// coarsest. (No nested iteration: the torso is the start.)
+pub const CYCLE: MultigridSettings = MultigridSettings {
+    pre_smooth: 4,
+    post_smooth: 4,
+    coarsest_iterations: 40,
+    nested_relative_tolerance: 0.0,
+};
 
 /// How the multigrid solve went, for step 6's details.
 pub struct Solved {
@@ -75,7 +85,7 @@ pub fn solve(
     max_iterations: usize,
     progress: &mut dyn FnMut(Event),
 ) -> Result<Solved, crate::relax::RelaxError> {
-    let mut fas = Fas::new(fine, coarse, FasSettings::default());
+    let mut fas = Fas::new(fine, coarse, CYCLE);
     let mut p = fas.fine.step(0)?;
     while !fas.fine.is_converged() && fas.fine.iterations() < max_iterations {
         p = if fas.cycles() < MAX_CYCLES {
@@ -105,13 +115,7 @@ mod tests {
         let (plan, _) = steps::plan(&sc, res).unwrap();
         let (torso, _) = steps::torso(&sc, &plan).unwrap();
         let net = super::super::parts::network(&sc, &plan, &torso);
-        let settings = Settings {
-            max_iterations: sc.relax.max_iterations,
-            tolerance: 0.0,
-            relative_tolerance: sc.relax.relative_tolerance,
-            area_load_every: super::super::AREA_LOAD_EVERY,
-            ..Default::default()
-        };
+        let settings = steps::relax_settings(&sc);
         let mut single = Relaxation::new(&net, &settings).unwrap();
         single.step(settings.max_iterations).unwrap();
         assert!(single.is_converged());

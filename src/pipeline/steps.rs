@@ -188,6 +188,18 @@ fn warm_start(net: &crate::relax::Network, prev: &Model) -> Option<Vec<DVec3>> {
     Some(start)
 }
 
+/// Step 6's solver settings: the scenario's iteration cap and relative tolerance, area
+/// loads assembled every [`super::AREA_LOAD_EVERY`] iterations.
+pub fn relax_settings(sc: &Scenario) -> crate::relax::Settings {
+    crate::relax::Settings {
+        max_iterations: sc.relax.max_iterations,
+        tolerance: 0.0,
+        relative_tolerance: sc.relax.relative_tolerance,
+        area_load_every: super::AREA_LOAD_EVERY,
+        ..Default::default()
+    }
+}
+
 /// Step 6: M_DR by dynamic relaxation (Barnes 1999), stepped in chunks so the page can draw
 /// the residual; warm-started from `warm` when its plan is this one, else by multigrid over
 /// the plan's coarser levels when the network is large ([`super::multigrid`]).
@@ -200,13 +212,7 @@ pub fn relax(
     progress: &mut dyn FnMut(Event),
 ) -> Result<(Relaxed, RelaxDetails), String> {
     let net = parts::network(sc, plan, torso);
-    let settings = crate::relax::Settings {
-        max_iterations: sc.relax.max_iterations,
-        tolerance: 0.0,
-        relative_tolerance: sc.relax.relative_tolerance,
-        area_load_every: super::AREA_LOAD_EVERY,
-        ..Default::default()
-    };
+    let settings = relax_settings(sc);
     let err = |e: crate::relax::RelaxError| e.to_string();
     let mut r = crate::relax::Relaxation::new(&net, &settings).map_err(err)?;
     let start = warm.and_then(|m| warm_start(&net, m));

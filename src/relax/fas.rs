@@ -17,21 +17,27 @@ use glam::DVec3;
 
 use crate::geom::closest_on_triangle;
 
-use super::{Progress, RelaxError, Relaxation};
+use super::{MultigridSettings, Progress, RelaxError, Relaxation};
 use crate::mesh::Mesh;
 use crate::smooth::ReferenceSurface;
 use crate::topology::mirror::Mirror;
+use crate::topology::ptq::LevelRecord;
 
-/// Per-node values of one network interpolated from another's: for each target node, six
-/// source nodes and their weights (summing to 1), the barycentric weights on the nearest
-/// triangle, twice at half weight; for a target on a mirror axis, the second half are those
-/// of its image carried back by the sources' mirror partners. That makes the transfer
-/// commute with the mirror: a node on the axis above a valley has two nearest triangles,
-/// one either side, and taking one would move it off the axis. (Elsewhere a node and its
-/// image find mirror-image triangles, or a shared edge when they tie.)
+/// Per-node values of one network interpolated from another's: a sparse matrix with a row
+/// of (source node, weight) per target node, the weights summing to 1.
+///
+/// [`Transfer::nearest`] takes the barycentric weights on the nearest triangle; for a
+/// target on a mirror axis, half those and half those of its image carried back by the
+/// sources' mirror partners. That makes the transfer commute with the mirror: a node on
+/// the axis above a valley has two nearest triangles, one either side, and taking one
+/// would move it off the axis. (Elsewhere a node and its image find mirror-image
+/// triangles, or a shared edge when they tie.) [`Transfer::prolongation`] and
+/// [`Transfer::injection`] are the two directions between nested PTQ levels.
 #[derive(Clone, Debug, Default)]
 pub struct Transfer {
-    weights: Vec<[(u32, f64); 6]>,
+    /// Where each target's row starts in `entries` (one more than the targets).
+    starts: Vec<u32>,
+    entries: Vec<(u32, f64)>,
     sources: usize,
 }
 
@@ -86,64 +92,81 @@ impl<'a> Source<'a> {
 }
 
 impl Transfer {
+    fn from_rows<R: IntoIterator<Item = (u32, f64)>>(
+        rows: impl IntoIterator<Item = R>,
+        sources: usize,
+    ) -> Self {
+        let (mut starts, mut entries) = (vec![0], Vec::new());
+        for row in rows {
+            entries.extend(row);
+            starts.push(entries.len() as u32);
+        }
+        Self { starts, entries, sources }
+    }
+
     /// Each of `points` on the nearest triangle of the surface (`mesh`, `x`), the lowest-
     /// numbered on a tie, by the barycentric coordinates of its closest point there; with
     /// `axis`, averaged with its mirror image's (see [`Transfer`]).
     pub fn nearest(points: &[DVec3], mesh: &Mesh, x: &[DVec3], axis: Option<&Mirror>) -> Self {
         let source = Source::new(mesh, x);
         let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
-        let half = |[a, b, c]: [(u32, f64); 3], [d, e, f]: [(u32, f64); 3]| {
-            [a, b, c, d, e, f].map(|(i, w)| (i, 0.5 * w))
-        };
-        let weights = points
-            .iter()
-            .map(|p| {
-                let own = source.stencil(*p);
-                let Some(m) = axis.filter(|m| m.side(p.truncate()).abs() < tol) else {
-                    return half(own, own);
-                };
+        let half = |w: [(u32, f64); 3]| w.map(|(i, w)| (i, 0.5 * w));
+        let rows = points.iter().map(|p| {
+            let own = source.stencil(*p);
+            let image = axis.filter(|m| m.side(p.truncate()).abs() < tol).and_then(|m| {
                 let image = source.stencil(m.reflect3(*p));
-                match image.map(|(i, w)| source.partner(i, m).map(|j| (j, w))) {
-                    [Some(a), Some(b), Some(c)] => half(own, [a, b, c]),
-                    _ => half(own, own),
+                let carried = image.map(|(i, w)| source.partner(i, m).map(|j| (j, w)));
+                match carried {
+                    [Some(a), Some(b), Some(c)] => Some([a, b, c]),
+                    _ => None,
                 }
-            })
-            .collect();
-        Self { weights, sources: x.len() }
+            });
+            match image {
+                Some(image) => [half(own), half(image)].concat(),
+                None => own.to_vec(),
+            }
+        });
+        Self::from_rows(rows.collect::<Vec<_>>(), x.len())
+    }
+
+    /// Coarse to fine between nested PTQ levels (`rec` maps the coarse level to the fine):
+    /// coarse nodes keep their values, edge-midpoint nodes take the mean of their edge's.
+    pub fn prolongation(rec: &LevelRecord) -> Self {
+        let nc = rec.coarse_vertices;
+        let own = (0..nc as u32).map(|i| vec![(i, 1.0)]);
+        let mid = rec
+            .edge_parents
+            .iter()
+            .map(|&[a, b]| vec![(a.index() as u32, 0.5), (b.index() as u32, 0.5)]);
+        Self::from_rows(own.chain(mid), nc)
+    }
+
+    /// Fine to coarse between nested PTQ levels: each coarse node is the fine node of its
+    /// number (the coarse nodes come first on the fine level).
+    pub fn injection(rec: &LevelRecord) -> Self {
+        let n = rec.coarse_vertices + rec.edge_parents.len();
+        Self::from_rows((0..rec.coarse_vertices as u32).map(|i| [(i, 1.0)]), n)
+    }
+
+    fn rows(&self) -> impl Iterator<Item = &[(u32, f64)]> {
+        self.starts.windows(2).map(|w| &self.entries[w[0] as usize..w[1] as usize])
     }
 
     /// The source values `v` interpolated at the targets.
     pub fn apply(&self, v: &[DVec3]) -> Vec<DVec3> {
-        self.weights.iter().map(|w| w.iter().map(|&(i, a)| v[i as usize] * a).sum()).collect()
+        self.rows().map(|row| row.iter().map(|&(i, a)| v[i as usize] * a).sum()).collect()
     }
 
     /// The transpose: target values `v` spread onto the sources with the same weights (sums
     /// are kept: a force restricted this way keeps its resultant).
     pub fn spread(&self, v: &[DVec3]) -> Vec<DVec3> {
         let mut out = vec![DVec3::ZERO; self.sources];
-        for (w, x) in self.weights.iter().zip(v) {
-            for &(i, a) in w {
+        for (row, x) in self.rows().zip(v) {
+            for &(i, a) in row {
                 out[i as usize] += *x * a;
             }
         }
         out
-    }
-}
-
-/// V-cycle parameters.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FasSettings {
-    /// Relaxation steps on each level before its coarse correction.
-    pub pre_smooth: usize,
-    /// And after it.
-    pub post_smooth: usize,
-    /// Steps on the coarsest level per cycle.
-    pub coarsest: usize,
-}
-
-impl Default for FasSettings {
-    fn default() -> Self {
-        Self { pre_smooth: 4, post_smooth: 4, coarsest: 40 }
     }
 }
 
@@ -163,13 +186,13 @@ pub struct Fas {
     /// The finest level: its settings judge convergence and cap the iterations.
     pub fine: Relaxation,
     coarse: Vec<CoarseLevel>,
-    settings: FasSettings,
+    settings: MultigridSettings,
     cycles: usize,
 }
 
 impl Fas {
     /// Multigrid of `fine` over `coarse` (next coarser first).
-    pub fn new(fine: Relaxation, coarse: Vec<CoarseLevel>, settings: FasSettings) -> Self {
+    pub fn new(fine: Relaxation, coarse: Vec<CoarseLevel>, settings: MultigridSettings) -> Self {
         Self { fine, coarse, settings, cycles: 0 }
     }
 
@@ -205,7 +228,7 @@ fn correct(
     fine: &mut Relaxation,
     level: &mut CoarseLevel,
     rest: &mut [CoarseLevel],
-    settings: &FasSettings,
+    settings: &MultigridSettings,
 ) -> Result<(), RelaxError> {
     let x_fine = fine.positions().to_vec();
     let restricted = level.up.spread(fine.residual());
@@ -216,13 +239,11 @@ fn correct(
     let tau: Vec<DVec3> = restricted.iter().zip(c.residual()).map(|(a, b)| *a - *b).collect();
     c.set_extra_loads(&tau)?;
     match rest.split_first_mut() {
-        None => {
-            c.step(settings.coarsest)?;
-        }
+        None => run(c, settings.coarsest_iterations)?,
         Some((next, below)) => {
-            c.step(settings.pre_smooth)?;
+            run(c, settings.pre_smooth)?;
             correct(c, next, below, settings)?;
-            c.step(settings.post_smooth)?;
+            run(c, settings.post_smooth)?;
         }
     }
     let delta: Vec<DVec3> = c.positions().iter().zip(&x0).map(|(a, b)| *a - *b).collect();
@@ -230,6 +251,13 @@ fn correct(
     fine.mask_supported(&mut change);
     let moved: Vec<DVec3> = x_fine.iter().zip(&change).map(|(a, b)| *a + *b).collect();
     fine.set_positions(&moved)
+}
+
+/// `n` more steps of a coarse level, or fewer should it reach its own tolerance (a coarse
+/// solver's iteration cap counts per cycle, not in all).
+fn run(c: &mut Relaxation, n: usize) -> Result<(), RelaxError> {
+    c.set_max_iterations(c.iterations().saturating_add(n));
+    c.step(n).map(|_| ())
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 
 use glam::DVec3;
 
-use super::{Progress, RelaxError, Relaxation, Settings};
+use super::{CoarseLevel, Fas, Progress, RelaxError, Relaxation, Settings, Transfer};
 use crate::relax::Network;
 use crate::topology::ptq::LevelRecord;
 
@@ -95,18 +95,13 @@ impl Default for MultigridSettings {
 }
 
 /// A full-approximation-scheme (FAS) multigrid solver over the PTQ hierarchy, with dynamic
-/// relaxation as the smoother (Brandt 1977). Nested iteration gives the start (each level
-/// from the prolonged coarser solution); each V-cycle then, on level l:
-/// relaxes `pre_smooth` steps; injects the positions into level l - 1 (coarse nodes are the
-/// first nodes of the fine level), adds there the load tau = R r_l - r_(l-1)(inject x_l)
-/// (R = P^T, the transpose of linear prolongation, r the residuals), recurses, and corrects
-/// x_l += P (x_(l-1) - inject x_l); relaxes `post_smooth` steps. Dynamic relaxation alone
+/// relaxation as the smoother (Brandt 1977): nested iteration gives the start (each level
+/// from the prolonged coarser solution), then [`Fas`] V-cycles with the transfers of nested
+/// levels (injection down, since coarse nodes are the first nodes of the fine level; linear
+/// prolongation up, its transpose restricting the residual). Dynamic relaxation alone
 /// needs O(nodes across) iterations; the cycles remove smooth error on the coarse levels.
 pub struct Multigrid {
-    levels: Vec<Relaxation>,
-    records: Vec<LevelRecord>,
-    settings: MultigridSettings,
-    cycles: usize,
+    fas: Fas,
 }
 
 impl Multigrid {
@@ -126,94 +121,29 @@ impl Multigrid {
             ..coarse.clone()
         };
         let nested = relax_levels(levels, records, &rough, &fine_start)?;
-        let mut solvers = Vec::with_capacity(levels.len());
-        for net in &levels[..levels.len() - 1] {
-            solvers.push(Relaxation::new(net, coarse)?);
+        let mut below = Vec::with_capacity(records.len());
+        for (net, rec) in levels.iter().zip(records).rev() {
+            let solver = Relaxation::new(net, coarse)?;
+            let (up, down) = (Transfer::prolongation(rec), Transfer::injection(rec));
+            below.push(CoarseLevel { solver, up, down });
         }
         let mut top = nested.relaxation;
         top.set_max_iterations(fine.max_iterations);
-        solvers.push(top);
-        Ok(Self {
-            levels: solvers,
-            records: records.to_vec(),
-            settings: settings.clone(),
-            cycles: 0,
-        })
+        Ok(Self { fas: Fas::new(top, below, settings.clone()) })
     }
 
     /// The finest level's solver.
     pub fn finest(&self) -> &Relaxation {
-        self.levels.last().expect("at least one level")
+        &self.fas.fine
     }
 
     /// V-cycles done.
     pub fn cycles(&self) -> usize {
-        self.cycles
+        self.fas.cycles()
     }
 
     /// Runs one V-cycle; returns the finest level's progress after it.
     pub fn cycle(&mut self) -> Result<Progress, RelaxError> {
-        let top = self.levels.len() - 1;
-        vcycle(&mut self.levels, &self.records, &self.settings, top)?;
-        self.cycles += 1;
-        let fine = &mut self.levels[top];
-        let (max_r, _) = {
-            let r = fine.residual();
-            (r.iter().map(|v| v.length()).fold(0.0, f64::max), ())
-        };
-        let mut p = fine.progress();
-        p.residual = max_r;
-        Ok(p)
+        self.fas.cycle()
     }
-}
-
-fn vcycle(
-    levels: &mut [Relaxation],
-    records: &[LevelRecord],
-    settings: &MultigridSettings,
-    l: usize,
-) -> Result<(), RelaxError> {
-    if l == 0 {
-        let n = settings.coarsest_iterations;
-        let r = &mut levels[0];
-        r.set_max_iterations(r.iterations() + n);
-        r.step(n)?;
-        return Ok(());
-    }
-    let pre = settings.pre_smooth;
-    {
-        let r = &mut levels[l];
-        r.set_max_iterations(r.iterations() + pre);
-        r.step(pre)?;
-    }
-    let rec = &records[l - 1];
-    let nc = rec.coarse_vertices;
-    let x_fine: Vec<DVec3> = levels[l].positions().to_vec();
-    let r_fine: Vec<DVec3> = levels[l].residual().to_vec();
-    // R r_l: each coarse node takes its own residual and half of each child midpoint's.
-    let mut restricted = r_fine[..nc].to_vec();
-    for (e, &[a, b]) in rec.edge_parents.iter().enumerate() {
-        let half = r_fine[nc + e] * 0.5;
-        restricted[a.index()] += half;
-        restricted[b.index()] += half;
-    }
-    let x0: Vec<DVec3> = x_fine[..nc].to_vec();
-    let coarse = &mut levels[l - 1];
-    coarse.set_extra_loads(&[])?;
-    coarse.set_positions(&x0)?;
-    let r0: Vec<DVec3> = coarse.residual().to_vec();
-    let tau: Vec<DVec3> = restricted.iter().zip(&r0).map(|(a, b)| *a - *b).collect();
-    coarse.set_extra_loads(&tau)?;
-    vcycle(levels, records, settings, l - 1)?;
-    let delta: Vec<DVec3> =
-        levels[l - 1].positions().iter().zip(&x0).map(|(x, y)| *x - *y).collect();
-    let mut correction = rec.prolong(&delta);
-    levels[l].mask_supported(&mut correction);
-    let corrected: Vec<DVec3> = x_fine.iter().zip(&correction).map(|(x, d)| *x + *d).collect();
-    let post = settings.post_smooth;
-    let r = &mut levels[l];
-    r.set_positions(&corrected)?;
-    r.set_max_iterations(r.iterations() + post);
-    r.step(post)?;
-    Ok(())
 }
