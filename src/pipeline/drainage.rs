@@ -66,7 +66,7 @@ pub fn search(
     let mut found: Vec<(Round, Scenario)> = Vec::new();
     for _ in 0..rounds.max(1) {
         let (torso, _) = steps::torso(&trial, &plan).map_err(refuse(Step::Torso.label()))?;
-        let (relaxed, d) = steps::relax(&trial, res, &plan, &torso, None, &mut |_| {})
+        let (relaxed, d) = steps::relax(&trial, &plan, &torso, None, &mut |_| {})
             .map_err(refuse(Step::Relax.label()))?;
         let report = checks::funnel_report(&trial, &torso, &relaxed.surface);
         let worst =

@@ -354,7 +354,7 @@ pub fn run_from(
         |_| steps::bridges(sc, &plan, &sides, edge),
     )?;
     let (relaxed, d_relax) = c.step(Step::Relax, reuse_relaxed, |progress| {
-        steps::relax(sc, res, &plan, &torso, warm, progress)
+        steps::relax(sc, &plan, &torso, warm, progress)
     })?;
     let (stitched, d_stitch) = c.step(Step::Stitch, reuse_stitched, |_| {
         steps::stitch(sc, res, &plan, &torso, &sides, &relaxed)

@@ -4,12 +4,13 @@
 //! iterations anyway); the finest level's own settings judge convergence, so the form is
 //! converged to the same tolerance as by single-level relaxation.
 
-use super::{steps, Event, Resolution};
+use super::{steps, Event};
 use crate::relax::{
     CoarseLevel, Fas, MultigridSettings, Network, Progress, Relaxation, Settings, Transfer,
 };
 use crate::scenario::Scenario;
 use crate::shape::torso::Torso;
+use crate::topology::ptq::Plan;
 
 /// Form finding goes multigrid from this many network nodes up (a cold run; the airport's
 /// full level has 63,884, its review level 16,500).
@@ -43,12 +44,13 @@ pub struct Solved {
     pub coarse_iterations: Vec<usize>,
 }
 
-/// The coarse levels of `torso`'s network at resolution `res` (next coarser first): each
-/// level's plan, torso and network built as steps 1, 4-5 and 6 build them, with transfers
-/// by nearest triangle of M_3D both ways.
+/// The coarse levels of the network of `plan` and `torso` (next coarser first): each
+/// level's plan one PTQ level fewer ([`Plan::coarser`], what step 1 builds at that level),
+/// its torso and network built as steps 4-5 and 6 build them, with transfers by nearest
+/// triangle of M_3D both ways.
 pub fn coarse_levels(
     sc: &Scenario,
-    res: Resolution,
+    plan: &Plan,
     torso: &Torso,
     settings: &Settings,
 ) -> Result<Vec<CoarseLevel>, String> {
@@ -61,9 +63,9 @@ pub fn coarse_levels(
     let axis = sc.symmetry.and_then(|a| a.mirror());
     let mut levels = Vec::new();
     let mut finer = torso.surface.clone();
-    for k in 1..=MULTIGRID_COARSE_LEVELS.min(res.levels) {
-        let res_k = Resolution { levels: res.levels - k, ..res };
-        let (plan, _) = steps::plan(sc, res_k)?;
+    let below = plan.records.len() as u32;
+    for k in 1..=MULTIGRID_COARSE_LEVELS.min(below) {
+        let plan = plan.coarser(k).map_err(|e| e.to_string())?;
         let (coarse, _) = steps::torso(sc, &plan)?;
         let net: Network = super::parts::network(sc, &plan, &coarse);
         let solver = Relaxation::new(&net, &coarse_settings).map_err(|e| e.to_string())?;
@@ -103,7 +105,7 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::Level;
+    use crate::pipeline::{Level, Resolution};
 
     /// On the small scenario's full level, multigrid converges to the tolerance of the
     /// single-level relaxation, to the same form within a few millimetres, in a fraction of
@@ -119,8 +121,11 @@ mod tests {
         let mut single = Relaxation::new(&net, &settings).unwrap();
         single.step(settings.max_iterations).unwrap();
         assert!(single.is_converged());
-        let coarse = coarse_levels(&sc, res, &torso, &settings).unwrap();
+        let coarse = coarse_levels(&sc, &plan, &torso, &settings).unwrap();
         assert_eq!(coarse.len() as u32, MULTIGRID_COARSE_LEVELS.min(res.levels));
+        // Each coarse plan is the one step 1 builds at its level.
+        let below = Resolution { levels: res.levels - 1, ..res };
+        assert_eq!(plan.coarser(1).unwrap(), steps::plan(&sc, below).unwrap().0);
         let fine = Relaxation::new(&net, &settings).unwrap();
         let mut events = 0;
         let s = solve(fine, coarse, settings.max_iterations, &mut |_| events += 1).unwrap();

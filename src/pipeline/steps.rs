@@ -205,7 +205,6 @@ pub fn relax_settings(sc: &Scenario) -> crate::relax::Settings {
 /// the plan's coarser levels when the network is large ([`super::multigrid`]).
 pub fn relax(
     sc: &Scenario,
-    res: Resolution,
     plan: &Plan,
     torso: &Torso,
     warm: Option<&Model>,
@@ -220,7 +219,7 @@ pub fn relax(
         r.set_positions(x).map_err(err)?;
     }
     let coarse = if start.is_none() && net.nodes.len() >= super::multigrid::MULTIGRID_MIN_NODES {
-        super::multigrid::coarse_levels(sc, res, torso, &settings)?
+        super::multigrid::coarse_levels(sc, plan, torso, &settings)?
     } else {
         vec![]
     };

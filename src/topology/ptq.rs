@@ -137,12 +137,31 @@ pub struct Plan {
     pub holes: Vec<(DVec2, f64)>,
     /// For each vertex of the finest level: the hole whose rim it lies on.
     pub hole_of: Vec<Option<u32>>,
+    /// `boundary_param` and `hole_of` of the coarsest level, for [`Plan::coarser`].
+    coarse: (Vec<Option<f64>>, Vec<Option<u32>>),
 }
 
 impl Plan {
     /// The finest level.
     pub fn surface(&self) -> &Surface {
         self.levels.last().expect("a plan has at least one level")
+    }
+
+    /// The same plan `k` PTQ levels coarser (at least the coarse mesh): what [`ptq_mirrored`]
+    /// builds with `k` levels fewer, since every level is the one before quadrisected; only
+    /// the subdivision is done again, not the coarse mesh.
+    pub fn coarser(&self, k: u32) -> Result<Plan, TopologyError> {
+        let levels = self.records.len().saturating_sub(k as usize) as u32;
+        let (params, hole_of) = self.coarse.clone();
+        let (boundary, holes) = (self.boundary.clone(), &self.holes);
+        subdivide_levels_with_holes(
+            self.levels[0].clone(),
+            params,
+            hole_of,
+            boundary,
+            holes,
+            levels,
+        )
     }
 }
 
@@ -270,6 +289,7 @@ fn subdivide_levels_with_holes(
     holes: &[(DVec2, f64)],
     levels: u32,
 ) -> Result<Plan, TopologyError> {
+    let coarsest = (params.clone(), hole_of.clone());
     let mut plan_levels = vec![coarse];
     let mut records = Vec::new();
     for _ in 0..levels {
@@ -287,6 +307,7 @@ fn subdivide_levels_with_holes(
         boundary,
         holes: holes.to_vec(),
         hole_of,
+        coarse: coarsest,
     })
 }
 
