@@ -62,7 +62,7 @@ pub fn coarse_levels(
     };
     let axis = sc.symmetry.and_then(|a| a.mirror());
     let mut levels = Vec::new();
-    let mut finer = torso.surface.clone();
+    let mut finer = (torso.surface.clone(), torso.roof_vertices, plan.records.last().cloned());
     let below = plan.records.len() as u32;
     for k in 1..=MULTIGRID_COARSE_LEVELS.min(below) {
         let plan = plan.coarser(k).map_err(|e| e.to_string())?;
@@ -71,12 +71,37 @@ pub fn coarse_levels(
         let solver = Relaxation::new(&net, &coarse_settings).map_err(|e| e.to_string())?;
         let s = &coarse.surface;
         let (mesh, x) = (&s.mesh, &s.positions);
-        let up = Transfer::nearest(&finer.positions, mesh, x, axis.as_ref());
-        let down = Transfer::nearest(x, &finer.mesh, &finer.positions, axis.as_ref());
+        let (up, down) = {
+            let (fine, fine_roof, record) = &finer;
+            let (up_near, down_near) = level_hints(*fine_roof, coarse.roof_vertices, record);
+            let a = axis.as_ref();
+            let up = Transfer::nearest_from(&fine.positions, mesh, x, a, &up_near);
+            (up, Transfer::nearest_from(x, &fine.mesh, &fine.positions, a, &down_near))
+        };
         levels.push(CoarseLevel { solver, up, down });
-        finer = coarse.surface;
+        finer = (coarse.surface, coarse.roof_vertices, plan.records.last().cloned());
     }
     Ok(levels)
+}
+
+/// Where the transfers' searches start (see [`Transfer::nearest_from`]), up (a finer
+/// node's on the coarser level) and down: roof vertex i of a level is its plan's vertex i,
+/// and one PTQ level up a coarse plan's vertices keep their index while an edge's midpoint
+/// follows them (`record`, coarse to finer); funnel nodes are searched for.
+#[allow(clippy::type_complexity)]
+fn level_hints(
+    fine_roof: usize,
+    coarse_roof: usize,
+    record: &Option<crate::topology::ptq::LevelRecord>,
+) -> (impl Fn(usize) -> Option<u32> + '_, impl Fn(usize) -> Option<u32>) {
+    let up = move |i: usize| {
+        let rec = record.as_ref().filter(|_| i < fine_roof)?;
+        let nc = rec.coarse_vertices;
+        let v = if i < nc { i } else { rec.edge_parents.get(i - nc)?[0].index() };
+        (v < coarse_roof).then_some(v as u32)
+    };
+    let down = move |i: usize| (i < coarse_roof).then_some(i as u32);
+    (up, down)
 }
 
 /// V-cycles of `fine` over `coarse` until the finest level converges or reaches its

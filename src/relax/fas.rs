@@ -64,13 +64,15 @@ impl<'a> Source<'a> {
         Some((near.data, DVec3::from(*near.geom()).distance(p)))
     }
 
-    /// Barycentric weights of `p`'s closest point on the nearest triangle (searched from a
-    /// triangle at the nearest vertex).
-    fn stencil(&self, p: DVec3) -> [(u32, f64); 3] {
+    /// Barycentric weights of `p`'s closest point on the nearest triangle, searched within
+    /// the distance of the nearest triangle at vertex `near` (or at the nearest vertex): the
+    /// triangle found is the nearest from any start, a near one only measures fewer.
+    fn stencil(&self, p: DVec3, near: Option<u32>) -> [(u32, f64); 3] {
         let corners =
             |f: crate::mesh::FaceId| self.mesh.face_vertices(f).map(|v| self.x[v.index()]);
         let d2 = |f: crate::mesh::FaceId| closest_on_triangle(p, corners(f)).distance_squared(p);
-        let hint = self.nearest_vertex(p).and_then(|(v, _)| {
+        let near = near.filter(|v| (*v as usize) < self.x.len());
+        let hint = near.or_else(|| self.nearest_vertex(p).map(|(v, _)| v)).and_then(|v| {
             let faces = self.mesh.vertex_faces(crate::mesh::VertexId::new(v as usize));
             faces.min_by(|a, b| d2(*a).total_cmp(&d2(*b)))
         });
@@ -108,13 +110,25 @@ impl Transfer {
     /// numbered on a tie, by the barycentric coordinates of its closest point there; with
     /// `axis`, averaged with its mirror image's (see [`Transfer`]).
     pub fn nearest(points: &[DVec3], mesh: &Mesh, x: &[DVec3], axis: Option<&Mirror>) -> Self {
+        Self::nearest_from(points, mesh, x, axis, &|_| None)
+    }
+
+    /// [`Transfer::nearest`], the search for point i started at the source vertex `near(i)`
+    /// where the caller knows one near it (the same result, found faster).
+    pub fn nearest_from(
+        points: &[DVec3],
+        mesh: &Mesh,
+        x: &[DVec3],
+        axis: Option<&Mirror>,
+        near: &dyn Fn(usize) -> Option<u32>,
+    ) -> Self {
         let source = Source::new(mesh, x);
         let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
         let half = |w: [(u32, f64); 3]| w.map(|(i, w)| (i, 0.5 * w));
-        let rows = points.iter().map(|p| {
-            let own = source.stencil(*p);
+        let rows = points.iter().enumerate().map(|(i, p)| {
+            let own = source.stencil(*p, near(i));
             let image = axis.filter(|m| m.side(p.truncate()).abs() < tol).and_then(|m| {
-                let image = source.stencil(m.reflect3(*p));
+                let image = source.stencil(m.reflect3(*p), None);
                 let carried = image.map(|(i, w)| source.partner(i, m).map(|j| (j, w)));
                 match carried {
                     [Some(a), Some(b), Some(c)] => Some([a, b, c]),
@@ -287,6 +301,20 @@ mod tests {
             if p.truncate().length() < 6.0 {
                 assert!(v.distance(field(*p)) < 0.2, "at {p}: {v} against {}", field(*p));
             }
+        }
+        // Any start gives the same transfer: here every search starts at vertex 0, or at an
+        // index that is no vertex.
+        let out = t.apply(&values);
+        for start in [0, u32::MAX] {
+            let near = |_: usize| Some(start);
+            let far = Transfer::nearest_from(
+                &fine.positions,
+                &coarse.mesh,
+                &coarse.positions,
+                None,
+                &near,
+            );
+            assert_eq!(far.apply(&values), out, "searches from {start}");
         }
         let loads: Vec<DVec3> = (0..fine.positions.len()).map(|i| DVec3::splat(i as f64)).collect();
         let total: DVec3 = loads.iter().sum();
