@@ -4,7 +4,7 @@
 //! iterations anyway); the finest level's own settings judge convergence, so the form is
 //! converged to the same tolerance as by single-level relaxation.
 
-use super::{steps, Event};
+use super::Event;
 use crate::relax::{
     CoarseLevel, Fas, MultigridSettings, Network, Progress, Relaxation, Settings, Transfer,
 };
@@ -61,25 +61,28 @@ pub fn coarse_levels(
         ..settings.clone()
     };
     let axis = sc.symmetry.and_then(|a| a.mirror());
+    let outer = plan;
     let mut levels = Vec::new();
-    let mut finer = (torso.surface.clone(), torso.roof_vertices, plan.records.last().cloned());
+    let form = crate::shape::torso::RoofForm::of(sc);
+    let mut finer = (torso.surface.clone(), torso.roof_vertices);
     let below = plan.records.len() as u32;
     for k in 1..=MULTIGRID_COARSE_LEVELS.min(below) {
-        let plan = plan.coarser(k).map_err(|e| e.to_string())?;
-        let (coarse, _) = steps::torso(sc, &plan)?;
+        let plan = plan.coarser(k);
+        // Step 4-5's torso, without the rim check its report adds.
+        let coarse = crate::shape::torso::torso(form, &plan).map_err(|e| e.to_string())?;
         let net: Network = super::parts::network(sc, &plan, &coarse);
         let solver = Relaxation::new(&net, &coarse_settings).map_err(|e| e.to_string())?;
         let s = &coarse.surface;
         let (mesh, x) = (&s.mesh, &s.positions);
-        let (up, down) = {
-            let (fine, fine_roof, record) = &finer;
-            let (up_near, down_near) = level_hints(*fine_roof, coarse.roof_vertices, record);
-            let a = axis.as_ref();
-            let up = Transfer::nearest_from(&fine.positions, mesh, x, a, &up_near);
-            (up, Transfer::nearest_from(x, &fine.mesh, &fine.positions, a, &down_near))
-        };
+        // Nested plans share their records: this level's to the finer one is the plan's.
+        let record = &outer.records[(below - k) as usize];
+        let (fine, fine_roof) = &finer;
+        let (up_near, down_near) = level_hints(*fine_roof, coarse.roof_vertices, record);
+        let a = axis.as_ref();
+        let up = Transfer::nearest_from(&fine.positions, mesh, x, a, &up_near);
+        let down = Transfer::nearest_from(x, &fine.mesh, &fine.positions, a, &down_near);
         levels.push(CoarseLevel { solver, up, down });
-        finer = (coarse.surface, coarse.roof_vertices, plan.records.last().cloned());
+        finer = (coarse.surface, coarse.roof_vertices);
     }
     Ok(levels)
 }
@@ -88,14 +91,15 @@ pub fn coarse_levels(
 /// node's on the coarser level) and down: roof vertex i of a level is its plan's vertex i,
 /// and one PTQ level up a coarse plan's vertices keep their index while an edge's midpoint
 /// follows them (`record`, coarse to finer); funnel nodes are searched for.
-#[allow(clippy::type_complexity)]
 fn level_hints(
     fine_roof: usize,
     coarse_roof: usize,
-    record: &Option<crate::topology::ptq::LevelRecord>,
+    rec: &crate::topology::ptq::LevelRecord,
 ) -> (impl Fn(usize) -> Option<u32> + '_, impl Fn(usize) -> Option<u32>) {
     let up = move |i: usize| {
-        let rec = record.as_ref().filter(|_| i < fine_roof)?;
+        if i >= fine_roof {
+            return None;
+        }
         let nc = rec.coarse_vertices;
         let v = if i < nc { i } else { rec.edge_parents.get(i - nc)?[0].index() };
         (v < coarse_roof).then_some(v as u32)
@@ -130,7 +134,7 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::{Level, Resolution};
+    use crate::pipeline::{steps, Level, Resolution};
 
     /// On the small scenario's full level, multigrid converges to the tolerance of the
     /// single-level relaxation, to the same form within a few millimetres, in a fraction of
@@ -150,7 +154,7 @@ mod tests {
         assert_eq!(coarse.len() as u32, MULTIGRID_COARSE_LEVELS.min(res.levels));
         // Each coarse plan is the one step 1 builds at its level.
         let below = Resolution { levels: res.levels - 1, ..res };
-        assert_eq!(plan.coarser(1).unwrap(), steps::plan(&sc, below).unwrap().0);
+        assert_eq!(plan.coarser(1), steps::plan(&sc, below).unwrap().0);
         let fine = Relaxation::new(&net, &settings).unwrap();
         let mut events = 0;
         let s = solve(fine, coarse, settings.max_iterations, &mut |_| events += 1).unwrap();

@@ -140,7 +140,7 @@ impl Transfer {
                 None => own.to_vec(),
             }
         });
-        Self::from_rows(rows.collect::<Vec<_>>(), x.len())
+        Self::from_rows(rows, x.len())
     }
 
     /// Coarse to fine between nested PTQ levels (`rec` maps the coarse level to the fine):

@@ -122,6 +122,9 @@ impl LevelRecord {
     }
 }
 
+/// A level's `boundary_param` and `hole_of` (see [`Plan`]).
+type LevelMarks = (Vec<Option<f64>>, Vec<Option<u32>>);
+
 /// A plan mesh with its boundary parametrisation and subdivision hierarchy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
@@ -137,8 +140,8 @@ pub struct Plan {
     pub holes: Vec<(DVec2, f64)>,
     /// For each vertex of the finest level: the hole whose rim it lies on.
     pub hole_of: Vec<Option<u32>>,
-    /// `boundary_param` and `hole_of` of the coarsest level, for [`Plan::coarser`].
-    coarse: (Vec<Option<f64>>, Vec<Option<u32>>),
+    /// `boundary_param` and `hole_of` of each level below the finest, for [`Plan::coarser`].
+    below: Vec<LevelMarks>,
 }
 
 impl Plan {
@@ -148,20 +151,23 @@ impl Plan {
     }
 
     /// The same plan `k` PTQ levels coarser (at least the coarse mesh): what [`ptq_mirrored`]
-    /// builds with `k` levels fewer, since every level is the one before quadrisected; only
-    /// the subdivision is done again, not the coarse mesh.
-    pub fn coarser(&self, k: u32) -> Result<Plan, TopologyError> {
-        let levels = self.records.len().saturating_sub(k as usize) as u32;
-        let (params, hole_of) = self.coarse.clone();
-        let (boundary, holes) = (self.boundary.clone(), &self.holes);
-        subdivide_levels_with_holes(
-            self.levels[0].clone(),
-            params,
+    /// builds with `k` levels fewer, since every level is the one before quadrisected, so
+    /// this plan's first levels.
+    pub fn coarser(&self, k: u32) -> Plan {
+        let n = self.records.len().saturating_sub(k as usize);
+        let (boundary_param, hole_of) = match self.below.get(n) {
+            Some(level) => level.clone(),
+            None => (self.boundary_param.clone(), self.hole_of.clone()),
+        };
+        Plan {
+            levels: self.levels[..=n].to_vec(),
+            records: self.records[..n].to_vec(),
+            boundary_param,
+            boundary: self.boundary.clone(),
+            holes: self.holes.clone(),
             hole_of,
-            boundary,
-            holes,
-            levels,
-        )
+            below: self.below[..n].to_vec(),
+        }
     }
 }
 
@@ -289,7 +295,7 @@ fn subdivide_levels_with_holes(
     holes: &[(DVec2, f64)],
     levels: u32,
 ) -> Result<Plan, TopologyError> {
-    let coarsest = (params.clone(), hole_of.clone());
+    let mut below = Vec::new();
     let mut plan_levels = vec![coarse];
     let mut records = Vec::new();
     for _ in 0..levels {
@@ -297,8 +303,10 @@ fn subdivide_levels_with_holes(
             subdivide_with_holes(plan_levels.last().unwrap(), &params, &boundary, holes, &hole_of)?;
         plan_levels.push(fine);
         records.push(record);
-        params = fine_params;
-        hole_of = fine_holes;
+        below.push((
+            std::mem::replace(&mut params, fine_params),
+            std::mem::replace(&mut hole_of, fine_holes),
+        ));
     }
     Ok(Plan {
         levels: plan_levels,
@@ -307,7 +315,7 @@ fn subdivide_levels_with_holes(
         boundary,
         holes: holes.to_vec(),
         hole_of,
-        coarse: coarsest,
+        below,
     })
 }
 
