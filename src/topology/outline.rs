@@ -67,6 +67,47 @@ pub struct Boundary {
     /// Per segment, the disc of [`Boundary::lower_bound`]: an arc's circle, a straight
     /// segment's midpoint and half length.
     discs: Vec<(DVec2, f64)>,
+    /// The segments that can be nearest, per cell of a grid around the outline.
+    grid: SegmentGrid,
+}
+
+/// Cells along the longer side of a [`SegmentGrid`].
+const GRID_CELLS: f64 = 48.0;
+
+/// The grid extends this fraction of the outline's larger extent beyond its box each way.
+const GRID_MARGIN: f64 = 0.1;
+
+/// Per cell of a grid over the outline's box (widened by [`GRID_MARGIN`]), the segments
+/// that can be nearest to a point in the cell: for p within the cell's half diagonal h of
+/// its centre c, |d(p, s) - d(c, s)| <= h for every segment s, so only segments with
+/// d(c, s) <= min over s' of d(c, s') + 2 h can be nearest; the lists keep those, with a
+/// margin far above rounding. A query in the grid measures its cell's list alone (a few of
+/// the airport's 22 segments), one outside it every segment.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct SegmentGrid {
+    origin: DVec2,
+    size: f64,
+    dims: [usize; 2],
+    /// Cell c's segments are `items[start[c]..start[c + 1]]`, ascending.
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl SegmentGrid {
+    /// The cell holding `p`, if any (x fastest).
+    #[inline]
+    fn cell(&self, p: DVec2) -> Option<usize> {
+        let q = (p - self.origin) / self.size;
+        if !(q.x >= 0.0 && q.y >= 0.0) {
+            return None;
+        }
+        let (i, j) = (q.x as usize, q.y as usize);
+        (i < self.dims[0] && j < self.dims[1]).then_some(j * self.dims[0] + i)
+    }
+
+    fn segments(&self, c: usize) -> &[u32] {
+        &self.items[self.start[c] as usize..self.start[c + 1] as usize]
+    }
 }
 
 impl Outline {
@@ -233,7 +274,40 @@ impl Boundary {
                 }
             })
             .collect();
-        Self { points, bulges, arcs, discs }
+        let mut b = Self { points, bulges, arcs, discs, grid: SegmentGrid::default() };
+        b.grid = b.segment_grid();
+        b
+    }
+
+    /// The [`SegmentGrid`] of this outline (its box from 16 points per segment).
+    fn segment_grid(&self) -> SegmentGrid {
+        let n = self.points.len();
+        let samples = (0..n).flat_map(|s| (0..16).map(move |k| (s, k as f64 / 16.0)));
+        let (lo, hi) = samples
+            .map(|(s, t)| self.point(s, t))
+            .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        let span = (hi - lo).max_element();
+        if !(span.is_finite() && span > 0.0) {
+            return SegmentGrid::default();
+        }
+        let (lo, hi) =
+            (lo - DVec2::splat(GRID_MARGIN * span), hi + DVec2::splat(GRID_MARGIN * span));
+        let size = (hi - lo).max_element() / GRID_CELLS;
+        let dims = ((hi - lo) / size).to_array().map(|x| x.ceil().max(1.0) as usize);
+        let (mut start, mut items) = (vec![0u32], Vec::new());
+        let mut d = vec![0.0; n];
+        let half_diagonal = size * std::f64::consts::FRAC_1_SQRT_2;
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let c = lo + DVec2::new(i as f64 + 0.5, j as f64 + 0.5) * size;
+                d.iter_mut().enumerate().for_each(|(s, d)| *d = self.closest_on(s, c).0);
+                let least = d.iter().copied().fold(f64::INFINITY, fmin);
+                let reach = least + 2.0 * half_diagonal + 1e-7 * (1.0 + span + c.length());
+                items.extend((0..n as u32).filter(|s| d[*s as usize] <= reach));
+                start.push(items.len() as u32);
+            }
+        }
+        SegmentGrid { origin: lo, size, dims, start, items }
     }
 
     /// The point at parameter `t` in 0..1 of segment `s`, uniform in arc length (on an arc,
@@ -316,11 +390,29 @@ impl Boundary {
     }
 
     /// The closest point on the boundary to `p`, as (distance, global parameter): the first
-    /// segment at the least distance. The segment of the least lower bound is measured
-    /// first; its distance then spares every segment whose lower bound exceeds it (with a
-    /// margin for rounding), so the scan that follows finds the same segment and point as
-    /// measuring every one.
+    /// segment at the least distance. Only the segments of `p`'s cell in the
+    /// [`SegmentGrid`] are measured (every segment that can be nearest is among them, so
+    /// the answer is that of measuring every one); outside the grid see
+    /// [`Boundary::closest_by_bounds`]. Called per node of the plan, part and check.
     pub fn closest(&self, p: DVec2) -> (f64, f64) {
+        let Some(c) = self.grid.cell(p) else {
+            return self.closest_by_bounds(p);
+        };
+        let mut best = (f64::INFINITY, 0.0);
+        for &s in self.grid.segments(c) {
+            let (d, t) = self.closest_on(s as usize, p);
+            if d < best.0 {
+                best = (d, s as f64 + t);
+            }
+        }
+        best
+    }
+
+    /// [`Boundary::closest`] for a point outside the grid: every segment bounded, the
+    /// segment of the least bound measured first; its distance then spares every segment
+    /// whose lower bound exceeds it (with a margin for rounding), so the scan that follows
+    /// finds the same segment and point as measuring every one.
+    fn closest_by_bounds(&self, p: DVec2) -> (f64, f64) {
         let n = self.points.len();
         let bounds = (0..n).map(|s| (self.lower_bound(s, p), s));
         let Some((_, first)) = bounds.min_by(|a, b| a.0.total_cmp(&b.0)) else {
@@ -385,8 +477,39 @@ mod tests {
                     scan = (d, s as f64 + t);
                 }
             }
+            assert_eq!(b.closest_by_bounds(p), scan, "point {k} at {p}");
             assert_eq!(b.closest(p), scan, "point {k} at {p}");
         }
+    }
+
+    /// Every point of a lattice finer than the grid's cells (and every cell's corners, where
+    /// rounding decides the cell) gets the full scan's answer, bit for bit, in the grid and
+    /// around it; and the grid does spare measurements.
+    #[test]
+    fn the_grids_closest_point_is_the_full_scans() {
+        let b = crate::presets::airport().outline.validate().unwrap();
+        let g = &b.grid;
+        let scan = |p: DVec2| {
+            let mut best = (f64::INFINITY, 0.0);
+            for s in 0..b.segment_count() {
+                let (d, t) = b.closest_on(s, p);
+                if d < best.0 {
+                    best = (d, s as f64 + t);
+                }
+            }
+            best
+        };
+        let extent = DVec2::new(g.dims[0] as f64, g.dims[1] as f64) * g.size;
+        for j in -3..=3 * g.dims[1] as i32 + 3 {
+            for i in -3..=3 * g.dims[0] as i32 + 3 {
+                let p = g.origin + DVec2::new(i as f64, j as f64) * (g.size / 3.0);
+                let p = p + DVec2::new(1e-3, -2e-3) * ((i * 7 + j * 3) % 5) as f64;
+                assert_eq!(b.closest(p), scan(p), "point ({i}, {j}) at {p}");
+            }
+        }
+        assert!(b.closest(g.origin + extent * 2.0).0.is_finite());
+        let cells = g.dims[0] * g.dims[1];
+        assert!(g.items.len() < 4 * cells, "{} segments in {cells} cells", g.items.len());
     }
 
     #[test]
