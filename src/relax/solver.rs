@@ -234,6 +234,10 @@ pub struct Relaxation {
     sliding: Vec<(u32, u32)>,
     geometry: Vec<Constraint>,
     load_norm: f64,
+    /// The positions moved since the loads were last assembled (area loads follow them).
+    loads_stale: bool,
+    /// The extra loads changed since: the loads must be assembled before they are used.
+    loads_pending: bool,
     iteration: usize,
     ke_prev: f64,
     restart: bool,
@@ -295,6 +299,8 @@ impl Relaxation {
             sliding: net.sliding.clone(),
             geometry: net.constraint_geometry.clone(),
             load_norm: 0.0,
+            loads_stale: true,
+            loads_pending: true,
             iteration: 0,
             ke_prev: 0.0,
             restart: true,
@@ -307,7 +313,6 @@ impl Relaxation {
             r.x[node as usize] = r.geometry[g as usize].project(r.x[node as usize]);
         }
         r.update_external();
-        r.forces();
         r.update_masses();
         r.sync_out();
         Ok(r)
@@ -352,8 +357,8 @@ impl Relaxation {
         self.restart = true;
         self.ke_prev = 0.0;
         self.last.status = Status::Running;
+        self.loads_stale = true;
         self.update_external();
-        self.forces();
         self.update_masses();
         self.sync_out();
         Ok(())
@@ -389,16 +394,15 @@ impl Relaxation {
         }
         self.extra.clear();
         self.extra.extend(self.order.iter().take(extra.len()).map(|&o| extra[o as usize]));
-        self.update_external();
+        // Assembled when next used: a coarse level's loads are cleared, then its positions set.
+        self.loads_pending = true;
         Ok(())
     }
 
     /// The residual (applied loads plus bar and anchor forces, zero on supported axes) at
     /// the current positions.
     pub fn residual(&mut self) -> &[DVec3] {
-        if self.network_area.is_some() {
-            self.update_external();
-        }
+        self.update_external();
         self.forces();
         self.r_out.resize(self.r.len(), DVec3::ZERO);
         for (&o, &r) in self.order.iter().zip(&self.r) {
@@ -448,7 +452,14 @@ impl Relaxation {
 
     /// The applied loads at the current form: nodal loads plus area loads over tributary
     /// areas (a third of each face to each corner); and the norm of their free components.
+    /// Nothing to do when neither the extra loads nor, with area loads, the positions
+    /// changed since the last time (the same loads, bit for bit).
     fn update_external(&mut self) {
+        let area = self.network_area.is_some();
+        if !(self.loads_pending || (area && self.loads_stale)) {
+            return;
+        }
+        (self.loads_pending, self.loads_stale) = (false, false);
         self.external.copy_from_slice(&self.nodal);
         for (e, x) in self.external.iter_mut().zip(&self.extra) {
             *e += *x;
@@ -629,7 +640,7 @@ impl Relaxation {
             }
             let area = self.network_area.is_some();
             let fresh = area && self.iteration % self.settings.area_load_every.max(1) == 0;
-            if fresh {
+            if fresh || self.loads_pending {
                 self.update_external();
             }
             let (mut max_r, mut rel, mut ke) = self.measured_pass(damp)?;
@@ -659,6 +670,7 @@ impl Relaxation {
             let ke = 0.5 * ke;
             std::mem::swap(&mut self.x, &mut self.x_back);
             std::mem::swap(&mut self.v, &mut self.v_back);
+            self.loads_stale = true;
             self.restart = false;
             self.iteration += 1;
             if kinetic && ke < self.ke_prev {
