@@ -282,11 +282,17 @@ impl ReferenceSurface {
     }
 
     /// The triangle nearest to `p` among those whose boxes meet the ball of squared radius
-    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered.
+    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered. A
+    /// triangle whose box lies farther from `p` than the nearest so far (or than the
+    /// reach), by more than rounding, cannot be nearer and is not measured.
     fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
         let mut best: Option<(f64, u32)> = None;
-        self.grid.each_near(p - r, p + r, |t, _| {
+        self.grid.each_near(p - r, p + r, |t, b| {
+            let gap2 = (b[0] - p).max(p - b[1]).max(DVec3::ZERO).length_squared();
+            if gap2 > crate::geom::widened2(best.map_or(reach2, |b| b.0)) {
+                return;
+            }
             let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
             if d2 <= reach2 && best.is_none_or(|b| (d2, t) < b) {
                 best = Some((d2, t));
@@ -370,9 +376,41 @@ fn first_hints(mesh: &Mesh, constraints: &Constraints) -> Vec<Cell<u32>> {
         .collect()
 }
 
+/// The mesh's incidences as flat arrays for the sweeps: each face's corners and each
+/// vertex's faces, in the mesh's own orders (`face_vertices`, `vertex_faces`), so a sweep
+/// reads them in a row instead of walking half-edges (three walks per vertex per sweep)
+/// and sums in the same order, to the same bits.
+struct Incidence {
+    corners: Vec<[u32; 3]>,
+    /// Vertex v's faces are `faces[start[v]..start[v + 1]]`.
+    start: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+impl Incidence {
+    fn of(mesh: &Mesh) -> Self {
+        let corners = mesh.faces().map(|f| mesh.face_vertices(f).map(|v| v.0)).collect();
+        let mut start = Vec::with_capacity(mesh.vertex_count() + 1);
+        let mut faces = Vec::with_capacity(3 * mesh.face_count());
+        start.push(0);
+        for v in mesh.vertices() {
+            faces.extend(mesh.vertex_faces(v).map(|f| f.0));
+            start.push(faces.len() as u32);
+        }
+        Self { corners, start, faces }
+    }
+
+    /// The faces around vertex `v`.
+    #[inline]
+    fn faces_of(&self, v: usize) -> &[u32] {
+        &self.faces[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
+
 /// A smoothing run: owns the positions; stepped from outside like the relaxation.
 pub struct Smoother<'m> {
     mesh: &'m Mesh,
+    incidence: Incidence,
     x: Vec<DVec3>,
     /// The sweep's new positions (a Jacobi sweep: every target is taken from `x`).
     next: Vec<DVec3>,
@@ -502,6 +540,7 @@ impl<'m> Smoother<'m> {
         };
         Ok(Self {
             mesh,
+            incidence: Incidence::of(mesh),
             x: positions.to_vec(),
             next: positions.to_vec(),
             refused: vec![false; n],
@@ -540,8 +579,8 @@ impl<'m> Smoother<'m> {
         let mut normal = DVec3::ZERO;
         let mut acc = DVec3::ZERO;
         let mut weight = 0.0;
-        for f in m.vertex_faces(v) {
-            let t = &self.terms[f.index()];
+        for &f in self.incidence.faces_of(v.index()) {
+            let t = &self.terms[f as usize];
             normal += t.cross;
             if self.settings.method == Method::Odt {
                 acc += t.weighted_centre;
@@ -563,11 +602,11 @@ impl<'m> Smoother<'m> {
     /// with at least a small fraction of its current area, and its shape quality at least
     /// the smaller of [`MIN_SHAPE_QUALITY`] and what it had.
     fn keeps_orientation(&self, v: VertexId, q: DVec3) -> bool {
-        let m = self.mesh;
-        m.vertex_faces(v).all(|f| {
-            let vs = m.face_vertices(f);
-            let [a, b, c] = vs.map(|u| if u == v { q } else { self.x[u.index()] });
-            let terms = &self.terms[f.index()];
+        let inc = &self.incidence;
+        inc.faces_of(v.index()).iter().all(|&f| {
+            let vs = inc.corners[f as usize];
+            let [a, b, c] = vs.map(|u| if u == v.0 { q } else { self.x[u as usize] });
+            let terms = &self.terms[f as usize];
             let (before, after) = (terms.cross, (b - a).cross(c - a));
             after.dot(before) > 0.05 * before.length_squared()
                 && shape_quality(a, b, c, after) >= fmin(terms.quality, MIN_SHAPE_QUALITY)
@@ -639,10 +678,10 @@ impl<'m> Smoother<'m> {
     /// Whether every face around `v` keeps its orientation from `x` at `next` (neighbours
     /// that moved in the same sweep included).
     fn sweep_keeps_orientation(&self, v: VertexId) -> bool {
-        let m = self.mesh;
-        m.vertex_faces(v).all(|f| {
-            let [a, b, c] = m.face_vertices(f).map(|u| self.next[u.index()]);
-            let before = self.terms[f.index()].cross;
+        let inc = &self.incidence;
+        inc.faces_of(v.index()).iter().all(|&f| {
+            let [a, b, c] = inc.corners[f as usize].map(|u| self.next[u as usize]);
+            let before = self.terms[f as usize].cross;
             (b - a).cross(c - a).dot(before) > 0.0
         })
     }
@@ -651,7 +690,7 @@ impl<'m> Smoother<'m> {
     fn fill_terms(&mut self) {
         let odt = self.settings.method == Method::Odt;
         for &f in &self.active {
-            let [a, b, c] = self.mesh.face_vertices(f).map(|u| self.x[u.index()]);
+            let [a, b, c] = self.incidence.corners[f.index()].map(|u| self.x[u as usize]);
             self.terms[f.index()] = FaceTerms::of(a, b, c, odt);
         }
     }
