@@ -168,30 +168,55 @@ pub fn stats(values: &[f64]) -> Stats {
     Stats { min, max, mean: sum / values.len() as f64 }
 }
 
-/// Computes the metrics of a mesh with its positions; `bin_tol` is the strut-length
-/// binning tolerance in metres.
-pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
-    let mut valence_histogram = BTreeMap::new();
-    let mut boundary_valence_histogram = BTreeMap::new();
-    let mut odd_valence_count = 0;
-    let mut odd_valence_ids = Vec::new();
-    let mut boundary_vertices = 0;
-    for v in mesh.vertices() {
-        let k = mesh.valence(v);
-        if mesh.is_boundary_vertex(v) {
-            boundary_vertices += 1;
-            *boundary_valence_histogram.entry(k).or_insert(0) += 1;
-        } else {
-            *valence_histogram.entry(k).or_insert(0) += 1;
-            if k % 2 == 1 {
-                odd_valence_count += 1;
-                if odd_valence_ids.len() < 1000 {
-                    odd_valence_ids.push(mesh.vertex_uid(v));
+/// The valence figures of [`Metrics`]: each vertex's valence counted at the ends of the
+/// edges in one pass (the same as walking its rotation), histograms counted in arrays.
+struct Valences {
+    boundary: usize,
+    interior_histogram: BTreeMap<usize, usize>,
+    boundary_histogram: BTreeMap<usize, usize>,
+    odd: usize,
+    /// The first 1000 odd interior vertices' ids, in vertex order.
+    odd_ids: Vec<StableId>,
+}
+
+impl Valences {
+    fn of(mesh: &Mesh) -> Self {
+        let mut valence = vec![0u32; mesh.vertex_count()];
+        for e in mesh.edges() {
+            for v in mesh.edge_vertices(e) {
+                valence[v.index()] += 1;
+            }
+        }
+        let top = valence.iter().copied().max().unwrap_or(0) as usize;
+        let (mut interior, mut boundary) = (vec![0usize; top + 1], vec![0usize; top + 1]);
+        let mut odd_ids = Vec::new();
+        for (v, &k) in mesh.vertices().zip(&valence) {
+            if mesh.is_boundary_vertex(v) {
+                boundary[k as usize] += 1;
+            } else {
+                interior[k as usize] += 1;
+                if k % 2 == 1 && odd_ids.len() < 1000 {
+                    odd_ids.push(mesh.vertex_uid(v));
                 }
             }
         }
+        let map = |h: &[usize]| -> BTreeMap<usize, usize> {
+            h.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k, *n)).collect()
+        };
+        Self {
+            boundary: boundary.iter().sum(),
+            odd: interior.iter().skip(1).step_by(2).sum(),
+            interior_histogram: map(&interior),
+            boundary_histogram: map(&boundary),
+            odd_ids,
+        }
     }
+}
 
+/// Computes the metrics of a mesh with its positions; `bin_tol` is the strut-length
+/// binning tolerance in metres.
+pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
+    let valences = Valences::of(mesh);
     let mut lengths: Vec<f64> = mesh
         .edges()
         .map(|e| {
@@ -230,11 +255,11 @@ pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
         vertices: mesh.vertex_count(),
         bars: mesh.edge_count(),
         faces: mesh.face_count(),
-        boundary_vertices,
-        valence_histogram,
-        boundary_valence_histogram,
-        odd_valence_count,
-        odd_valence_ids,
+        boundary_vertices: valences.boundary,
+        valence_histogram: valences.interior_histogram,
+        boundary_valence_histogram: valences.boundary_histogram,
+        odd_valence_count: valences.odd,
+        odd_valence_ids: valences.odd_ids,
         angle_deg: Stats { min: amin, max: amax, mean: asum / (3.0 * nf) },
         angle_mean_abs_dev_from_60: adev / (3.0 * nf),
         edge_length,
