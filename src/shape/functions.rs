@@ -89,12 +89,14 @@ pub fn ridge_term(d: f64, p: f64, d_min: f64, d_max: f64, z_max: f64) -> f64 {
     -(1.0 - t) * z_max * ridge_scale(p)
 }
 
-/// The closest point of a plan polyline to `q`: (distance, arc-length parameter 0..1).
-pub fn closest_on_polyline(points: &[DVec2], q: DVec2) -> (f64, f64) {
-    let total: f64 = points.windows(2).map(|w| w[0].distance(w[1])).sum();
+/// The closest point of a plan polyline to `q`: (distance, arc-length parameter 0..1). The
+/// points as the scenario holds them (`[f64; 2]`) or as vectors.
+pub fn closest_on_polyline<P: Copy + Into<DVec2>>(points: &[P], q: DVec2) -> (f64, f64) {
+    let at = |k: usize| -> DVec2 { points[k].into() };
+    let total: f64 = (1..points.len()).map(|k| at(k - 1).distance(at(k))).sum();
     let (mut best, mut best_s, mut s) = (f64::INFINITY, 0.0, 0.0);
-    for w in points.windows(2) {
-        let (a, b) = (w[0], w[1]);
+    for k in 1..points.len() {
+        let (a, b) = (at(k - 1), at(k));
         let l = a.distance(b);
         let t = if l > 0.0 { ((q - a).dot(b - a) / (l * l)).clamp(0.0, 1.0) } else { 0.0 };
         let d = a.lerp(b, t).distance(q);

@@ -69,8 +69,7 @@ pub fn terms(form: RoofForm, boundary: &crate::topology::outline::Boundary, q: D
     let mut z_r = 0.0;
     let mut best = f64::INFINITY;
     for r in form.ridges {
-        let pts: Vec<DVec2> = r.points.iter().map(|p| DVec2::from(*p)).collect();
-        let (d, p) = closest_on_polyline(&pts, q);
+        let (d, p) = closest_on_polyline(&r.points, q);
         if d < best {
             best = d;
             let z_max = match r.group {

@@ -282,17 +282,11 @@ impl ReferenceSurface {
     }
 
     /// The triangle nearest to `p` among those whose boxes meet the ball of squared radius
-    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered. A
-    /// triangle whose box lies farther from `p` than the nearest so far (or than the
-    /// reach), by more than rounding, cannot be nearer and is not measured.
+    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered.
     fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
         let mut best: Option<(f64, u32)> = None;
-        self.grid.each_near(p - r, p + r, |t, b| {
-            let gap2 = (b[0] - p).max(p - b[1]).max(DVec3::ZERO).length_squared();
-            if gap2 > crate::geom::widened2(best.map_or(reach2, |b| b.0)) {
-                return;
-            }
+        self.grid.each_near(p - r, p + r, |t, _| {
             let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
             if d2 <= reach2 && best.is_none_or(|b| (d2, t) < b) {
                 best = Some((d2, t));
