@@ -383,7 +383,7 @@ struct Incidence {
 
 impl Incidence {
     fn of(mesh: &Mesh) -> Self {
-        let corners = mesh.faces().map(|f| mesh.face_vertices(f).map(|v| v.0)).collect();
+        let corners = mesh.triangles();
         let mut start = Vec::with_capacity(mesh.vertex_count() + 1);
         let mut faces = Vec::with_capacity(3 * mesh.face_count());
         start.push(0);

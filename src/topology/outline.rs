@@ -71,6 +71,9 @@ pub struct Boundary {
     grid: SegmentGrid,
 }
 
+/// Points per segment of [`Boundary::samples`].
+const SAMPLES_PER_SEGMENT: usize = 16;
+
 /// Cells along the longer side of a [`SegmentGrid`].
 const GRID_CELLS: f64 = 48.0;
 
@@ -155,11 +158,7 @@ impl Outline {
         }
         let mut b = Boundary::new(points, bulges);
         // Self-intersection on a fine sampling (arcs included).
-        let per = 16;
-        let poly: Vec<(DVec2, usize)> = (0..n)
-            .flat_map(|s| (0..per).map(move |k| (s, k as f64 / per as f64)))
-            .map(|(s, t)| (b.point(s, t), s))
-            .collect();
+        let poly: Vec<(DVec2, usize)> = b.samples().map(|(s, t)| (b.point(s, t), s)).collect();
         if let Some((i, j)) = first_crossing(&poly.iter().map(|p| p.0).collect::<Vec<_>>()) {
             return Err(OutlineError::SelfIntersection(poly[i].1, poly[j].1));
         }
@@ -279,11 +278,31 @@ impl Boundary {
         b
     }
 
-    /// The [`SegmentGrid`] of this outline (its box from 16 points per segment).
+    /// (segment, parameter) of [`SAMPLES_PER_SEGMENT`] points per segment, in order: the
+    /// fine sampling of the self-intersection check and of the grid's box.
+    fn samples(&self) -> impl Iterator<Item = (usize, f64)> {
+        let per = SAMPLES_PER_SEGMENT;
+        (0..self.points.len()).flat_map(move |s| (0..per).map(move |k| (s, k as f64 / per as f64)))
+    }
+
+    /// The first of `segments` at the least distance from `p`, as (distance, global
+    /// parameter).
+    fn nearest_of(&self, segments: impl Iterator<Item = usize>, p: DVec2) -> (f64, f64) {
+        let mut best = (f64::INFINITY, 0.0);
+        for s in segments {
+            let (d, t) = self.closest_on(s, p);
+            if d < best.0 {
+                best = (d, s as f64 + t);
+            }
+        }
+        best
+    }
+
+    /// The [`SegmentGrid`] of this outline (its box from [`Boundary::samples`]).
     fn segment_grid(&self) -> SegmentGrid {
         let n = self.points.len();
-        let samples = (0..n).flat_map(|s| (0..16).map(move |k| (s, k as f64 / 16.0)));
-        let (lo, hi) = samples
+        let (lo, hi) = self
+            .samples()
             .map(|(s, t)| self.point(s, t))
             .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
         let span = (hi - lo).max_element();
@@ -395,17 +414,10 @@ impl Boundary {
     /// the answer is that of measuring every one); outside the grid see
     /// [`Boundary::closest_by_bounds`]. Called per node of the plan, part and check.
     pub fn closest(&self, p: DVec2) -> (f64, f64) {
-        let Some(c) = self.grid.cell(p) else {
-            return self.closest_by_bounds(p);
-        };
-        let mut best = (f64::INFINITY, 0.0);
-        for &s in self.grid.segments(c) {
-            let (d, t) = self.closest_on(s as usize, p);
-            if d < best.0 {
-                best = (d, s as f64 + t);
-            }
+        match self.grid.cell(p) {
+            Some(c) => self.nearest_of(self.grid.segments(c).iter().map(|s| *s as usize), p),
+            None => self.closest_by_bounds(p),
         }
-        best
     }
 
     /// [`Boundary::closest`] for a point outside the grid: every segment bounded, the
@@ -470,13 +482,7 @@ mod tests {
         for k in 0..2000 {
             let f = k as f64;
             let p = DVec2::new(-900.0 + 0.9 * f, 700.0 * (0.013 * f).sin());
-            let mut scan = (f64::INFINITY, 0.0);
-            for s in 0..b.segment_count() {
-                let (d, t) = b.closest_on(s, p);
-                if d < scan.0 {
-                    scan = (d, s as f64 + t);
-                }
-            }
+            let scan = b.nearest_of(0..b.segment_count(), p);
             assert_eq!(b.closest_by_bounds(p), scan, "point {k} at {p}");
             assert_eq!(b.closest(p), scan, "point {k} at {p}");
         }
@@ -489,16 +495,7 @@ mod tests {
     fn the_grids_closest_point_is_the_full_scans() {
         let b = crate::presets::airport().outline.validate().unwrap();
         let g = &b.grid;
-        let scan = |p: DVec2| {
-            let mut best = (f64::INFINITY, 0.0);
-            for s in 0..b.segment_count() {
-                let (d, t) = b.closest_on(s, p);
-                if d < best.0 {
-                    best = (d, s as f64 + t);
-                }
-            }
-            best
-        };
+        let scan = |p: DVec2| b.nearest_of(0..b.segment_count(), p);
         let extent = DVec2::new(g.dims[0] as f64, g.dims[1] as f64) * g.size;
         for j in -3..=3 * g.dims[1] as i32 + 3 {
             for i in -3..=3 * g.dims[0] as i32 + 3 {
