@@ -67,8 +67,37 @@ pub struct Boundary {
     /// Per segment, the disc of [`Boundary::lower_bound`]: an arc's circle, a straight
     /// segment's midpoint and half length.
     discs: Vec<(DVec2, f64)>,
-    /// The segments that can be nearest, per cell of a grid around the outline.
-    grid: SegmentGrid,
+    /// The segments that can be nearest, per cell of a grid around the outline, built once
+    /// the outline has answered [`LAZY_QUERIES`] closest-point queries without it.
+    grid: LazyGrid,
+}
+
+/// Closest-point queries a [`Boundary`] answers by [`Boundary::closest_by_bounds`] before
+/// it builds its [`SegmentGrid`]: the grid measures every segment from each of its cells'
+/// centres (about 35,000 measures on the airport, 13 ms in the worker), which a few
+/// thousand queries repay, but a scenario's validation (a query per funnel and gate) or a
+/// depth edit (a frame on an unchanged plan) never. Both ways give the same answer.
+const LAZY_QUERIES: u32 = 2048;
+
+/// A [`SegmentGrid`] built on first need (see [`LAZY_QUERIES`]); thread-safe, and equal to
+/// any other (it is a function of the outline, which [`Boundary`]'s equality compares).
+#[derive(Debug, Default)]
+struct LazyGrid {
+    grid: std::sync::OnceLock<SegmentGrid>,
+    queries: std::sync::atomic::AtomicU32,
+}
+
+impl Clone for LazyGrid {
+    fn clone(&self) -> Self {
+        let queries = self.queries.load(std::sync::atomic::Ordering::Relaxed);
+        Self { grid: self.grid.clone(), queries: queries.into() }
+    }
+}
+
+impl PartialEq for LazyGrid {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Points per segment of [`Boundary::samples`].
@@ -273,9 +302,20 @@ impl Boundary {
                 }
             })
             .collect();
-        let mut b = Self { points, bulges, arcs, discs, grid: SegmentGrid::default() };
-        b.grid = b.segment_grid();
-        b
+        Self { points, bulges, arcs, discs, grid: LazyGrid::default() }
+    }
+
+    /// The [`SegmentGrid`], once [`LAZY_QUERIES`] queries have gone without it.
+    fn grid(&self) -> Option<&SegmentGrid> {
+        use std::sync::atomic::Ordering::Relaxed;
+        let lazy = &self.grid;
+        if let Some(g) = lazy.grid.get() {
+            return Some(g);
+        }
+        if lazy.queries.fetch_add(1, Relaxed) < LAZY_QUERIES {
+            return None;
+        }
+        Some(lazy.grid.get_or_init(|| self.segment_grid()))
     }
 
     /// (segment, parameter) of [`SAMPLES_PER_SEGMENT`] points per segment, in order: the
@@ -409,13 +449,14 @@ impl Boundary {
     }
 
     /// The closest point on the boundary to `p`, as (distance, global parameter): the first
-    /// segment at the least distance. Only the segments of `p`'s cell in the
-    /// [`SegmentGrid`] are measured (every segment that can be nearest is among them, so
-    /// the answer is that of measuring every one); outside the grid see
-    /// [`Boundary::closest_by_bounds`]. Called per node of the plan, part and check.
+    /// segment at the least distance. Once the outline has its [`SegmentGrid`] (after
+    /// [`LAZY_QUERIES`] queries), only the segments of `p`'s cell are measured (every
+    /// segment that can be nearest is among them, so the answer is that of measuring every
+    /// one); before, or outside the grid, see [`Boundary::closest_by_bounds`]. Called per
+    /// node of the plan, part and check.
     pub fn closest(&self, p: DVec2) -> (f64, f64) {
-        match self.grid.cell(p) {
-            Some(c) => self.nearest_of(self.grid.segments(c).iter().map(|s| *s as usize), p),
+        match self.grid().and_then(|g| Some((g, g.cell(p)?))) {
+            Some((g, c)) => self.nearest_of(g.segments(c).iter().map(|s| *s as usize), p),
             None => self.closest_by_bounds(p),
         }
     }
@@ -494,7 +535,8 @@ mod tests {
     #[test]
     fn the_grids_closest_point_is_the_full_scans() {
         let b = crate::presets::airport().outline.validate().unwrap();
-        let g = &b.grid;
+        let g = &b.segment_grid();
+        b.grid.grid.set(g.clone()).unwrap();
         let scan = |p: DVec2| b.nearest_of(0..b.segment_count(), p);
         let extent = DVec2::new(g.dims[0] as f64, g.dims[1] as f64) * g.size;
         for j in -3..=3 * g.dims[1] as i32 + 3 {
@@ -507,6 +549,19 @@ mod tests {
         assert!(b.closest(g.origin + extent * 2.0).0.is_finite());
         let cells = g.dims[0] * g.dims[1];
         assert!(g.items.len() < 4 * cells, "{} segments in {cells} cells", g.items.len());
+    }
+
+    /// The grid is built after [`LAZY_QUERIES`] queries, not before, and the answers on
+    /// either side of that are the full scan's.
+    #[test]
+    fn the_grid_comes_after_the_lazy_queries_with_the_same_answers() {
+        let b = crate::presets::airport().outline.validate().unwrap();
+        for k in 0..=LAZY_QUERIES + 8 {
+            assert_eq!(b.grid.grid.get().is_some(), k > LAZY_QUERIES, "after {k} queries");
+            let f = k as f64;
+            let p = DVec2::new(-750.0 + 0.73 * f, -450.0 + 0.41 * f);
+            assert_eq!(b.closest(p), b.nearest_of(0..b.segment_count(), p), "query {k} at {p}");
+        }
     }
 
     #[test]
