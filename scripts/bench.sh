@@ -5,8 +5,10 @@
 # `studio` times the page in Chromium (load to first frame, edit to frame, orbit) at review
 # and full level, and `pipeline` the native pipeline on the default scenario at both levels.
 # `studio BASELINE` (a commit) also builds that commit in a worktree (target/bench-baseline)
-# and times the what-if edits on both pages in the same run, with ratios.
-# Usage: scripts/bench.sh [topology|relax|smooth|pipeline|studio [BASELINE]]
+# and times the what-if edits on both pages in the same run, with ratios. `first-run` runs
+# the default scenario three times in a fresh Node process (the first run in V8's baseline
+# tier, see scripts/bench-first-run.mjs), three processes, beside the native run.
+# Usage: scripts/bench.sh [topology|relax|smooth|pipeline|first-run|studio [BASELINE]]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
@@ -16,6 +18,15 @@ if [ "$what" = pipeline ]; then
   review=$(./target/release/spaceframe run --level review --quiet)
   full=$(./target/release/spaceframe run --level full --quiet)
   printf '{"review": %s, "full": %s}\n' "$review" "$full"
+  exit 0
+fi
+if [ "$what" = first-run ]; then
+  if [ ! -f pkg/spaceframe_bg.wasm ] || [ -n "$(find src Cargo.toml -newer pkg/spaceframe_bg.wasm -print -quit)" ]; then
+    bash scripts/build-wasm.sh >&2
+  fi
+  native=$(./target/release/spaceframe run --level "${LEVEL:-full}" --quiet)
+  rounds=$(for k in 1 2 3; do node scripts/bench-first-run.mjs; done | paste -sd, -)
+  printf '{"native": %s, "wasm": [%s]}\n' "$native" "$rounds"
   exit 0
 fi
 if [ "$what" = studio ]; then
