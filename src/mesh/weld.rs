@@ -41,33 +41,49 @@ pub fn weld(positions: &[DVec3], triangles: &[[u32; 3]], tol: f64) -> Welded {
             (p.x.to_bits() as i64, p.y.to_bits() as i64, p.z.to_bits() as i64)
         }
     };
-    let mut grid: FxHashMap<(i64, i64, i64), Vec<u32>> = FxHashMap::default();
+    // Per occupied cell its first and last representative; `next` threads each cell's
+    // representatives in the order they came (no list allocated per cell).
+    let mut grid: FxHashMap<(i64, i64, i64), (u32, u32)> = FxHashMap::default();
+    grid.reserve(positions.len());
+    let mut next: Vec<u32> = Vec::with_capacity(positions.len());
     let mut reps: Vec<DVec3> = Vec::new();
     let mut map = Vec::with_capacity(positions.len());
     let mut merged = 0;
+    let range = if tol > 0.0 { -1..=1 } else { 0..=0 };
     for &p in positions {
         let c = cell(p);
         let mut found = None;
-        let range = if tol > 0.0 { -1..=1 } else { 0..=0 };
         'search: for dx in range.clone() {
             for dy in range.clone() {
                 for dz in range.clone() {
-                    if let Some(list) = grid.get(&(c.0 + dx, c.1 + dy, c.2 + dz)) {
-                        for &r in list {
-                            let d = reps[r as usize] - p;
-                            if d.length() <= tol && (tol > 0.0 || d == DVec3::ZERO) {
-                                found = Some(r);
-                                break 'search;
-                            }
+                    let Some(&(first, _)) = grid.get(&(c.0 + dx, c.1 + dy, c.2 + dz)) else {
+                        continue;
+                    };
+                    let mut r = first;
+                    while r != u32::MAX {
+                        let d = reps[r as usize] - p;
+                        if d.length() <= tol && (tol > 0.0 || d == DVec3::ZERO) {
+                            found = Some(r);
+                            break 'search;
                         }
+                        r = next[r as usize];
                     }
                 }
             }
         }
         let r = found.unwrap_or_else(|| {
+            let r = reps.len() as u32;
             reps.push(p);
-            let r = (reps.len() - 1) as u32;
-            grid.entry(c).or_default().push(r);
+            next.push(u32::MAX);
+            match grid.get_mut(&c) {
+                Some(ends) => {
+                    next[ends.1 as usize] = r;
+                    ends.1 = r;
+                }
+                None => {
+                    grid.insert(c, (r, r));
+                }
+            }
             r
         });
         if found.is_some() {
