@@ -75,15 +75,12 @@ pub fn weld(positions: &[DVec3], triangles: &[[u32; 3]], tol: f64) -> Welded {
             let r = reps.len() as u32;
             reps.push(p);
             next.push(u32::MAX);
-            match grid.get_mut(&c) {
-                Some(ends) => {
+            grid.entry(c)
+                .and_modify(|ends| {
                     next[ends.1 as usize] = r;
                     ends.1 = r;
-                }
-                None => {
-                    grid.insert(c, (r, r));
-                }
-            }
+                })
+                .or_insert((r, r));
             r
         });
         if found.is_some() {
