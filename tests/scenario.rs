@@ -653,11 +653,13 @@ fn the_drainage_search_stands_every_funnel_upright() {
         f.foot_hoops = None;
     }
     let levels = spaceframe::pipeline::Level::Review.resolution(&sc);
-    let s = search(&bare, levels, 1.0, 6).unwrap();
+    let s = search(&bare, levels, 1.0, 8).unwrap();
     let first = &s.rounds[0];
-    // Without controls the funnels lean by degrees (4.0 at review level) and water stands.
+    // Without controls the funnels lean by degrees (6.1 at review level) and water stands.
+    // The lean is gone in two rounds; the overhang takes a round per foot-hoop step (its
+    // rest factor rises by HOOP_STEP a round, to 1.10 for the worst funnel).
     assert!(first.max_lean_deg > 3.0 && first.negative_slope_area > 10.0, "{first:?}");
-    assert!(s.reached && s.rounds.len() <= 5, "{:?}", s.rounds);
+    assert!(s.reached && s.rounds.len() <= 8, "{:?}", s.rounds);
     let best = &s.rounds[s.best];
     assert!(best.max_lean_deg <= 1.0 && best.negative_slope_area == 0.0, "{best:?}");
     s.scenario.validate().expect("the controls are in range and mirrored");

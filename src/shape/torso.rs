@@ -153,9 +153,13 @@ pub struct Torso {
     pub drop: Vec<f64>,
 }
 
-/// The fewest nodes a funnel hoop keeps towards the foot: 24 makes every hoop facet turn
-/// by at most 15 degrees, so the foot reads as a circle, not a polygon.
-pub const FUNNEL_FOOT_NODES: usize = 24;
+/// The fewest nodes a funnel hoop keeps towards the foot: 32 makes every hoop facet turn
+/// by at most 11.25 degrees, so the foot reads as a circle, not a polygon; and a rim of 48
+/// (`topology::ptq::MIN_RIM_NODES` at three PTQ levels) keeps its 48 to the foot, so the
+/// funnel has no hoop transition (a halving costs at least half its nodes' parity, see
+/// ARCHITECTURE.md); at 24 it halved to 24 and the foot's 15-degree facets raised the
+/// funnels' dihedral 99th percentile from 6.2 to 11.5 degrees.
+pub const FUNNEL_FOOT_NODES: usize = 32;
 
 /// The funnel profile: radius and height at phi in [0, pi/2] (0 at the ground), a quarter
 /// ellipse r = r_g + (r_t - r_g)(1 - cos phi), z = h sin phi: vertical at the ground
@@ -228,7 +232,9 @@ fn boundary_loops(s: &Surface, plan: &Plan, funnels: usize) -> (Vec<VertexId>, V
 
 /// How far apart the hoop rings of funnel `f` are marched down its profile (a quarter
 /// ellipse) from the rim: at most 0.6 of the roof's edge and at most 1.3 hoop edges, but at
-/// least 0.3 of the roof's edge (so the ring count follows the PTQ level), and at least four
+/// least 0.2 of the roof's edge (so the ring count follows the PTQ level; at 0.3 the
+/// 48-node foot's triangles were twice as tall as wide, 21.9 degrees from equilateral on
+/// average against 14.1), and at least four
 /// rings (a quarter of the profile's length, Ramanujan's perimeter of the quarter ellipse,
 /// is the longest step): the foot is graded, not stretched.
 struct RingMarch {
@@ -252,7 +258,7 @@ impl RingMarch {
         let speed = ((self.a * det::sin(phi_at)).powi(2) + (self.b * det::cos(phi_at)).powi(2))
             .sqrt()
             .max(1e-9);
-        let ds = (1.3 * hoop).clamp(0.3 * self.edge, 0.6 * self.edge).min(self.quarter / 4.0);
+        let ds = (1.3 * hoop).clamp(0.2 * self.edge, 0.6 * self.edge).min(self.quarter / 4.0);
         let step = ds / speed;
         if phi_at - step < 0.5 * step {
             0.0

@@ -215,7 +215,8 @@ fn rims_half(
             continue;
         }
         let on_axis = d.abs() <= SAME_POINT_M;
-        let mut n = ((std::f64::consts::TAU * r / h).round() as usize).max(8);
+        let mut n =
+            ((std::f64::consts::TAU * r / h).round() as usize).max(super::ptq::MIN_RIM_NODES);
         n += n % 2;
         let last = if on_axis { n / 2 } else { n - 1 };
         let ids: Vec<usize> = (0..=last)

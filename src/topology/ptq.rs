@@ -31,6 +31,15 @@ pub enum PlanKind {
     Voronoi,
 }
 
+/// The fewest nodes of a funnel's rim in the coarse plan (else one per coarse edge round
+/// the rim). Six, the count a rim of 18 m radius takes at the airport's 33 m lattice: at
+/// eight (14 m apart in a lattice that settles at 25 m) every rim node had to fill 225
+/// degrees with triangles reaching a lattice edge away, the plan swirled around each rim
+/// and the roof within two rim radii deviated from 60 degrees by 13 on average; at six the
+/// full level's rim has 48 nodes, which its hoops keep to the foot without a halving
+/// (`shape::torso::FUNNEL_FOOT_NODES`), so a funnel has no hoop transition.
+pub const MIN_RIM_NODES: usize = 6;
+
 /// The outline's sample spacing allowed, as a fraction of the coarse edge.
 pub const OUTLINE_SPACING_RANGE: std::ops::RangeInclusive<f64> = 0.5..=1.0;
 
@@ -366,7 +375,7 @@ fn coarse_mesh_with_holes(
     // crossings, so the discs inside them are excluded like the outside.
     let mut rim_handles = Vec::new();
     for (k, (c, r)) in holes.iter().enumerate() {
-        let n = ((std::f64::consts::TAU * r / h).round() as usize).max(8);
+        let n = ((std::f64::consts::TAU * r / h).round() as usize).max(MIN_RIM_NODES);
         let rim: Vec<DVec2> = (0..n)
             .map(|i| {
                 *c + crate::geom::det::from_angle(std::f64::consts::TAU * i as f64 / n as f64) * *r
