@@ -13,7 +13,7 @@ use crate::shape::torso::Torso;
 use crate::topology::ptq::Plan;
 
 /// Form finding goes multigrid from this many network nodes up (a cold run; the airport's
-/// full level has 63,884, its review level 16,500).
+/// full level has 74,436, its review level 4,842).
 pub const MULTIGRID_MIN_NODES: usize = 40_000;
 
 /// Coarse levels below the network's own, as far as the plan's PTQ levels reach.
