@@ -22,12 +22,15 @@ pub const MULTIGRID_COARSE_LEVELS: u32 = 2;
 /// V-cycles before the finest level carries on alone (should the cycles stall).
 pub const MAX_CYCLES: usize = 200;
 
-/// Step 6's V-cycle: short smoothing on each level (each pair of transfers between levels
-/// that are not nested costs about as much as a few fine steps) and 40 steps on the
-/// coarsest. (No nested iteration: the torso is the start.)
+/// Step 6's V-cycle: eight steps of smoothing before and after the coarse correction on
+/// each level (each pair of transfers between levels that are not nested costs about as
+/// much as a few fine steps) and 40 steps on the coarsest. (No nested iteration: the torso
+/// is the start.) On the airport's full level 8 and 8 converge in 5 cycles and 84 fine
+/// iterations, step 6 in about 0.70 s against 0.80 at 4 and 4 (10 cycles, 79 fine
+/// iterations; four alternated rounds); 6 and 6 take 7 cycles, 2 and 2 take 33.
 pub const CYCLE: MultigridSettings = MultigridSettings {
-    pre_smooth: 4,
-    post_smooth: 4,
+    pre_smooth: 8,
+    post_smooth: 8,
     coarsest_iterations: 40,
     nested_relative_tolerance: 0.0,
 };
