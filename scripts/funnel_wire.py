@@ -7,7 +7,7 @@ import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from objfile import read
+from objfile import read, wires
 
 out, (cx, cy) = sys.argv[1], [float(x) for x in sys.argv[2].split(",")]
 runs = [a.split("=", 1) for a in sys.argv[3:]]
@@ -20,9 +20,7 @@ for k, (label, path) in enumerate(runs):
              ((d < 12) & (c[:, 2] < 14), (0, 2), "funnel below 14 m, side")]
     for row, (sel, (i, j), title) in enumerate(views):
         ax = axs[row][k]
-        for t in f[sel]:
-            loop = list(t) + [t[0]]
-            ax.plot(v[loop, i], v[loop, j], "k-", lw=0.3)
+        wires(ax, v[:, i], v[:, j], f[sel])
         ax.set_aspect("equal")
         ax.set_title(f"{label}: {title}")
 plt.tight_layout()

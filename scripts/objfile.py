@@ -1,4 +1,5 @@
-"""The OBJ reader the figure scripts share (look.py, plan.py): vertices and triangles."""
+"""What the figure scripts share (look.py, plan.py, funnel_wire.py, weld_zone.py): the OBJ
+reader and triangles drawn as wires."""
 import numpy as np
 
 
@@ -11,3 +12,11 @@ def read(path):
         elif line.startswith("f "):
             f.append([int(x.split("/")[0]) - 1 for x in line.split()[1:4]])
     return np.array(v), np.array(f)
+
+
+def wires(ax, x, y, faces):
+    """Draws `faces` (m x 3 vertex indices) as closed black wires, at per-vertex chart
+    coordinates `x` and `y`."""
+    for t in faces:
+        loop = list(t) + [t[0]]
+        ax.plot(x[loop], y[loop], "k-", lw=0.3)

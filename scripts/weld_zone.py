@@ -7,7 +7,7 @@ import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from objfile import read
+from objfile import read, wires
 
 out, gate, angle = sys.argv[1], np.array([float(x) for x in sys.argv[2].split(",")]), sys.argv[3]
 runs = [a.split("=", 1) for a in sys.argv[4:]]
@@ -24,9 +24,7 @@ for ax, (label, path) in zip(axs[0], runs):
     rel = c[:, :2] - gate
     keep = (np.abs(rel @ d) < 16) & (np.abs(rel @ np.array([-d[1], d[0]])) < 16) & (c[:, 2] < 16)
     w = (v[:, :2] - gate) @ d
-    for t in f[keep]:
-        loop = list(t) + [t[0]]
-        ax.plot(w[loop], v[loop, 2], "k-", lw=0.3)
+    wires(ax, w, v[:, 2], f[keep])
     shown = set(f[keep].ravel().tolist())
     odd = [i for i in shown if len(nb[i]) % 2]
     even = [i for i in shown if len(nb[i]) in (4, 8)]

@@ -157,8 +157,9 @@ pub struct Torso {
 /// by at most 11.25 degrees, so the foot reads as a circle, not a polygon; and a rim of 48
 /// (`topology::ptq::MIN_RIM_NODES` at three PTQ levels) keeps its 48 to the foot, so the
 /// funnel has no hoop transition (a halving costs at least half its nodes' parity, see
-/// ARCHITECTURE.md); at 24 it halved to 24 and the foot's 15-degree facets raised the
-/// funnels' dihedral 99th percentile from 6.2 to 11.5 degrees.
+/// ARCHITECTURE.md). Measured as one A/B on the airport's full level: at 24 the rims halved
+/// to 24, the funnels' dihedral 99th percentile was 11.3 degrees (6.2 at 32) and 1,086 odd
+/// nodes were hoop transitions (78 rim nodes at 32), for 1.23 M bars against 1.41 M.
 pub const FUNNEL_FOOT_NODES: usize = 32;
 
 /// The funnel profile: radius and height at phi in [0, pi/2] (0 at the ground), a quarter

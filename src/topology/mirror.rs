@@ -215,8 +215,8 @@ fn rims_half(
             continue;
         }
         let on_axis = d.abs() <= SAME_POINT_M;
-        let mut n =
-            ((std::f64::consts::TAU * r / h).round() as usize).max(super::ptq::MIN_RIM_NODES);
+        // Even, so the mirror maps the rim's nodes onto each other.
+        let mut n = super::ptq::rim_nodes(*r, h);
         n += n % 2;
         let last = if on_axis { n / 2 } else { n - 1 };
         let ids: Vec<usize> = (0..=last)

@@ -40,6 +40,12 @@ pub enum PlanKind {
 /// (`shape::torso::FUNNEL_FOOT_NODES`), so a funnel has no hoop transition.
 pub const MIN_RIM_NODES: usize = 6;
 
+/// The coarse plan's node count round a funnel rim of radius `r` at coarse edge `h`: one
+/// per edge length of circumference, at least [`MIN_RIM_NODES`].
+pub fn rim_nodes(r: f64, h: f64) -> usize {
+    ((std::f64::consts::TAU * r / h).round() as usize).max(MIN_RIM_NODES)
+}
+
 /// The outline's sample spacing allowed, as a fraction of the coarse edge.
 pub const OUTLINE_SPACING_RANGE: std::ops::RangeInclusive<f64> = 0.5..=1.0;
 
@@ -375,7 +381,7 @@ fn coarse_mesh_with_holes(
     // crossings, so the discs inside them are excluded like the outside.
     let mut rim_handles = Vec::new();
     for (k, (c, r)) in holes.iter().enumerate() {
-        let n = ((std::f64::consts::TAU * r / h).round() as usize).max(MIN_RIM_NODES);
+        let n = rim_nodes(*r, h);
         let rim: Vec<DVec2> = (0..n)
             .map(|i| {
                 *c + crate::geom::det::from_angle(std::f64::consts::TAU * i as f64 / n as f64) * *r
