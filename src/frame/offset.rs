@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 use super::FrameError;
 use crate::geom::grid::{meets, BoxGrid};
 use crate::geom::{
-    closest_on_triangle, closest_segment_segment, face_normals, fmax, fmin,
-    separated_triangle_distance, triangle_distance, vmax, vmin,
+    closest_on_triangle, closest_segment_segment, face_normals, fmax, fmin, point_bound2,
+    separated_triangle_distance, triangle_distance, vmax, vmin, Plane,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 
@@ -492,32 +492,6 @@ fn edge_axis_gap(t: [DVec3; 3], u: [DVec3; 3]) -> f64 {
     (y - x).try_normalize().map_or(0.0, |a| gap_along(a, t, u))
 }
 
-/// A triangle's plane: unit normal and offset (n . p = c on the plane).
-#[derive(Clone, Copy, Debug)]
-struct Plane {
-    n: DVec3,
-    c: f64,
-}
-
-impl Plane {
-    /// The plane of `t`, `None` when it is degenerate.
-    fn of(t: [DVec3; 3]) -> Option<Self> {
-        let n = (t[1] - t[0]).cross(t[2] - t[0]).try_normalize()?;
-        Some(Self { n, c: n.dot(t[0]) })
-    }
-
-    /// How far `u` lies from this plane when wholly on one side (its nearest corner's
-    /// distance), else 0: a lower bound of the distance from `u` to any triangle in it.
-    fn separation(&self, u: [DVec3; 3]) -> f64 {
-        let s = u.map(|p| self.n.dot(p) - self.c);
-        if s.iter().all(|v| *v > 0.0) || s.iter().all(|v| *v < 0.0) {
-            s.iter().fold(f64::INFINITY, |m, v| fmin(m, v.abs()))
-        } else {
-            0.0
-        }
-    }
-}
-
 /// The per-face measurements as a [`Verification`].
 fn summary(measured: &[(f64, f64)]) -> Verification {
     let ratios: Vec<f64> = measured.iter().map(|m| m.0).collect();
@@ -544,9 +518,7 @@ impl Tri {
     /// more than rounding).
     #[inline(always)]
     fn nearer_d2(&self, b: &[DVec3; 2], p: DVec3, d2: f64) -> f64 {
-        let gap2 = vmax(vmax(b[0] - p, p - b[1]), DVec3::ZERO).length_squared();
-        let off = self.plane.map_or(0.0, |q| q.n.dot(p) - q.c);
-        if fmax(gap2, off * off) <= crate::geom::widened2(d2) {
+        if point_bound2(b, self.plane, p) <= crate::geom::widened2(d2) {
             fmin(d2, closest_on_triangle(p, self.corners).distance_squared(p))
         } else {
             d2

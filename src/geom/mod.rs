@@ -314,6 +314,43 @@ pub fn segment_hits_triangle(p: DVec3, q: DVec3, [a, b, c]: [DVec3; 3]) -> bool 
     (0.0..=1.0).contains(&t)
 }
 
+/// A triangle's plane: unit normal and offset (n . p = c on the plane).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Plane {
+    pub(crate) n: DVec3,
+    pub(crate) c: f64,
+}
+
+impl Plane {
+    /// The plane of `t`, `None` when it is degenerate.
+    pub(crate) fn of(t: [DVec3; 3]) -> Option<Self> {
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).try_normalize()?;
+        Some(Self { n, c: n.dot(t[0]) })
+    }
+
+    /// How far `u` lies from this plane when wholly on one side (its nearest corner's
+    /// distance), else 0: a lower bound of the distance from `u` to any triangle in it.
+    pub(crate) fn separation(&self, u: [DVec3; 3]) -> f64 {
+        let s = u.map(|p| self.n.dot(p) - self.c);
+        if s.iter().all(|v| *v > 0.0) || s.iter().all(|v| *v < 0.0) {
+            s.iter().fold(f64::INFINITY, |m, v| fmin(m, v.abs()))
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A lower bound of the squared distance from `p` to a triangle with box `b` and plane
+/// `plane` (`None` when degenerate): the larger of the squared gaps to the box and to the
+/// plane. Rounded like the distances it bounds, so a triangle whose bound exceeds
+/// [`widened2`] of a distance measured is farther than that.
+#[inline(always)]
+pub(crate) fn point_bound2(b: &[DVec3; 2], plane: Option<Plane>, p: DVec3) -> f64 {
+    let gap2 = vmax(vmax(b[0] - p, p - b[1]), DVec3::ZERO).length_squared();
+    let off = plane.map_or(0.0, |q| q.n.dot(p) - q.c);
+    fmax(gap2, off * off)
+}
+
 /// The squared radius of a nearest-triangle search around `p` through `hint`, one of the
 /// triangles: `hint`'s own squared distance, widened by far more than rounding, so the
 /// nearest triangle of all lies within it.

@@ -26,7 +26,10 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::geom::grid::BoxGrid;
-use crate::geom::{circumcentre, closest_on_segment, closest_on_triangle, fmax, fmin};
+use crate::geom::{
+    circumcentre, closest_on_segment, closest_on_triangle, fmax, fmin, point_bound2, widened2,
+    Plane,
+};
 use crate::mesh::{FaceId, Mesh, VertexId};
 
 /// The smoothing rule.
@@ -263,6 +266,8 @@ pub struct SmoothProgress {
 pub struct ReferenceSurface {
     grid: BoxGrid,
     triangles: Vec<[DVec3; 3]>,
+    /// The triangles' planes, for the searches' lower bounds ([`crate::geom::point_bound2`]).
+    planes: Vec<Option<Plane>>,
 }
 
 /// No hint yet (see [`ReferenceSurface::project_hinted`]).
@@ -278,15 +283,22 @@ impl ReferenceSurface {
 
     /// Indexes a triangle soup.
     pub fn from_triangles(triangles: Vec<[DVec3; 3]>) -> Self {
-        Self { grid: BoxGrid::of_triangles(&triangles), triangles }
+        let planes = triangles.iter().map(|t| Plane::of(*t)).collect();
+        Self { grid: BoxGrid::of_triangles(&triangles), triangles, planes }
     }
 
     /// The triangle nearest to `p` among those whose boxes meet the ball of squared radius
-    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered.
+    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered. A
+    /// triangle whose box or plane lies farther than the nearest so far (or than the
+    /// reach), by more than rounding, can neither be nearer nor tie and is not measured.
     fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
         let mut best: Option<(f64, u32)> = None;
-        self.grid.each_near(p - r, p + r, |t, _| {
+        self.grid.each_near(p - r, p + r, |t, b| {
+            let below = best.map_or(reach2, |b| b.0);
+            if point_bound2(b, self.planes[t as usize], p) > widened2(below) {
+                return;
+            }
             let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
             if d2 <= reach2 && best.is_none_or(|b| (d2, t) < b) {
                 best = Some((d2, t));
