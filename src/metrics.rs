@@ -127,9 +127,14 @@ pub fn sort_floats(v: &mut [f64]) {
 
 /// [`bin_sizes`] of lengths already sorted ascending.
 pub fn sorted_bin_sizes(lengths: &[f64], tol: f64) -> Vec<usize> {
+    ascending_bin_sizes(lengths.iter().copied(), tol)
+}
+
+/// [`sorted_bin_sizes`] of lengths given in ascending order one by one.
+pub fn ascending_bin_sizes(lengths: impl IntoIterator<Item = f64>, tol: f64) -> Vec<usize> {
     let mut sizes = Vec::new();
     let mut start = f64::NEG_INFINITY;
-    for &l in lengths.iter() {
+    for l in lengths {
         if l > start + tol {
             sizes.push(0);
             start = l;

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::{BarKind, Frame, OffsetReport};
 use crate::mesh::adjacency::Adjacency;
 use crate::mesh::{FaceId, StableId};
-use crate::metrics::{bin_sizes, sorted_bin_sizes, stats, Stats};
+use crate::metrics::{ascending_bin_sizes, bin_sizes, stats, Stats};
 use crate::smooth::ReferenceSurface;
 use crate::topology::Surface;
 
@@ -82,9 +82,11 @@ pub fn frame_metrics_in(
 /// [`crate::frame::double_layer_measured`]).
 pub fn frame_metrics_measured(frame: &Frame, depths: &[f64], bin_tol: f64) -> FrameMetrics {
     let n = frame.nodes.len();
-    let lengths: Vec<f64> = (0..frame.bars.len()).map(|b| frame.length(b)).collect();
-    let (by_kind, sorted) = by_kind(frame, &lengths, bin_tol);
-    let length_bins = sorted_bin_sizes(&merge_sorted(&sorted), bin_tol).len();
+    // The lengths' buffers are gone before the angles' are taken (the full level's peak).
+    let (by_kind, length_bins) = {
+        let (by_kind, sorted) = by_kind(frame, bin_tol);
+        (by_kind, ascending_bin_sizes(merged(&sorted), bin_tol).len())
+    };
     let angles = NodeAngles::of(frame);
     FrameMetrics {
         top_nodes: frame.top_count,
@@ -117,41 +119,30 @@ fn depths(frame: &Frame, cladding: &Surface, tris: &crate::frame::offset::Triang
     bottom.iter().enumerate().map(|(k, p)| tris.distance_near(*p, face(k))).collect()
 }
 
-/// The ascending lists merged into one ascending list (two at a time).
-fn merge_sorted(lists: &[Vec<f64>]) -> Vec<f64> {
-    lists.iter().fold(Vec::new(), |merged, list| merge_two(&merged, list))
-}
-
-/// Two ascending lists merged into one (in [`f64::total_cmp`]'s order, as they are sorted).
-fn merge_two(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(a.len() + b.len());
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
-        if b[j].total_cmp(&a[i]).is_lt() {
-            out.push(b[j]);
-            j += 1;
-        } else {
-            out.push(a[i]);
-            i += 1;
-        }
-    }
-    out.extend_from_slice(&a[i..]);
-    out.extend_from_slice(&b[j..]);
-    out
+/// The ascending lists' values in one ascending sequence (in [`f64::total_cmp`]'s order, as
+/// they are sorted), merged as they are read rather than into a list of every bar's length.
+fn merged(lists: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
+    let mut at = vec![0; lists.len()];
+    std::iter::from_fn(move || {
+        let k = (0..lists.len())
+            .filter(|&k| at[k] < lists[k].len())
+            .min_by(|&a, &b| lists[a][at[a]].total_cmp(&lists[b][at[b]]))?;
+        at[k] += 1;
+        Some(lists[k][at[k] - 1])
+    })
 }
 
 /// Length statistics and bins per bar kind, and each kind's lengths sorted ascending.
-fn by_kind(
-    frame: &Frame,
-    lengths: &[f64],
-    bin_tol: f64,
-) -> (BTreeMap<BarKind, KindMetrics>, Vec<Vec<f64>>) {
+fn by_kind(frame: &Frame, bin_tol: f64) -> (BTreeMap<BarKind, KindMetrics>, Vec<Vec<f64>>) {
     let mut by_kind = BTreeMap::new();
     let mut sorted = Vec::new();
     // Each kind's lengths in bar order, from one pass over the bars.
-    let mut of_kind: [Vec<f64>; 3] = Default::default();
-    for (l, k) in lengths.iter().zip(&frame.kind) {
-        of_kind[BarKind::ALL.iter().position(|a| a == k).unwrap_or(0)].push(*l);
+    let slot = |k: &BarKind| BarKind::ALL.iter().position(|a| a == k).unwrap_or(0);
+    let mut counts = [0; 3];
+    frame.kind.iter().for_each(|k| counts[slot(k)] += 1);
+    let mut of_kind: [Vec<f64>; 3] = counts.map(Vec::with_capacity);
+    for (b, k) in frame.kind.iter().enumerate() {
+        of_kind[slot(k)].push(frame.length(b));
     }
     for (kind, mut l) in BarKind::ALL.into_iter().zip(of_kind) {
         if l.is_empty() {

@@ -481,6 +481,22 @@ fn depths(sc: &Scenario, tpl: &Template, b: &Blended) -> Vec<f64> {
     depth
 }
 
+/// The relaxed forces on the frame's top chords that come from the torso, matched by end
+/// nodes (the torso keeps its vertex indices in M).
+fn top_chord_forces(frame: &mut Frame, relaxed: &Relaxed) {
+    let by_ends: rustc_hash::FxHashMap<[u32; 2], f64> = relaxed
+        .bars
+        .iter()
+        .zip(&relaxed.forces)
+        .map(|([a, b], f)| ([*a.min(b), *a.max(b)], *f))
+        .collect();
+    for (slot, ([i, j], kind)) in frame.force.iter_mut().zip(frame.bars.iter().zip(&frame.kind)) {
+        if *kind == BarKind::TopChord {
+            *slot = by_ends.get(&[i.0.min(j.0), i.0.max(j.0)]).copied();
+        }
+    }
+}
+
 /// Step 10: the double layer on the cladding (see [`depths`]), with the relaxed forces on
 /// the top chords that come from the torso (matched by end nodes: the torso keeps its
 /// vertex indices in M).
@@ -506,20 +522,13 @@ pub fn frame(
         let (a, b) = (on_bridge[f.index()], on_bridge[g.index()]);
         (a && !b && below_deck(g)) || (b && !a && below_deck(f))
     };
+    // The cladding's triangle grid (a fifth of the full level's peak memory) and the forces
+    // by end nodes are gone before the metrics' own buffers are taken.
     let tree = crate::frame::offset::triangle_tree(&m.mesh, &m.positions);
     let (mut frame, bottom_depth) =
         double_layer_measured(m, &tree, &depth, &apart).map_err(|e| e.to_string())?;
-    let by_ends: rustc_hash::FxHashMap<[u32; 2], f64> = relaxed
-        .bars
-        .iter()
-        .zip(&relaxed.forces)
-        .map(|([a, b], f)| ([*a.min(b), *a.max(b)], *f))
-        .collect();
-    for (slot, ([i, j], kind)) in frame.force.iter_mut().zip(frame.bars.iter().zip(&frame.kind)) {
-        if *kind == BarKind::TopChord {
-            *slot = by_ends.get(&[i.0.min(j.0), i.0.max(j.0)]).copied();
-        }
-    }
+    drop(tree);
+    top_chord_forces(&mut frame, relaxed);
     let metrics = frame_metrics_measured(&frame, &bottom_depth, DEFAULT_BIN_TOLERANCE);
     let face_part = checks::face_parts(torso, b);
     let details = FrameDetails { bars: frame.bars.len(), nodes: frame.nodes.len() };
