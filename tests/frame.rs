@@ -334,7 +334,7 @@ fn bottom_depths_from_the_offset_walk_are_the_nearest_distances() {
     for (name, s, d) in [("ridge", ridge(8), 0.3), ("cylinder", cylinder(), 0.3)] {
         let tree = triangle_tree(&s.mesh, &s.positions);
         let depth = vec![d; s.positions.len()];
-        let (frame, measured) = double_layer_measured(&s, &tree, &depth, &|_, _| false).unwrap();
+        let (frame, measured) = double_layer_measured(&s, tree, &depth, &|_, _| false).unwrap();
         assert_eq!(measured.len(), s.mesh.face_count());
         for (k, got) in measured.iter().enumerate() {
             let p = frame.nodes[frame.top_count + k];

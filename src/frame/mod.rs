@@ -315,14 +315,14 @@ impl Frame {
 /// ```
 pub fn double_layer(cladding: &Surface, depth: &[f64]) -> Result<Frame, FrameError> {
     let tree = offset::triangle_tree(&cladding.mesh, &cladding.positions);
-    double_layer_apart(cladding, &tree, depth, &|_, _| false)
+    double_layer_apart(cladding, tree, depth, &|_, _| false)
 }
 
 /// [`double_layer`], the offset not checked between the pairs of faces `apart` names (see
 /// [`offset::Apart`]); `tree` is the cladding's [`offset::triangle_tree`].
 pub fn double_layer_apart(
     cladding: &Surface,
-    tree: &offset::Triangles,
+    tree: offset::Triangles,
     depth: &[f64],
     apart: offset::Apart<'_>,
 ) -> Result<Frame, FrameError> {
@@ -331,16 +331,32 @@ pub fn double_layer_apart(
 
 /// [`double_layer_apart`], with each bottom node's distance to the cladding (measured in the
 /// offset check's walk, see [`offset::variable_offset_apart`]), as
-/// [`frame_metrics_measured`] takes them.
+/// [`frame_metrics_measured`] takes them. The grid `tree` is dropped once the offset is
+/// checked, before the layers' arrays are taken (on the airport's full level it is a fifth
+/// of the peak memory).
 pub fn double_layer_measured(
     cladding: &Surface,
-    tree: &offset::Triangles,
+    tree: offset::Triangles,
     depth: &[f64],
     apart: offset::Apart<'_>,
 ) -> Result<(Frame, Vec<f64>), FrameError> {
     let (mesh, x) = (&cladding.mesh, &cladding.positions);
     let (offset_positions, offset, bottom_depth) =
-        offset::variable_offset_apart(mesh, x, tree, depth, -1.0, apart)?;
+        offset::variable_offset_apart(mesh, x, &tree, depth, -1.0, apart)?;
+    drop(tree);
+    Ok((layers(cladding, &offset_positions, depth, offset), bottom_depth))
+}
+
+/// The double layer's nodes and bars: the cladding's vertices, a bottom node at the centroid
+/// of each face's offset corners (`offset_positions`), top chords, diagonals and bottom
+/// chords (see [`Frame`]).
+fn layers(
+    cladding: &Surface,
+    offset_positions: &[DVec3],
+    depth: &[f64],
+    offset: offset::OffsetReport,
+) -> Frame {
+    let (mesh, x) = (&cladding.mesh, &cladding.positions);
     let (v, f, e) = (mesh.vertex_count(), mesh.face_count(), mesh.edge_count());
 
     let mut nodes = Vec::with_capacity(v + f);
@@ -376,7 +392,7 @@ pub fn double_layer_measured(
     }
     debug_assert_eq!(bars.len(), n_bars, "bars = 6F");
     debug_assert_eq!(kind.iter().filter(|k| **k == BarKind::TopChord).count(), e);
-    let frame = Frame {
+    Frame {
         nodes,
         top_count: v,
         node_uid,
@@ -385,6 +401,5 @@ pub fn double_layer_measured(
         kind,
         depth: depth.to_vec(),
         offset,
-    };
-    Ok((frame, bottom_depth))
+    }
 }

@@ -522,12 +522,11 @@ pub fn frame(
         let (a, b) = (on_bridge[f.index()], on_bridge[g.index()]);
         (a && !b && below_deck(g)) || (b && !a && below_deck(f))
     };
-    // The cladding's triangle grid (a fifth of the full level's peak memory) and the forces
-    // by end nodes are gone before the metrics' own buffers are taken.
+    // The cladding's triangle grid (a fifth of the full level's peak memory) is gone
+    // before the layers' arrays are taken, the forces by end nodes before the metrics'.
     let tree = crate::frame::offset::triangle_tree(&m.mesh, &m.positions);
     let (mut frame, bottom_depth) =
-        double_layer_measured(m, &tree, &depth, &apart).map_err(|e| e.to_string())?;
-    drop(tree);
+        double_layer_measured(m, tree, &depth, &apart).map_err(|e| e.to_string())?;
     top_chord_forces(&mut frame, relaxed);
     let metrics = frame_metrics_measured(&frame, &bottom_depth, DEFAULT_BIN_TOLERANCE);
     let face_part = checks::face_parts(torso, b);
