@@ -294,9 +294,9 @@ impl ReferenceSurface {
     fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
         let mut best: Option<(f64, u32)> = None;
-        self.grid.each_near(p - r, p + r, |t, b| {
-            let below = best.map_or(reach2, |b| b.0);
-            if point_bound2(b, self.planes[t as usize], p) > widened2(below) {
+        self.grid.each_near(p - r, p + r, |t, bbox| {
+            let below = best.map_or(reach2, |(d2, _)| d2);
+            if point_bound2(bbox, self.planes[t as usize], p) > widened2(below) {
                 return;
             }
             let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
