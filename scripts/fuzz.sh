@@ -29,7 +29,12 @@ cargo +nightly fuzz run ${FUZZ_BUILD:-} --fuzz-dir fuzz "$target" "$corpus" -- \
 grep -E "^#[0-9]+ +DONE|^stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)|cov: " \
   "$log" | tail -4 || true
 if [ "$status" -ne 0 ]; then
-  grep -E "panicked|ERROR|SUMMARY|Test unit written" "$log" | head -20 || true
+  if ! grep -E "panicked|ERROR|SUMMARY|Test unit written" "$log" | head -20; then
+    # Not a finding: the build or the run's start failed (a compile error, a download,
+    # the disk). Its last lines say which, in CI's log too.
+    tail -15 "$log"
+    df -h . | tail -1
+  fi
   echo "[fuzz] $target failed (exit $status); see $log" >&2
 fi
 exit "$status"

@@ -7,6 +7,14 @@ bash scripts/setup.sh
 source scripts/env.sh
 step() { printf '\n=== %s ===\n' "$*"; }
 
+# A clean clone's whole run writes about 5 GB (release, wasm and fuzz builds, the e2e's
+# GLBs); short of that it fails late, in whichever build runs out. Say so first.
+free_kb=$(df -Pk . | awk 'NR == 2 { print $4 }')
+echo "[disk] $((free_kb / 1024 / 1024)) GiB free here (a run writes about 5)"
+if [ "$free_kb" -lt $((6 * 1024 * 1024)) ]; then
+  echo "[disk] warning: under 6 GiB free, a build may fail for lack of space" >&2
+fi
+
 step "rustfmt and clippy (warnings denied, native and wasm32)"
 # (Skipped where the toolchain lacks the component, e.g. Debian's rustc-web fallback.)
 if cargo fmt --version >/dev/null 2>&1; then
