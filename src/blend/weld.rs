@@ -232,16 +232,7 @@ pub fn weld_bridges(
     let mut extra: Vec<DVec3> = Vec::new();
     let mut out_bridges = Vec::new();
     let mut gates = Vec::new();
-    let nodes: NodeTree = match mirror {
-        Some(_) => rstar::RTree::bulk_load(
-            (0..base as u32)
-                .map(|k| {
-                    rstar::primitives::GeomWithData::new(m.positions[k as usize].to_array(), k)
-                })
-                .collect(),
-        ),
-        None => rstar::RTree::new(),
-    };
+    let nodes = NodeCells::new(&m.positions[..if mirror.is_some() { base } else { 0 }]);
     for (g, br) in bridges.iter().enumerate() {
         let chart = Chart { gate: br.gate, lateral: br.axis.normalize().perp() };
         let opening: Vec<DVec2> =
@@ -294,7 +285,7 @@ fn weld_groups(
     bridges: &[PlacedBridge],
     pos: &dyn Fn(u32) -> DVec3,
     edge: f64,
-    mirror: Option<(&crate::topology::mirror::Mirror, &NodeTree)>,
+    mirror: Option<(&crate::topology::mirror::Mirror, &NodeCells)>,
 ) -> Result<Joined, WeldError> {
     let mut acc = Joined::new(m);
     let groups = overlapping(gates, m.mesh.face_count());
@@ -420,14 +411,14 @@ fn overlapping(gates: &[GatePatch], faces: usize) -> Vec<Vec<usize>> {
 fn image_faces(
     m: &Surface,
     faces: &[usize],
-    nodes: &NodeTree,
+    nodes: &NodeCells,
     axis: &crate::topology::mirror::Mirror,
 ) -> Option<Vec<usize>> {
     let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
     let image = |v: VertexId| {
         let q = axis.reflect3(m.positions[v.index()]);
-        let near = nodes.nearest_neighbor(&q.to_array())?;
-        (DVec3::from(*near.geom()).distance(q) < tol).then_some(near.data)
+        let (near, d) = nodes.partner(&m.positions, q)?;
+        (d < tol).then_some(near)
     };
     faces
         .iter()
@@ -445,8 +436,8 @@ fn image_faces(
         .collect()
 }
 
-/// M's nodes by position (for the mirror images of welds).
-type NodeTree = rstar::RTree<rstar::primitives::GeomWithData<[f64; 3], u32>>;
+/// M's nodes by position (for the mirror images of welds; none without a mirror).
+type NodeCells = crate::geom::cells::PartnerCells;
 
 /// One group's weld: the patch nodes dropped, the nodes left in the transition zone
 /// (they slide on M_s), and the zone's triangles.
@@ -584,7 +575,7 @@ impl Joined {
         w: &GroupWeld,
         group: &[&GatePatch],
         pos: &dyn Fn(u32) -> DVec3,
-        nodes: &NodeTree,
+        nodes: &NodeCells,
         axis: &crate::topology::mirror::Mirror,
     ) -> Option<GroupWeld> {
         let base = m.positions.len() as u32;
@@ -597,8 +588,8 @@ impl Joined {
             }
             let q = axis.reflect3(pos(k));
             let found = if k < base {
-                let near = nodes.nearest_neighbor(&q.to_array())?;
-                (DVec3::from(*near.geom()).distance(q) < tol).then_some(near.data)
+                let (near, d) = nodes.partner(&m.positions, q)?;
+                (d < tol).then_some(near)
             } else {
                 openings.iter().copied().find(|i| pos(*i).distance(q) < tol)
             }?;

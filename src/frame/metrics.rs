@@ -201,7 +201,7 @@ impl NodeAngles {
                 (min_deg, min_node) = (a, frame.node_uid[i]);
             }
             node_min.push(a);
-            bins[((a / 5.0).floor() as usize).min(bins.len() - 1)] += 1;
+            bins[((a / 5.0) as usize).min(bins.len() - 1)] += 1;
         }
         let map = |c: &[usize], key: &dyn Fn(usize) -> usize| -> BTreeMap<usize, usize> {
             c.iter().enumerate().filter(|(_, m)| **m > 0).map(|(k, m)| (key(k), *m)).collect()

@@ -88,10 +88,15 @@ impl BoxGrid {
         grid
     }
 
-    /// The cell index along `axis` of coordinate `x` (clamped to the grid).
+    /// The cell index along `axis` of coordinate `x` (clamped to the grid). The cast
+    /// truncates, which is the floor for the coordinates at or past the origin and, like
+    /// the floor clamped, 0 for those before it (and for NaN): the floor without its call
+    /// (a library function on baseline x86-64, which lacks SSE4.1's rounding; wasm has an
+    /// instruction for it).
+    #[inline(always)]
     fn cell(&self, x: DVec3, axis: usize) -> u32 {
-        let c = ((x[axis] - self.origin[axis]) * self.inv).floor();
-        c.clamp(0.0, (self.dims[axis] - 1) as f64) as u32
+        let c = (x[axis] - self.origin[axis]) * self.inv;
+        (c as u32).min(self.dims[axis] as u32 - 1)
     }
 
     /// The cells a box meets, along each axis.

@@ -3,6 +3,7 @@
 
 use glam::{DVec2, DVec3};
 
+pub(crate) mod cells;
 pub(crate) mod grid;
 
 /// Transcendental functions from the `libm` crate, the same code natively and in wasm.

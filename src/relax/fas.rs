@@ -16,6 +16,7 @@
 
 use glam::DVec3;
 
+use crate::geom::cells::PartnerCells;
 use crate::geom::closest_on_triangle;
 
 use super::{MultigridSettings, Progress, RelaxError, Relaxation};
@@ -67,35 +68,21 @@ struct Source<'a> {
     mesh: &'a Mesh,
     x: &'a [DVec3],
     surface: ReferenceSurface,
-    vertices: rstar::RTree<rstar::primitives::GeomWithData<[f64; 3], u32>>,
+    /// The vertices by position, for mirror partners (hashed at the first partner asked).
+    vertices: std::cell::OnceCell<PartnerCells>,
 }
 
 impl<'a> Source<'a> {
     fn new(mesh: &'a Mesh, x: &'a [DVec3]) -> Self {
-        let items = x.iter().enumerate();
-        let items =
-            items.map(|(i, p)| rstar::primitives::GeomWithData::new(p.to_array(), i as u32));
-        let vertices = rstar::RTree::bulk_load(items.collect());
-        Self { mesh, x, surface: ReferenceSurface::new(mesh, x), vertices }
+        let surface = ReferenceSurface::new(mesh, x);
+        Self { mesh, x, surface, vertices: std::cell::OnceCell::new() }
     }
 
-    /// The nearest vertex to `p` and its distance.
-    fn nearest_vertex(&self, p: DVec3) -> Option<(u32, f64)> {
-        let near = self.vertices.nearest_neighbor(&p.to_array())?;
-        Some((near.data, DVec3::from(*near.geom()).distance(p)))
-    }
-
-    /// Barycentric weights of `p`'s closest point on the nearest triangle, searched within
-    /// the distance of the nearest triangle at the nearest vertex.
+    /// Barycentric weights of `p`'s closest point on the nearest triangle (the lowest-
+    /// numbered on a tie), found by the surface's own search: the grid's balls of doubling
+    /// radius from one cell, which for points on or near the surface is the first ball.
     fn stencil(&self, p: DVec3) -> [(u32, f64); 3] {
-        let corners =
-            |f: crate::mesh::FaceId| self.mesh.face_vertices(f).map(|v| self.x[v.index()]);
-        let d2 = |f: crate::mesh::FaceId| closest_on_triangle(p, corners(f)).distance_squared(p);
-        let hint = self.nearest_vertex(p).and_then(|(v, _)| {
-            let faces = self.mesh.vertex_faces(crate::mesh::VertexId::new(v as usize));
-            faces.min_by(|a, b| d2(*a).total_cmp(&d2(*b)))
-        });
-        let Some(t) = self.surface.nearest_triangle(p, hint.map(|f| f.index() as u32)) else {
+        let Some(t) = self.surface.nearest_triangle(p, None) else {
             return [(0, 0.0); 3];
         };
         let vs = self.mesh.face_vertices(crate::mesh::FaceId::new(t as usize));
@@ -107,7 +94,8 @@ impl<'a> Source<'a> {
     /// Vertex `v`'s mirror partner, if one lies within `PARTNER_TOLERANCE_M` of its image.
     fn partner(&self, v: u32, axis: &Mirror) -> Option<u32> {
         let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
-        let (w, d) = self.nearest_vertex(axis.reflect3(self.x[v as usize]))?;
+        let cells = self.vertices.get_or_init(|| PartnerCells::new(self.x));
+        let (w, d) = cells.partner(self.x, axis.reflect3(self.x[v as usize]))?;
         (d < tol).then_some(w)
     }
 }

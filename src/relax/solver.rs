@@ -323,12 +323,17 @@ impl Relaxation {
     /// (a third of half the cross product goes to each corner).
     fn order_area_loads(&mut self) {
         let Some(al) = &mut self.network_area else { return };
-        let mut idx: Vec<usize> = (0..al.faces.len()).collect();
-        idx.sort_by_key(|&f| {
-            let mut t = al.faces[f];
-            t.sort_unstable();
-            t
-        });
+        // Each face's key (its sorted corners) computed once; with the face's index in the
+        // key the unstable sort orders as a stable sort by corners would.
+        let mut keyed: Vec<([u32; 3], usize)> = (al.faces.iter().enumerate())
+            .map(|(f, t)| {
+                let mut t = *t;
+                t.sort_unstable();
+                (t, f)
+            })
+            .collect();
+        keyed.sort_unstable();
+        let idx: Vec<usize> = keyed.into_iter().map(|(_, f)| f).collect();
         al.faces = idx.iter().map(|&f| al.faces[f]).collect();
         self.face_pressure = idx.iter().map(|&f| self.face_pressure[f] / 6.0).collect();
         al.patches.clear();

@@ -308,12 +308,17 @@ impl ReferenceSurface {
     }
 
     /// The nearest triangle to `p` (the lowest-numbered on a tie): balls of doubling radius
-    /// until one holds a triangle, or covers them all.
+    /// until one holds a triangle, or covers them all; the answer is the same whatever the
+    /// first radius. The first is an eighth of a cell past the grid's box: the points asked
+    /// lie on or near the surface (the multigrid's transfers, a lost hint), and a ball a
+    /// cell wide measured about eight times as many triangles as they need (on the
+    /// airport's full level the transfers' searches took 1.97 G instructions so, 0.26 G
+    /// at an eighth, with an R*-tree's nearest vertex for a hint 0.45 G).
     fn nearest(&self, p: DVec3) -> Option<u32> {
         let [lo, hi] = self.grid.bounds()?;
         let outside = (lo - p).max(p - hi).max(DVec3::ZERO).length();
         let all = outside + (hi - lo).length();
-        let mut r = outside + self.grid.cell_size();
+        let mut r = outside + 0.125 * self.grid.cell_size();
         loop {
             if let Some((_, t)) = self.nearest_within(p, r * r) {
                 return Some(t);

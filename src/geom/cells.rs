@@ -1,0 +1,117 @@
+//! Points by position, for the mirror-partner lookups (a node's image against the nearest
+//! node within [`PARTNER_TOLERANCE_M`]) that the symmetry report, the multigrid's
+//! transfers and the bridge welds each make: one hash of cells, built in one pass.
+
+use glam::DVec3;
+use rustc_hash::FxHashMap;
+
+use crate::topology::mirror::PARTNER_TOLERANCE_M;
+
+/// Points hashed by cells twice [`PARTNER_TOLERANCE_M`] wide: the ball of that radius
+/// around a point meets at most two cells along each axis, so a partner is found among at
+/// most eight cells. Each cell is a list threaded through `next` from its first point in
+/// `head` (no allocation per cell), keyed by [`PartnerCells::slot`]. The points themselves
+/// are the caller's (passed again to each query).
+pub(crate) struct PartnerCells {
+    head: FxHashMap<u64, u32>,
+    next: Vec<u32>,
+}
+
+impl PartnerCells {
+    const SIZE: f64 = 2.0 * PARTNER_TOLERANCE_M;
+
+    fn key(p: DVec3) -> [i64; 3] {
+        (p / Self::SIZE).floor().as_i64vec3().to_array()
+    }
+
+    /// A cell's hash key: its three indices' low 21 bits. Cells 2^21 apart (4 km) share
+    /// a key and so a list, which costs a distance each and changes no answer (a point
+    /// counts only within the tolerance).
+    fn slot(c: [i64; 3]) -> u64 {
+        const LOW: u64 = (1 << 21) - 1;
+        (c[0] as u64 & LOW) | (c[1] as u64 & LOW) << 21 | (c[2] as u64 & LOW) << 42
+    }
+
+    /// Hashes the points `x` (their indices are the queries' answers).
+    pub fn new(x: &[DVec3]) -> Self {
+        let mut head: FxHashMap<u64, u32> = FxHashMap::default();
+        head.reserve(x.len());
+        let mut next = vec![u32::MAX; x.len()];
+        for (i, p) in x.iter().enumerate() {
+            if let Some(first) = head.insert(Self::slot(Self::key(*p)), i as u32) {
+                next[i] = first;
+            }
+        }
+        PartnerCells { head, next }
+    }
+
+    /// The nearest of the points `x` (those hashed) to `q` within the tolerance (the lower
+    /// index of equally near ones), and its distance. The cell of `q` is searched first: a
+    /// point found there nearer than the cell's walls (with a nanometre to spare for
+    /// rounding) is the answer, as every point of another cell lies farther; otherwise the
+    /// up to eight cells the tolerance ball meets are searched. Not inlined: called once a
+    /// node, it is optimised in the browser after its first calls, where the loop calling
+    /// it runs unoptimised for all of its first run (see
+    /// `frame::metrics::smallest_angle_deg`).
+    #[inline(never)]
+    pub fn partner(&self, x: &[DVec3], q: DVec3) -> Option<(u32, f64)> {
+        let k = Self::key(q);
+        let mut best: Option<(u32, f64)> = None;
+        self.nearest_in(x, q, k, &mut best);
+        if let Some((_, e)) = best {
+            let lo = DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * Self::SIZE;
+            let margin = (q - lo).min(lo + DVec3::splat(Self::SIZE) - q).min_element();
+            if margin > e + 1e-9 {
+                return best;
+            }
+        }
+        let tol = DVec3::splat(PARTNER_TOLERANCE_M);
+        let (lo, hi) = (Self::key(q - tol), Self::key(q + tol));
+        for cx in lo[0]..=hi[0] {
+            for cy in lo[1]..=hi[1] {
+                for cz in lo[2]..=hi[2] {
+                    self.nearest_in(x, q, [cx, cy, cz], &mut best);
+                }
+            }
+        }
+        best
+    }
+
+    /// Lowers `best` to the nearest point of cell `c` within the tolerance of `q`.
+    fn nearest_in(&self, x: &[DVec3], q: DVec3, c: [i64; 3], best: &mut Option<(u32, f64)>) {
+        let mut at = self.head.get(&Self::slot(c)).copied().unwrap_or(u32::MAX);
+        while at != u32::MAX {
+            let i = at;
+            at = self.next[i as usize];
+            let e = x[i as usize].distance(q);
+            let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
+            if e <= PARTNER_TOLERANCE_M && better {
+                *best = Some((i, e));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_nearest_point_within_the_tolerance_or_none() {
+        let x: Vec<DVec3> = (0..50)
+            .map(|i| DVec3::new(i as f64 * 0.37, (i % 7) as f64 * 1e-4, -3.0 + i as f64 * 1e-3))
+            .collect();
+        let cells = PartnerCells::new(&x);
+        for (i, p) in x.iter().enumerate() {
+            let q = *p + DVec3::new(0.3, -0.2, 0.1) * PARTNER_TOLERANCE_M;
+            let (j, d) = cells.partner(&x, q).unwrap();
+            assert_eq!(j as usize, i);
+            assert!((d - p.distance(q)).abs() < 1e-15);
+            assert!(cells.partner(&x, *p + DVec3::X * 2.0 * PARTNER_TOLERANCE_M).is_none());
+        }
+        // Two points equally near: the lower index.
+        let twin = [DVec3::new(1.0, 0.0, 0.0), DVec3::new(1.0 + 4e-4, 0.0, 0.0)];
+        let cells = PartnerCells::new(&twin);
+        assert_eq!(cells.partner(&twin, DVec3::new(1.0 + 2e-4, 0.0, 0.0)).unwrap().0, 0);
+    }
+}
