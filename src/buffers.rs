@@ -126,7 +126,7 @@ impl FlatFrame {
             bars: frame.bars.iter().flat_map(|[a, b]| [a.0, b.0]).collect(),
             triangles: triangles.iter().flatten().copied().collect(),
             bar_lengths: (0..frame.bars.len()).map(|b| frame.length(b) as f32).collect(),
-            checksum: geometry_checksum(&frame.nodes, &triangles),
+            checksum: frame_checksum(frame, cladding),
         };
         let kinds = frame
             .kind
@@ -177,6 +177,12 @@ impl FlatFrame {
         }
         Self { model, kinds, forces, node_uids, angle_dev, valence, dihedral }
     }
+}
+
+/// The checksum of a frame and its cladding, as [`FlatFrame::new`] gives it (the command
+/// line's and the GLB's summaries take it alone, without flattening the rest).
+pub fn frame_checksum(frame: &crate::frame::Frame, cladding: &Surface) -> u64 {
+    geometry_checksum(&frame.nodes, &cladding.mesh.triangles())
 }
 
 /// FNV-1a (64 bit) over the exact bits of every coordinate and every triangle index: equal

@@ -503,7 +503,7 @@ fn write_stages(model: &crate::pipeline::Model, dir: &str) -> Result<(), CliErro
 
 /// The figures `spaceframe run` prints.
 fn run_summary(name: &str, model: &crate::pipeline::Model) -> serde_json::Value {
-    let checksum = crate::buffers::FlatFrame::new(&model.frame, model.cladding()).model.checksum;
+    let checksum = crate::buffers::frame_checksum(&model.frame, model.cladding());
     let mut summary = serde_json::json!({ "scenario": name,
             "checksum": format!("{checksum:016x}"), "levels": model.report.levels,
             "funnels": model.report.funnels, "bridges": model.report.bridges,

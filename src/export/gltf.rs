@@ -451,7 +451,7 @@ pub fn model_glb(
     options: GlbOptions,
 ) -> Result<Vec<u8>, ExportError> {
     let r = &model.report;
-    let checksum = crate::buffers::FlatFrame::new(&model.frame, model.cladding()).model.checksum;
+    let checksum = crate::buffers::frame_checksum(&model.frame, model.cladding());
     let summary = serde_json::json!({
         "scenario": r.scenario, "checksum": format!("{checksum:016x}"), "levels": r.levels,
         "funnels": r.funnels, "bridges": r.bridges, "nodes": r.nodes, "bars": r.bars,
