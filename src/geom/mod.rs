@@ -352,13 +352,6 @@ pub(crate) fn point_bound2(b: &[DVec3; 2], plane: Option<Plane>, p: DVec3) -> f6
     fmax(gap2, off * off)
 }
 
-/// The squared radius of a nearest-triangle search around `p` through `hint`, one of the
-/// triangles: `hint`'s own squared distance, widened by far more than rounding, so the
-/// nearest triangle of all lies within it.
-pub fn hint_reach2(p: DVec3, hint: [DVec3; 3]) -> f64 {
-    widened2(closest_on_triangle(p, hint).distance_squared(p))
-}
-
 /// A squared distance widened by far more than its rounding: nothing measured farther than
 /// this can be nearer.
 pub fn widened2(d2: f64) -> f64 {

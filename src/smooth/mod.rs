@@ -273,6 +273,9 @@ pub struct ReferenceSurface {
 /// No hint yet (see [`ReferenceSurface::project_hinted`]).
 const NO_HINT: u32 = u32::MAX;
 
+/// A triangle found nearest to a point: the squared distance, its index, the closest point.
+type Found = (f64, u32, DVec3);
+
 impl ReferenceSurface {
     /// Indexes the triangles of a mesh at the given positions.
     pub fn new(mesh: &Mesh, positions: &[DVec3]) -> Self {
@@ -288,23 +291,34 @@ impl ReferenceSurface {
     }
 
     /// The triangle nearest to `p` among those whose boxes meet the ball of squared radius
-    /// `reach2` around it, with its squared distance; on a tie the lowest-numbered. A
-    /// triangle whose box or plane lies farther than the nearest so far (or than the
-    /// reach), by more than rounding, can neither be nearer nor tie and is not measured.
-    fn nearest_within(&self, p: DVec3, reach2: f64) -> Option<(f64, u32)> {
+    /// `reach2` around it: its squared distance, index and closest point; on a tie the
+    /// lowest-numbered. A triangle whose box or plane lies farther than the nearest so far
+    /// (or than the reach), by more than rounding, can neither be nearer nor tie and is not
+    /// measured. `seed`, a triangle already measured (its figures as this returns them), is
+    /// not measured again: the walk would meet it (the ball holds its closest point) and
+    /// find the same figures.
+    fn nearest_within(&self, p: DVec3, reach2: f64, seed: Option<Found>) -> Option<Found> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
-        let mut best: Option<(f64, u32)> = None;
+        let skip = seed.map_or(NO_HINT, |s| s.1);
+        let mut best = seed.filter(|s| s.0 <= reach2);
         self.grid.each_near(p - r, p + r, |t, bbox| {
-            let below = best.map_or(reach2, |(d2, _)| d2);
-            if point_bound2(bbox, self.planes[t as usize], p) > widened2(below) {
+            let below = best.map_or(reach2, |b| b.0);
+            if t == skip || point_bound2(bbox, self.planes[t as usize], p) > widened2(below) {
                 return;
             }
-            let d2 = closest_on_triangle(p, self.triangles[t as usize]).distance_squared(p);
-            if d2 <= reach2 && best.is_none_or(|b| (d2, t) < b) {
-                best = Some((d2, t));
+            let q = closest_on_triangle(p, self.triangles[t as usize]);
+            let d2 = q.distance_squared(p);
+            if d2 <= reach2 && best.is_none_or(|b| (d2, t) < (b.0, b.1)) {
+                best = Some((d2, t, q));
             }
         });
         best
+    }
+
+    /// Triangle `t` measured from `p`, as [`Self::nearest_within`] gives it (a seed).
+    fn measured(&self, p: DVec3, t: u32) -> Option<Found> {
+        let q = closest_on_triangle(p, *self.triangles.get(t as usize)?);
+        Some((q.distance_squared(p), t, q))
     }
 
     /// The nearest triangle to `p` (the lowest-numbered on a tie): balls of doubling radius
@@ -314,14 +328,14 @@ impl ReferenceSurface {
     /// cell wide measured about eight times as many triangles as they need (on the
     /// airport's full level the transfers' searches took 1.97 G instructions so, 0.26 G
     /// at an eighth, with an R*-tree's nearest vertex for a hint 0.45 G).
-    fn nearest(&self, p: DVec3) -> Option<u32> {
+    fn nearest(&self, p: DVec3) -> Option<Found> {
         let [lo, hi] = self.grid.bounds()?;
         let outside = (lo - p).max(p - hi).max(DVec3::ZERO).length();
         let all = outside + (hi - lo).length();
         let mut r = outside + 0.125 * self.grid.cell_size();
         loop {
-            if let Some((_, t)) = self.nearest_within(p, r * r) {
-                return Some(t);
+            if let Some(found) = self.nearest_within(p, r * r, None) {
+                return Some(found);
             }
             if r > all {
                 return None;
@@ -330,35 +344,33 @@ impl ReferenceSurface {
         }
     }
 
+    /// The nearest triangle to `p` through a `hint` (a triangle index): the triangles
+    /// within the hint's distance, the hint measured once; else [`Self::nearest`].
+    fn nearest_hinted(&self, p: DVec3, hint: u32) -> Option<Found> {
+        let seed = self.measured(p, hint);
+        seed.and_then(|s| self.nearest_within(p, widened2(s.0), Some(s)))
+            .or_else(|| self.nearest(p))
+    }
+
     /// The index (in the mesh's face order) of the triangle nearest to `p`, the lowest-
     /// numbered on a tie; `None` without triangles. `hint`, a triangle near `p` (one at the
     /// nearest vertex, say), bounds the search to the triangles within its distance.
     pub fn nearest_triangle(&self, p: DVec3, hint: Option<u32>) -> Option<u32> {
-        let near = hint.and_then(|h| self.triangles.get(h as usize));
-        near.and_then(|t| self.nearest_within(p, crate::geom::hint_reach2(p, *t)))
-            .map(|b| b.1)
-            .or_else(|| self.nearest(p))
+        self.nearest_hinted(p, hint.unwrap_or(NO_HINT)).map(|b| b.1)
     }
 
     /// The closest point of the reference surface to `p`.
     pub fn project(&self, p: DVec3) -> DVec3 {
-        match self.nearest(p) {
-            Some(t) => closest_on_triangle(p, self.triangles[t as usize]),
-            None => p,
-        }
+        self.nearest(p).map_or(p, |b| b.2)
     }
 
     /// [`Self::project`] through `hint`, the triangle the last projection of this vertex
     /// found (updated here): only the triangles within the hint's distance are measured,
     /// and the nearest of them (the lowest-numbered on a tie) is the nearest of all.
     fn project_hinted(&self, p: DVec3, hint: &Cell<u32>) -> DVec3 {
-        let found = match self.triangles.get(hint.get() as usize) {
-            Some(t) => self.nearest_within(p, crate::geom::hint_reach2(p, *t)).map(|b| b.1),
-            None => None,
-        };
-        let Some(t) = found.or_else(|| self.nearest(p)) else { return p };
+        let Some((_, t, q)) = self.nearest_hinted(p, hint.get()) else { return p };
         hint.set(t);
-        closest_on_triangle(p, self.triangles[t as usize])
+        q
     }
 
     /// The distance from `p` to the reference surface.
