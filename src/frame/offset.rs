@@ -343,11 +343,14 @@ fn face_check(
     }
     // The centroid exactly as the double layer places its bottom node.
     let mut near = Nearest::new(t.iter().copied().sum::<DVec3>() / 3.0, own);
+    // The own original is neither paired again nor offered again (`near` starts from it).
     tree.each_meeting(vmin(lo, near.lo), vmax(hi, near.hi), |g, b| {
-        if g.face != f && meets(b, lo, hi) {
-            pair(g);
+        if g.face != f {
+            if meets(b, lo, hi) {
+                pair(g);
+            }
+            near.offer(g, b);
         }
-        near.offer(g, b);
     });
     let depth = near.distance(tree, r);
     ((m.ratio, m.min_distance), depth)
