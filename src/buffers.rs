@@ -182,12 +182,18 @@ impl FlatFrame {
 /// The checksum of a frame and its cladding, as [`FlatFrame::new`] gives it (the command
 /// line's and the GLB's summaries take it alone, without flattening the rest).
 pub fn frame_checksum(frame: &crate::frame::Frame, cladding: &Surface) -> u64 {
-    geometry_checksum(&frame.nodes, &cladding.mesh.triangles())
+    let mesh = &cladding.mesh;
+    fnv1a(&frame.nodes, mesh.faces().map(|f| mesh.face_vertices(f).map(|v| v.0)))
 }
 
 /// FNV-1a (64 bit) over the exact bits of every coordinate and every triangle index: equal
 /// checksums mean bit-for-bit equal geometry (the determinism check between native and wasm).
 pub fn geometry_checksum(positions: &[glam::DVec3], triangles: &[[u32; 3]]) -> u64 {
+    fnv1a(positions, triangles.iter().copied())
+}
+
+/// [`geometry_checksum`] over triangles as they come (a mesh's, without collecting them).
+fn fnv1a(positions: &[glam::DVec3], triangles: impl Iterator<Item = [u32; 3]>) -> u64 {
     const PRIME: u64 = 0x0000_0100_0000_01b3;
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {

@@ -17,7 +17,6 @@
 use glam::DVec3;
 
 use crate::geom::cells::PartnerCells;
-use crate::geom::closest_on_triangle;
 
 use super::{MultigridSettings, Progress, RelaxError, Relaxation};
 use crate::mesh::Mesh;
@@ -82,12 +81,12 @@ impl<'a> Source<'a> {
     /// numbered on a tie), found by the surface's own search: the grid's balls of doubling
     /// radius from one cell, which for points on or near the surface is the first ball.
     fn stencil(&self, p: DVec3) -> [(u32, f64); 3] {
-        let Some(t) = self.surface.nearest_triangle(p, None) else {
+        let Some((t, q)) = self.surface.nearest_point(p) else {
             return [(0, 0.0); 3];
         };
         let vs = self.mesh.face_vertices(crate::mesh::FaceId::new(t as usize));
         let corners = vs.map(|v| self.x[v.index()]);
-        let w = crate::geom::barycentric(closest_on_triangle(p, corners), corners);
+        let w = crate::geom::barycentric(q, corners);
         [0, 1, 2].map(|k| (vs[k].index() as u32, w[k]))
     }
 

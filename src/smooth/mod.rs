@@ -273,8 +273,16 @@ pub struct ReferenceSurface {
 /// No hint yet (see [`ReferenceSurface::project_hinted`]).
 const NO_HINT: u32 = u32::MAX;
 
-/// A triangle found nearest to a point: the squared distance, its index, the closest point.
-type Found = (f64, u32, DVec3);
+/// A triangle found nearest to a point.
+#[derive(Clone, Copy)]
+struct Found {
+    /// The squared distance.
+    d2: f64,
+    /// The triangle's index.
+    t: u32,
+    /// Its closest point.
+    q: DVec3,
+}
 
 impl ReferenceSurface {
     /// Indexes the triangles of a mesh at the given positions.
@@ -299,17 +307,17 @@ impl ReferenceSurface {
     /// find the same figures.
     fn nearest_within(&self, p: DVec3, reach2: f64, seed: Option<Found>) -> Option<Found> {
         let r = DVec3::splat(reach2.sqrt() * (1.0 + 1e-9) + 1e-12);
-        let skip = seed.map_or(NO_HINT, |s| s.1);
-        let mut best = seed.filter(|s| s.0 <= reach2);
+        let skip = seed.map_or(NO_HINT, |s| s.t);
+        let mut best = seed.filter(|s| s.d2 <= reach2);
         self.grid.each_near(p - r, p + r, |t, bbox| {
-            let below = best.map_or(reach2, |b| b.0);
+            let below = best.map_or(reach2, |b| b.d2);
             if t == skip || point_bound2(bbox, self.planes[t as usize], p) > widened2(below) {
                 return;
             }
             let q = closest_on_triangle(p, self.triangles[t as usize]);
             let d2 = q.distance_squared(p);
-            if d2 <= reach2 && best.is_none_or(|b| (d2, t) < (b.0, b.1)) {
-                best = Some((d2, t, q));
+            if d2 <= reach2 && best.is_none_or(|b| (d2, t) < (b.d2, b.t)) {
+                best = Some(Found { d2, t, q });
             }
         });
         best
@@ -318,7 +326,7 @@ impl ReferenceSurface {
     /// Triangle `t` measured from `p`, as [`Self::nearest_within`] gives it (a seed).
     fn measured(&self, p: DVec3, t: u32) -> Option<Found> {
         let q = closest_on_triangle(p, *self.triangles.get(t as usize)?);
-        Some((q.distance_squared(p), t, q))
+        Some(Found { d2: q.distance_squared(p), t, q })
     }
 
     /// The nearest triangle to `p` (the lowest-numbered on a tie): balls of doubling radius
@@ -348,29 +356,28 @@ impl ReferenceSurface {
     /// within the hint's distance, the hint measured once; else [`Self::nearest`].
     fn nearest_hinted(&self, p: DVec3, hint: u32) -> Option<Found> {
         let seed = self.measured(p, hint);
-        seed.and_then(|s| self.nearest_within(p, widened2(s.0), Some(s)))
+        seed.and_then(|s| self.nearest_within(p, widened2(s.d2), Some(s)))
             .or_else(|| self.nearest(p))
     }
 
     /// The index (in the mesh's face order) of the triangle nearest to `p`, the lowest-
-    /// numbered on a tie; `None` without triangles. `hint`, a triangle near `p` (one at the
-    /// nearest vertex, say), bounds the search to the triangles within its distance.
-    pub fn nearest_triangle(&self, p: DVec3, hint: Option<u32>) -> Option<u32> {
-        self.nearest_hinted(p, hint.unwrap_or(NO_HINT)).map(|b| b.1)
+    /// numbered on a tie, and the closest point of `p` on it; `None` without triangles.
+    pub fn nearest_point(&self, p: DVec3) -> Option<(u32, DVec3)> {
+        self.nearest(p).map(|b| (b.t, b.q))
     }
 
     /// The closest point of the reference surface to `p`.
     pub fn project(&self, p: DVec3) -> DVec3 {
-        self.nearest(p).map_or(p, |b| b.2)
+        self.nearest(p).map_or(p, |b| b.q)
     }
 
     /// [`Self::project`] through `hint`, the triangle the last projection of this vertex
     /// found (updated here): only the triangles within the hint's distance are measured,
     /// and the nearest of them (the lowest-numbered on a tie) is the nearest of all.
     fn project_hinted(&self, p: DVec3, hint: &Cell<u32>) -> DVec3 {
-        let Some((_, t, q)) = self.nearest_hinted(p, hint.get()) else { return p };
-        hint.set(t);
-        q
+        let Some(b) = self.nearest_hinted(p, hint.get()) else { return p };
+        hint.set(b.t);
+        b.q
     }
 
     /// The distance from `p` to the reference surface.
