@@ -294,23 +294,25 @@ impl AirportPlan {
 /// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
 /// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full
 /// --target 0.005` finds them from none in six rounds (largest lean 5.91 -> 0.003
-/// degrees, overhang 782 -> 0 m^2), rounded to the millimetre. The rest factors are the
+/// degrees, overhang 782 -> 0 m^2), rounded to the millimetre; searched again from those
+/// once every PTQ level was evened out (`topology::even::even_level`: the funnels leaned by
+/// up to 0.67 degrees with the old offsets; four rounds, 0.002). The rest factors are the
 /// larger of that search's and of `drain --level review` from its result (the coarser
 /// review model overhung by 94 m^2 with the full level's), one step more at (407, -235),
 /// where the review model still overhung by 2.3 m^2.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -2.255], 1.02),
-    ([155.000, 179.000], [0.201, -0.554], 1.04),
-    ([97.000, 91.000], [-0.658, 0.769], 1.04),
-    ([0.000, 84.000], [0.000, -2.795], 1.06),
-    ([0.000, 206.000], [0.000, 0.555], 1.04),
-    ([297.047, 171.500], [-0.347, 0.118], 1.06),
-    ([450.333, 260.000], [0.927, 0.301], 1.06),
-    ([562.917, 325.000], [0.331, 0.709], 1.08),
-    ([112.583, -65.000], [-0.589, 1.094], 1.08),
-    ([259.808, -150.000], [-0.026, -0.004], 1.06),
-    ([407.032, -235.000], [1.110, -0.273], 1.10),
-    ([554.256, -320.000], [-1.192, 1.436], 1.10),
+    ([0.000, 0.000], [0.000, -2.095], 1.02),
+    ([155.000, 179.000], [0.087, -0.477], 1.04),
+    ([97.000, 91.000], [-0.486, 0.718], 1.04),
+    ([0.000, 84.000], [0.000, -2.466], 1.06),
+    ([0.000, 206.000], [0.000, 0.839], 1.04),
+    ([297.047, 171.500], [-0.388, 0.138], 1.06),
+    ([450.333, 260.000], [0.829, 0.332], 1.06),
+    ([562.917, 325.000], [0.400, 0.682], 1.08),
+    ([112.583, -65.000], [-0.529, 1.192], 1.08),
+    ([259.808, -150.000], [-0.040, 0.012], 1.06),
+    ([407.032, -235.000], [1.025, -0.289], 1.10),
+    ([554.256, -320.000], [-1.219, 1.380], 1.10),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,

@@ -4,7 +4,7 @@
 use spaceframe::mesh::VertexId;
 use spaceframe::metrics::{metrics, DEFAULT_BIN_TOLERANCE};
 use spaceframe::topology::outline::Outline;
-use spaceframe::topology::ptq::{ptq, PlanSettings, TopologyError};
+use spaceframe::topology::ptq::{ptq, subdivide, PlanSettings, TopologyError};
 use spaceframe::topology::voronoi::voronoi;
 
 fn closed_forms(v: i64, e: i64, f: i64, k: u32) -> (i64, i64, i64) {
@@ -85,19 +85,51 @@ fn stable_ids_survive_two_levels_and_prolongation_reproduces_midpoints() {
     let (c, f) = (&plan.levels[0], &plan.levels[2]);
     for v in c.mesh.vertices() {
         assert_eq!(f.mesh.vertex_uid(v), c.mesh.vertex_uid(v));
-        assert_eq!(f.positions[v.index()], c.positions[v.index()]);
+        if c.mesh.is_boundary_vertex(v) {
+            assert_eq!(f.positions[v.index()], c.positions[v.index()], "outline node {v:?}");
+        }
     }
     let mut uids: Vec<_> = f.mesh.vertex_uids().to_vec();
     uids.sort();
     uids.dedup();
     assert_eq!(uids.len(), f.mesh.vertex_count(), "stable ids are unique");
-    // Interior fine positions are the prolongation of the coarse ones.
-    let prolonged = plan.records[0].prolong(&c.positions);
+    // Quadrisection alone (before a level is evened out) puts each interior new vertex at
+    // the prolongation of the coarse positions: its edge's midpoint.
+    let coarse = plan.coarser(2);
+    let (raw, _, record) = subdivide(c, &coarse.boundary_param, &plan.boundary).unwrap();
+    let prolonged = record.prolong(&c.positions);
     for (i, p) in prolonged.iter().enumerate() {
-        if plan.levels[1].mesh.is_boundary_vertex(VertexId::new(i)) {
+        if raw.mesh.is_boundary_vertex(VertexId::new(i)) {
             continue;
         }
-        assert!((plan.levels[1].positions[i] - *p).length() < 1e-12);
+        assert!((raw.positions[i] - *p).length() < 1e-12);
+    }
+}
+
+#[test]
+fn evened_levels_are_nearer_equilateral_than_quadrisection_leaves_them() {
+    // Each level after the coarse one is evened out in the plane (umbrella sweeps, the
+    // outline's nodes kept): its corners deviate less from 60 degrees than the same
+    // level's raw quadrisection, whose triangles copy the coarse ones' shapes.
+    let plan = ptq(
+        &Outline::disc(40.0),
+        &PlanSettings { coarse_edge: 10.0, levels: 2, ..Default::default() },
+    )
+    .unwrap();
+    for k in 1..plan.levels.len() {
+        let below = plan.coarser((plan.levels.len() - k) as u32);
+        let (raw, _, _) =
+            subdivide(below.surface(), &below.boundary_param, &plan.boundary).unwrap();
+        let evened = &plan.levels[k];
+        assert_eq!(raw.mesh, evened.mesh, "level {k}: evening out keeps the connectivity");
+        let dev = |s: &spaceframe::topology::Surface| {
+            metrics(&s.mesh, &s.positions, DEFAULT_BIN_TOLERANCE).angle_mean_abs_dev_from_60
+        };
+        let (before, after) = (dev(&raw), dev(evened));
+        assert!(after < 0.9 * before, "level {k}: {before} -> {after}");
+        for v in raw.mesh.vertices().filter(|v| raw.mesh.is_boundary_vertex(*v)) {
+            assert_eq!(raw.positions[v.index()], evened.positions[v.index()]);
+        }
     }
 }
 

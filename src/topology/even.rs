@@ -6,6 +6,7 @@
 //! 11; spread and retriangulated first ([`super::spread`], PTQ), then flipped and smoothed,
 //! 8.6. Vertices on the outline and on the rims stay (the sides' columns and the funnels'
 //! hoops are welded to their fine descendants); vertices on a mirror axis slide along it.
+//! Each finer level is then evened out too, once quadrisected ([`even_level`]).
 
 use glam::DVec3;
 
@@ -47,6 +48,43 @@ pub(crate) fn even_out(
         .map_err(|e| TopologyError::Triangulation(format!("smoothing the plan: {e}")))?;
     positions.copy_from_slice(&moved);
     Ok(())
+}
+
+/// Jacobi sweeps of the umbrella operator each PTQ level gets ([`even_level`]), the
+/// level below already swept. On the airport's full level (three levels) the cladding's
+/// roof deviates from 60 degrees by 6.30 on average (area-weighted) with none, 4.76 with
+/// 20, 4.73 with 32 and 40, 4.72 with 80 (the plan itself 7.57 -> 4.94); form finding
+/// converges in as many iterations (79 to 87 against 84).
+pub const LEVEL_SWEEPS: usize = 32;
+
+/// A PTQ level evened out in the plane: [`LEVEL_SWEEPS`] Jacobi sweeps of the umbrella
+/// operator (every free vertex to the mean of its neighbours; the `pinned` ones, on the
+/// outline and the rims, stay). PTQ copies each coarse triangle's shape into its children,
+/// so a coarse triangle 8 degrees from equilateral makes 4^k of them, and the grid kinks
+/// where two coarse triangles meet; the umbrella's fixed point is the level's harmonic map
+/// (Tutte 1963), in which a region of valence-6 vertices is locally an affine image of the
+/// equilateral lattice, so the shapes blend across the coarse edges. Jacobi (all moves from
+/// the same positions) keeps a mirror-symmetric level symmetric up to rounding; the level
+/// below was swept, so its midpoints start near the fixed point and few sweeps remain.
+pub(crate) fn even_level(mesh: &Mesh, positions: &mut [DVec3], pinned: impl Fn(usize) -> bool) {
+    let n = positions.len();
+    let adj = crate::mesh::adjacency::Adjacency::new(
+        n,
+        mesh.edges().map(|e| mesh.edge_vertices(e).map(|v| v.index() as u32)),
+    );
+    let free: Vec<u32> = (0..n)
+        .filter(|&v| !pinned(v) && !mesh.is_boundary_vertex(crate::mesh::VertexId::new(v)))
+        .map(|v| v as u32)
+        .collect();
+    let mut next = positions.to_vec();
+    for _ in 0..LEVEL_SWEEPS {
+        for &v in &free {
+            let nb = adj.neighbours(v as usize);
+            let sum: DVec3 = nb.iter().map(|&j| positions[j as usize]).sum();
+            next[v as usize] = sum / nb.len() as f64;
+        }
+        positions.copy_from_slice(&next);
+    }
 }
 
 #[cfg(test)]

@@ -166,7 +166,8 @@ impl Plan {
     }
 
     /// The same plan `k` PTQ levels coarser (at least the coarse mesh): what [`ptq_mirrored`]
-    /// builds with `k` levels fewer, since every level is the one before quadrisected, so
+    /// builds with `k` levels fewer, since every level is the one before quadrisected and
+    /// evened out (`even::even_level`, which does not look at the levels to come), so
     /// this plan's first levels.
     pub fn coarser(&self, k: u32) -> Plan {
         let n = self.records.len().saturating_sub(k as usize);
@@ -314,8 +315,10 @@ fn subdivide_levels_with_holes(
     let mut plan_levels = vec![coarse];
     let mut records = Vec::new();
     for _ in 0..levels {
-        let (fine, fine_params, fine_holes, record) =
+        let (mut fine, fine_params, fine_holes, record) =
             subdivide_with_holes(plan_levels.last().unwrap(), &params, &boundary, holes, &hole_of)?;
+        let pinned = |v: usize| fine_params[v].is_some() || fine_holes[v].is_some();
+        super::even::even_level(&fine.mesh, &mut fine.positions, pinned);
         plan_levels.push(fine);
         records.push(record);
         below.push((
