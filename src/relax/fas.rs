@@ -1,10 +1,10 @@
 //! Full-approximation-scheme (FAS) multigrid over networks that are not wholly nested
 //! (Brandt 1977; Trottenberg, Oosterlee and Schueller 2001, ch. 5): the form-finding
 //! networks of one plan at successive PTQ levels. Their roof nodes are nested (a level's
-//! plan is the one below quadrisected and evened out), their funnel nodes are not (each level's hoops are
-//! its own), so the levels exchange data through [`Transfer`]s: by the topology where it
-//! holds ([`Row`]), barycentric weights on the nearest triangle of the other level's M_3D
-//! elsewhere.
+//! plan is the one below quadrisected and evened out), their funnel nodes are not (each
+//! level's hoops are its own), so the levels exchange data through [`Transfer`]s: by the
+//! topology where it holds ([`Row`]), barycentric weights on the nearest triangle of the
+//! other level's M_3D elsewhere.
 //!
 //! Dynamic relaxation (Barnes 1999) alone needs iterations in proportion to the nodes
 //! across the net: kinetic damping removes the rough error at once and the smooth error
