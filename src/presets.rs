@@ -296,23 +296,25 @@ impl AirportPlan {
 /// --target 0.005` finds them from none in six rounds (largest lean 5.91 -> 0.003
 /// degrees, overhang 782 -> 0 m^2), rounded to the millimetre; searched again from those
 /// once every PTQ level was evened out (`topology::even::even_level`: the funnels leaned by
-/// up to 0.67 degrees with the old offsets; four rounds, 0.002). The rest factors are the
+/// up to 0.67 degrees with the old offsets; four rounds, 0.002), and again once the hoop
+/// rings were marched at an equilateral triangle's height (`shape::torso::RING_HEIGHT`: lean
+/// 0.09 degrees and 14 m^2 overhanging; three rounds, 0.0008 and none). The rest factors are the
 /// larger of that search's and of `drain --level review` from its result (the coarser
 /// review model overhung by 94 m^2 with the full level's), one step more at (407, -235),
 /// where the review model still overhung by 2.3 m^2.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -2.095], 1.02),
-    ([155.000, 179.000], [0.087, -0.477], 1.04),
-    ([97.000, 91.000], [-0.486, 0.718], 1.04),
-    ([0.000, 84.000], [0.000, -2.466], 1.06),
-    ([0.000, 206.000], [0.000, 0.839], 1.04),
-    ([297.047, 171.500], [-0.388, 0.138], 1.06),
-    ([450.333, 260.000], [0.829, 0.332], 1.06),
-    ([562.917, 325.000], [0.400, 0.682], 1.08),
-    ([112.583, -65.000], [-0.529, 1.192], 1.08),
+    ([0.000, 0.000], [0.000, -2.108], 1.08),
+    ([155.000, 179.000], [0.059, -0.462], 1.04),
+    ([97.000, 91.000], [-0.510, 0.709], 1.04),
+    ([0.000, 84.000], [0.000, -2.479], 1.06),
+    ([0.000, 206.000], [0.000, 0.860], 1.04),
+    ([297.047, 171.500], [-0.351, 0.124], 1.06),
+    ([450.333, 260.000], [0.838, 0.340], 1.06),
+    ([562.917, 325.000], [0.398, 0.684], 1.08),
+    ([112.583, -65.000], [-0.555, 1.181], 1.08),
     ([259.808, -150.000], [-0.040, 0.012], 1.06),
-    ([407.032, -235.000], [1.025, -0.289], 1.10),
-    ([554.256, -320.000], [-1.219, 1.380], 1.10),
+    ([407.032, -235.000], [1.039, -0.280], 1.10),
+    ([554.256, -320.000], [-1.225, 1.397], 1.10),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,

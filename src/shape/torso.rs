@@ -231,8 +231,15 @@ fn boundary_loops(s: &Surface, plan: &Plan, funnels: usize) -> (Vec<VertexId>, V
     (interface, rims)
 }
 
+/// A hoop ring's step down the profile per hoop edge: an equilateral triangle's height (the
+/// rings are staggered by half a node). At 1.3, before session 34, the funnels' triangles
+/// were 8.9 degrees from equilateral on average (area-weighted, full level) and are 4.9 at
+/// this (funnel dihedral 99th percentile 6.2 -> 5.7 degrees), for 5 % more bars (1.49 M).
+const RING_HEIGHT: f64 = 0.866_025_403_784_438_6;
+
 /// How far apart the hoop rings of funnel `f` are marched down its profile (a quarter
-/// ellipse) from the rim: at most 0.6 of the roof's edge and at most 1.3 hoop edges, but at
+/// ellipse) from the rim: at most 0.6 of the roof's edge and at most [`RING_HEIGHT`] hoop
+/// edges, but at
 /// least 0.2 of the roof's edge (so the ring count follows the PTQ level; at 0.3 the
 /// 48-node foot's triangles were twice as tall as wide, 21.9 degrees from equilateral on
 /// average against 14.1), and at least four
@@ -259,7 +266,8 @@ impl RingMarch {
         let speed = ((self.a * det::sin(phi_at)).powi(2) + (self.b * det::cos(phi_at)).powi(2))
             .sqrt()
             .max(1e-9);
-        let ds = (1.3 * hoop).clamp(0.2 * self.edge, 0.6 * self.edge).min(self.quarter / 4.0);
+        let ds =
+            (RING_HEIGHT * hoop).clamp(0.2 * self.edge, 0.6 * self.edge).min(self.quarter / 4.0);
         let step = ds / speed;
         if phi_at - step < 0.5 * step {
             0.0
