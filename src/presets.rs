@@ -298,23 +298,25 @@ impl AirportPlan {
 /// once every PTQ level was evened out (`topology::even::even_level`: the funnels leaned by
 /// up to 0.67 degrees with the old offsets; four rounds, 0.002), and again once the hoop
 /// rings were marched at an equilateral triangle's height (`shape::torso::RING_HEIGHT`: lean
-/// 0.09 degrees and 14 m^2 overhanging; three rounds, 0.0008 and none). The rest factors are the
+/// 0.09 degrees and 14 m^2 overhanging; three rounds, 0.0008 and none), and again with the
+/// outline sampled at 0.70 of the coarse edge (5.58 degrees, 26 m^2; five rounds, 0.0019
+/// and none). The rest factors are the
 /// larger of that search's and of `drain --level review` from its result (the coarser
 /// review model overhung by 94 m^2 with the full level's), one step more at (407, -235),
 /// where the review model still overhung by 2.3 m^2.
 const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -2.108], 1.08),
-    ([155.000, 179.000], [0.059, -0.462], 1.04),
-    ([97.000, 91.000], [-0.510, 0.709], 1.04),
-    ([0.000, 84.000], [0.000, -2.479], 1.06),
-    ([0.000, 206.000], [0.000, 0.860], 1.04),
-    ([297.047, 171.500], [-0.351, 0.124], 1.06),
-    ([450.333, 260.000], [0.838, 0.340], 1.06),
-    ([562.917, 325.000], [0.398, 0.684], 1.08),
-    ([112.583, -65.000], [-0.555, 1.181], 1.08),
-    ([259.808, -150.000], [-0.040, 0.012], 1.06),
-    ([407.032, -235.000], [1.039, -0.280], 1.10),
-    ([554.256, -320.000], [-1.225, 1.397], 1.10),
+    ([0.000, 0.000], [0.000, -1.733], 1.08),
+    ([155.000, 179.000], [0.086, -0.082], 1.04),
+    ([97.000, 91.000], [-0.166, 0.747], 1.06),
+    ([0.000, 84.000], [0.000, 0.208], 1.08),
+    ([0.000, 206.000], [0.000, 0.976], 1.04),
+    ([297.047, 171.500], [-0.417, 0.589], 1.06),
+    ([450.333, 260.000], [-0.126, -0.332], 1.08),
+    ([562.917, 325.000], [-1.769, 0.101], 1.10),
+    ([112.583, -65.000], [0.574, 0.575], 1.08),
+    ([259.808, -150.000], [0.387, 0.754], 1.06),
+    ([407.032, -235.000], [0.333, -0.727], 1.10),
+    ([554.256, -320.000], [0.186, 0.338], 1.10),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
@@ -383,10 +385,11 @@ pub fn airport() -> Scenario {
             review_level: 1,
             full_level: 3,
             kind: crate::topology::ptq::PlanKind::Ptq,
-            // The outline as close as the plan's interior settles (25.2 m here): the sides'
-            // panels near equilateral (angle deviation 5.4 degrees, 15.3 at 1.0) and a
-            // quarter fewer odd nodes where the bridges meet the sides (954 against 1,312).
-            outline_spacing: 0.75,
+            // Closer than the plan's interior settles (25.2 m): sides' panels near equilateral,
+            // fewer odd nodes at the bridges (954 against 1,312 at 1.0). Cladding from 60
+            // degrees (full level, levels evened out): 4.62 at 0.68, 4.41 at 0.70, 4.59 at
+            // 0.72, 5.08 at 0.75, 4.92 at 0.80 (sides 3.1, 3.0, 4.4, 5.4, 6.7).
+            outline_spacing: 0.70,
         },
         relax: RelaxSettings {
             stiffness: 1.0e6,
