@@ -206,15 +206,14 @@ impl AirportPlan {
         }
         for f in &mut funnels {
             let c = DVec2::from(f.centre);
-            let Some((_, o, rest_factor)) = AIRPORT_DRAINAGE
+            let Some((_, full, review)) = AIRPORT_DRAINAGE
                 .iter()
                 .find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
             else {
                 continue;
             };
-            // The table holds x >= 0; a funnel at x < 0 takes the mirror image.
-            f.foot_offset = [o[0] * c.x.signum(), o[1]];
-            f.foot_hoops = Some(FootHoops { below: 0.7 * f.height, rest_factor: *rest_factor });
+            *f = f.with_drainage(full.of(f, c));
+            f.review = Some(review.of(f, c));
         }
         funnels
     }
@@ -291,32 +290,50 @@ impl AirportPlan {
     }
 }
 
-/// The airport's drainage controls (centre, foot offset, foot-hoop rest factor; the foot
-/// band 0.7 of the height) for the funnels at x >= 0, as `spaceframe drain --level full
-/// --target 0.005` finds them from none in six rounds (largest lean 5.91 -> 0.003
-/// degrees, overhang 782 -> 0 m^2), rounded to the millimetre; searched again from those
-/// once every PTQ level was evened out (`topology::even::even_level`: the funnels leaned by
-/// up to 0.67 degrees with the old offsets; four rounds, 0.002), and again once the hoop
-/// rings were marched at an equilateral triangle's height (`shape::torso::RING_HEIGHT`: lean
-/// 0.09 degrees and 14 m^2 overhanging; three rounds, 0.0008 and none), and again with the
-/// outline sampled at 0.70 of the coarse edge (5.58 degrees, 26 m^2; five rounds, 0.0019
-/// and none). The rest factors are the
-/// larger of that search's and of `drain --level review` from its result (the coarser
-/// review model overhung by 94 m^2 with the full level's), one step more at (407, -235),
-/// where the review model still overhung by 2.3 m^2.
-const AIRPORT_DRAINAGE: [([f64; 2], [f64; 2], f64); 12] = [
-    ([0.000, 0.000], [0.000, -1.733], 1.08),
-    ([155.000, 179.000], [0.086, -0.082], 1.04),
-    ([97.000, 91.000], [-0.166, 0.747], 1.06),
-    ([0.000, 84.000], [0.000, 0.208], 1.08),
-    ([0.000, 206.000], [0.000, 0.976], 1.04),
-    ([297.047, 171.500], [-0.417, 0.589], 1.06),
-    ([450.333, 260.000], [-0.126, -0.332], 1.08),
-    ([562.917, 325.000], [-1.769, 0.101], 1.10),
-    ([112.583, -65.000], [0.574, 0.575], 1.08),
-    ([259.808, -150.000], [0.387, 0.754], 1.06),
-    ([407.032, -235.000], [0.333, -0.727], 1.10),
-    ([554.256, -320.000], [0.186, 0.338], 1.10),
+/// One funnel's drainage controls in [`AIRPORT_DRAINAGE`]: its foot offset (m, x >= 0)
+/// and its foot-hoop rest factor (the foot band 0.7 of the height).
+struct Controls {
+    offset: [f64; 2],
+    rest_factor: f64,
+}
+
+impl Controls {
+    /// The controls of the funnel at `c` (the table's at |x|, mirrored where x < 0).
+    fn of(&self, f: &Funnel, c: DVec2) -> Drainage {
+        Drainage {
+            foot_offset: [self.offset[0] * c.x.signum(), self.offset[1]],
+            foot_hoops: Some(FootHoops { below: 0.7 * f.height, rest_factor: self.rest_factor }),
+        }
+    }
+}
+
+const fn ctl(offset: [f64; 2], rest_factor: f64) -> Controls {
+    Controls { offset, rest_factor }
+}
+
+/// The airport's drainage controls for the funnels at x >= 0 (centre, the full model's,
+/// the review model's), rounded to the millimetre. The full model's as `spaceframe drain
+/// --level full --target 0.005` finds them on its plan (22 m coarse edge, two PTQ levels)
+/// from those of the 33 m plan refined three times (largest lean 4.64 degrees and
+/// 320 m^2 overhanging; five rounds, 0.001 and none). The review model's plan is its own
+/// (33 m, one level), where the full model's leaned its funnels by up to 4.9 degrees: its
+/// controls are `drain --level review --target 0.005` from those the 33 m plan's full
+/// model was searched to (from none in six rounds, 5.91 -> 0.003 degrees, then again after
+/// each change of the plan), with which the review model leaned by at most 0.26 degrees
+/// and nothing overhung: three rounds, 0.002 degrees.
+const AIRPORT_DRAINAGE: [([f64; 2], Controls, Controls); 12] = [
+    ([0.000, 0.000], ctl([0.000, 0.209], 1.10), ctl([0.000, -1.681], 1.08)),
+    ([155.000, 179.000], ctl([-1.352, 1.088], 1.14), ctl([0.035, -0.096], 1.04)),
+    ([97.000, 91.000], ctl([0.171, -0.338], 1.12), ctl([-0.246, 0.711], 1.06)),
+    ([0.000, 84.000], ctl([0.000, -0.625], 1.14), ctl([0.000, 0.084], 1.08)),
+    ([0.000, 206.000], ctl([0.000, 0.828], 1.14), ctl([0.000, 1.015], 1.04)),
+    ([297.047, 171.500], ctl([0.818, 0.473], 1.12), ctl([-0.431, 0.613], 1.06)),
+    ([450.333, 260.000], ctl([-0.298, -0.582], 1.10), ctl([-0.088, -0.272], 1.08)),
+    ([562.917, 325.000], ctl([0.087, -0.220], 1.12), ctl([-1.806, 0.095], 1.10)),
+    ([112.583, -65.000], ctl([-0.952, -0.107], 1.12), ctl([0.565, 0.547], 1.08)),
+    ([259.808, -150.000], ctl([0.439, -0.615], 1.10), ctl([0.374, 0.730], 1.06)),
+    ([407.032, -235.000], ctl([-0.041, -0.252], 1.10), ctl([0.345, -0.713], 1.10)),
+    ([554.256, -320.000], ctl([-0.511, 0.492], 1.12), ctl([0.175, 0.351], 1.10)),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
@@ -379,18 +396,7 @@ pub fn airport() -> Scenario {
             ridge_z_max_y: -4.0,
         },
         loads: Loads { gravity: 1000.0, side_pressure: 1500.0, side_band: 20.0, patches: vec![] },
-        topology: TopologySettings {
-            coarse_edge: 33.0,
-            review_coarse_edge: None,
-            review_level: 1,
-            full_level: 3,
-            kind: crate::topology::ptq::PlanKind::Ptq,
-            // Closer than the plan's interior settles (25.2 m): sides' panels near equilateral,
-            // fewer odd nodes at the bridges (954 against 1,312 at 1.0). Cladding from 60
-            // degrees (full level, levels evened out): 4.62 at 0.68, 4.41 at 0.70, 4.59 at
-            // 0.72, 5.08 at 0.75, 4.92 at 0.80 (sides 3.1, 3.0, 4.4, 5.4, 6.7).
-            outline_spacing: 0.70,
-        },
+        topology: airport_topology(),
         relax: RelaxSettings {
             stiffness: 1.0e6,
             rest_factor: 0.9,
@@ -402,5 +408,26 @@ pub fn airport() -> Scenario {
         sections: crate::frame::Sections::default(),
         // Mirror-symmetric about x = 0 (the landside axis).
         symmetry: Some(MirrorAxis { point: [0.0, 0.0], direction: [0.0, 1.0] }),
+    }
+}
+
+/// The airport's plan resolutions and outline sampling.
+fn airport_topology() -> TopologySettings {
+    TopologySettings {
+        // The paper's "around 3/4 million bars" at full level (two PTQ levels of 22 m:
+        // 736,932); the review model refines a plan of its own, 33 m once (97,860), and
+        // keeps its own drainage controls (`Funnel::review`). 33 m refined three times
+        // gave 1,515,240 bars, twice the paper's, for a 99th-percentile dihedral of 7.5
+        // degrees against 10.3 (the funnels' hoops and the bridges' sections).
+        coarse_edge: 22.0,
+        review_coarse_edge: Some(33.0),
+        review_level: 1,
+        full_level: 2,
+        kind: crate::topology::ptq::PlanKind::Ptq,
+        // Closer than the plan's interior settles: sides' panels near equilateral, fewer
+        // odd nodes at the bridges. Cladding from 60 degrees at full level before each
+        // one's drainage search: 4.59 at 0.65, 4.25 at 0.70, 4.15 at 0.75, 4.22 at 0.80;
+        // 0.70 keeps the review model's sides nearer equilateral (10.2 against 12.8).
+        outline_spacing: 0.70,
     }
 }

@@ -47,6 +47,27 @@ pub struct Funnel {
     /// they keep it upright.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub foot_hoops: Option<FootHoops>,
+    /// Drainage controls for the review model when it has a plan of its own
+    /// (`topology.review_coarse_edge` unlike `coarse_edge`): they stand in for
+    /// `foot_offset` and `foot_hoops` there ([`Scenario::on_plan`]). A funnel leans by how
+    /// its plan's grid meets its rim, so controls searched on one plan do not carry over to
+    /// another (on the airport the full model's moved the review model's feet by up to 4.9
+    /// degrees); a plan nested in the full model's hierarchy shares its controls.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub review: Option<Drainage>,
+}
+
+/// A funnel's drainage controls on their own, as [`Funnel::review`] holds them (the
+/// fields mean what [`Funnel::foot_offset`] and [`Funnel::foot_hoops`] mean).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Drainage {
+    /// The foot's plan offset from the funnel's centre, m.
+    #[serde(default, skip_serializing_if = "is_origin")]
+    pub foot_offset: [f64; 2],
+    /// The hoops of the foot in form finding.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_hoops: Option<FootHoops>,
 }
 
 /// The hoops of a funnel's foot in form finding (paper, "The Funnels": the hoops achieve
@@ -84,11 +105,31 @@ impl Funnel {
             height,
             foot_offset: [0.0, 0.0],
             foot_hoops: None,
+            review: None,
         }
     }
 
-    /// The drainage controls are in range (`path` names the funnel).
+    /// Its own drainage controls (not the review model's).
+    pub fn drainage(&self) -> Drainage {
+        Drainage { foot_offset: self.foot_offset, foot_hoops: self.foot_hoops }
+    }
+
+    /// The funnel with `d` as its own drainage controls.
+    pub fn with_drainage(&self, d: Drainage) -> Funnel {
+        Funnel { foot_offset: d.foot_offset, foot_hoops: d.foot_hoops, ..self.clone() }
+    }
+
+    /// The drainage controls are in range (`path` names the funnel), its review model's too.
     fn validate_drainage(&self, path: &str) -> Result<(), ScenarioError> {
+        self.validate_controls(path)?;
+        match self.review {
+            Some(d) => self.with_drainage(d).validate_controls(&format!("{path}.review")),
+            None => Ok(()),
+        }
+    }
+
+    /// `foot_offset` and `foot_hoops` are in range (`path` names where they are).
+    fn validate_controls(&self, path: &str) -> Result<(), ScenarioError> {
         let o = DVec2::from(self.foot_offset);
         let most = (MAX_FOOT_OFFSET * self.height).min(self.roof_radius - self.ground_radius - 1.0);
         if !(o.is_finite() && o.length() <= most) {
@@ -400,6 +441,41 @@ fn whole_edge() -> f64 {
 
 fn is_whole_edge(s: &f64) -> bool {
     *s == whole_edge()
+}
+
+/// Whether `g`'s review controls are the mirror image of `f`'s by `m`: neither has any,
+/// or both have, with the same foot hoops and the feet mirrored.
+fn review_mirrored(f: &Funnel, g: &Funnel, m: &crate::topology::mirror::Mirror) -> bool {
+    use crate::topology::mirror::PARTNER_TOLERANCE_M;
+    match (f.review, g.review) {
+        (None, None) => true,
+        (Some(a), Some(b)) => {
+            let foot = |h: &Funnel, d: Drainage| h.with_drainage(d).axis_at(0.0);
+            a.foot_hoops == b.foot_hoops
+                && m.reflect(foot(f, a)).distance(foot(g, b)) < PARTNER_TOLERANCE_M
+        }
+        _ => false,
+    }
+}
+
+impl Scenario {
+    /// The scenario as a run on a plan of coarse edge `coarse_edge` reads it: on the review
+    /// model's own plan (a coarse edge other than `topology.coarse_edge`) each funnel's
+    /// [`Funnel::review`] controls stand in for its own; on the full model's hierarchy the
+    /// scenario itself. Taking it twice changes nothing.
+    pub fn on_plan(&self, coarse_edge: f64) -> std::borrow::Cow<'_, Scenario> {
+        let own = coarse_edge == self.topology.coarse_edge;
+        if own || self.funnels.iter().all(|f| f.review.is_none()) {
+            return std::borrow::Cow::Borrowed(self);
+        }
+        let mut sc = self.clone();
+        for f in &mut sc.funnels {
+            if let Some(d) = f.review {
+                *f = f.with_drainage(d);
+            }
+        }
+        std::borrow::Cow::Owned(sc)
+    }
 }
 
 impl TopologySettings {
@@ -723,6 +799,7 @@ impl Scenario {
             let same = |g: &Funnel| {
                 g.axis_at(0.0).distance(foot) < PARTNER_TOLERANCE_M
                     && g.foot_hoops == f.foot_hoops
+                    && review_mirrored(f, g, &m)
                     && (g.roof_radius, g.ground_radius, g.height)
                         == (f.roof_radius, f.ground_radius, f.height)
             };

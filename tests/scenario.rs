@@ -568,6 +568,7 @@ fn runs_over_budget_are_refused_before_any_work() {
     }
     let mut huge = airport();
     huge.topology.coarse_edge = 0.01;
+    huge.topology.review_coarse_edge = None;
     huge.perimeter.blend_width = 0.0;
     let t = std::time::Instant::now();
     let e = run(&huge, Level::Review, &mut |_| {}).unwrap_err().to_string();
@@ -651,6 +652,7 @@ fn the_drainage_search_stands_every_funnel_upright() {
     for f in &mut bare.funnels {
         f.foot_offset = [0.0, 0.0];
         f.foot_hoops = None;
+        f.review = None;
     }
     let levels = spaceframe::pipeline::Level::Review.resolution(&sc);
     let s = search(&bare, levels, 1.0, 8).unwrap();
@@ -663,16 +665,50 @@ fn the_drainage_search_stands_every_funnel_upright() {
     let best = &s.rounds[s.best];
     assert!(best.max_lean_deg <= 1.0 && best.negative_slope_area == 0.0, "{best:?}");
     s.scenario.validate().expect("the controls are in range and mirrored");
+    // The review model has a plan of its own: the search wrote its controls there and left
+    // the full model's as they were.
     for (k, f) in s.scenario.funnels.iter().enumerate() {
         let j = s.scenario.funnel_partner(k).expect("every funnel has a partner");
-        let g = &s.scenario.funnels[j];
-        assert_eq!(g.foot_offset, [-f.foot_offset[0], f.foot_offset[1]], "funnels[{k}]");
-        assert_eq!(g.foot_hoops, f.foot_hoops, "funnels[{k}]");
+        let (d, e) = (f.review.unwrap(), s.scenario.funnels[j].review.unwrap());
+        assert_eq!(e.foot_offset, [-d.foot_offset[0], d.foot_offset[1]], "funnels[{k}]");
+        assert_eq!(e.foot_hoops, d.foot_hoops, "funnels[{k}]");
+        assert_eq!(f.drainage(), bare.funnels[k].drainage(), "funnels[{k}]");
     }
     let unreachable = search(&bare, levels, 0.0, 2).unwrap();
     assert!(!unreachable.reached);
     let kept = &unreachable.rounds[unreachable.best];
     assert!(unreachable.rounds.iter().all(|r| r.negative_slope_area >= kept.negative_slope_area));
+}
+
+/// The airport's review model refines a plan of its own (33 m against the full model's
+/// 22 m): a funnel leans by how its plan's grid meets its rim, so the review model reads
+/// its funnels' review controls, the full model their own. A run at review level equals a
+/// run of the scenario with the review controls as its own; the full model's stay out of
+/// it; review controls out of range, or not mirrored, are refused by their path.
+#[test]
+fn the_review_model_on_its_own_plan_reads_its_own_drainage_controls() {
+    let sc = airport();
+    let (review_edge, full_edge) = (sc.topology.review_edge(), sc.topology.coarse_edge);
+    assert_ne!(review_edge, full_edge);
+    let f = &sc.funnels[0];
+    assert!(f.review.is_some_and(|d| d != f.drainage()), "{f:?}");
+    assert_eq!(*sc.on_plan(full_edge), sc);
+    let on_review = sc.on_plan(review_edge);
+    assert_eq!(on_review.funnels[0].drainage(), f.review.unwrap());
+    assert_eq!(*on_review.on_plan(review_edge), *on_review, "taking it twice changes nothing");
+    let mut swapped = on_review.into_owned();
+    swapped.funnels.iter_mut().for_each(|f| f.review = None);
+    let a = run(&sc, Level::Review, &mut |_| {}).unwrap();
+    let b = run(&swapped, Level::Review, &mut |_| {}).unwrap();
+    assert_eq!(a.frame.nodes, b.frame.nodes);
+    assert_eq!(a.report.coarse_edge_m, review_edge);
+    let e = bad(|v| v["funnels"][0]["review"]["foot_offset"] = serde_json::json!([40.0, 0.0]));
+    assert!(e.starts_with("funnels[0].review.foot_offset:"), "{e}");
+    let mut v = serde_json::to_value(airport()).unwrap();
+    let k = (0..sc.funnels.len()).find(|&k| sc.funnels[k].centre[0] > 1.0).unwrap();
+    v["funnels"][k]["review"]["foot_offset"][1] = serde_json::json!(0.25);
+    let e = Scenario::parse(&v.to_string()).unwrap_err().to_string();
+    assert!(e.contains("no mirror partner"), "{e}");
 }
 
 /// `topology.kind = voronoi` runs the whole pipeline from rings of seeds around every

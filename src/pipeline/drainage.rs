@@ -9,7 +9,9 @@
 //! rounds). A funnel with overhanging faces (its foot drawn in to a waist by the hoops)
 //! gets its foot hoops' rest factor raised by [`HOOP_STEP`] (a compression ring). Each
 //! round runs steps 1, 4-5 and 6 (plan, torso, form finding); mirrored funnels get
-//! mirrored controls, so a symmetric scenario stays exactly symmetric.
+//! mirrored controls, so a symmetric scenario stays exactly symmetric. On the review
+//! model's own plan (`topology.review_coarse_edge`) the search starts from the funnels'
+//! review controls and writes them (`scenario::Funnel::review`): a run there reads those.
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -62,7 +64,7 @@ pub fn search(
     let refuse = |step: &'static str| move |message: String| PipelineError { step, message };
     sc.validate().map_err(|e| refuse("scenario")(e.to_string()))?;
     let (plan, _) = steps::plan(sc, res).map_err(refuse(Step::Plan.label()))?;
-    let mut trial = sc.clone();
+    let mut trial = sc.on_plan(res.coarse_edge).into_owned();
     let mut found: Vec<(Round, Scenario)> = Vec::new();
     for _ in 0..rounds.max(1) {
         let (torso, _) = steps::torso(&trial, &plan).map_err(refuse(Step::Torso.label()))?;
@@ -95,8 +97,21 @@ pub fn search(
         .unwrap_or(0);
     let reached =
         found[best].0.max_lean_deg <= target_deg && found[best].0.negative_slope_area == 0.0;
-    let scenario = found[best].1.clone();
+    let scenario = stored(sc, res, &found[best].1);
     Ok(Search { scenario, rounds: found.into_iter().map(|(r, _)| r).collect(), best, reached })
+}
+
+/// `sc` with the controls `found` on the plan of `res` where a run there reads them: its
+/// funnels' own, or on the review model's own plan their review controls.
+fn stored(sc: &Scenario, res: super::Resolution, found: &Scenario) -> Scenario {
+    if res.coarse_edge == sc.topology.coarse_edge {
+        return found.clone();
+    }
+    let mut out = sc.clone();
+    for (f, g) in out.funnels.iter_mut().zip(&found.funnels) {
+        f.review = Some(g.drainage());
+    }
+    out
 }
 
 /// `sc` with each funnel's foot moved by its lean vector (clamped to the allowed range)

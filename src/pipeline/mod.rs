@@ -329,6 +329,7 @@ pub fn run_from(
     let refuse = |e: String| PipelineError { step: "scenario", message: e };
     sc.validate().map_err(|e| refuse(e.to_string()))?;
     let res = level.resolution(sc);
+    let sc = &*sc.on_plan(res.coarse_edge);
     let estimate = crate::budget::estimate(sc, res);
     crate::budget::DEFAULT.check(&estimate, res.levels).map_err(|e| refuse(e.to_string()))?;
     let keys = Keys::new(sc, res);
