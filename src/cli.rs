@@ -46,8 +46,9 @@ commands:
         --out OUT.obj
                   ODT or Laplacian smoothing on the mesh's own form; prints metrics before and
                   after
-  init [FILE] [--small]
-                  write the default (airport) scenario, or the small test one, to FILE or stdout
+  init [FILE] [--small|--paper]
+                  write the default (airport) scenario, the small test one, or the airport at
+                  the paper's bar count (about 750,000 at full level), to FILE or stdout
   run [SCENARIO.json] [--level review|full|preview:L|K] [--out envelope.glb]
         [--report report.json] [--csv PREFIX] [--stages DIR] [--strict]
         [--members lines|tubes] [--meshopt]
@@ -392,10 +393,16 @@ fn cmd_smooth(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
 /// `spaceframe init`.
 fn cmd_init(args: &[String], out: &mut dyn Write) -> Result<(), CliError> {
     let mut a = Args::new(&args[1..]);
-    let small = a.flag("--small");
+    let which = if a.flag("--small") {
+        "small"
+    } else if a.flag("--paper") {
+        "paper"
+    } else {
+        "airport"
+    };
     let file = a.optional_positional();
     a.finish()?;
-    let sc = if small { crate::scenario::small() } else { crate::scenario::airport() };
+    let sc = crate::scenario::named(which).expect("the names are the presets'");
     let json = serde_json::to_string_pretty(&sc).expect("scenarios serialise");
     match file {
         Some(f) => std::fs::write(&f, json + "\n")

@@ -206,14 +206,13 @@ impl AirportPlan {
         }
         for f in &mut funnels {
             let c = DVec2::from(f.centre);
-            let Some((_, full, review)) = AIRPORT_DRAINAGE
+            let Some((_, own, _)) = AIRPORT_DRAINAGE
                 .iter()
                 .find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
             else {
                 continue;
             };
-            *f = f.with_drainage(full.of(f, c));
-            f.review = Some(review.of(f, c));
+            *f = f.with_drainage(own.of(f, c));
         }
         funnels
     }
@@ -311,29 +310,30 @@ const fn ctl(offset: [f64; 2], rest_factor: f64) -> Controls {
     Controls { offset, rest_factor }
 }
 
-/// The airport's drainage controls for the funnels at x >= 0 (centre, the full model's,
-/// the review model's), rounded to the millimetre. The full model's as `spaceframe drain
-/// --level full --target 0.005` finds them on its plan (22 m coarse edge, two PTQ levels)
-/// from those of the 33 m plan refined three times (largest lean 4.64 degrees and
-/// 320 m^2 overhanging; five rounds, 0.001 and none). The review model's plan is its own
-/// (33 m, one level), where the full model's leaned its funnels by up to 4.9 degrees: its
-/// controls are `drain --level review --target 0.005` from those the 33 m plan's full
-/// model was searched to (from none in six rounds, 5.91 -> 0.003 degrees, then again after
-/// each change of the plan), with which the review model leaned by at most 0.26 degrees
-/// and nothing overhung: three rounds, 0.002 degrees.
+/// The airport's drainage controls for the funnels at x >= 0 (centre; on the 33 m plan;
+/// on the 22 m plan of [`airport_paper`]'s full model), rounded to the millimetre, as
+/// `spaceframe drain --level full --target 0.005` finds them on each plan. On the 33 m plan
+/// from none in six rounds (largest lean 5.91 -> 0.003 degrees, overhang 782 -> 0 m^2),
+/// then again from the last after each change of the plan (the levels evened out, the hoop
+/// rings an equilateral triangle's height apart, the outline at 0.70 of the coarse edge:
+/// four, three and five rounds); the rest factors are the larger of that search's and of
+/// `drain --level review` from its result, one step more at (407, -235). On the 22 m plan
+/// from the 33 m plan's (largest lean 4.64 degrees and 320 m^2 overhanging; five rounds,
+/// 0.001 and none): a funnel leans by how its plan's grid meets its rim, so the 22 m
+/// plan's controls lean the 33 m review model's funnels by up to 4.9 degrees.
 const AIRPORT_DRAINAGE: [([f64; 2], Controls, Controls); 12] = [
-    ([0.000, 0.000], ctl([0.000, 0.209], 1.10), ctl([0.000, -1.681], 1.08)),
-    ([155.000, 179.000], ctl([-1.352, 1.088], 1.14), ctl([0.035, -0.096], 1.04)),
-    ([97.000, 91.000], ctl([0.171, -0.338], 1.12), ctl([-0.246, 0.711], 1.06)),
-    ([0.000, 84.000], ctl([0.000, -0.625], 1.14), ctl([0.000, 0.084], 1.08)),
-    ([0.000, 206.000], ctl([0.000, 0.828], 1.14), ctl([0.000, 1.015], 1.04)),
-    ([297.047, 171.500], ctl([0.818, 0.473], 1.12), ctl([-0.431, 0.613], 1.06)),
-    ([450.333, 260.000], ctl([-0.298, -0.582], 1.10), ctl([-0.088, -0.272], 1.08)),
-    ([562.917, 325.000], ctl([0.087, -0.220], 1.12), ctl([-1.806, 0.095], 1.10)),
-    ([112.583, -65.000], ctl([-0.952, -0.107], 1.12), ctl([0.565, 0.547], 1.08)),
-    ([259.808, -150.000], ctl([0.439, -0.615], 1.10), ctl([0.374, 0.730], 1.06)),
-    ([407.032, -235.000], ctl([-0.041, -0.252], 1.10), ctl([0.345, -0.713], 1.10)),
-    ([554.256, -320.000], ctl([-0.511, 0.492], 1.12), ctl([0.175, 0.351], 1.10)),
+    ([0.000, 0.000], ctl([0.000, -1.733], 1.08), ctl([0.000, 0.209], 1.10)),
+    ([155.000, 179.000], ctl([0.086, -0.082], 1.04), ctl([-1.352, 1.088], 1.14)),
+    ([97.000, 91.000], ctl([-0.166, 0.747], 1.06), ctl([0.171, -0.338], 1.12)),
+    ([0.000, 84.000], ctl([0.000, 0.208], 1.08), ctl([0.000, -0.625], 1.14)),
+    ([0.000, 206.000], ctl([0.000, 0.976], 1.04), ctl([0.000, 0.828], 1.14)),
+    ([297.047, 171.500], ctl([-0.417, 0.589], 1.06), ctl([0.818, 0.473], 1.12)),
+    ([450.333, 260.000], ctl([-0.126, -0.332], 1.08), ctl([-0.298, -0.582], 1.10)),
+    ([562.917, 325.000], ctl([-1.769, 0.101], 1.10), ctl([0.087, -0.220], 1.12)),
+    ([112.583, -65.000], ctl([0.574, 0.575], 1.08), ctl([-0.952, -0.107], 1.12)),
+    ([259.808, -150.000], ctl([0.387, 0.754], 1.06), ctl([0.439, -0.615], 1.10)),
+    ([407.032, -235.000], ctl([0.333, -0.727], 1.10), ctl([-0.041, -0.252], 1.10)),
+    ([554.256, -320.000], ctl([0.186, 0.338], 1.10), ctl([-0.511, 0.492], 1.12)),
 ];
 
 /// The default scenario: an X-shaped terminal about 1.6 km tip to tip with four piers,
@@ -414,20 +414,54 @@ pub fn airport() -> Scenario {
 /// The airport's plan resolutions and outline sampling.
 fn airport_topology() -> TopologySettings {
     TopologySettings {
-        // The paper's "around 3/4 million bars" at full level (two PTQ levels of 22 m:
-        // 736,932); the review model refines a plan of its own, 33 m once (97,860), and
-        // keeps its own drainage controls (`Funnel::review`). 33 m refined three times
-        // gave 1,515,240 bars, twice the paper's, for a 99th-percentile dihedral of 7.5
-        // degrees against 10.3 (the funnels' hoops and the bridges' sections).
-        coarse_edge: 22.0,
-        review_coarse_edge: Some(33.0),
+        coarse_edge: 33.0,
+        review_coarse_edge: None,
         review_level: 1,
-        full_level: 2,
+        full_level: 3,
         kind: crate::topology::ptq::PlanKind::Ptq,
-        // Closer than the plan's interior settles: sides' panels near equilateral, fewer
-        // odd nodes at the bridges. Cladding from 60 degrees at full level before each
-        // one's drainage search: 4.59 at 0.65, 4.25 at 0.70, 4.15 at 0.75, 4.22 at 0.80;
-        // 0.70 keeps the review model's sides nearer equilateral (10.2 against 12.8).
+        // Closer than the plan's interior settles (25.2 m): sides' panels near equilateral,
+        // fewer odd nodes at the bridges (954 against 1,312 at 1.0). Cladding from 60
+        // degrees (full level, levels evened out): 4.62 at 0.68, 4.41 at 0.70, 4.59 at
+        // 0.72, 5.08 at 0.75, 4.92 at 0.80 (sides 3.1, 3.0, 4.4, 5.4, 6.7).
         outline_spacing: 0.70,
     }
+}
+
+/// The named scenarios the command line's `init` and the studio's scenario list offer:
+/// the default first.
+pub const NAMED: [&str; 3] = ["airport", "paper", "small"];
+
+/// The scenario called `which` (one of [`NAMED`]).
+pub fn named(which: &str) -> Option<Scenario> {
+    match which {
+        "airport" => Some(airport()),
+        "paper" => Some(airport_paper()),
+        "small" => Some(small()),
+        _ => None,
+    }
+}
+
+/// The airport at the paper's "around 3/4 million bars": its full model two PTQ levels of
+/// a 22 m plan (736,932 bars), its review model the default's own (33 m refined once,
+/// 97,860 bars), each with the drainage controls searched on its plan (the review model's
+/// are [`Funnel::review`]). Its cladding's 99th-percentile dihedral is 10.2 degrees
+/// against the default's 7.5: with the plan edge 5.5 m instead of 4.1 the funnels' hoops
+/// and the bridges' sections turn by more a facet (README, "The paper's bar count").
+pub fn airport_paper() -> Scenario {
+    let mut sc = airport();
+    sc.name = sc.name.replacen("airport", "airport at the paper's bar count", 1);
+    sc.topology.coarse_edge = 22.0;
+    sc.topology.full_level = 2;
+    sc.topology.review_coarse_edge = Some(33.0);
+    for f in &mut sc.funnels {
+        let c = DVec2::from(f.centre);
+        let Some((_, review, full)) =
+            AIRPORT_DRAINAGE.iter().find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
+        else {
+            continue;
+        };
+        f.review = Some(review.of(f, c));
+        *f = f.with_drainage(full.of(f, c));
+    }
+    sc
 }

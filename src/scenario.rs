@@ -1206,4 +1206,4 @@ impl Scenario {
     }
 }
 
-pub use crate::presets::{airport, small, tangent_p1};
+pub use crate::presets::{airport, airport_paper, named, small, tangent_p1, NAMED};

@@ -269,16 +269,13 @@ impl BenchRelax {
     }
 }
 
-/// The default scenario ("airport") or the small test one ("small") as JSON text.
+/// A named scenario (`scenario::NAMED`: the default airport, the airport at the paper's
+/// bar count, the small test one) as JSON text.
 #[wasm_bindgen]
 pub fn default_scenario(which: &str) -> Result<String, JsError> {
-    let sc = match which {
-        "airport" => crate::scenario::airport(),
-        "small" => crate::scenario::small(),
-        other => {
-            return Err(JsError::new(&format!("no scenario called {other:?} (airport or small)")))
-        }
-    };
+    let names = crate::scenario::NAMED.join(", ");
+    let sc = crate::scenario::named(which)
+        .ok_or_else(|| JsError::new(&format!("no scenario called {which:?} ({names})")))?;
     serde_json::to_string_pretty(&sc).map_err(|e| JsError::new(&e.to_string()))
 }
 

@@ -260,3 +260,22 @@ fn drain_prints_its_rounds_and_writes_the_best_scenario() {
     assert!(run_err(&["drain", f, "--rounds", "0"]).contains("--rounds"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `init` writes each named scenario (`scenario::NAMED`): the default airport, the small
+/// test one, and the airport at the paper's bar count with its review model's own plan and
+/// controls; each parses back to the preset.
+#[test]
+fn init_writes_every_named_scenario() {
+    use spaceframe::scenario::{named, Scenario, NAMED};
+    for (flag, name) in [(None, "airport"), (Some("--small"), "small"), (Some("--paper"), "paper")]
+    {
+        let args: Vec<&str> = std::iter::once("init").chain(flag).collect();
+        let sc = Scenario::parse(&run_ok(&args)).unwrap();
+        assert_eq!(Some(sc), named(name), "{name}");
+    }
+    assert_eq!(NAMED[0], "airport", "the default first");
+    let paper = named("paper").unwrap();
+    assert_eq!((paper.topology.coarse_edge, paper.topology.review_edge()), (22.0, 33.0));
+    assert!(paper.funnels.iter().all(|f| f.review.is_some()));
+    assert!(run_err(&["init", "--large"]).contains("--large"));
+}

@@ -652,7 +652,6 @@ fn the_drainage_search_stands_every_funnel_upright() {
     for f in &mut bare.funnels {
         f.foot_offset = [0.0, 0.0];
         f.foot_hoops = None;
-        f.review = None;
     }
     let levels = spaceframe::pipeline::Level::Review.resolution(&sc);
     let s = search(&bare, levels, 1.0, 8).unwrap();
@@ -665,14 +664,11 @@ fn the_drainage_search_stands_every_funnel_upright() {
     let best = &s.rounds[s.best];
     assert!(best.max_lean_deg <= 1.0 && best.negative_slope_area == 0.0, "{best:?}");
     s.scenario.validate().expect("the controls are in range and mirrored");
-    // The review model has a plan of its own: the search wrote its controls there and left
-    // the full model's as they were.
     for (k, f) in s.scenario.funnels.iter().enumerate() {
         let j = s.scenario.funnel_partner(k).expect("every funnel has a partner");
-        let (d, e) = (f.review.unwrap(), s.scenario.funnels[j].review.unwrap());
-        assert_eq!(e.foot_offset, [-d.foot_offset[0], d.foot_offset[1]], "funnels[{k}]");
-        assert_eq!(e.foot_hoops, d.foot_hoops, "funnels[{k}]");
-        assert_eq!(f.drainage(), bare.funnels[k].drainage(), "funnels[{k}]");
+        let g = &s.scenario.funnels[j];
+        assert_eq!(g.foot_offset, [-f.foot_offset[0], f.foot_offset[1]], "funnels[{k}]");
+        assert_eq!(g.foot_hoops, f.foot_hoops, "funnels[{k}]");
     }
     let unreachable = search(&bare, levels, 0.0, 2).unwrap();
     assert!(!unreachable.reached);
@@ -680,14 +676,16 @@ fn the_drainage_search_stands_every_funnel_upright() {
     assert!(unreachable.rounds.iter().all(|r| r.negative_slope_area >= kept.negative_slope_area));
 }
 
-/// The airport's review model refines a plan of its own (33 m against the full model's
-/// 22 m): a funnel leans by how its plan's grid meets its rim, so the review model reads
-/// its funnels' review controls, the full model their own. A run at review level equals a
-/// run of the scenario with the review controls as its own; the full model's stay out of
-/// it; review controls out of range, or not mirrored, are refused by their path.
+/// The airport at the paper's bar count: its review model refines a plan of its own (33 m
+/// against the full model's 22 m), and a funnel leans by how its plan's grid meets its rim,
+/// so the review model reads its funnels' review controls, the full model their own. A run
+/// at review level equals a run of the scenario with the review controls as its own; a
+/// drainage search on the review plan writes the review controls and leaves the full
+/// model's; review controls out of range, or not mirrored, are refused by their path.
 #[test]
 fn the_review_model_on_its_own_plan_reads_its_own_drainage_controls() {
-    let sc = airport();
+    use spaceframe::scenario::airport_paper;
+    let sc = airport_paper();
     let (review_edge, full_edge) = (sc.topology.review_edge(), sc.topology.coarse_edge);
     assert_ne!(review_edge, full_edge);
     let f = &sc.funnels[0];
@@ -702,9 +700,22 @@ fn the_review_model_on_its_own_plan_reads_its_own_drainage_controls() {
     let b = run(&swapped, Level::Review, &mut |_| {}).unwrap();
     assert_eq!(a.frame.nodes, b.frame.nodes);
     assert_eq!(a.report.coarse_edge_m, review_edge);
+    let lean = a.report.funnel_report.iter().map(|f| f.lean_deg).fold(0.0, f64::max);
+    assert!(lean < 0.5 && a.report.negative_slope_area == 0.0, "{lean}");
+    let s = spaceframe::pipeline::drainage::search(&sc, Level::Review.resolution(&sc), 0.05, 4)
+        .unwrap();
+    assert!(s.reached, "{:?}", s.rounds);
+    for (k, (f, g)) in s.scenario.funnels.iter().zip(&sc.funnels).enumerate() {
+        assert_eq!(f.drainage(), g.drainage(), "funnels[{k}]: the full model's kept");
+        let j = s.scenario.funnel_partner(k).expect("every funnel has a partner");
+        let (d, e) = (f.review.unwrap(), s.scenario.funnels[j].review.unwrap());
+        let image = DVec2::new(-d.foot_offset[0], d.foot_offset[1]);
+        assert!(DVec2::from(e.foot_offset).distance(image) < 1e-12, "funnels[{k}]: {e:?}");
+        assert_eq!(e.foot_hoops, d.foot_hoops, "funnels[{k}]");
+    }
     let e = bad(|v| v["funnels"][0]["review"]["foot_offset"] = serde_json::json!([40.0, 0.0]));
     assert!(e.starts_with("funnels[0].review.foot_offset:"), "{e}");
-    let mut v = serde_json::to_value(airport()).unwrap();
+    let mut v = serde_json::to_value(airport_paper()).unwrap();
     let k = (0..sc.funnels.len()).find(|&k| sc.funnels[k].centre[0] > 1.0).unwrap();
     v["funnels"][k]["review"]["foot_offset"][1] = serde_json::json!(0.25);
     let e = Scenario::parse(&v.to_string()).unwrap_err().to_string();

@@ -5,7 +5,7 @@
 
 // page -> worker
 export const request = {
-  // The default scenario's JSON text: which = 'airport' | 'small'.
+  // A named scenario's JSON text: which = 'airport' | 'paper' | 'small' (scenario::NAMED).
   defaults: (which) => ({ type: 'defaults', which }),
   // Run a scenario (JSON text) at level 'review' | 'full' | K | 'preview:' + level (a drag
   // preview); steps whose inputs are unchanged are taken from the last result; warm: form
