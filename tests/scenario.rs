@@ -700,6 +700,9 @@ fn the_review_model_on_its_own_plan_reads_its_own_drainage_controls() {
     let b = run(&swapped, Level::Review, &mut |_| {}).unwrap();
     assert_eq!(a.frame.nodes, b.frame.nodes);
     assert_eq!(a.report.coarse_edge_m, review_edge);
+    // Its review controls are the default's own on the same plan: the default's review.
+    let default = run(&spaceframe::scenario::airport(), Level::Review, &mut |_| {}).unwrap();
+    assert_eq!(a.frame.nodes, default.frame.nodes);
     let lean = a.report.funnel_report.iter().map(|f| f.lean_deg).fold(0.0, f64::max);
     assert!(lean < 0.5 && a.report.negative_slope_area == 0.0, "{lean}");
     let s = spaceframe::pipeline::drainage::search(&sc, Level::Review.resolution(&sc), 0.05, 4)

@@ -90,6 +90,19 @@ fn worker_runs_both_scenarios_bit_identical_to_native() {
     }
 }
 
+/// The airport at the paper's bar count shares the default's review model (its funnels'
+/// review controls are the default's own controls on the same 33 m plan): the same
+/// geometry, bit for bit, in the worker as natively.
+#[wasm_bindgen_test]
+fn worker_runs_the_paper_models_review_as_the_defaults() {
+    let sc = spaceframe::scenario::airport_paper();
+    let m =
+        spaceframe::pipeline::run(&sc, spaceframe::pipeline::Level::Review, &mut |_| {}).unwrap();
+    let flat = spaceframe::buffers::FlatFrame::new(&m.frame, m.cladding());
+    let golden = include_str!("golden/airport_review.checksum");
+    assert_eq!(format!("{:016x}", flat.model.checksum), golden.trim());
+}
+
 /// The first property cases (`tests/property.rs`) build the same frames as natively.
 #[wasm_bindgen_test]
 fn worker_runs_the_property_cases_bit_identical_to_native() {
