@@ -36,6 +36,18 @@ fn weld_parts(dr: &Surface, s: &Sides) -> Result<Surface, String> {
     Ok(m)
 }
 
+/// M (the sides welded onto a form-found torso, [`weld_parts`]) with the torso's own
+/// positions before form finding: what welding the sides onto the torso itself gives, for
+/// a weld and a half-edge build less. Form finding moves no interface node (the perimeter
+/// is locked) and the weld merges only the sides' top row into the interface, so both welds
+/// merge the same nodes into the same torso vertices and keep the same side vertices; only
+/// the torso's positions differ.
+fn with_torso_positions(m: &Surface, torso: &Surface) -> Surface {
+    let n = torso.positions.len();
+    let positions = torso.positions.iter().chain(&m.positions[n..]).copied().collect();
+    Surface { mesh: m.mesh.clone(), positions }
+}
+
 /// Seam edges (consecutive interface nodes): how many are open, and the dihedral angle
 /// across each closed one, degrees.
 fn seam_kinks(m: &Surface, torso: &Torso) -> (usize, Vec<f64>) {
@@ -77,7 +89,7 @@ pub fn stitch(
     // For scale: the same dihedral across M_s's own row edges (the faceting of the smooth
     // profile between rows); a seam kink near it means the seam is as smooth as the parts
     // it joins. And the seam before form finding, where z_p's P1 makes it tangent.
-    let before = weld_parts(&torso.surface, s)?;
+    let before = with_torso_positions(&m, &torso.surface);
     let (_, before_kinks) = seam_kinks(&before, torso);
     let before_mean = before_kinks.iter().sum::<f64>() / before_kinks.len().max(1) as f64;
     let before_max = before_kinks.iter().copied().fold(0.0, f64::max);
@@ -121,4 +133,25 @@ pub fn stitch(
 /// The unit normal of face `f`.
 pub fn face_normal(s: &Surface, f: crate::mesh::FaceId) -> DVec3 {
     crate::geom::unit_normal(s.mesh.face_vertices(f).map(|v| s.positions[v.index()]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::{run, Level};
+
+    /// The seam before form finding is M with the torso's positions: the same surface,
+    /// bit for bit, as welding the sides onto the torso, on both scenarios.
+    #[test]
+    fn m_with_the_torso_positions_is_the_sides_welded_onto_the_torso() {
+        for sc in [crate::scenario::small(), crate::scenario::airport()] {
+            let model = run(&sc, Level::Review, &mut |_| {}).unwrap();
+            let (torso, sides) = (&model.torso.surface, &model.sides);
+            let m = weld_parts(&model.relaxed, sides).unwrap();
+            let welded = weld_parts(torso, sides).unwrap();
+            let reused = with_torso_positions(&m, torso);
+            assert_eq!(reused.positions, welded.positions, "{}", sc.name);
+            assert_eq!(reused.mesh, welded.mesh, "{}", sc.name);
+        }
+    }
 }
