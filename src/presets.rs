@@ -206,13 +206,9 @@ impl AirportPlan {
         }
         for f in &mut funnels {
             let c = DVec2::from(f.centre);
-            let Some((_, own, _)) = AIRPORT_DRAINAGE
-                .iter()
-                .find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
-            else {
-                continue;
-            };
-            *f = f.with_drainage(own.of(f, c));
+            if let Some((_, own, _)) = drainage_row(c) {
+                *f = f.with_drainage(own.of(f, c));
+            }
         }
         funnels
     }
@@ -304,6 +300,11 @@ impl Controls {
             foot_hoops: Some(FootHoops { below: 0.7 * f.height, rest_factor: self.rest_factor }),
         }
     }
+}
+
+/// The row of [`AIRPORT_DRAINAGE`] of the funnel centred at `c` (the table's at |x|).
+fn drainage_row(c: DVec2) -> Option<&'static ([f64; 2], Controls, Controls)> {
+    AIRPORT_DRAINAGE.iter().find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
 }
 
 const fn ctl(offset: [f64; 2], rest_factor: f64) -> Controls {
@@ -455,13 +456,10 @@ pub fn airport_paper() -> Scenario {
     sc.topology.review_coarse_edge = Some(33.0);
     for f in &mut sc.funnels {
         let c = DVec2::from(f.centre);
-        let Some((_, review, full)) =
-            AIRPORT_DRAINAGE.iter().find(|d| DVec2::from(d.0).distance(c.with_x(c.x.abs())) < 0.01)
-        else {
-            continue;
-        };
-        f.review = Some(review.of(f, c));
-        *f = f.with_drainage(full.of(f, c));
+        if let Some((_, review, full)) = drainage_row(c) {
+            f.review = Some(review.of(f, c));
+            *f = f.with_drainage(full.of(f, c));
+        }
     }
     sc
 }

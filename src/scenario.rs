@@ -443,19 +443,27 @@ fn is_whole_edge(s: &f64) -> bool {
     *s == whole_edge()
 }
 
-/// Whether `g`'s review controls are the mirror image of `f`'s by `m`: neither has any,
-/// or both have, with the same foot hoops and the feet mirrored.
-fn review_mirrored(f: &Funnel, g: &Funnel, m: &crate::topology::mirror::Mirror) -> bool {
+/// Whether controls `b` of funnel `g` are the mirror image by `m` of controls `a` of
+/// funnel `f`: the same foot hoops and the feet mirrored.
+fn drainage_mirrored(
+    (f, a): (&Funnel, Drainage),
+    (g, b): (&Funnel, Drainage),
+    m: &crate::topology::mirror::Mirror,
+) -> bool {
     use crate::topology::mirror::PARTNER_TOLERANCE_M;
-    match (f.review, g.review) {
+    let foot = |h: &Funnel, d: Drainage| h.with_drainage(d).axis_at(0.0);
+    a.foot_hoops == b.foot_hoops && m.reflect(foot(f, a)).distance(foot(g, b)) < PARTNER_TOLERANCE_M
+}
+
+/// Whether `g`'s controls, its own and its review model's, are the mirror image of `f`'s
+/// by `m` (review controls on both or on neither).
+fn controls_mirrored(f: &Funnel, g: &Funnel, m: &crate::topology::mirror::Mirror) -> bool {
+    let review = match (f.review, g.review) {
         (None, None) => true,
-        (Some(a), Some(b)) => {
-            let foot = |h: &Funnel, d: Drainage| h.with_drainage(d).axis_at(0.0);
-            a.foot_hoops == b.foot_hoops
-                && m.reflect(foot(f, a)).distance(foot(g, b)) < PARTNER_TOLERANCE_M
-        }
+        (Some(a), Some(b)) => drainage_mirrored((f, a), (g, b), m),
         _ => false,
-    }
+    };
+    review && drainage_mirrored((f, f.drainage()), (g, g.drainage()), m)
 }
 
 impl Scenario {
@@ -464,8 +472,8 @@ impl Scenario {
     /// [`Funnel::review`] controls stand in for its own; on the full model's hierarchy the
     /// scenario itself. Taking it twice changes nothing.
     pub fn on_plan(&self, coarse_edge: f64) -> std::borrow::Cow<'_, Scenario> {
-        let own = coarse_edge == self.topology.coarse_edge;
-        if own || self.funnels.iter().all(|f| f.review.is_none()) {
+        let review = self.topology.is_review_plan(coarse_edge);
+        if !review || self.funnels.iter().all(|f| f.review.is_none()) {
             return std::borrow::Cow::Borrowed(self);
         }
         let mut sc = self.clone();
@@ -482,6 +490,12 @@ impl TopologySettings {
     /// The review models' coarse edge, m.
     pub fn review_edge(&self) -> f64 {
         self.review_coarse_edge.unwrap_or(self.coarse_edge)
+    }
+
+    /// Whether a plan of coarse edge `coarse_edge` is the review model's own, outside the
+    /// full model's PTQ hierarchy (where funnels' review controls apply).
+    pub fn is_review_plan(&self, coarse_edge: f64) -> bool {
+        coarse_edge != self.coarse_edge
     }
 
     /// The larger of the two coarse edges (what funnel gaps and outline clearances need).
@@ -795,11 +809,8 @@ impl Scenario {
         };
         let pt = DVec2::from;
         for (i, f) in self.funnels.iter().enumerate() {
-            let foot = m.reflect(f.axis_at(0.0));
             let same = |g: &Funnel| {
-                g.axis_at(0.0).distance(foot) < PARTNER_TOLERANCE_M
-                    && g.foot_hoops == f.foot_hoops
-                    && review_mirrored(f, g, &m)
+                controls_mirrored(f, g, &m)
                     && (g.roof_radius, g.ground_radius, g.height)
                         == (f.roof_radius, f.ground_radius, f.height)
             };

@@ -104,7 +104,7 @@ pub fn search(
 /// `sc` with the controls `found` on the plan of `res` where a run there reads them: its
 /// funnels' own, or on the review model's own plan their review controls.
 fn stored(sc: &Scenario, res: super::Resolution, found: &Scenario) -> Scenario {
-    if res.coarse_edge == sc.topology.coarse_edge {
+    if !sc.topology.is_review_plan(res.coarse_edge) {
         return found.clone();
     }
     let mut out = sc.clone();

@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use super::details::StitchDetails;
 use crate::geom::det;
-use crate::mesh::StableId;
+use crate::mesh::{FaceId, Mesh, StableId};
 use crate::shape::sides::Sides;
 use crate::shape::torso::Torso;
 use crate::topology::Surface;
@@ -36,34 +36,32 @@ fn weld_parts(dr: &Surface, s: &Sides) -> Result<Surface, String> {
     Ok(m)
 }
 
-/// M (the sides welded onto a form-found torso, [`weld_parts`]) with the torso's own
-/// positions before form finding: what welding the sides onto the torso itself gives, for
-/// a weld and a half-edge build less. Form finding moves no interface node (the perimeter
-/// is locked) and the weld merges only the sides' top row into the interface, so both welds
-/// merge the same nodes into the same torso vertices and keep the same side vertices; only
-/// the torso's positions differ.
-fn with_torso_positions(m: &Surface, torso: &Surface) -> Surface {
+/// M's positions (the sides welded onto a form-found torso, [`weld_parts`]) with the
+/// torso's own before form finding: with M's mesh, what welding the sides onto the torso
+/// itself gives, for a weld and a half-edge build less. Form finding moves no interface
+/// node (the perimeter is locked) and the weld merges only the sides' top row into the
+/// interface, so both welds merge the same nodes into the same torso vertices and keep the
+/// same side vertices; only the torso's positions differ.
+fn with_torso_positions(m: &Surface, torso: &Surface) -> Vec<DVec3> {
     let n = torso.positions.len();
-    let positions = torso.positions.iter().chain(&m.positions[n..]).copied().collect();
-    Surface { mesh: m.mesh.clone(), positions }
+    torso.positions.iter().chain(&m.positions[n..]).copied().collect()
 }
 
 /// Seam edges (consecutive interface nodes): how many are open, and the dihedral angle
 /// across each closed one, degrees.
-fn seam_kinks(m: &Surface, torso: &Torso) -> (usize, Vec<f64>) {
+fn seam_kinks(mesh: &Mesh, x: &[DVec3], torso: &Torso) -> (usize, Vec<f64>) {
     let mut open = 0;
     let mut kinks = Vec::new();
+    let normal = |f: FaceId| crate::geom::unit_normal(mesh.face_vertices(f).map(|v| x[v.index()]));
     let k = torso.interface.len();
     for i in 0..k {
         let (a, b) = (torso.interface[i], torso.interface[(i + 1) % k]);
-        let Some(h) = m.mesh.outgoing(a).find(|h| m.mesh.head(*h) == b) else {
+        let Some(h) = mesh.outgoing(a).find(|h| mesh.head(*h) == b) else {
             open += 1;
             continue;
         };
-        match (m.mesh.face(h), m.mesh.face(h.twin())) {
-            (Some(f), Some(g)) => {
-                kinks.push(det::angle_between(face_normal(m, f), face_normal(m, g)).to_degrees())
-            }
+        match (mesh.face(h), mesh.face(h.twin())) {
+            (Some(f), Some(g)) => kinks.push(det::angle_between(normal(f), normal(g)).to_degrees()),
             _ => open += 1,
         }
     }
@@ -82,7 +80,7 @@ pub fn stitch(
     let m = weld_parts(dr, s)?;
     let merged = dr.positions.len() + s.surface.positions.len() - m.positions.len();
 
-    let (open, kinks) = seam_kinks(&m, torso);
+    let (open, kinks) = seam_kinks(&m.mesh, &m.positions, torso);
     if open > 0 {
         return Err(format!("{open} seam edges left open"));
     }
@@ -90,7 +88,7 @@ pub fn stitch(
     // profile between rows); a seam kink near it means the seam is as smooth as the parts
     // it joins. And the seam before form finding, where z_p's P1 makes it tangent.
     let before = with_torso_positions(&m, &torso.surface);
-    let (_, before_kinks) = seam_kinks(&before, torso);
+    let (_, before_kinks) = seam_kinks(&m.mesh, &before, torso);
     let before_mean = before_kinks.iter().sum::<f64>() / before_kinks.len().max(1) as f64;
     let before_max = before_kinks.iter().copied().fold(0.0, f64::max);
     let sm = &s.surface;
@@ -149,9 +147,8 @@ mod tests {
             let (torso, sides) = (&model.torso.surface, &model.sides);
             let m = weld_parts(&model.relaxed, sides).unwrap();
             let welded = weld_parts(torso, sides).unwrap();
-            let reused = with_torso_positions(&m, torso);
-            assert_eq!(reused.positions, welded.positions, "{}", sc.name);
-            assert_eq!(reused.mesh, welded.mesh, "{}", sc.name);
+            assert_eq!(with_torso_positions(&m, torso), welded.positions, "{}", sc.name);
+            assert_eq!(m.mesh, welded.mesh, "{}", sc.name);
         }
     }
 }
