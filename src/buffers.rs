@@ -117,42 +117,105 @@ pub struct FlatFrame {
 }
 
 impl FlatFrame {
-    /// Flattens a frame and its cladding.
+    /// Flattens a frame and its cladding. Every pass over the nodes, bars, faces or edges
+    /// of the full model runs in chunks (see `crate::tier`).
     pub fn new(frame: &crate::frame::Frame, cladding: &Surface) -> Self {
-        use crate::frame::BarKind;
         let triangles = cladding.mesh.triangles();
+        let mut positions = Vec::with_capacity(3 * frame.nodes.len());
+        crate::tier::in_chunks(frame.nodes.len(), |r| {
+            positions.extend(frame.nodes[r].iter().flat_map(|p| p.as_vec3().to_array()))
+        });
+        let bars = per_bar(frame);
         let model = FlatModel {
-            positions: frame.nodes.iter().flat_map(|p| p.as_vec3().to_array()).collect(),
-            bars: frame.bars.iter().flat_map(|[a, b]| [a.0, b.0]).collect(),
+            positions,
+            bars: bars.ends,
             triangles: triangles.iter().flatten().copied().collect(),
-            bar_lengths: (0..frame.bars.len()).map(|b| frame.length(b) as f32).collect(),
+            bar_lengths: bars.lengths,
             checksum: frame_checksum(frame, cladding),
         };
-        let kinds = frame
-            .kind
-            .iter()
-            .map(|k| match k {
+        let node_uids = frame.node_uid.iter().map(|u| u.0 as f64).collect();
+        let mut dihedral = vec![f32::NAN; frame.bars.len()];
+        for (slot, d) in dihedral.iter_mut().zip(crate::envelope::dihedral_deg(cladding)) {
+            *slot = d as f32;
+        }
+        Self {
+            model,
+            kinds: bars.kinds,
+            forces: bars.forces,
+            node_uids,
+            angle_dev: angle_deviations(cladding, frame.bars.len()),
+            valence: bars.valence,
+            dihedral,
+        }
+    }
+}
+
+/// The per-bar columns of a [`FlatFrame`] from the frame's own: ends, lengths, kinds,
+/// forces and the larger valence of the two ends.
+struct PerBar {
+    ends: Vec<u32>,
+    lengths: Vec<f32>,
+    kinds: Vec<u8>,
+    forces: Vec<f32>,
+    valence: Vec<f32>,
+}
+
+fn per_bar(frame: &crate::frame::Frame) -> PerBar {
+    use crate::frame::BarKind;
+    let n = frame.bars.len();
+    let mut node_valence = vec![0u32; frame.nodes.len()];
+    crate::tier::in_chunks(n, |r| {
+        for [a, b] in &frame.bars[r] {
+            node_valence[a.index()] += 1;
+            node_valence[b.index()] += 1;
+        }
+    });
+    let mut out = PerBar {
+        ends: Vec::with_capacity(2 * n),
+        lengths: Vec::with_capacity(n),
+        kinds: Vec::with_capacity(n),
+        forces: Vec::with_capacity(n),
+        valence: Vec::with_capacity(n),
+    };
+    crate::tier::in_chunks(n, |r| {
+        for b in r {
+            let [p, q] = frame.bars[b];
+            out.ends.extend([p.0, q.0]);
+            out.lengths.push(frame.length(b) as f32);
+            out.kinds.push(match frame.kind[b] {
                 BarKind::TopChord => 0,
                 BarKind::Diagonal => 1,
                 BarKind::BottomChord => 2,
+            });
+            out.forces.push(frame.force[b].map_or(f32::NAN, |v| v as f32));
+            out.valence.push(node_valence[p.index()].max(node_valence[q.index()]) as f32);
+        }
+    });
+    out
+}
+
+/// Per bar: for top chords (top chord e is cladding edge e, a frame invariant) the largest
+/// |corner angle - 60 degrees| of the cladding triangles beside it, NaN for other bars.
+fn angle_deviations(cladding: &Surface, bars: usize) -> Vec<f32> {
+    let (mesh, x) = (&cladding.mesh, &cladding.positions);
+    let corner_dev = |f: crate::mesh::FaceId| {
+        let [a, b, c] = mesh.face_vertices(f).map(|v| x[v.index()]);
+        [(a, b, c), (b, c, a), (c, a, b)]
+            .iter()
+            .map(|(p, q, r)| {
+                (crate::geom::det::angle_between(*q - *p, *r - *p).to_degrees() - 60.0).abs()
             })
-            .collect();
-        let forces = frame.force.iter().map(|f| f.map_or(f32::NAN, |v| v as f32)).collect();
-        let node_uids = frame.node_uid.iter().map(|u| u.0 as f64).collect();
-        // Top chord e is cladding edge e (frame invariant).
-        let (mesh, x) = (&cladding.mesh, &cladding.positions);
-        let corner_dev = |f: crate::mesh::FaceId| {
-            let [a, b, c] = mesh.face_vertices(f).map(|v| x[v.index()]);
-            [(a, b, c), (b, c, a), (c, a, b)]
-                .iter()
-                .map(|(p, q, r)| {
-                    (crate::geom::det::angle_between(*q - *p, *r - *p).to_degrees() - 60.0).abs()
-                })
-                .fold(0.0, f64::max)
-        };
-        let face_dev: Vec<f64> = mesh.faces().map(corner_dev).collect();
-        let mut angle_dev = vec![f32::NAN; frame.bars.len()];
-        for e in mesh.edges() {
+            .fold(0.0, f64::max)
+    };
+    let mut face_dev = vec![0.0; mesh.face_count()];
+    crate::tier::in_chunks(mesh.face_count(), |r| {
+        for f in r {
+            face_dev[f] = corner_dev(crate::mesh::FaceId::new(f));
+        }
+    });
+    let mut angle_dev = vec![f32::NAN; bars];
+    crate::tier::in_chunks(mesh.edge_count(), |r| {
+        for e in r.map(crate::mesh::EdgeId::new) {
             let h = e.halfedge();
             let d = [mesh.face(h), mesh.face(h.twin())]
                 .into_iter()
@@ -161,22 +224,8 @@ impl FlatFrame {
                 .fold(0.0, f64::max);
             angle_dev[e.index()] = d as f32;
         }
-        let mut node_valence = vec![0u32; frame.nodes.len()];
-        for [a, b] in &frame.bars {
-            node_valence[a.index()] += 1;
-            node_valence[b.index()] += 1;
-        }
-        let valence = frame
-            .bars
-            .iter()
-            .map(|[a, b]| node_valence[a.index()].max(node_valence[b.index()]) as f32)
-            .collect();
-        let mut dihedral = vec![f32::NAN; frame.bars.len()];
-        for (slot, d) in dihedral.iter_mut().zip(crate::envelope::dihedral_deg(cladding)) {
-            *slot = d as f32;
-        }
-        Self { model, kinds, forces, node_uids, angle_dev, valence, dihedral }
-    }
+    });
+    angle_dev
 }
 
 /// The checksum of a frame and its cladding, as [`FlatFrame::new`] gives it (the command

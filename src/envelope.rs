@@ -86,16 +86,17 @@ pub fn vertex_parts(s: &Surface, face_part: &[Part]) -> Vec<Part> {
 /// ```
 pub fn dihedral_deg(s: &Surface) -> Vec<f64> {
     let n = crate::geom::face_normals(&s.mesh, &s.positions);
-    s.mesh
-        .edges()
-        .map(|e| {
+    let mut out = vec![f64::NAN; s.mesh.edge_count()];
+    // In chunks (see `crate::tier`): one pass over every edge of the full model.
+    crate::tier::in_chunks(out.len(), |r| {
+        for e in r.map(crate::mesh::EdgeId::new) {
             let h = e.halfedge();
-            match (s.mesh.face(h), s.mesh.face(h.twin())) {
-                (Some(f), Some(g)) => det::angle_between(n[f.index()], n[g.index()]).to_degrees(),
-                _ => f64::NAN,
+            if let (Some(f), Some(g)) = (s.mesh.face(h), s.mesh.face(h.twin())) {
+                out[e.index()] = det::angle_between(n[f.index()], n[g.index()]).to_degrees();
             }
-        })
-        .collect()
+        }
+    });
+    out
 }
 
 /// Distribution of dihedral angles over a set of edges, degrees.

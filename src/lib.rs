@@ -35,6 +35,7 @@ pub mod scenario;
 pub mod shape;
 pub mod smooth;
 pub mod symmetry;
+pub mod tier;
 pub mod topology;
 pub mod view;
 

@@ -82,14 +82,14 @@ pub fn bin_sizes(lengths: &mut [f64], tol: f64) -> Vec<usize> {
 
 /// Sorts `v` ascending in [`f64::total_cmp`]'s order, as `sort_unstable_by(f64::total_cmp)`
 /// does (floats equal in that order have equal bits, so the result is the same), by a
-/// least-significant-digit radix sort of keys that order like the floats: six digits of 11
-/// bits, all six counted in one pass over the keys; a digit every key shares (most of the
-/// exponent, for lengths) costs no moves.
+/// least-significant-digit radix sort of keys that order like the floats, on their top
+/// [`RADIX_DIGITS`] digits of 11 bits only (sign, exponent and the first 21 bits of the
+/// mantissa), counted in one pass over the keys; a digit every key shares (most of the
+/// exponent, for lengths) costs no moves. Keys then lie in order of those bits, and each run
+/// of keys sharing them (lengths a few parts in ten million apart) is sorted in place: a
+/// pass over the keys for what three more digits would have moved three times.
 pub fn sort_floats(v: &mut [f64]) {
     const TOP: u64 = 1 << 63;
-    const BITS: u32 = 11;
-    const DIGITS: usize = 64_usize.div_ceil(BITS as usize);
-    const RADIX: usize = 1 << BITS;
     if v.len() < 512 || v.len() > u32::MAX as usize {
         v.sort_unstable_by(f64::total_cmp);
         return;
@@ -97,11 +97,37 @@ pub fn sort_floats(v: &mut [f64]) {
     // Negative floats (sign bit set) flip entirely, the others get the sign bit set.
     let mut keys: Vec<u64> =
         v.iter().map(|x| x.to_bits()).map(|b| if b & TOP != 0 { !b } else { b | TOP }).collect();
-    let digit = |k: u64, d: usize| (k >> (d as u32 * BITS)) as usize & (RADIX - 1);
-    let mut counts = vec![[0u32; RADIX]; DIGITS];
-    for &k in &keys {
+    radix_top(&mut keys);
+    let high = |k: u64| k >> RADIX_LOW_BITS;
+    let mut run = 0;
+    for i in 1..=keys.len() {
+        if i == keys.len() || high(keys[i]) != high(keys[run]) {
+            if i - run > 1 {
+                keys[run..i].sort_unstable();
+            }
+            run = i;
+        }
+    }
+    for (x, k) in v.iter_mut().zip(&keys) {
+        *x = f64::from_bits(if k & TOP != 0 { k & !TOP } else { !k });
+    }
+}
+
+/// The digits [`sort_floats`] sorts by: the top three of 11 bits ...
+const RADIX_DIGITS: u32 = 3;
+/// ... above these low bits.
+const RADIX_LOW_BITS: u32 = 64 - 11 * RADIX_DIGITS;
+
+/// Sorts `keys` stably by their bits above [`RADIX_LOW_BITS`], least significant digit
+/// first (a digit every key shares is skipped).
+fn radix_top(keys: &mut Vec<u64>) {
+    const BITS: u32 = 11;
+    const RADIX: usize = 1 << BITS;
+    let digit = |k: u64, d: u32| (k >> (RADIX_LOW_BITS + d * BITS)) as usize & (RADIX - 1);
+    let mut counts = vec![[0u32; RADIX]; RADIX_DIGITS as usize];
+    for &k in keys.iter() {
         for (d, c) in counts.iter_mut().enumerate() {
-            c[digit(k, d)] += 1;
+            c[digit(k, d as u32)] += 1;
         }
     }
     let mut moved = vec![0u64; keys.len()];
@@ -113,15 +139,12 @@ pub fn sort_floats(v: &mut [f64]) {
         for slot in at.iter_mut() {
             (*slot, sum) = (sum, sum + *slot);
         }
-        for &k in &keys {
-            let slot = &mut at[digit(k, d)];
+        for &k in keys.iter() {
+            let slot = &mut at[digit(k, d as u32)];
             moved[*slot as usize] = k;
             *slot += 1;
         }
-        std::mem::swap(&mut keys, &mut moved);
-    }
-    for (x, k) in v.iter_mut().zip(&keys) {
-        *x = f64::from_bits(if k & TOP != 0 { k & !TOP } else { !k });
+        std::mem::swap(keys, &mut moved);
     }
 }
 
@@ -243,15 +266,13 @@ pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
     let (mut amin, mut amax, mut asum, mut adev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0);
     let (mut rmin, mut rsum) = (f64::INFINITY, 0.0);
     for f in mesh.faces() {
-        let [a, b, c] = mesh.face_vertices(f).map(|v| positions[v.index()]);
-        for (p, q, r) in [(a, b, c), (b, c, a), (c, a, b)] {
-            let ang = crate::geom::det::angle_between(q - p, r - p).to_degrees();
+        let (angles, rr) = corner_angles(mesh.face_vertices(f).map(|v| positions[v.index()]));
+        for ang in angles {
             amin = amin.min(ang);
             amax = amax.max(ang);
             asum += ang;
             adev += (ang - 60.0).abs();
         }
-        let rr = radius_ratio(a, b, c);
         rmin = rmin.min(rr);
         rsum += rr;
     }
@@ -274,6 +295,22 @@ pub fn metrics(mesh: &Mesh, positions: &[DVec3], bin_tol: f64) -> Metrics {
         radius_ratio_min: rmin,
         radius_ratio_mean: rsum / nf,
     }
+}
+
+/// A triangle's corner angles (degrees, at a, b and c) and its [`radius_ratio`], from its
+/// three edge lengths (three square roots and two arc cosines: the third angle is 180 less
+/// the other two, which the angles' statistics cannot tell from measuring it).
+#[inline(always)]
+fn corner_angles([a, b, c]: [DVec3; 3]) -> ([f64; 3], f64) {
+    let (ab, bc, ca) = (b - a, c - b, a - c);
+    let (la, lb, lc) = (bc.length(), ca.length(), ab.length());
+    let cos = |u: DVec3, v: DVec3, lu: f64, lv: f64| (-u.dot(v) / (lu * lv)).clamp(-1.0, 1.0);
+    let at_a = crate::geom::det::acos(cos(ab, ca, lc, lb)).to_degrees();
+    let at_b = crate::geom::det::acos(cos(bc, ab, la, lc)).to_degrees();
+    let twice_area2 = ab.cross(ca).length_squared();
+    let denom = (la + lb + lc) * la * lb * lc;
+    let rr = if denom > 0.0 { 4.0 * twice_area2 / denom } else { 0.0 };
+    ([at_a, at_b, 180.0 - at_a - at_b], rr)
 }
 
 /// 2 r_in / R_circ of a triangle: 1 when equilateral, 0 when degenerate.
@@ -314,6 +351,8 @@ mod tests {
                 }
             })
             .chain((0..3000).map(|i| 2.0 + (i % 97) as f64 * 1e-3))
+            // Runs sharing the radix digits, in no order within them.
+            .chain((0..3000).map(|i| 1.0 + ((i * 7919) % 3000) as f64 * 1e-13))
             .collect();
         let mut want = v.clone();
         want.sort_unstable_by(f64::total_cmp);

@@ -45,18 +45,20 @@ pub fn report(x: &[DVec3], bars: &[[NodeId; 2]], axis: &Mirror) -> SymmetryRepor
     };
     let mut partner = vec![u32::MAX; x.len()];
     let mut lonely = Vec::new();
-    for (i, p) in x.iter().enumerate() {
-        let q = axis.reflect3(*p);
-        let Some((j, d)) = cells.partner(x, q) else {
-            lonely.push(i);
-            continue;
-        };
-        partner[i] = j;
-        if d > r.symmetry_error_m {
-            r.symmetry_error_m = d;
-            r.worst_at = p.to_array();
+    // In chunks (see `crate::tier`): one pass over every node of the full model.
+    crate::tier::in_chunks(x.len(), |range| {
+        for i in range {
+            let Some((j, d)) = cells.partner(x, axis.reflect3(x[i])) else {
+                lonely.push(i);
+                continue;
+            };
+            partner[i] = j;
+            if d > r.symmetry_error_m {
+                r.symmetry_error_m = d;
+                r.worst_at = x[i].to_array();
+            }
         }
-    }
+    });
     r.unpartnered_nodes = lonely.len();
     if !lonely.is_empty() {
         let tree: RTree<GeomWithData<[f64; 3], u32>> = RTree::bulk_load(

@@ -141,27 +141,17 @@ impl Site<'_> {
         let top = |j: usize| m.positions[idx(0, j)];
         let near = |j: usize| top(j).truncate().distance(gate);
         let j0 = (0..self.cols).min_by(|a, b| near(*a).total_cmp(&near(*b))).unwrap_or(0);
+        let mut in_patch = vec![false; m.positions.len()];
         for grow in 0..5 {
-            let mut in_patch = vec![false; m.positions.len()];
             let reach = half + grow as f64 * edge;
             let pc = patch_columns(self.cols, j0, |j| chart.of(top(j)).x, reach);
-            for j in pc {
-                for r in self.rows.0..=self.rows.1 {
-                    in_patch[idx(r, j)] = true;
-                }
-            }
-            // Side faces only (a roof face along the interface may have all three corners
-            // on it).
-            let faces: Vec<usize> = m
-                .mesh
-                .faces()
-                .filter(|f| {
-                    let v = m.mesh.face_vertices(*f);
-                    v.iter().any(|v| v.index() >= self.torso_vertices)
-                        && v.iter().all(|v| in_patch[v.index()])
-                })
-                .map(|f| f.index())
+            let nodes: Vec<usize> = pc
+                .into_iter()
+                .flat_map(|j| (self.rows.0..=self.rows.1).map(move |r| idx(r, j)))
                 .collect();
+            nodes.iter().for_each(|&v| in_patch[v] = true);
+            let faces = self.faces_within(&nodes, &in_patch);
+            nodes.iter().for_each(|&v| in_patch[v] = false);
             let Ok(rim) = rim_loop(&m.mesh, &faces) else { continue };
             let rim2: Vec<DVec2> = rim.iter().map(|i| chart.of(m.positions[*i as usize])).collect();
             // The rim beside the opening (at its heights) at least 0.35 edge beyond it (the
@@ -181,6 +171,26 @@ impl Site<'_> {
 }
 
 impl Site<'_> {
+    /// The side faces (ascending) whose corners are all `in_patch`, the patch of `nodes`
+    /// (a roof face along the interface may have all three corners on it): the faces
+    /// around the patch's nodes, not every face of M.
+    fn faces_within(&self, nodes: &[usize], in_patch: &[bool]) -> Vec<usize> {
+        let mesh = &self.m.mesh;
+        let mut faces: Vec<usize> = nodes
+            .iter()
+            .flat_map(|&v| mesh.vertex_faces(VertexId::new(v)))
+            .filter(|f| {
+                let v = mesh.face_vertices(*f);
+                v.iter().any(|v| v.index() >= self.torso_vertices)
+                    && v.iter().all(|v| in_patch[v.index()])
+            })
+            .map(|f| f.index())
+            .collect();
+        faces.sort_unstable();
+        faces.dedup();
+        faces
+    }
+
     /// The point of M_s at chart position `c` (lateral w, height z): a ray along `axis`
     /// from 2 m inside the gate's interface against the faces of its patch.
     fn on_sides(&self, chart: &Chart, patch: &[usize], c: DVec2, axis: DVec3) -> DVec3 {
@@ -769,26 +779,28 @@ fn assemble(
     let mut positions = Vec::with_capacity(base + extra.len());
     let mut v_uid = Vec::new();
     let next_v = StableId::next_after(m.mesh.vertex_uids());
-    for (i, p) in m.positions.iter().chain(&extra).enumerate() {
-        if i < base && dropped[i] {
-            continue;
+    // The passes over every node and face of M in chunks (see `crate::tier`).
+    crate::tier::in_chunks(base + extra.len(), |r| {
+        for i in r {
+            if i < base && dropped[i] {
+                continue;
+            }
+            map[i] = positions.len() as u32;
+            positions.push(if i < base { m.positions[i] } else { extra[i - base] });
+            v_uid.push(if i < base {
+                m.mesh.vertex_uid(VertexId::new(i))
+            } else {
+                StableId(next_v + (i - base) as u64)
+            });
         }
-        map[i] = positions.len() as u32;
-        positions.push(*p);
-        v_uid.push(if i < base {
-            m.mesh.vertex_uid(VertexId::new(i))
-        } else {
-            StableId(next_v + (i - base) as u64)
-        });
-    }
-    let mut tris: Vec<[u32; 3]> = m
-        .mesh
-        .faces()
-        .filter(|f| !removed_face[f.index()])
-        .map(|f| m.mesh.face_vertices(f).map(|v| map[v.index()]))
-        .collect();
-    let mut f_uid: Vec<StableId> =
-        m.mesh.faces().filter(|f| !removed_face[f.index()]).map(|f| m.mesh.face_uid(f)).collect();
+    });
+    let (mut tris, mut f_uid) = (Vec::new(), Vec::new());
+    crate::tier::in_chunks(m.mesh.face_count(), |r| {
+        for f in r.map(FaceId::new).filter(|f| !removed_face[f.index()]) {
+            tris.push(m.mesh.face_vertices(f).map(|v| map[v.index()]));
+            f_uid.push(m.mesh.face_uid(f));
+        }
+    });
     let next_f = StableId::next_after(m.mesh.face_uids());
     let (mut transition_faces, mut bridge_faces) = (Vec::new(), Vec::new());
     for (k, (t, kind)) in new_faces.iter().zip(&kinds).enumerate() {

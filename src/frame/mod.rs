@@ -23,7 +23,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::mesh::{FaceId, NodeId, StableId, VertexId};
+use crate::mesh::{EdgeId, FaceId, NodeId, StableId, VertexId};
 use crate::topology::Surface;
 
 pub use metrics::{frame_metrics, frame_metrics_in, frame_metrics_measured, FrameMetrics};
@@ -359,37 +359,41 @@ fn layers(
     let (mesh, x) = (&cladding.mesh, &cladding.positions);
     let (v, f, e) = (mesh.vertex_count(), mesh.face_count(), mesh.edge_count());
 
+    // Each pass over the faces or edges in chunks (see `crate::tier`).
     let mut nodes = Vec::with_capacity(v + f);
     nodes.extend_from_slice(x);
-    nodes.extend(mesh.faces().map(|face| {
-        mesh.face_vertices(face).iter().map(|c| offset_positions[c.index()]).sum::<DVec3>() / 3.0
-    }));
+    crate::tier::in_chunks(f, |r| {
+        nodes.extend(r.map(FaceId::new).map(|face| {
+            let corners = mesh.face_vertices(face).map(|c| offset_positions[c.index()]);
+            corners.iter().sum::<DVec3>() / 3.0
+        }))
+    });
     let mut node_uid = Vec::with_capacity(v + f);
     node_uid.extend(mesh.vertex_uids().iter().map(|u| StableId(2 * u.0)));
     node_uid.extend(mesh.face_uids().iter().map(|u| StableId(2 * u.0 + 1)));
 
     let n_bars = 6 * f;
     let mut bars = Vec::with_capacity(n_bars);
-    let mut kind = Vec::with_capacity(n_bars);
     let bottom = |face: FaceId| NodeId::new(v + face.index());
-    for edge in mesh.edges() {
-        let [a, b] = mesh.edge_vertices(edge);
-        bars.push([NodeId::new(a.index()), NodeId::new(b.index())]);
-        kind.push(BarKind::TopChord);
-    }
-    for face in mesh.faces() {
-        for c in mesh.face_vertices(face) {
-            bars.push([bottom(face), NodeId::new(c.index())]);
-            kind.push(BarKind::Diagonal);
+    crate::tier::in_chunks(e, |r| {
+        bars.extend(r.map(|e| mesh.edge_vertices(EdgeId::new(e)).map(|a| NodeId::new(a.index()))))
+    });
+    crate::tier::in_chunks(f, |r| {
+        for face in r.map(FaceId::new) {
+            bars.extend(mesh.face_vertices(face).map(|c| [bottom(face), NodeId::new(c.index())]));
         }
-    }
-    for edge in mesh.edges() {
-        let h = edge.halfedge();
-        if let (Some(f0), Some(f1)) = (mesh.face(h), mesh.face(h.twin())) {
-            bars.push([bottom(f0), bottom(f1)]);
-            kind.push(BarKind::BottomChord);
+    });
+    crate::tier::in_chunks(e, |r| {
+        for h in r.map(|e| EdgeId::new(e).halfedge()) {
+            if let (Some(f0), Some(f1)) = (mesh.face(h), mesh.face(h.twin())) {
+                bars.push([bottom(f0), bottom(f1)]);
+            }
         }
-    }
+    });
+    let mut kind = Vec::with_capacity(n_bars);
+    kind.resize(e, BarKind::TopChord);
+    kind.resize(e + 3 * f, BarKind::Diagonal);
+    kind.resize(bars.len(), BarKind::BottomChord);
     debug_assert_eq!(bars.len(), n_bars, "bars = 6F");
     debug_assert_eq!(kind.iter().filter(|k| **k == BarKind::TopChord).count(), e);
     Frame {

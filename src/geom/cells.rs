@@ -37,11 +37,14 @@ impl PartnerCells {
         let mut head: FxHashMap<u64, u32> = FxHashMap::default();
         head.reserve(x.len());
         let mut next = vec![u32::MAX; x.len()];
-        for (i, p) in x.iter().enumerate() {
-            if let Some(first) = head.insert(Self::slot(Self::key(*p)), i as u32) {
-                next[i] = first;
+        // In chunks (see `crate::tier`): one pass over every node of the full model.
+        crate::tier::in_chunks(x.len(), |r| {
+            for i in r {
+                if let Some(first) = head.insert(Self::slot(Self::key(x[i])), i as u32) {
+                    next[i] = first;
+                }
             }
-        }
+        });
         PartnerCells { head, next }
     }
 

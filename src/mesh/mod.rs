@@ -120,12 +120,14 @@ impl Mesh {
         let Halfedges { next: he_next, tail: he_tail, face: he_face } = he;
         let mesh = Mesh { he_next, he_tail, he_face, v_out, f_he, v_uid, f_uid };
         // A vertex whose rotation does not reach all its outgoing half-edges has several fans.
-        for (v, count) in out_count.iter().enumerate() {
-            let orbit = mesh.outgoing(VertexId::new(v)).count() as u32;
-            if orbit != *count {
-                return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
+        crate::tier::try_in_chunks(out_count.len(), |chunk| {
+            for v in chunk {
+                if mesh.outgoing(VertexId::new(v)).count() as u32 != out_count[v] {
+                    return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
+                }
             }
-        }
+            Ok(())
+        })?;
         debug_assert_eq!(mesh.validate(), Ok(()));
         Ok(mesh)
     }
@@ -436,38 +438,42 @@ fn face_halfedges(
     // Per directed edge, its half-edge (set once the edge is reached).
     let mut half = vec![HalfedgeId::INVALID; 3 * triangles.len()];
     let mut f_he = Vec::with_capacity(triangles.len());
-    for (f, t) in triangles.iter().enumerate() {
-        let mut hs = [HalfedgeId::INVALID; 3];
-        for k in 0..3 {
-            let (e, a, b) = (3 * f + k, t[k], t[(k + 1) % 3]);
-            if let Some(first) = directed.find(a, b).filter(|&d| d < e) {
-                return Err(MeshError::InconsistentOrientation {
-                    first: first / 3,
-                    second: f,
-                    a,
-                    b,
-                });
-            }
-            let h = match directed.find(b, a).filter(|&d| d < e) {
-                // The opposite direction came first: we are its twin (still a boundary slot).
-                Some(d) => half[d].twin(),
-                None => {
-                    let h = HalfedgeId::new(he.next.len());
-                    he.next.extend([HalfedgeId::INVALID; 2]);
-                    he.tail.extend([VertexId(a), VertexId(b)]);
-                    he.face.extend([FaceId::INVALID; 2]);
-                    h
+    // In chunks (see `crate::tier`): one pass over every face of the full model.
+    crate::tier::try_in_chunks(triangles.len(), |chunk| {
+        for (f, t) in chunk.clone().zip(&triangles[chunk]) {
+            let mut hs = [HalfedgeId::INVALID; 3];
+            for k in 0..3 {
+                let (e, a, b) = (3 * f + k, t[k], t[(k + 1) % 3]);
+                if let Some(first) = directed.find(a, b).filter(|&d| d < e) {
+                    return Err(MeshError::InconsistentOrientation {
+                        first: first / 3,
+                        second: f,
+                        a,
+                        b,
+                    });
                 }
-            };
-            he.face[h.index()] = FaceId::new(f);
-            half[e] = h;
-            hs[k] = h;
+                let h = match directed.find(b, a).filter(|&d| d < e) {
+                    // The opposite direction came first: we are its twin (still a boundary slot).
+                    Some(d) => half[d].twin(),
+                    None => {
+                        let h = HalfedgeId::new(he.next.len());
+                        he.next.extend([HalfedgeId::INVALID; 2]);
+                        he.tail.extend([VertexId(a), VertexId(b)]);
+                        he.face.extend([FaceId::INVALID; 2]);
+                        h
+                    }
+                };
+                he.face[h.index()] = FaceId::new(f);
+                half[e] = h;
+                hs[k] = h;
+            }
+            for k in 0..3 {
+                he.next[hs[k].index()] = hs[(k + 1) % 3];
+            }
+            f_he.push(hs[0]);
         }
-        for k in 0..3 {
-            he.next[hs[k].index()] = hs[(k + 1) % 3];
-        }
-        f_he.push(hs[0]);
-    }
+        Ok(())
+    })?;
     Ok((he, f_he))
 }
 

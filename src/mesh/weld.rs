@@ -50,44 +50,47 @@ pub fn weld(positions: &[DVec3], triangles: &[[u32; 3]], tol: f64) -> Welded {
     let mut map = Vec::with_capacity(positions.len());
     let mut merged = 0;
     let range = if tol > 0.0 { -1..=1 } else { 0..=0 };
-    for &p in positions {
-        let c = cell(p);
-        let mut found = None;
-        'search: for dx in range.clone() {
-            for dy in range.clone() {
-                for dz in range.clone() {
-                    let Some(&(first, _)) = grid.get(&(c.0 + dx, c.1 + dy, c.2 + dz)) else {
-                        continue;
-                    };
-                    let mut r = first;
-                    while r != u32::MAX {
-                        let d = reps[r as usize] - p;
-                        if d.length() <= tol && (tol > 0.0 || d == DVec3::ZERO) {
-                            found = Some(r);
-                            break 'search;
+    // In chunks (see `crate::tier`): one pass over every node of the full model.
+    crate::tier::in_chunks(positions.len(), |chunk| {
+        for &p in &positions[chunk] {
+            let c = cell(p);
+            let mut found = None;
+            'search: for dx in range.clone() {
+                for dy in range.clone() {
+                    for dz in range.clone() {
+                        let Some(&(first, _)) = grid.get(&(c.0 + dx, c.1 + dy, c.2 + dz)) else {
+                            continue;
+                        };
+                        let mut r = first;
+                        while r != u32::MAX {
+                            let d = reps[r as usize] - p;
+                            if d.length() <= tol && (tol > 0.0 || d == DVec3::ZERO) {
+                                found = Some(r);
+                                break 'search;
+                            }
+                            r = next[r as usize];
                         }
-                        r = next[r as usize];
                     }
                 }
             }
+            let r = found.unwrap_or_else(|| {
+                let r = reps.len() as u32;
+                reps.push(p);
+                next.push(u32::MAX);
+                grid.entry(c)
+                    .and_modify(|ends| {
+                        next[ends.1 as usize] = r;
+                        ends.1 = r;
+                    })
+                    .or_insert((r, r));
+                r
+            });
+            if found.is_some() {
+                merged += 1;
+            }
+            map.push(r);
         }
-        let r = found.unwrap_or_else(|| {
-            let r = reps.len() as u32;
-            reps.push(p);
-            next.push(u32::MAX);
-            grid.entry(c)
-                .and_modify(|ends| {
-                    next[ends.1 as usize] = r;
-                    ends.1 = r;
-                })
-                .or_insert((r, r));
-            r
-        });
-        if found.is_some() {
-            merged += 1;
-        }
-        map.push(r);
-    }
+    });
     let mut tris = Vec::with_capacity(triangles.len());
     let mut dropped_faces = Vec::new();
     for (f, t) in triangles.iter().enumerate() {

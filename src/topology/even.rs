@@ -78,12 +78,25 @@ pub(crate) fn even_level(mesh: &Mesh, positions: &mut [DVec3], pinned: impl Fn(u
         .collect();
     let mut next = positions.to_vec();
     for _ in 0..LEVEL_SWEEPS {
-        for &v in &free {
-            let nb = adj.neighbours(v as usize);
-            let sum: DVec3 = nb.iter().map(|&j| positions[j as usize]).sum();
-            next[v as usize] = sum / nb.len() as f64;
-        }
+        sweep(&adj, &free, positions, &mut next);
         positions.copy_from_slice(&next);
+    }
+}
+
+/// One Jacobi sweep of [`even_level`]: each free vertex to the mean of its neighbours.
+/// Its own function, called once a sweep: the browser's engine optimises it after the
+/// first sweep (see [`crate::tier`]).
+#[inline(never)]
+fn sweep(
+    adj: &crate::mesh::adjacency::Adjacency,
+    free: &[u32],
+    positions: &[DVec3],
+    next: &mut [DVec3],
+) {
+    for &v in free {
+        let nb = adj.neighbours(v as usize);
+        let sum: DVec3 = nb.iter().map(|&j| positions[j as usize]).sum();
+        next[v as usize] = sum / nb.len() as f64;
     }
 }
 
