@@ -70,3 +70,33 @@ fn try_chunk<E, F: FnMut(Range<usize>) -> Result<(), E>>(
 ) -> Result<(), E> {
     f(r)
 }
+
+/// Calls `f` on each item of `items`, in order, [`CHUNK`] items a call of a non-inlined
+/// function (see [`in_chunks`]): for a one-call loop over an iterator.
+///
+/// ```
+/// let mut sum = 0;
+/// spaceframe::tier::for_each(1..=5000_u64, |k| sum += k);
+/// assert_eq!(sum, 5000 * 5001 / 2);
+/// ```
+pub fn for_each<I: Iterator>(mut items: I, mut f: impl FnMut(I::Item)) {
+    while take_chunk(&mut items, &mut f) {}
+}
+
+/// Up to [`CHUNK`] items of [`for_each`]; whether there were any.
+#[inline(never)]
+fn take_chunk<I: Iterator, F: FnMut(I::Item)>(items: &mut I, f: &mut F) -> bool {
+    let mut any = false;
+    for item in items.by_ref().take(CHUNK) {
+        f(item);
+        any = true;
+    }
+    any
+}
+
+/// The items of `items` in a vector, gathered by [`for_each`].
+pub fn collect<I: ExactSizeIterator>(items: I) -> Vec<I::Item> {
+    let mut out = Vec::with_capacity(items.len());
+    for_each(items, |x| out.push(x));
+    out
+}

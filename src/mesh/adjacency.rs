@@ -17,25 +17,26 @@ pub struct Adjacency {
 impl Adjacency {
     /// The adjacency of `bars` (node index pairs) over `n` nodes.
     pub fn new(n: usize, bars: impl ExactSizeIterator<Item = [u32; 2]> + Clone) -> Self {
+        // Both passes over the bars in chunks (see `crate::tier`).
         let mut offset = vec![0u32; n + 1];
-        for [a, b] in bars.clone() {
+        crate::tier::for_each(bars.clone(), |[a, b]| {
             offset[a as usize + 1] += 1;
             offset[b as usize + 1] += 1;
-        }
+        });
         for i in 0..n {
             offset[i + 1] += offset[i];
         }
         let m = 2 * bars.len();
         let (mut other, mut bar) = (vec![0u32; m], vec![0u32; m]);
         let mut fill: Vec<u32> = offset[..n].to_vec();
-        for (e, [a, b]) in bars.enumerate() {
+        crate::tier::for_each(bars.enumerate(), |(e, [a, b])| {
             for (from, to) in [(a, b), (b, a)] {
                 let slot = fill[from as usize] as usize;
                 fill[from as usize] += 1;
                 other[slot] = to;
                 bar[slot] = e as u32;
             }
-        }
+        });
         Self { offset, other, bar }
     }
 

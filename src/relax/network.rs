@@ -247,9 +247,12 @@ impl Network {
         let offset: Vec<usize> = csr.offset.iter().map(|&o| o as usize).collect();
         let mut adj = csr.other.clone();
         let degree = |i: u32| csr.degree(i as usize);
-        for i in 0..n {
-            adj[offset[i]..offset[i + 1]].sort_unstable_by_key(|&j| (degree(j), j));
-        }
+        // In chunks (see `crate::tier`): one pass over every node of the full model.
+        crate::tier::in_chunks(n, |r| {
+            for i in r {
+                adj[offset[i]..offset[i + 1]].sort_unstable_by_key(|&j| (degree(j), j));
+            }
+        });
         let mut mark = vec![u32::MAX; n];
         let bfs = |start: u32, tag: u32, mark: &mut [u32], out: &mut Vec<u32>| {
             let first = out.len();

@@ -163,10 +163,13 @@ fn bar_order(net: &Network) -> Vec<u32> {
         order[fill[lo] as usize] = e as u32;
         fill[lo] += 1;
     }
-    for w in start.windows(2) {
-        order[w[0] as usize..w[1] as usize]
-            .sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
-    }
+    // In chunks (see `crate::tier`): one pass over every node of the full model.
+    crate::tier::in_chunks(n, |r| {
+        for i in r {
+            order[start[i] as usize..start[i + 1] as usize]
+                .sort_by_key(|&e| net.bars[e as usize][0].max(net.bars[e as usize][1]));
+        }
+    });
     order
 }
 
@@ -259,13 +262,17 @@ impl Relaxation {
         let nodal = if net.loads.is_empty() { vec![DVec3::ZERO; n] } else { net.loads.clone() };
         let bar_order = bar_order(net);
         let e = |e: &u32| *e as usize;
-        let kq: Vec<f64> =
-            bar_order.iter().map(e).map(|e| net.stiffness[e] + net.force_density[e]).collect();
-        let c: Vec<f64> = bar_order
-            .iter()
-            .map(e)
-            .map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e])
-            .collect();
+        // The passes over every bar in chunks (see `crate::tier`).
+        let kq: Vec<f64> = crate::tier::collect(
+            bar_order.iter().map(e).map(|e| net.stiffness[e] + net.force_density[e]),
+        );
+        let c: Vec<f64> = crate::tier::collect(
+            bar_order
+                .iter()
+                .map(e)
+                .map(|e| net.prestress[e] - net.stiffness[e] * net.rest_length[e]),
+        );
+        let ends = crate::tier::collect(bar_order.iter().map(|&e| net.bars[e as usize]));
         let linear = c.iter().all(|&c| c == 0.0);
         let mut r = Self {
             settings: settings.clone(),
@@ -279,13 +286,9 @@ impl Relaxation {
             special: Special::collect(net),
             r: vec![DVec3::ZERO; n],
             inv_mass: vec![[0.0; 2]; n],
-            bar_a: bar_order.iter().map(|&e| net.bars[e as usize][0]).collect(),
-            bar_b: bar_order.iter().map(|&e| net.bars[e as usize][1]).collect(),
-            star: Star::new(
-                n,
-                &bar_order.iter().map(|&e| net.bars[e as usize]).collect::<Vec<_>>(),
-                &kq,
-            ),
+            bar_a: ends.iter().map(|b| b[0]).collect(),
+            bar_b: ends.iter().map(|b| b[1]).collect(),
+            star: Star::new(n, &ends, &kq),
             t_over_l: if linear { Vec::new() } else { vec![0.0; bar_order.len()] },
             bar_order,
             linear,

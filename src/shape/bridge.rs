@@ -155,6 +155,7 @@ fn wall_hits(t: &Template, gate: DVec2, axis: DVec2, side: &[[DVec3; 3]]) -> Vec
     let lateral = axis.perp();
     // Each side triangle's range in lateral offset and height: a ray at (w, z) can only
     // meet those spanning both (with a margin far above the hit test's tolerance).
+    const MARGIN: f64 = 1e-6;
     let ranges: Vec<[f64; 4]> = side
         .iter()
         .map(|tri| {
@@ -162,9 +163,10 @@ fn wall_hits(t: &Template, gate: DVec2, axis: DVec2, side: &[[DVec3; 3]]) -> Vec
             let z = tri.map(|p| p.z);
             let (lo, hi) =
                 (|v: [f64; 3]| v[0].min(v[1]).min(v[2]), |v: [f64; 3]| v[0].max(v[1]).max(v[2]));
-            [lo(w), hi(w), lo(z), hi(z)]
+            [lo(w) - MARGIN, hi(w) + MARGIN, lo(z) - MARGIN, hi(z) + MARGIN]
         })
         .collect();
+    let columns = Columns::new(&ranges);
     // Where the side lies behind each node's (w, z): a ray along the axis from 2 m inside
     // the interface; the fillet's wall ring is then on M_s and the fillet tangent to it.
     t.local
@@ -172,18 +174,13 @@ fn wall_hits(t: &Template, gate: DVec2, axis: DVec2, side: &[[DVec3; 3]]) -> Vec
         .map(|l| {
             let o = (gate + lateral * l.y - axis * 2.0).extend(l.z);
             let dir = axis.extend(0.0);
-            let spans = |r: &[f64; 4]| {
-                const MARGIN: f64 = 1e-6;
-                r[0] - MARGIN <= l.y
-                    && l.y <= r[1] + MARGIN
-                    && r[2] - MARGIN <= l.z
-                    && l.z <= r[3] + MARGIN
-            };
-            let hit = side
+            let spans = |r: &[f64; 4]| r[0] <= l.y && l.y <= r[1] && r[2] <= l.z && l.z <= r[3];
+            // The nearest hit of all spanning triangles (a minimum: any order gives it).
+            let hit = columns
+                .at(l.y)
                 .iter()
-                .zip(&ranges)
-                .filter(|(_, r)| spans(r))
-                .filter_map(|(tri, _)| ray_triangle(o, dir, *tri))
+                .filter(|&&k| spans(&ranges[k as usize]))
+                .filter_map(|&k| ray_triangle(o, dir, side[k as usize]))
                 .fold(f64::INFINITY, f64::min);
             if hit.is_finite() {
                 hit - 2.0
@@ -192,6 +189,67 @@ fn wall_hits(t: &Template, gate: DVec2, axis: DVec2, side: &[[DVec3; 3]]) -> Vec
             }
         })
         .collect()
+}
+
+/// The side triangles by lateral offset: columns as wide as the widest triangle's range,
+/// each listing every triangle whose range meets it, so the triangles spanning an offset
+/// are among its column's (a node's ray is tested against a column of the side, not the
+/// whole side near the gate: 600 nodes against about 4,000 triangles at each of 46 gates).
+struct Columns {
+    lo: f64,
+    width: f64,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Columns {
+    fn new(ranges: &[[f64; 4]]) -> Self {
+        let lo = ranges.iter().map(|r| r[0]).fold(f64::INFINITY, f64::min);
+        let hi = ranges.iter().map(|r| r[1]).fold(f64::NEG_INFINITY, f64::max);
+        let width = ranges.iter().map(|r| r[1] - r[0]).fold(1e-3, f64::max);
+        let count = if hi >= lo { ((hi - lo) / width) as usize + 1 } else { 0 };
+        let mut c = Columns { lo, width, start: vec![0; count + 1], items: Vec::new() };
+        for r in ranges {
+            for k in c.span(r) {
+                c.start[k + 1] += 1;
+            }
+        }
+        for k in 0..count {
+            c.start[k + 1] += c.start[k];
+        }
+        c.items = vec![0; c.start[count] as usize];
+        let mut at = c.start.clone();
+        for (t, r) in ranges.iter().enumerate() {
+            for k in c.span(r) {
+                c.items[at[k] as usize] = t as u32;
+                at[k] += 1;
+            }
+        }
+        c
+    }
+
+    /// The column of offset `w` (clamped to the columns).
+    fn column(&self, w: f64) -> usize {
+        let k = ((w - self.lo) / self.width).max(0.0) as usize;
+        k.min(self.start.len().saturating_sub(2))
+    }
+
+    /// The columns a range meets.
+    fn span(&self, r: &[f64; 4]) -> std::ops::RangeInclusive<usize> {
+        self.column(r[0])..=self.column(r[1])
+    }
+
+    /// The triangles listed in the column of `w` (every one whose range holds `w`, when `w`
+    /// lies within the columns; none can hold it otherwise).
+    fn at(&self, w: f64) -> &[u32] {
+        if self.start.len() < 2
+            || !(self.lo..=self.lo + self.width * (self.start.len() - 1) as f64).contains(&w)
+        {
+            return &[];
+        }
+        let k = self.column(w);
+        &self.items[self.start[k] as usize..self.start[k + 1] as usize]
+    }
 }
 
 /// Places the template at `gate` with outward plan axis `axis`, its inner end on the side
