@@ -80,8 +80,10 @@ impl<'a> Source<'a> {
     /// Barycentric weights of `p`'s closest point on the nearest triangle (the lowest-
     /// numbered on a tie), found by the surface's own search: the grid's balls of doubling
     /// radius from one cell, which for points on or near the surface is the first ball.
-    fn stencil(&self, p: DVec3) -> [(u32, f64); 3] {
-        let Some((t, q)) = self.surface.nearest_point(p) else {
+    /// `hint` is the triangle the last point's search found (see
+    /// [`ReferenceSurface::nearest_point_near`]: the same answer, found sooner).
+    fn stencil(&self, p: DVec3, hint: &std::cell::Cell<u32>) -> [(u32, f64); 3] {
+        let Some((t, q)) = self.surface.nearest_point_near(p, hint) else {
             return [(0, 0.0); 3];
         };
         let vs = self.mesh.face_vertices(crate::mesh::FaceId::new(t as usize));
@@ -119,10 +121,12 @@ impl Transfer {
         let source = Source::new(mesh, x);
         let tol = crate::topology::mirror::PARTNER_TOLERANCE_M;
         let half = |w: [(u32, f64); 3]| w.map(|(i, w)| (i, 0.5 * w));
+        let no_hint = || std::cell::Cell::new(crate::smooth::NO_HINT);
+        let (own_hint, image_hint) = (no_hint(), no_hint());
         let rows = points.iter().map(|p| {
-            let own = source.stencil(*p);
+            let own = source.stencil(*p, &own_hint);
             let image = axis.filter(|m| m.side(p.truncate()).abs() < tol).and_then(|m| {
-                let image = source.stencil(m.reflect3(*p));
+                let image = source.stencil(m.reflect3(*p), &image_hint);
                 let carried = image.map(|(i, w)| source.partner(i, m).map(|j| (j, w)));
                 match carried {
                     [Some(a), Some(b), Some(c)] => Some([a, b, c]),

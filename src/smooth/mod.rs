@@ -271,7 +271,7 @@ pub struct ReferenceSurface {
 }
 
 /// No hint yet (see [`ReferenceSurface::project_hinted`]).
-const NO_HINT: u32 = u32::MAX;
+pub(crate) const NO_HINT: u32 = u32::MAX;
 
 /// A triangle found nearest to a point.
 #[derive(Clone, Copy)]
@@ -358,6 +358,19 @@ impl ReferenceSurface {
         let seed = self.measured(p, hint);
         seed.and_then(|s| self.nearest_within(p, widened2(s.d2), Some(s)))
             .or_else(|| self.nearest(p))
+    }
+
+    /// [`Self::nearest_point`] through `hint`, the triangle found for a point near `p`
+    /// (`NO_HINT` for none; updated to the one found): the same answer, the nearest of all,
+    /// searched within the hint's distance when that is under a cell (consecutive points
+    /// of a ring lie an edge apart), else from scratch.
+    pub(crate) fn nearest_point_near(&self, p: DVec3, hint: &Cell<u32>) -> Option<(u32, DVec3)> {
+        let seed = self.measured(p, hint.get()).filter(|s| s.d2 < self.grid.cell_size().powi(2));
+        let found = seed
+            .and_then(|s| self.nearest_within(p, widened2(s.d2), Some(s)))
+            .or_else(|| self.nearest(p))?;
+        hint.set(found.t);
+        Some((found.t, found.q))
     }
 
     /// The index (in the mesh's face order) of the triangle nearest to `p`, the lowest-
