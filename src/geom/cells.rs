@@ -21,7 +21,7 @@ impl PartnerCells {
     const SIZE: f64 = 2.0 * PARTNER_TOLERANCE_M;
 
     fn key(p: DVec3) -> [i64; 3] {
-        (p / Self::SIZE).floor().as_i64vec3().to_array()
+        (p / Self::SIZE).to_array().map(crate::geom::floor_i64)
     }
 
     /// A cell's hash key: its three indices' low 21 bits. Cells 2^21 apart (4 km) share

@@ -375,6 +375,22 @@ pub(crate) fn point_bound2(b: &[DVec3; 2], plane: Option<Plane>, p: DVec3) -> f6
     fmax(gap2, off * off)
 }
 
+/// The floor of `v` as an integer, as `v.floor() as i64` gives it (saturating, 0 for
+/// NaN), by truncation and a correction instead of the floor's call: a library function
+/// on baseline x86-64, which lacks SSE4.1's rounding, and the costliest part of the hashed
+/// cell lookups (the mirror partners of every node, the weld of every node).
+///
+/// ```
+/// for v in [-2.5, -2.0, -0.5, -0.0, 0.0, 0.5, 2.0, 2.5, 1e300, -1e300, f64::NAN] {
+///     assert_eq!(spaceframe::geom::floor_i64(v), v.floor() as i64, "{v}");
+/// }
+/// ```
+#[inline(always)]
+pub fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    t.saturating_sub(i64::from(v < t as f64))
+}
+
 /// A squared distance widened by far more than its rounding: nothing measured farther than
 /// this can be nearer.
 pub fn widened2(d2: f64) -> f64 {

@@ -35,8 +35,8 @@ pub fn weld(positions: &[DVec3], triangles: &[[u32; 3]], tol: f64) -> Welded {
     let tol = if tol.is_finite() && tol > 0.0 { tol } else { 0.0 };
     let cell = |p: DVec3| {
         if tol > 0.0 {
-            let q = (p / tol).floor();
-            (q.x as i64, q.y as i64, q.z as i64)
+            let [x, y, z] = (p / tol).to_array().map(crate::geom::floor_i64);
+            (x, y, z)
         } else {
             (p.x.to_bits() as i64, p.y.to_bits() as i64, p.z.to_bits() as i64)
         }
