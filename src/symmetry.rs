@@ -37,7 +37,6 @@ pub struct SymmetryReport {
 /// found in a hash of millimetre cells; only nodes without one are measured against every
 /// node (an R*-tree), for the largest error.
 pub fn report(x: &[DVec3], bars: &[[NodeId; 2]], axis: &Mirror) -> SymmetryReport {
-    let cells = PartnerCells::new(x);
     let mut r = SymmetryReport {
         distinct_nodes: x.len(),
         distinct_struts: bars.len(),
@@ -45,20 +44,18 @@ pub fn report(x: &[DVec3], bars: &[[NodeId; 2]], axis: &Mirror) -> SymmetryRepor
     };
     let mut partner = vec![u32::MAX; x.len()];
     let mut lonely = Vec::new();
-    // In chunks (see `crate::tier`): one pass over every node of the full model.
-    crate::tier::in_chunks(x.len(), |range| {
-        for i in range {
-            let Some((j, d)) = cells.partner(x, axis.reflect3(x[i])) else {
-                lonely.push(i);
-                continue;
-            };
-            partner[i] = j;
-            if d > r.symmetry_error_m {
-                r.symmetry_error_m = d;
-                r.worst_at = x[i].to_array();
-            }
+    let images: Vec<DVec3> = x.iter().map(|p| axis.reflect3(*p)).collect();
+    for (i, found) in PartnerCells::partners(x, &images).into_iter().enumerate() {
+        let Some((j, d)) = found else {
+            lonely.push(i);
+            continue;
+        };
+        partner[i] = j;
+        if d > r.symmetry_error_m {
+            r.symmetry_error_m = d;
+            r.worst_at = x[i].to_array();
         }
-    });
+    }
     r.unpartnered_nodes = lonely.len();
     if !lonely.is_empty() {
         let tree: RTree<GeomWithData<[f64; 3], u32>> = RTree::bulk_load(

@@ -61,12 +61,8 @@ impl PartnerCells {
         let k = Self::key(q);
         let mut best: Option<(u32, f64)> = None;
         self.nearest_in(x, q, k, &mut best);
-        if let Some((_, e)) = best {
-            let lo = DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * Self::SIZE;
-            let margin = (q - lo).min(lo + DVec3::splat(Self::SIZE) - q).min_element();
-            if margin > e + 1e-9 {
-                return best;
-            }
+        if best.is_some_and(|(_, e)| Self::settled(q, e)) {
+            return best;
         }
         let tol = DVec3::splat(PARTNER_TOLERANCE_M);
         let (lo, hi) = (Self::key(q - tol), Self::key(q + tol));
@@ -80,19 +76,94 @@ impl PartnerCells {
         best
     }
 
+    /// Whether a point `e` from `q` in `q`'s own cell is the answer: nearer than the cell's
+    /// walls (with a nanometre to spare for rounding), so every point of another cell lies
+    /// farther.
+    fn settled(q: DVec3, e: f64) -> bool {
+        let k = Self::key(q);
+        let lo = DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * Self::SIZE;
+        let margin = (q - lo).min(lo + DVec3::splat(Self::SIZE) - q).min_element();
+        margin > e + 1e-9
+    }
+
+    /// [`Self::partner`] of every one of `queries` among the points `x`, as it gives each:
+    /// the points and the queries sorted by their cells' keys and merged, so each query
+    /// meets its cell's points in one sequential walk (a hashed lookup a query missed the
+    /// cache at every step: about 200 ns a node for the full level's 382,076); a query its
+    /// own cell cannot settle (near the cell's walls) asks [`Self::partner`], the hash built
+    /// only then.
+    pub fn partners(x: &[DVec3], queries: &[DVec3]) -> Vec<Option<(u32, f64)>> {
+        let slot = |p: &DVec3| Self::slot(Self::key(*p));
+        let points = sorted_by_slot(x.iter().map(slot));
+        let asked = sorted_by_slot(queries.iter().map(slot));
+        let cells = std::cell::OnceCell::new();
+        let mut out = vec![None; queries.len()];
+        let mut at = 0;
+        for &(s, qi) in &asked {
+            while at < points.len() && points[at].0 < s {
+                at += 1;
+            }
+            let q = queries[qi as usize];
+            let mut best: Option<(u32, f64)> = None;
+            for &(_, i) in points[at..].iter().take_while(|p| p.0 == s) {
+                Self::offer(x, q, i, &mut best);
+            }
+            out[qi as usize] = match best {
+                Some((_, e)) if Self::settled(q, e) => best,
+                _ => cells.get_or_init(|| Self::new(x)).partner(x, q),
+            };
+        }
+        out
+    }
+
+    /// Lowers `best` to point `i` if it lies within the tolerance of `q` and nearer (the
+    /// lower index of equally near ones).
+    #[inline(always)]
+    fn offer(x: &[DVec3], q: DVec3, i: u32, best: &mut Option<(u32, f64)>) {
+        let e = x[i as usize].distance(q);
+        let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
+        if e <= PARTNER_TOLERANCE_M && better {
+            *best = Some((i, e));
+        }
+    }
+
     /// Lowers `best` to the nearest point of cell `c` within the tolerance of `q`.
     fn nearest_in(&self, x: &[DVec3], q: DVec3, c: [i64; 3], best: &mut Option<(u32, f64)>) {
         let mut at = self.head.get(&Self::slot(c)).copied().unwrap_or(u32::MAX);
         while at != u32::MAX {
             let i = at;
             at = self.next[i as usize];
-            let e = x[i as usize].distance(q);
-            let better = best.is_none_or(|(j, b)| e < b || (e == b && i < j));
-            if e <= PARTNER_TOLERANCE_M && better {
-                *best = Some((i, e));
-            }
+            Self::offer(x, q, i, best);
         }
     }
+}
+
+/// Each slot with its position in `slots`, sorted by slot (least-significant-digit radix
+/// sort, 11 bits a digit; a digit every slot shares costs no moves).
+fn sorted_by_slot(slots: impl Iterator<Item = u64>) -> Vec<(u64, u32)> {
+    const BITS: u32 = 11;
+    const RADIX: usize = 1 << BITS;
+    let mut v: Vec<(u64, u32)> = slots.enumerate().map(|(i, s)| (s, i as u32)).collect();
+    let mut moved = vec![(0, 0); v.len()];
+    for d in 0..64_u32.div_ceil(BITS) {
+        let digit = |s: u64| (s >> (d * BITS)) as usize & (RADIX - 1);
+        let mut at = vec![0u32; RADIX];
+        v.iter().for_each(|&(s, _)| at[digit(s)] += 1);
+        if at.iter().any(|&c| c as usize == v.len()) {
+            continue;
+        }
+        let mut sum = 0;
+        for slot in at.iter_mut() {
+            (*slot, sum) = (sum, sum + *slot);
+        }
+        for &e in &v {
+            let slot = &mut at[digit(e.0)];
+            moved[*slot as usize] = e;
+            *slot += 1;
+        }
+        std::mem::swap(&mut v, &mut moved);
+    }
+    v
 }
 
 #[cfg(test)]
@@ -112,6 +183,18 @@ mod tests {
             assert!((d - p.distance(q)).abs() < 1e-15);
             assert!(cells.partner(&x, *p + DVec3::X * 2.0 * PARTNER_TOLERANCE_M).is_none());
         }
+        // Every query at once, as one by one: near the points, near the cells' walls, far.
+        let queries: Vec<DVec3> = x
+            .iter()
+            .enumerate()
+            .map(|(i, p)| match i % 3 {
+                0 => *p + DVec3::new(0.3, -0.2, 0.1) * PARTNER_TOLERANCE_M,
+                1 => (*p / PartnerCells::SIZE).round() * PartnerCells::SIZE,
+                _ => *p + DVec3::X * 2.0 * PARTNER_TOLERANCE_M,
+            })
+            .collect();
+        let one_by_one: Vec<_> = queries.iter().map(|q| cells.partner(&x, *q)).collect();
+        assert_eq!(PartnerCells::partners(&x, &queries), one_by_one);
         // Two points equally near: the lower index.
         let twin = [DVec3::new(1.0, 0.0, 0.0), DVec3::new(1.0 + 4e-4, 0.0, 0.0)];
         let cells = PartnerCells::new(&twin);
